@@ -1,0 +1,2 @@
+file(GLOB _configs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.yaml)
+install(FILES ${_configs} DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/cahsord)

@@ -1,0 +1,5 @@
+file(GLOB _units CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.service
+     ${CMAKE_CURRENT_SOURCE_DIR}/*.socket ${CMAKE_CURRENT_SOURCE_DIR}/*.conf)
+install(FILES ${_units} DESTINATION lib/systemd/system)
+file(GLOB _scripts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.sh)
+install(PROGRAMS ${_scripts} DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/cahsord)

@@ -1,0 +1,49 @@
+# Tests, one folder per area, each with its own CMakeLists.txt:
+#   can/ sensors/ models/ daemon/ sim/ integration/ fuzz/ systemd/
+# Helpers for the areas:
+#   cahsor_catch_test(<name> <dir> LIBS ...): a Catch2 binary from <dir>/*.cpp, one CTest test per
+#   TEST_CASE. Labels: unit (fast), contract, integration (spawns processes), tsan, netns.
+set(CAHSOR_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set(CAHSOR_TEST_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support)
+get_filename_component(CAHSOR_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
+
+# Our own Catch2 main (not libCatch2WithMain.a), so cross builds link too.
+add_library(cahsor_catch_main STATIC ${CAHSOR_TEST_SUPPORT}/catch_main.cpp)
+target_link_libraries(cahsor_catch_main PUBLIC Catch2::Catch2)
+# Every binary with a "tsan" test is built by the ThreadSanitizer stage of tools/test.
+add_custom_target(cahsor_tsan_tests)
+
+function(cahsor_catch_test name dir)
+  cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
+  file(GLOB _srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+  add_executable(${name} ${_srcs})
+  target_link_libraries(${name} PRIVATE cahsor_catch_main ${ARG_LIBS})
+  target_include_directories(${name} PRIVATE ${CAHSOR_TEST_SUPPORT})
+  target_compile_definitions(${name} PRIVATE
+    CAHSOR_TEST_DATA="${CAHSOR_TEST_DATA}" CAHSOR_SHARED_DIR="${CAHSOR_SHARED_DIR}"
+    CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  cahsor_target_warnings(${name})
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
+  if("tsan" IN_LIST ARG_LABELS)
+    add_dependencies(cahsor_tsan_tests ${name})
+  endif()
+  catch_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}"
+    SKIP_REGULAR_EXPRESSION "CAHSOR-SKIPPED:")
+endfunction()
+
+set(_areas can sensors models daemon sim integration systemd)
+if(CAHSOR_MODELS_ONLY)
+  set(_areas models)
+endif()
+if(CAHSOR_TESTS)
+  foreach(_a IN LISTS _areas)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_a}/CMakeLists.txt)
+      add_subdirectory(${_a})
+    endif()
+  endforeach()
+endif()
+if(CAHSOR_FUZZ AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(fuzz)
+endif()

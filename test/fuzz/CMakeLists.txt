@@ -1,0 +1,12 @@
+# libFuzzer harnesses: every fuzz_<name>.cpp here becomes the binary fuzz_<name>, linked against
+# the bridge libraries. Seed corpora live in corpus/<name>/. tools/test runs each briefly;
+# run one longer with: build/fuzz/test/fuzz/fuzz_<name> -max_total_time=600 test/fuzz/corpus/<name>
+file(GLOB _fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+foreach(_src IN LISTS _fuzzers)
+  get_filename_component(_name ${_src} NAME_WE)
+  add_executable(${_name} ${_src})
+  target_link_libraries(${_name} PRIVATE cahsor_bridge)
+  target_compile_options(${_name} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${_name} PRIVATE -fsanitize=fuzzer)
+  cahsor_target_warnings(${_name})
+endforeach()
