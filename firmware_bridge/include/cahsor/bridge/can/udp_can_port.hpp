@@ -1,0 +1,53 @@
+#pragma once
+// UdpCanPort: CAN frames over UDP in cannelloni's UDP format version 2 (see cannelloni.hpp), so a
+// stock `cannelloni -I can0 -R <our host> -r <our port> -l <its port>` bridges a real bus to us and
+// the HIL simulator speaks the same bytes.
+//
+// - Binds CanPortOptions::udp_bind_host (127.0.0.1 by default); refuses a non-loopback peer
+//   unless udp_allow_remote. Only datagrams from the configured peer address are accepted; others
+//   are counted as malformed and dropped.
+// - send(): one frame per datagram (latency over throughput; cannelloni accepts any count).
+// - receive(): several frames per datagram; all of a datagram or none (see cannelloni.hpp).
+//   rx_time is CLOCK_MONOTONIC read right after recv() returns the datagram: UDP kernel
+//   timestamps are CLOCK_REALTIME and on loopback add nothing worth a clock conversion.
+// - Error frames travel like any other frame, so the peer can inject bus-off/error-passive.
+//   (cannelloni itself forwards whatever its CAN socket receives, including error frames when
+//   its socket subscribes to them.)
+// - Sequence numbers: ours count up per datagram; gaps in the peer's are counted.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "cahsor/bridge/can/can_port.hpp"
+#include "cahsor/bridge/can/cannelloni.hpp"
+
+namespace cahsor::bridge {
+
+class UdpCanPort final : public CanPort {
+ public:
+  // Throws CanPortError.
+  UdpCanPort(const UdpCanUri& uri, const CanPortOptions& options, std::string uri_text);
+  ~UdpCanPort() override;
+
+  SendResult send(const CanFrame& frame) override;
+  std::optional<ReceivedFrame> receive(Duration timeout) override;
+  int fd() const override { return fd_; }
+  const std::string& uri() const override { return uri_text_; }
+  CanPortCounters counters() const override;
+  BusState bus_state() const override;
+  std::optional<BusStateEvent> next_bus_event() override;
+  int last_rx_error() const override;
+
+  // The bound port (useful with LOCAL_PORT 0).
+  std::uint16_t local_port() const { return local_port_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  int fd_ = -1;
+  std::string uri_text_;
+  std::uint16_t local_port_ = 0;
+};
+
+}  // namespace cahsor::bridge
