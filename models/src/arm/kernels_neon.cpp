@@ -1,0 +1,42 @@
+// NEON (AArch64 Advanced SIMD) backend: the vehicle computer's.
+#include <arm_neon.h>
+
+#include "../kernels_internal.hpp"
+
+namespace cahsor::models::neon {
+namespace {
+struct V {
+  using R = float32x4_t;
+  static constexpr int W = 4;
+  static constexpr int kMR = 6;
+  static constexpr int kConvVB = 4;
+  static constexpr Isa kIsa = Isa::neon;
+  static R zero() { return vdupq_n_f32(0.0f); }
+  static R set1(float v) { return vdupq_n_f32(v); }
+  static R loadu(const float* p) { return vld1q_f32(p); }
+  static void storeu(float* p, R v) { vst1q_f32(p, v); }
+  static R add(R a, R b) { return vaddq_f32(a, b); }
+  static R sub(R a, R b) { return vsubq_f32(a, b); }
+  static R mul(R a, R b) { return vmulq_f32(a, b); }
+  static R div(R a, R b) { return vdivq_f32(a, b); }
+  static R fma(R a, R b, R c) { return vfmaq_f32(c, a, b); }
+  static R max(R a, R b) { return vmaxq_f32(a, b); }
+  static R min(R a, R b) { return vminq_f32(a, b); }
+  static R round(R a) { return vrndnq_f32(a); }
+  static R pow2i(R n) {
+    const int32x4_t e = vaddq_s32(vcvtnq_s32_f32(n), vdupq_n_s32(127));
+    return vreinterpretq_f32_s32(vshlq_n_s32(e, 23));
+  }
+  static R gt_select(R a, R b, R x, R y) { return vbslq_f32(vcgtq_f32(a, b), x, y); }
+  static float hsum(R v) { return vaddvq_f32(v); }
+  static void deinterleave(const float* p, R& even, R& odd) {
+    const float32x4x2_t v = vld2q_f32(p);
+    even = v.val[0];
+    odd = v.val[1];
+  }
+};
+}  // namespace
+}  // namespace cahsor::models::neon
+
+#define CAHSOR_ISA_NS neon
+#include "../simd_impl.hpp"

@@ -1,0 +1,198 @@
+// Scalar reference kernels: plain loops, double-free, no tricks. Every vector backend is tested
+// against these; they are also the fallback on a CPU without a supported vector unit.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "cahsor/models/kernels.hpp"
+#include "kernels_internal.hpp"
+
+namespace cahsor::models {
+
+float mish_accurate(float x) { return x * std::tanh(std::log1p(std::exp(x))); }
+
+float mish_fast(float x) {
+  if (x > 20.0f) return x;
+  const float e = std::exp(x);
+  const float n = e * (e + 2.0f);
+  return x * n / (n + 2.0f);
+}
+
+void pack_b(const float* src, std::size_t ld_src, bool transposed, int k, int n, float* dst) {
+  const int panels = static_cast<int>(round_up(static_cast<std::size_t>(n), kPanel)) / kPanel;
+  for (int p = 0; p < panels; ++p) {
+    float* out = dst + static_cast<std::size_t>(p) * static_cast<std::size_t>(k) * kPanel;
+    for (int kk = 0; kk < k; ++kk) {
+      for (int j = 0; j < kPanel; ++j) {
+        const int col = p * kPanel + j;
+        float v = 0.0f;
+        if (col < n) {
+          v = transposed ? src[static_cast<std::size_t>(col) * ld_src + kk]
+                         : src[static_cast<std::size_t>(kk) * ld_src + col];
+        }
+        out[static_cast<std::size_t>(kk) * kPanel + j] = v;
+      }
+    }
+  }
+}
+
+namespace scalar {
+namespace {
+
+float act1(float v, Act act, float slope, float prelu) {
+  switch (act) {
+    case Act::none:
+      return v;
+    case Act::mish:
+      return mish_accurate(v);
+    case Act::leaky_relu:
+      return v >= 0.0f ? v : v * slope;
+    case Act::prelu:
+      return v >= 0.0f ? v : v * prelu;
+  }
+  return v;
+}
+
+float packed_at(const float* b, int k, int kk, int col) {
+  const int p = col / kPanel;
+  return b[(static_cast<std::size_t>(p) * static_cast<std::size_t>(k) + kk) * kPanel +
+           col % kPanel];
+}
+
+void gemm(const GemmArgs& g) {
+  const Epilogue& e = g.ep;
+  for (int i = 0; i < g.m; ++i) {
+    const auto mi = static_cast<std::size_t>(i);
+    for (int j = 0; j < g.n; ++j) {
+      const auto nj = static_cast<std::size_t>(j);
+      float acc = 0.0f;
+      for (int kk = 0; kk < g.k; ++kk) {
+        acc += g.a[mi * g.lda + static_cast<std::size_t>(kk)] * packed_at(g.b, g.k, kk, j);
+      }
+      for (int r = 0; r < e.rank; ++r) {
+        acc += e.coef[mi * e.ld_coef + static_cast<std::size_t>(r)] *
+               e.vecs[static_cast<std::size_t>(r) * e.ld_vecs + nj];
+      }
+      if (e.add != nullptr) {
+        const std::size_t row = e.add_row != nullptr ? static_cast<std::size_t>(e.add_row[i]) : mi;
+        acc += e.add[row * e.ld_add + nj];
+      }
+      if (e.row_scale != nullptr) acc *= e.row_scale[i];
+      if (e.bias != nullptr) acc += e.bias[j];
+      float v = act1(acc, e.act, e.slope, e.prelu != nullptr ? e.prelu[j] : 0.0f);
+      if (e.post_scale != nullptr) v *= e.post_scale[j];
+      if (e.post_shift != nullptr) v += e.post_shift[j];
+      if (e.residual != nullptr) v += e.residual[mi * e.ld_residual + nj];
+      g.c[mi * g.ldc + nj] = v;
+    }
+  }
+}
+
+void conv3x3(const Conv3x3Args& a) {
+  const std::size_t wp = static_cast<std::size_t>(a.w) + 2;
+  const std::size_t plane = map_plane(a.h, a.w);
+  for (int co = 0; co < a.cout; ++co) {
+    float* out = a.out + static_cast<std::size_t>(co) * plane;
+    for (int y = 0; y < a.h; ++y) {
+      for (int x = 0; x < a.w; ++x) {
+        float acc = 0.0f;
+        for (int ci = 0; ci < a.cin; ++ci) {
+          const float* in = a.in + static_cast<std::size_t>(ci) * plane;
+          const float* wt = a.weight + (static_cast<std::size_t>(co) * a.cin + ci) * 9;
+          for (int ky = 0; ky < 3; ++ky) {
+            for (int kx = 0; kx < 3; ++kx) {
+              // Padded coordinates: output (y, x) sits at (y+1, x+1); tap (ky, kx) reads
+              // (y+ky, x+kx), which is the zero border where the image ends.
+              acc += wt[ky * 3 + kx] * in[static_cast<std::size_t>(y + ky) * wp +
+                                          static_cast<std::size_t>(x + kx)];
+            }
+          }
+        }
+        float v = act1(acc, a.act, 0.0f, 0.0f);
+        if (a.post_scale != nullptr) v *= a.post_scale[co];
+        if (a.post_shift != nullptr) v += a.post_shift[co];
+        const std::size_t at = static_cast<std::size_t>(y + 1) * wp + static_cast<std::size_t>(x + 1);
+        if (a.residual != nullptr) v += a.residual[static_cast<std::size_t>(co) * plane + at];
+        out[at] = v;
+      }
+    }
+    internal::zero_border(out, a.h, a.w);
+  }
+}
+
+void pool2x2(const Pool2x2Args& a) {
+  const std::size_t wpi = static_cast<std::size_t>(a.w) + 2;
+  const int ho = a.h / 2, wo = a.w / 2;
+  const std::size_t wpo = static_cast<std::size_t>(wo) + 2;
+  const std::size_t pi = map_plane(a.h, a.w), po = map_plane(ho, wo);
+  for (int c = 0; c < a.c; ++c) {
+    const float* in = a.in + static_cast<std::size_t>(c) * pi;
+    float* out = a.out + static_cast<std::size_t>(c) * po;
+    for (int y = 0; y < ho; ++y) {
+      for (int x = 0; x < wo; ++x) {
+        const float* p = in + static_cast<std::size_t>(2 * y + 1) * wpi + 2 * x + 1;
+        const float v00 = p[0], v01 = p[1], v10 = p[wpi], v11 = p[wpi + 1];
+        out[static_cast<std::size_t>(y + 1) * wpo + x + 1] =
+            a.kind == Pool::max ? std::max(std::max(v00, v01), std::max(v10, v11))
+                                : ((v00 + v01) + (v10 + v11)) * 0.25f;
+      }
+    }
+    internal::zero_border(out, ho, wo);
+  }
+}
+
+void activate(float* x, std::size_t n, Act act, float slope, const float* prelu,
+              std::size_t prelu_n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    x[i] = act1(x[i], act, slope, prelu != nullptr ? prelu[i % prelu_n] : 0.0f);
+  }
+}
+
+void layernorm(const float* x, std::size_t ldx, int rows, int n, const float* gamma,
+               const float* beta, float eps, float* y, std::size_t ldy) {
+  for (int r = 0; r < rows; ++r) {
+    const float* xr = x + static_cast<std::size_t>(r) * ldx;
+    float* yr = y + static_cast<std::size_t>(r) * ldy;
+    float mean = 0.0f;
+    for (int i = 0; i < n; ++i) mean += xr[i];
+    mean /= static_cast<float>(n);
+    float var = 0.0f;
+    for (int i = 0; i < n; ++i) var += (xr[i] - mean) * (xr[i] - mean);
+    var /= static_cast<float>(n);
+    const float inv = 1.0f / std::sqrt(var + eps);
+    for (int i = 0; i < n; ++i) yr[i] = (xr[i] - mean) * inv * gamma[i] + beta[i];
+  }
+}
+
+void l2_normalize(const float* x, std::size_t ldx, int rows, int n, float eps, float* y,
+                  std::size_t ldy) {
+  for (int r = 0; r < rows; ++r) {
+    const float* xr = x + static_cast<std::size_t>(r) * ldx;
+    float* yr = y + static_cast<std::size_t>(r) * ldy;
+    float ss = 0.0f;
+    for (int i = 0; i < n; ++i) ss += xr[i] * xr[i];
+    const float inv = 1.0f / std::max(std::sqrt(ss), eps);
+    for (int i = 0; i < n; ++i) yr[i] = xr[i] * inv;
+  }
+}
+
+void row_sums(const float* x, std::size_t ldx, int rows, int n, float* sums, float* sumsq) {
+  for (int r = 0; r < rows; ++r) {
+    const float* xr = x + static_cast<std::size_t>(r) * ldx;
+    float s = 0.0f, q = 0.0f;
+    for (int i = 0; i < n; ++i) {
+      s += xr[i];
+      q += xr[i] * xr[i];
+    }
+    sums[r] = s;
+    sumsq[r] = q;
+  }
+}
+
+}  // namespace
+
+const Kernels kTable{Isa::scalar, gemm,      conv3x3,      pool2x2,
+                     activate,    layernorm, l2_normalize, row_sums};
+
+}  // namespace scalar
+}  // namespace cahsor::models

@@ -1,0 +1,394 @@
+// The vector kernels, written once against a small register-traits type V and compiled once per
+// backend: each backend's translation unit defines V and CAHSOR_ISA_NS, then includes this file.
+// Everything here lives in that backend's namespace so no symbol compiled with one ISA's flags
+// can be picked by the linker for another (no std:: templates are instantiated in here either).
+//
+// V provides: R (register), W (lanes), zero, set1, loadu, storeu, add, sub, mul, div, fma
+// (a·b + c), max, min, round (to nearest), pow2i (2^n for integral n), gt_select(a, b, x, y)
+// (a > b ? x : y), hsum, deinterleave(p, even, odd) (2W floats → even and odd lanes), and
+// constants kConvVB (vector registers per channel in the convolution) and kMR (GEMM rows).
+#ifndef CAHSOR_ISA_NS
+#error "define CAHSOR_ISA_NS and the traits type V before including simd_impl.hpp"
+#endif
+
+namespace cahsor::models::CAHSOR_ISA_NS {
+namespace {
+
+using R = V::R;
+constexpr int W = V::W;
+
+inline std::size_t zu(int v) { return static_cast<std::size_t>(v); }
+inline int imin(int a, int b) { return a < b ? a : b; }
+
+// Partial load/store of the first n < W lanes through a stack buffer: never touches memory past
+// n, so it is exact at array ends and clean under AddressSanitizer.
+inline R load_n(const float* p, int n) {
+  if (n >= W) return V::loadu(p);
+  alignas(64) float tmp[W] = {};
+  for (int i = 0; i < n; ++i) tmp[i] = p[i];
+  return V::loadu(tmp);
+}
+inline void store_n(float* p, R v, int n) {
+  if (n >= W) {
+    V::storeu(p, v);
+    return;
+  }
+  alignas(64) float tmp[W];
+  V::storeu(tmp, v);
+  for (int i = 0; i < n; ++i) p[i] = tmp[i];
+}
+
+// e^x: range reduction x = n·ln2 + r, |r| ≤ ln2/2, degree-6 Taylor polynomial (relative error
+// below 2e-7), 2^n built in the exponent field. Clamped to the float range.
+inline R vexp(R x) {
+  x = V::min(V::max(x, V::set1(-87.3f)), V::set1(88.3f));
+  const R n = V::round(V::mul(x, V::set1(1.44269504088896341f)));
+  R r = V::fma(n, V::set1(-0.693145751953125f), x);
+  r = V::fma(n, V::set1(-1.428606765330187e-06f), r);
+  R p = V::set1(1.0f / 720.0f);
+  p = V::fma(p, r, V::set1(1.0f / 120.0f));
+  p = V::fma(p, r, V::set1(1.0f / 24.0f));
+  p = V::fma(p, r, V::set1(1.0f / 6.0f));
+  p = V::fma(p, r, V::set1(0.5f));
+  p = V::fma(p, r, V::set1(1.0f));
+  p = V::fma(p, r, V::set1(1.0f));
+  return V::mul(p, V::pow2i(n));
+}
+
+// Mish(x) = x·tanh(softplus x) = x·n/(n+2), n = eˣ(eˣ+2); x > 20 → x (n would overflow).
+inline R vmish(R x) {
+  const R e = vexp(V::min(x, V::set1(20.0f)));
+  const R n = V::mul(e, V::add(e, V::set1(2.0f)));
+  const R y = V::div(V::mul(x, n), V::add(n, V::set1(2.0f)));
+  return V::gt_select(x, V::set1(20.0f), x, y);
+}
+
+inline R vact(R v, Act act, float slope, R prelu) {
+  switch (act) {
+    case Act::none:
+      return v;
+    case Act::mish:
+      return vmish(v);
+    case Act::leaky_relu:
+      return V::gt_select(V::zero(), v, V::mul(v, V::set1(slope)), v);
+    case Act::prelu:
+      return V::gt_select(V::zero(), v, V::mul(v, prelu), v);
+  }
+  return v;
+}
+
+// ------------------------------------------------------------------------------------------
+// GEMM: C = epilogue(A · B), B packed in 16-column panels. Blocked over N (256 columns) and K
+// (256) so a K-block of the B panels stays in L2 and one tile's B stays in L1; A is read in
+// place (rows broadcast lane by lane). Tiles are MR rows × NP panels.
+// ------------------------------------------------------------------------------------------
+constexpr int kRP = kPanel / W;  // registers per panel
+constexpr int kMR = V::kMR;
+constexpr int kNC = 256;
+constexpr int kKC = 256;
+
+inline void epilogue_row(const GemmArgs& g, int m, int n0, int nregs, R* acc) {
+  const Epilogue& e = g.ep;
+  const std::size_t mi = zu(m);
+  for (int j = 0; j < nregs; ++j) {
+    const int n = n0 + j * W;
+    const int nv = g.n - n;
+    if (nv <= 0) break;
+    const std::size_t nj = zu(n);
+    R v = acc[j];
+    for (int r = 0; r < e.rank; ++r) {
+      v = V::fma(V::set1(e.coef[mi * e.ld_coef + zu(r)]), load_n(e.vecs + zu(r) * e.ld_vecs + nj, nv),
+                 v);
+    }
+    if (e.add != nullptr) {
+      const std::size_t row = e.add_row != nullptr ? zu(e.add_row[m]) : mi;
+      v = V::add(v, load_n(e.add + row * e.ld_add + nj, nv));
+    }
+    if (e.row_scale != nullptr) v = V::mul(v, V::set1(e.row_scale[m]));
+    if (e.bias != nullptr) v = V::add(v, load_n(e.bias + nj, nv));
+    v = vact(v, e.act, e.slope, e.prelu != nullptr ? load_n(e.prelu + nj, nv) : V::zero());
+    if (e.post_scale != nullptr) v = V::mul(v, load_n(e.post_scale + nj, nv));
+    if (e.post_shift != nullptr) v = V::add(v, load_n(e.post_shift + nj, nv));
+    if (e.residual != nullptr) v = V::add(v, load_n(e.residual + mi * e.ld_residual + nj, nv));
+    acc[j] = v;
+  }
+}
+
+template <int MR, int NP>
+void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bool last) {
+  constexpr int NR = NP * kRP;
+  R acc[MR][NR];
+  for (int i = 0; i < MR; ++i) {
+    for (int j = 0; j < NR; ++j) acc[i][j] = V::zero();
+  }
+  const float* bp[NP];
+  for (int p = 0; p < NP; ++p) {
+    bp[p] = g.b + (zu(n0 / kPanel + p) * zu(g.k) + zu(k0)) * kPanel;
+  }
+  const float* a = g.a + zu(m0) * g.lda + zu(k0);
+  for (int k = 0; k < kc; ++k) {
+    R b[NR];
+    for (int p = 0; p < NP; ++p) {
+      for (int r = 0; r < kRP; ++r) b[p * kRP + r] = V::loadu(bp[p] + zu(k) * kPanel + zu(r * W));
+    }
+    for (int i = 0; i < MR; ++i) {
+      const R av = V::set1(a[zu(i) * g.lda + zu(k)]);
+      for (int j = 0; j < NR; ++j) acc[i][j] = V::fma(av, b[j], acc[i][j]);
+    }
+  }
+  for (int i = 0; i < MR; ++i) {
+    float* c = g.c + zu(m0 + i) * g.ldc;
+    if (!first) {
+      for (int j = 0; j < NR; ++j) {
+        const int nv = g.n - (n0 + j * W);
+        if (nv > 0) acc[i][j] = V::add(acc[i][j], load_n(c + zu(n0 + j * W), nv));
+      }
+    }
+    if (last) epilogue_row(g, m0 + i, n0, NR, acc[i]);
+    for (int j = 0; j < NR; ++j) {
+      const int nv = g.n - (n0 + j * W);
+      if (nv > 0) store_n(c + zu(n0 + j * W), acc[i][j], nv);
+    }
+  }
+}
+
+template <int MR>
+void gemm_rows(const GemmArgs& g, int m0, int n_begin, int n_end, int k0, int kc, bool first,
+               bool last) {
+  for (int n0 = n_begin; n0 < n_end; n0 += 2 * kPanel) {
+    if (n_end - n0 > kPanel) {
+      gemm_tile<MR, 2>(g, m0, n0, k0, kc, first, last);
+    } else {
+      gemm_tile<MR, 1>(g, m0, n0, k0, kc, first, last);
+    }
+  }
+}
+
+template <int MR>
+void gemm_dispatch(const GemmArgs& g, int mr, int m0, int nb, int ne, int k0, int kc, bool first,
+                   bool last) {
+  if constexpr (MR > 1) {
+    if (mr < MR) {
+      gemm_dispatch<MR - 1>(g, mr, m0, nb, ne, k0, kc, first, last);
+      return;
+    }
+  }
+  gemm_rows<MR>(g, m0, nb, ne, k0, kc, first, last);
+}
+
+void gemm(const GemmArgs& g) {
+  if (g.m <= 0 || g.n <= 0) return;
+  for (int nb = 0; nb < g.n; nb += kNC) {
+    const int ne = imin(g.n, nb + kNC);
+    int k0 = 0;
+    do {
+      const int kc = imin(kKC, g.k - k0);
+      const bool first = k0 == 0;
+      const bool last = k0 + kc >= g.k;
+      for (int m0 = 0; m0 < g.m; m0 += kMR) {
+        gemm_dispatch<kMR>(g, imin(kMR, g.m - m0), m0, nb, ne, k0, kc, first, last);
+      }
+      k0 += kc;
+    } while (k0 < g.k);
+  }
+}
+
+// ------------------------------------------------------------------------------------------
+// 3×3 convolution on padded planar maps. In the flattened padded plane a 3×3 tap is a constant
+// offset, so the convolution is nine shifted multiply-adds over one contiguous range that covers
+// every interior pixel (plus the border columns in between, which get garbage and are re-zeroed).
+// Register tile: kCB output channels × kConvVB vectors of positions.
+// ------------------------------------------------------------------------------------------
+constexpr int kCB = 4;
+constexpr int kVB = V::kConvVB;
+
+template <int CB>
+void conv_block(const Conv3x3Args& a, int co0, std::size_t plane, std::ptrdiff_t wp) {
+  const std::ptrdiff_t start = wp + 1;
+  const std::ptrdiff_t end = static_cast<std::ptrdiff_t>(a.h) * wp + a.w + 1;
+  const std::ptrdiff_t off[9] = {-wp - 1, -wp, -wp + 1, -1, 0, 1, wp - 1, wp, wp + 1};
+  for (std::ptrdiff_t pos = start; pos < end; pos += kVB * W) {
+    R acc[CB][kVB];
+    for (int c = 0; c < CB; ++c) {
+      for (int v = 0; v < kVB; ++v) acc[c][v] = V::zero();
+    }
+    for (int ci = 0; ci < a.cin; ++ci) {
+      const float* ip = a.in + zu(ci) * plane + pos;
+      const float* wt = a.weight + (zu(co0) * zu(a.cin) + zu(ci)) * 9;
+      for (int t = 0; t < 9; ++t) {
+        R x[kVB];
+        for (int v = 0; v < kVB; ++v) x[v] = V::loadu(ip + off[t] + v * W);
+        for (int c = 0; c < CB; ++c) {
+          const R wv = V::set1(wt[zu(c) * zu(a.cin) * 9 + zu(t)]);
+          for (int v = 0; v < kVB; ++v) acc[c][v] = V::fma(wv, x[v], acc[c][v]);
+        }
+      }
+    }
+    for (int c = 0; c < CB; ++c) {
+      const int co = co0 + c;
+      const R s = a.post_scale != nullptr ? V::set1(a.post_scale[co]) : V::set1(1.0f);
+      const R t = a.post_shift != nullptr ? V::set1(a.post_shift[co]) : V::zero();
+      float* op = a.out + zu(co) * plane + pos;
+      const float* rp = a.residual != nullptr ? a.residual + zu(co) * plane + pos : nullptr;
+      for (int v = 0; v < kVB; ++v) {
+        R y = V::fma(vact(acc[c][v], a.act, 0.0f, V::zero()), s, t);
+        if (rp != nullptr) y = V::add(y, V::loadu(rp + v * W));
+        V::storeu(op + v * W, y);
+      }
+    }
+  }
+}
+
+void conv3x3(const Conv3x3Args& a) {
+  const std::size_t plane = map_plane(a.h, a.w);
+  const std::ptrdiff_t wp = a.w + 2;
+  int co = 0;
+  for (; co + kCB <= a.cout; co += kCB) conv_block<kCB>(a, co, plane, wp);
+  for (; co < a.cout; ++co) conv_block<1>(a, co, plane, wp);
+  for (int c = 0; c < a.cout; ++c) internal::zero_border(a.out + zu(c) * plane, a.h, a.w);
+}
+
+void pool2x2(const Pool2x2Args& a) {
+  const std::size_t wpi = zu(a.w) + 2;
+  const int ho = a.h / 2, wo = a.w / 2;
+  const std::size_t wpo = zu(wo) + 2;
+  const std::size_t pi = map_plane(a.h, a.w), po = map_plane(ho, wo);
+  const bool is_max = a.kind == Pool::max;
+  for (int c = 0; c < a.c; ++c) {
+    const float* in = a.in + zu(c) * pi;
+    float* out = a.out + zu(c) * po;
+    for (int y = 0; y < ho; ++y) {
+      const float* r0 = in + zu(2 * y + 1) * wpi + 1;
+      const float* r1 = r0 + wpi;
+      float* o = out + zu(y + 1) * wpo + 1;
+      int x = 0;
+      for (; x + W <= wo; x += W) {
+        R e0, o0, e1, o1;
+        V::deinterleave(r0 + 2 * x, e0, o0);
+        V::deinterleave(r1 + 2 * x, e1, o1);
+        const R v = is_max ? V::max(V::max(e0, o0), V::max(e1, o1))
+                           : V::mul(V::add(V::add(e0, o0), V::add(e1, o1)), V::set1(0.25f));
+        V::storeu(o + x, v);
+      }
+      for (; x < wo; ++x) {
+        const float v00 = r0[2 * x], v01 = r0[2 * x + 1], v10 = r1[2 * x], v11 = r1[2 * x + 1];
+        if (is_max) {
+          const float m0 = v00 > v01 ? v00 : v01;
+          const float m1 = v10 > v11 ? v10 : v11;
+          o[x] = m0 > m1 ? m0 : m1;
+        } else {
+          o[x] = ((v00 + v01) + (v10 + v11)) * 0.25f;
+        }
+      }
+    }
+    internal::zero_border(out, ho, wo);
+  }
+}
+
+void activate_range(float* x, int n, Act act, float slope, const float* prelu) {
+  int i = 0;
+  for (; i + W <= n; i += W) {
+    V::storeu(x + i, vact(V::loadu(x + i), act, slope,
+                          prelu != nullptr ? V::loadu(prelu + i) : V::zero()));
+  }
+  if (i < n) {
+    store_n(x + i, vact(load_n(x + i, n - i), act, slope,
+                        prelu != nullptr ? load_n(prelu + i, n - i) : V::zero()),
+            n - i);
+  }
+}
+
+void activate(float* x, std::size_t n, Act act, float slope, const float* prelu,
+              std::size_t prelu_n) {
+  if (act == Act::prelu && prelu_n > 1) {
+    // Slopes repeat every prelu_n elements: walk the array in segments of that length.
+    for (std::size_t s = 0; s < n; s += prelu_n) {
+      const std::size_t len = n - s < prelu_n ? n - s : prelu_n;
+      activate_range(x + s, static_cast<int>(len), act, slope, prelu);
+    }
+    return;
+  }
+  const float one_slope = (act == Act::prelu && prelu != nullptr) ? prelu[0] : slope;
+  const Act a = act == Act::prelu ? Act::leaky_relu : act;
+  constexpr std::size_t kChunk = 1u << 20;
+  for (std::size_t s = 0; s < n; s += kChunk) {
+    const std::size_t len = n - s < kChunk ? n - s : kChunk;
+    activate_range(x + s, static_cast<int>(len), a, one_slope, nullptr);
+  }
+}
+
+inline float sum_row(const float* x, int n) {
+  R acc = V::zero();
+  int i = 0;
+  for (; i + W <= n; i += W) acc = V::add(acc, V::loadu(x + i));
+  if (i < n) acc = V::add(acc, load_n(x + i, n - i));
+  return V::hsum(acc);
+}
+
+inline float sumsq_row(const float* x, int n, float shift) {
+  R acc = V::zero();
+  const R sh = V::set1(shift);
+  int i = 0;
+  for (; i + W <= n; i += W) {
+    const R d = V::sub(V::loadu(x + i), sh);
+    acc = V::fma(d, d, acc);
+  }
+  if (i < n) {
+    // Lanes past n load 0; subtracting the shift there would add shift², so mask them back.
+    alignas(64) float tmp[W] = {};
+    for (int j = 0; j < n - i; ++j) tmp[j] = x[i + j] - shift;
+    const R d = V::loadu(tmp);
+    acc = V::fma(d, d, acc);
+  }
+  return V::hsum(acc);
+}
+
+void layernorm(const float* x, std::size_t ldx, int rows, int n, const float* gamma,
+               const float* beta, float eps, float* y, std::size_t ldy) {
+  for (int r = 0; r < rows; ++r) {
+    const float* xr = x + zu(r) * ldx;
+    float* yr = y + zu(r) * ldy;
+    const float mean = sum_row(xr, n) / static_cast<float>(n);
+    const float var = sumsq_row(xr, n, mean) / static_cast<float>(n);
+    const R inv = V::set1(1.0f / __builtin_sqrtf(var + eps));
+    const R mu = V::set1(mean);
+    int i = 0;
+    for (; i + W <= n; i += W) {
+      const R v = V::mul(V::sub(V::loadu(xr + i), mu), inv);
+      V::storeu(yr + i, V::fma(v, V::loadu(gamma + i), V::loadu(beta + i)));
+    }
+    if (i < n) {
+      const int t = n - i;
+      const R v = V::mul(V::sub(load_n(xr + i, t), mu), inv);
+      store_n(yr + i, V::fma(v, load_n(gamma + i, t), load_n(beta + i, t)), t);
+    }
+  }
+}
+
+void l2_normalize(const float* x, std::size_t ldx, int rows, int n, float eps, float* y,
+                  std::size_t ldy) {
+  for (int r = 0; r < rows; ++r) {
+    const float* xr = x + zu(r) * ldx;
+    float* yr = y + zu(r) * ldy;
+    const float norm = __builtin_sqrtf(sumsq_row(xr, n, 0.0f));
+    const R inv = V::set1(1.0f / (norm > eps ? norm : eps));
+    int i = 0;
+    for (; i + W <= n; i += W) V::storeu(yr + i, V::mul(V::loadu(xr + i), inv));
+    if (i < n) store_n(yr + i, V::mul(load_n(xr + i, n - i), inv), n - i);
+  }
+}
+
+void row_sums(const float* x, std::size_t ldx, int rows, int n, float* sums, float* sumsq) {
+  for (int r = 0; r < rows; ++r) {
+    const float* xr = x + zu(r) * ldx;
+    sums[r] = sum_row(xr, n);
+    sumsq[r] = sumsq_row(xr, n, 0.0f);
+  }
+}
+
+}  // namespace
+
+const Kernels kTable{V::kIsa, gemm,      conv3x3,      pool2x2,
+                     activate, layernorm, l2_normalize, row_sums};
+
+}  // namespace cahsor::models::CAHSOR_ISA_NS

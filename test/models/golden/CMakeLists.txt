@@ -1,0 +1,28 @@
+# PyTorch side of the models tests (owner: models engineer, Python). See models/FORMAT.md §5.
+# - models_golden_generate: writes the full-size golden files (fixed random weights, about 23 MB)
+#   into the build tree at test time; fixture cahsor_models_golden. C++ golden tests declare
+#   FIXTURES_REQUIRED cahsor_models_golden and read ${CAHSOR_MODELS_GOLDEN_DIR}/weights_seed7.cahw
+#   and vectors_seed7.cahw (= CAHSOR_BINARY_DIR "/models_golden/...").
+# - models_python_unittest: the Python package's own tests (PSD vs scipy, export round trip,
+#   BN folding, FORMAT.md reading vs the modules, damaged files, committed kernel vectors current).
+# Debian's interpreter has torch/scipy; the first python3 on PATH may be a pyenv build without them.
+find_program(CAHSOR_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT CAHSOR_PYTHON)
+  find_program(CAHSOR_PYTHON NAMES python3 REQUIRED)
+endif()
+set(CAHSOR_MODELS_GOLDEN_DIR ${CMAKE_BINARY_DIR}/models_golden)
+set(CAHSOR_MODELS_GOLDEN_DIR ${CAHSOR_MODELS_GOLDEN_DIR} PARENT_SCOPE)
+set(CAHSOR_MODELS_GOLDEN_SEED 7 PARENT_SCOPE)
+set(_py_env PYTHONPATH=${CMAKE_SOURCE_DIR}/tools/train PYTHONDONTWRITEBYTECODE=1)
+
+add_test(NAME models_golden_generate
+  COMMAND ${CMAKE_COMMAND} -E env ${_py_env}
+    ${CAHSOR_PYTHON} -m cahsor_nets.golden --out-dir ${CAHSOR_MODELS_GOLDEN_DIR} --seed 7)
+set_tests_properties(models_golden_generate PROPERTIES
+  FIXTURES_SETUP cahsor_models_golden LABELS unit TIMEOUT 300)
+
+add_test(NAME models_python_unittest
+  COMMAND ${CMAKE_COMMAND} -E env ${_py_env}
+    ${CAHSOR_PYTHON} -m unittest discover -s ${CMAKE_SOURCE_DIR}/tools/train
+    -t ${CMAKE_SOURCE_DIR}/tools/train)
+set_tests_properties(models_python_unittest PROPERTIES LABELS unit TIMEOUT 600)

@@ -1,0 +1,379 @@
+// Every vector backend against the scalar reference on random inputs, and the scalar reference
+// against direct formulas.
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "cahsor/models/kernels.hpp"
+#include "test_util.hpp"
+
+using namespace cahsor::models;
+using cahsor::models::test::max_rel_err;
+using cahsor::models::test::random_vec;
+using cahsor::models::test::vector_isas;
+
+namespace {
+
+struct GemmCase {
+  int m, n, k;
+};
+
+struct GemmData {
+  std::vector<float> a, w, packed, bias, coef, vecs, add, row_scale, prelu, ps, pt, res;
+  std::vector<std::int32_t> rows;
+};
+
+GemmData make_gemm(const GemmCase& c, std::mt19937& rng) {
+  GemmData d;
+  d.a = random_vec(static_cast<std::size_t>(c.m) * c.k, rng);
+  d.w = random_vec(static_cast<std::size_t>(c.n) * c.k, rng);  // [n][k], a Linear weight
+  d.packed.resize(packed_b_size(c.k, c.n));
+  pack_b(d.w.data(), static_cast<std::size_t>(c.k), true, c.k, c.n, d.packed.data());
+  d.bias = random_vec(static_cast<std::size_t>(c.n), rng);
+  d.coef = random_vec(static_cast<std::size_t>(c.m) * 3, rng);
+  d.vecs = random_vec(static_cast<std::size_t>(c.n) * 3, rng);
+  d.add = random_vec(static_cast<std::size_t>(5) * c.n, rng);
+  d.rows.resize(static_cast<std::size_t>(c.m));
+  for (int i = 0; i < c.m; ++i) d.rows[static_cast<std::size_t>(i)] = (i * 7 + 3) % 5;
+  d.row_scale = random_vec(static_cast<std::size_t>(c.m), rng, 0.5f, 2.0f);
+  d.prelu = random_vec(static_cast<std::size_t>(c.n), rng, 0.0f, 0.5f);
+  d.ps = random_vec(static_cast<std::size_t>(c.n), rng, 0.5f, 1.5f);
+  d.pt = random_vec(static_cast<std::size_t>(c.n), rng);
+  d.res = random_vec(static_cast<std::size_t>(c.m) * c.n, rng);
+  return d;
+}
+
+GemmArgs gemm_args(const GemmCase& c, GemmData& d, int variant, float* out) {
+  GemmArgs g;
+  g.m = c.m;
+  g.n = c.n;
+  g.k = c.k;
+  g.a = d.a.data();
+  g.lda = static_cast<std::size_t>(c.k);
+  g.b = d.packed.data();
+  g.c = out;
+  g.ldc = static_cast<std::size_t>(c.n);
+  Epilogue& e = g.ep;
+  switch (variant) {
+    case 0:
+      break;
+    case 1:
+      e.bias = d.bias.data();
+      e.act = Act::mish;
+      e.post_scale = d.ps.data();
+      e.post_shift = d.pt.data();
+      e.residual = d.res.data();
+      e.ld_residual = static_cast<std::size_t>(c.n);
+      break;
+    case 2:
+      e.bias = d.bias.data();
+      e.rank = 3;
+      e.coef = d.coef.data();
+      e.ld_coef = 3;
+      e.vecs = d.vecs.data();
+      e.ld_vecs = static_cast<std::size_t>(c.n);
+      e.add = d.add.data();
+      e.add_row = d.rows.data();
+      e.ld_add = static_cast<std::size_t>(c.n);
+      e.row_scale = d.row_scale.data();
+      e.act = Act::leaky_relu;
+      e.slope = 0.01f;
+      break;
+    default:
+      e.bias = d.bias.data();
+      e.act = Act::prelu;
+      e.prelu = d.prelu.data();
+      break;
+  }
+  return g;
+}
+
+}  // namespace
+
+TEST_CASE("mish: one-exp form equals x*tanh(softplus x)", "[kernels]") {
+  for (float x = -30.0f; x <= 30.0f; x += 0.01f) {
+    const float a = mish_accurate(x), f = mish_fast(x);
+    REQUIRE(std::abs(a - f) <= 2e-6f * std::max(std::abs(a), 1e-3f));
+  }
+  REQUIRE(mish_fast(100.0f) == 100.0f);
+  REQUIRE(mish_fast(-100.0f) == Approx(0.0f).margin(1e-30));
+}
+
+TEST_CASE("pack_b + scalar gemm equal the plain triple loop", "[kernels]") {
+  std::mt19937 rng(1);
+  const GemmCase c{7, 37, 19};
+  GemmData d = make_gemm(c, rng);
+  std::vector<float> out(static_cast<std::size_t>(c.m) * c.n);
+  GemmArgs g = gemm_args(c, d, 0, out.data());
+  kernels_for(Isa::scalar).gemm(g);
+  for (int i = 0; i < c.m; ++i) {
+    for (int j = 0; j < c.n; ++j) {
+      double ref = 0.0;
+      for (int k = 0; k < c.k; ++k) {
+        ref += static_cast<double>(d.a[static_cast<std::size_t>(i * c.k + k)]) *
+               static_cast<double>(d.w[static_cast<std::size_t>(j * c.k + k)]);
+      }
+      REQUIRE(out[static_cast<std::size_t>(i * c.n + j)] == Approx(ref).margin(1e-5));
+    }
+  }
+}
+
+TEST_CASE("gemm: every backend matches scalar (shapes, tails, every epilogue)", "[kernels]") {
+  std::mt19937 rng(2);
+  const GemmCase cases[] = {{1, 1, 1},    {1, 512, 256}, {3, 17, 5},    {8, 32, 64},
+                            {13, 50, 300}, {37, 768, 3},  {100, 64, 256}, {9, 20, 0},
+                            {65, 259, 513}};
+  for (Isa isa : vector_isas()) {
+    const Kernels& kv = kernels_for(isa);
+    for (const auto& c : cases) {
+      GemmData d = make_gemm(c, rng);
+      for (int variant = 0; variant < 4; ++variant) {
+        std::vector<float> ref(static_cast<std::size_t>(c.m) * c.n, -7.0f), got = ref;
+        GemmArgs gr = gemm_args(c, d, variant, ref.data());
+        GemmArgs gv = gemm_args(c, d, variant, got.data());
+        kernels_for(Isa::scalar).gemm(gr);
+        kv.gemm(gv);
+        INFO(isa_name(isa) << " m=" << c.m << " n=" << c.n << " k=" << c.k << " variant "
+                           << variant);
+        // Summation order differs between backends: judge errors against the typical
+        // magnitude of a K-term sum of unit-scale products.
+        const double floor = std::max(1.0, std::sqrt(static_cast<double>(c.k)));
+        REQUIRE(max_rel_err(got.data(), ref.data(), ref.size(), floor) < 2e-5);
+      }
+    }
+  }
+}
+
+TEST_CASE("gemm: leading dimensions larger than the row", "[kernels]") {
+  std::mt19937 rng(3);
+  const int m = 10, n = 40, k = 30;
+  auto a = random_vec(static_cast<std::size_t>(m) * 50, rng);
+  auto w = random_vec(static_cast<std::size_t>(n) * k, rng);
+  std::vector<float> packed(packed_b_size(k, n));
+  pack_b(w.data(), k, true, k, n, packed.data());
+  for (Isa isa : supported_isas()) {
+    std::vector<float> c(static_cast<std::size_t>(m) * 64, 123.0f);
+    GemmArgs g;
+    g.m = m;
+    g.n = n;
+    g.k = k;
+    g.a = a.data();
+    g.lda = 50;
+    g.b = packed.data();
+    g.c = c.data();
+    g.ldc = 64;
+    kernels_for(isa).gemm(g);
+    for (int i = 0; i < m; ++i) {
+      for (int j = 0; j < 64; ++j) {
+        const float v = c[static_cast<std::size_t>(i * 64 + j)];
+        if (j >= n) {
+          REQUIRE(v == 123.0f);  // columns past n untouched
+          continue;
+        }
+        double ref = 0.0;
+        for (int kk = 0; kk < k; ++kk) {
+          ref += static_cast<double>(a[static_cast<std::size_t>(i * 50 + kk)]) *
+                 static_cast<double>(w[static_cast<std::size_t>(j * k + kk)]);
+        }
+        REQUIRE(v == Approx(ref).margin(1e-4));
+      }
+    }
+  }
+}
+
+namespace {
+std::vector<float> random_map(int c, int h, int w, std::mt19937& rng) {
+  std::vector<float> m(static_cast<std::size_t>(c) * map_plane(h, w), 0.0f);
+  std::uniform_real_distribution<float> d(-1.0f, 1.0f);
+  const std::size_t wp = static_cast<std::size_t>(w) + 2;
+  for (int ch = 0; ch < c; ++ch) {
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        m[static_cast<std::size_t>(ch) * map_plane(h, w) + (y + 1) * wp + x + 1] = d(rng);
+      }
+    }
+  }
+  return m;
+}
+
+// Compares interiors and requires the border of every plane to be exactly zero.
+double compare_maps(const std::vector<float>& got, const std::vector<float>& ref, int c, int h,
+                    int w) {
+  const std::size_t plane = map_plane(h, w), wp = static_cast<std::size_t>(w) + 2;
+  double worst = 0.0;
+  for (int ch = 0; ch < c; ++ch) {
+    for (int r = 0; r < h + 2; ++r) {
+      for (int q = 0; q < w + 2; ++q) {
+        const std::size_t i = static_cast<std::size_t>(ch) * plane + r * wp + q;
+        if (r == 0 || q == 0 || r == h + 1 || q == w + 1) {
+          if (got[i] != 0.0f) return INFINITY;
+          continue;
+        }
+        worst = std::max(worst, max_rel_err(&got[i], &ref[i], 1, 1.0));
+      }
+    }
+  }
+  return worst;
+}
+}  // namespace
+
+TEST_CASE("conv3x3: scalar equals the textbook loop with zero padding", "[kernels]") {
+  std::mt19937 rng(4);
+  const int cin = 2, cout = 3, h = 5, w = 4;
+  auto in = random_map(cin, h, w, rng);
+  auto wt = random_vec(static_cast<std::size_t>(cout) * cin * 9, rng);
+  std::vector<float> out(static_cast<std::size_t>(cout) * map_plane(h, w), 5.0f);
+  Conv3x3Args a;
+  a.in = in.data();
+  a.cin = cin;
+  a.h = h;
+  a.w = w;
+  a.weight = wt.data();
+  a.cout = cout;
+  a.act = Act::none;
+  a.out = out.data();
+  kernels_for(Isa::scalar).conv3x3(a);
+  const std::size_t wp = w + 2, plane = map_plane(h, w);
+  auto at = [&](int ch, int y, int x) -> float {
+    if (y < 0 || x < 0 || y >= h || x >= w) return 0.0f;
+    return in[static_cast<std::size_t>(ch) * plane + (y + 1) * wp + x + 1];
+  };
+  for (int co = 0; co < cout; ++co) {
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        double ref = 0.0;
+        for (int ci = 0; ci < cin; ++ci) {
+          for (int ky = 0; ky < 3; ++ky) {
+            for (int kx = 0; kx < 3; ++kx) {
+              ref += static_cast<double>(wt[static_cast<std::size_t>(((co * cin + ci) * 3 + ky) * 3 + kx)]) *
+                     static_cast<double>(at(ci, y + ky - 1, x + kx - 1));
+            }
+          }
+        }
+        REQUIRE(out[static_cast<std::size_t>(co) * plane + (y + 1) * wp + x + 1] ==
+                Approx(ref).margin(1e-5));
+      }
+    }
+  }
+}
+
+TEST_CASE("conv3x3: every backend matches scalar (CNN shapes, residual, BN epilogue)", "[kernels]") {
+  std::mt19937 rng(5);
+  struct C {
+    int cin, cout, h, w;
+  };
+  const C cases[] = {{3, 8, 64, 64}, {8, 8, 32, 32}, {8, 16, 32, 32}, {16, 32, 16, 16},
+                     {32, 32, 8, 8}, {5, 6, 3, 7},   {64, 64, 2, 2}};
+  for (Isa isa : vector_isas()) {
+    for (const auto& c : cases) {
+      auto in = random_map(c.cin, c.h, c.w, rng);
+      auto res = random_map(c.cout, c.h, c.w, rng);
+      auto wt = random_vec(static_cast<std::size_t>(c.cout) * c.cin * 9, rng, -0.3f, 0.3f);
+      auto s = random_vec(static_cast<std::size_t>(c.cout), rng, 0.5f, 1.5f);
+      auto t = random_vec(static_cast<std::size_t>(c.cout), rng);
+      for (int with_res = 0; with_res < 2; ++with_res) {
+        std::vector<float> ref(static_cast<std::size_t>(c.cout) * map_plane(c.h, c.w), 0.0f);
+        std::vector<float> got(ref.size(), 9.0f);  // garbage everywhere, border included
+        Conv3x3Args a;
+        a.in = in.data();
+        a.cin = c.cin;
+        a.h = c.h;
+        a.w = c.w;
+        a.weight = wt.data();
+        a.cout = c.cout;
+        a.act = Act::mish;
+        a.post_scale = s.data();
+        a.post_shift = t.data();
+        a.residual = with_res != 0 ? res.data() : nullptr;
+        a.out = ref.data();
+        kernels_for(Isa::scalar).conv3x3(a);
+        a.out = got.data();
+        kernels_for(isa).conv3x3(a);
+        INFO(isa_name(isa) << " " << c.cin << "->" << c.cout << " " << c.h << "x" << c.w);
+        REQUIRE(compare_maps(got, ref, c.cout, c.h, c.w) < 2e-5);
+      }
+    }
+  }
+}
+
+TEST_CASE("pool2x2: max and average, every backend matches scalar", "[kernels]") {
+  std::mt19937 rng(6);
+  const int shapes[][3] = {{8, 64, 64}, {16, 32, 32}, {32, 16, 16}, {3, 6, 10}};
+  for (Pool kind : {Pool::max, Pool::avg}) {
+    for (const auto& s : shapes) {
+      const int c = s[0], h = s[1], w = s[2];
+      auto in = random_map(c, h, w, rng);
+      std::vector<float> ref(static_cast<std::size_t>(c) * map_plane(h / 2, w / 2), 0.0f);
+      Pool2x2Args a;
+      a.in = in.data();
+      a.c = c;
+      a.h = h;
+      a.w = w;
+      a.kind = kind;
+      a.out = ref.data();
+      kernels_for(Isa::scalar).pool2x2(a);
+      // Scalar against the definition at one pixel per plane.
+      const std::size_t wpi = w + 2, wpo = w / 2 + 2;
+      for (int ch = 0; ch < c; ++ch) {
+        const float* p = &in[ch * map_plane(h, w) + 3 * wpi + 3];
+        const float v = ref[ch * map_plane(h / 2, w / 2) + 2 * wpo + 2];
+        if (kind == Pool::max) {
+          REQUIRE(v == std::max({p[0], p[1], p[wpi], p[wpi + 1]}));
+        } else {
+          REQUIRE(v == Approx((p[0] + p[1] + p[wpi] + p[wpi + 1]) / 4));
+        }
+      }
+      for (Isa isa : vector_isas()) {
+        std::vector<float> got(ref.size(), 3.0f);
+        a.out = got.data();
+        kernels_for(isa).pool2x2(a);
+        REQUIRE(compare_maps(got, ref, c, h / 2, w / 2) < 1e-6);
+      }
+    }
+  }
+}
+
+TEST_CASE("activations, LayerNorm, L2 norm, row sums: every backend matches scalar", "[kernels]") {
+  std::mt19937 rng(7);
+  const Kernels& ks = kernels_for(Isa::scalar);
+  for (Isa isa : vector_isas()) {
+    const Kernels& kv = kernels_for(isa);
+    for (int n : {1, 5, 16, 37, 514, 1026}) {
+      auto x = random_vec(static_cast<std::size_t>(n) * 3, rng, -25.0f, 25.0f);
+      auto slopes = random_vec(static_cast<std::size_t>(n), rng, 0.0f, 0.3f);
+      for (Act act : {Act::none, Act::mish, Act::leaky_relu, Act::prelu}) {
+        for (std::size_t pn : {std::size_t{1}, static_cast<std::size_t>(n)}) {
+          auto r = x, g = x;
+          ks.activate(r.data(), r.size(), act, 0.02f, slopes.data(), pn);
+          kv.activate(g.data(), g.size(), act, 0.02f, slopes.data(), pn);
+          INFO(isa_name(isa) << " n=" << n << " act " << static_cast<int>(act));
+          REQUIRE(max_rel_err(g.data(), r.data(), r.size(), 1e-3) < 2e-6);
+        }
+      }
+      auto gamma = random_vec(static_cast<std::size_t>(n), rng);
+      auto beta = random_vec(static_cast<std::size_t>(n), rng);
+      std::vector<float> r(x.size()), g(x.size());
+      ks.layernorm(x.data(), n, 3, n, gamma.data(), beta.data(), 1e-5f, r.data(), n);
+      kv.layernorm(x.data(), n, 3, n, gamma.data(), beta.data(), 1e-5f, g.data(), n);
+      REQUIRE(max_rel_err(g.data(), r.data(), r.size(), 1.0) < 1e-5);
+      ks.l2_normalize(x.data(), n, 3, n, 1e-12f, r.data(), n);
+      kv.l2_normalize(x.data(), n, 3, n, 1e-12f, g.data(), n);
+      REQUIRE(max_rel_err(g.data(), r.data(), r.size(), 1e-3) < 1e-5);
+      float s1[3], q1[3], s2[3], q2[3];
+      ks.row_sums(x.data(), n, 3, n, s1, q1);
+      kv.row_sums(x.data(), n, 3, n, s2, q2);
+      REQUIRE(max_rel_err(s2, s1, 3, 10.0 * std::sqrt(n)) < 1e-5);
+      REQUIRE(max_rel_err(q2, q1, 3, 1.0) < 1e-5);
+    }
+  }
+}
+
+TEST_CASE("isa: names round-trip and the override is validated", "[kernels]") {
+  for (Isa i : {Isa::scalar, Isa::avx2, Isa::avx512, Isa::neon}) {
+    REQUIRE(parse_isa(isa_name(i)) == i);
+  }
+  REQUIRE_FALSE(parse_isa("sse9"));
+  REQUIRE(isa_supported(Isa::scalar));
+  REQUIRE(kernels_for(Isa::scalar).isa == Isa::scalar);
+  for (Isa i : supported_isas()) REQUIRE(kernels_for(i).isa == i);
+}
