@@ -1,0 +1,168 @@
+"""Export: BN folding, the FORMAT.md description, file round trip, checkpoints, golden files."""
+
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+import torch
+
+from cahsor_nets import container, export, golden
+from cahsor_nets.nets import CahsorNets, randomize_
+from cahsor_nets.tests.format_reference import FileNets
+
+TRAIN_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+REPO = os.path.dirname(os.path.dirname(TRAIN_DIR))
+KERNELS = os.path.join(REPO, "test", "data", "models", "kernels.cahw")
+F64 = torch.float64
+
+
+def close(test, got, ref, rel=1e-9):
+    got, ref = np.asarray(got, np.float64), np.asarray(ref, np.float64)
+    test.assertEqual(got.shape, ref.shape)
+    err = np.abs(got - ref).max()
+    test.assertLessEqual(err, rel * np.abs(ref).max(), f"max err {err} vs max {np.abs(ref).max()}")
+
+
+class ExportTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        torch.set_num_threads(1)
+        cls.model = randomize_(CahsorNets(), 3).eval()
+        cls.tensors = export.folded_tensors(cls.model)
+        rng = np.random.default_rng(4)
+        cls.patch = rng.uniform(0, 1, (3, 3, 64, 64)).astype(np.float32)
+        cls.speed = golden.speeds(rng, 3)
+        cls.accel = golden.imu_windows(rng, 3, True)
+        cls.gyro = golden.imu_windows(rng, 3, False)
+        cls.cmd = golden.commands(rng, 3)
+
+    def unfolded64(self):
+        return randomize_(CahsorNets(), 3).double().eval()
+
+    def test_names_are_state_dict_keys_with_bn_folded(self):
+        keys = list(self.model.state_dict())
+        names = list(self.tensors)
+        self.assertFalse(any(k.endswith(("running_mean", "running_var", "num_batches_tracked")) for k in names))
+        self.assertEqual(sum(n.endswith(".scale") for n in names), 12)  # one BN per conv
+        plain = [k for k in keys if not any(k.startswith(p + ".") for p in
+                                           [n[:-6] for n in names if n.endswith(".scale")])]
+        self.assertEqual([n for n in names if not n.endswith((".scale", ".shift"))], plain)
+        for n, a in self.tensors.items():
+            self.assertEqual(a.dtype, np.float32, n)
+        self.assertEqual(self.tensors["vs.vision.block4.conv.weight"].shape, (64, 32, 5, 5))
+        self.assertEqual(self.tensors["heads_vsi.roll.fc1.weight"].shape, (256, 1026))
+        self.assertEqual(self.tensors["inertia.accel.fc1.weight"].shape, (128, 603))
+
+    def test_bn_fold_equals_unfolded_module_in_eval_mode(self):
+        ref = self.unfolded64()
+        folded = export.load_folded(self.tensors, F64)
+        p, s = torch.from_numpy(self.patch).double(), torch.from_numpy(self.speed).double()
+        with torch.no_grad():
+            for a, b in zip(folded.vs.vision.stages(p), ref.vs.vision.stages(p)):
+                close(self, a, b, 1e-6)  # float32 rounding of scale/shift only
+            close(self, folded.vs(p, s), ref.vs(p, s), 1e-6)
+        bn = ref.vs.vision.skip3.bn2
+        scale = self.tensors["vs.vision.skip3.bn2.scale"]
+        np.testing.assert_allclose(scale, (bn.weight / torch.sqrt(bn.running_var + 1e-5)).detach().numpy(),
+                                   rtol=1e-6)
+
+    def test_format_description_matches_modules(self):
+        """FileNets follows FORMAT.md alone; it must agree with the modules on every network."""
+        f = FileNets(self.tensors)
+        m = export.load_folded(self.tensors, F64)
+        d = lambda a: torch.from_numpy(np.asarray(a)).double()  # noqa: E731
+        p, s, acc, gyr, cmd = map(d, (self.patch, self.speed, self.accel, self.gyro, self.cmd))
+        with torch.no_grad():
+            close(self, f.vision(p), m.vs.vision(p))
+            close(self, f.speed(s), m.vs.speed(s))
+            close(self, f.vs(p, s), m.vs(p, s))
+            close(self, f.psd_features(acc, "accel"),
+                  m.inertia.psd_features(acc, m.inertia.accel_mean, m.inertia.accel_std))
+            close(self, f.inertia(acc, gyr), m.inertia(acc, gyr))
+            rep = m.vs(p, s)
+            close(self, f.projector(rep), m.projector(rep))
+            close(self, f.heads("heads_vs", rep, cmd), m.heads_vs(rep, cmd))
+            close(self, f.heads("heads_i", rep, cmd), m.heads_i(rep, cmd))
+            vsi = torch.cat([rep, m.inertia(acc, gyr)], -1)
+            close(self, f.heads("heads_vsi", vsi, cmd), m.heads_vsi(vsi, cmd))
+
+    def test_file_round_trip(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "m.cahw")
+            export.export(self.model, path, {"type": "random", "seed": 3}, {"note": "test"})
+            w = container.read(path)
+        self.assertEqual(w.kind, "cahsor-weights")
+        self.assertEqual(w.provenance["source"], {"type": "random", "seed": 3})
+        self.assertEqual(w.provenance["training"], {"note": "test"})
+        self.assertEqual(list(w.tensors), list(self.tensors))
+        for k in self.tensors:
+            np.testing.assert_array_equal(w.tensors[k], self.tensors[k])
+
+    def test_load_folded_refuses_wrong_set_or_shape(self):
+        t = dict(self.tensors)
+        del t["heads_i.roll.fc3.bias"]
+        with self.assertRaisesRegex(ValueError, "heads_i.roll.fc3.bias"):
+            export.load_folded(t)
+        t = dict(self.tensors)
+        t["vs.fc1.weight"] = np.zeros((512, 1023), np.float32)
+        with self.assertRaisesRegex(ValueError, "vs.fc1.weight"):
+            export.load_folded(t)
+
+    def test_refuses_non_finite_weights(self):
+        m = randomize_(CahsorNets(), 3).eval()
+        with torch.no_grad():
+            m.heads_vs.roll.fc2.bias[3] = float("nan")
+        with self.assertRaisesRegex(ValueError, "heads_vs.roll.fc2.bias"):
+            export.folded_tensors(m)
+
+    def test_checkpoint_cli(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            ckpt, out = os.path.join(tmp, "c.pt"), os.path.join(tmp, "c.cahw")
+            torch.save({"state_dict": self.model.state_dict(), "training": {"epochs": 1}}, ckpt)
+            env = dict(os.environ, PYTHONPATH=TRAIN_DIR)
+            subprocess.run([sys.executable, "-m", "cahsor_nets.export", "--checkpoint", ckpt, "--out", out],
+                           check=True, env=env, capture_output=True)
+            w = container.read(out)
+        self.assertEqual(w.provenance["source"]["type"], "checkpoint")
+        self.assertEqual(len(w.provenance["source"]["sha256"]), 64)
+        self.assertEqual(w.provenance["training"], {"epochs": 1})
+        for k in self.tensors:
+            np.testing.assert_array_equal(w.tensors[k], self.tensors[k])
+
+
+class GoldenTest(unittest.TestCase):
+    def test_network_vectors_agree_with_format_reading(self):
+        tensors = export.folded_tensors(export.random_model(7))
+        g = golden.network_vectors(tensors, 7)
+        f = FileNets(tensors)
+        d = lambda k: torch.from_numpy(g[k].astype(np.float64))  # noqa: E731
+        with torch.no_grad():
+            close(self, f.vs(d("golden.vs.in_patch"), d("golden.vs.in_speed")), g["golden.vs.out"], 1e-6)
+            close(self, f.inertia(d("golden.inertia.in_accel"), d("golden.inertia.in_gyro")),
+                  g["golden.inertia.out"], 1e-6)
+            close(self, f.psd(d("golden.psd.in")), g["golden.psd.out"], 1e-6)
+            idx = torch.from_numpy(g["golden.query.in_patch_index"].astype(np.int64))
+            psi = f.vs(d("golden.query.in_patch")[idx], d("golden.query.in_speed"))
+            close(self, f.heads("heads_vs", psi, d("golden.query.in_cmd")), g["golden.query.out"], 1e-6)
+            rep = torch.cat([f.vs(d("golden.shared.in_patch"), d("golden.shared.in_speed")),
+                             f.inertia(d("golden.shared.in_accel"), d("golden.shared.in_gyro"))], -1)
+            close(self, f.heads("heads_vsi", rep.expand(100, -1), d("golden.shared.in_cmd")),
+                  g["golden.shared.out"], 1e-6)
+        for k, a in g.items():
+            self.assertTrue(np.isfinite(a).all(), k)
+            self.assertEqual(a.dtype, np.float32, k)
+
+    def test_committed_kernel_vectors_are_current(self):
+        w = container.read(KERNELS)
+        self.assertEqual(w.kind, "cahsor-kernels")
+        fresh = golden.kernel_vectors()
+        self.assertEqual(list(w.tensors), list(fresh))
+        for k in fresh:
+            np.testing.assert_array_equal(w.tensors[k], fresh[k], err_msg=k)
+
+
+if __name__ == "__main__":
+    unittest.main()

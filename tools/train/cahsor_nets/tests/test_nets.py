@@ -1,0 +1,105 @@
+"""Network shapes and sizes (reference/cahsor_original_code.md §2), heads, Barlow loss."""
+
+import unittest
+
+import torch
+
+from cahsor_nets.nets import (CahsorNets, KinodynamicHeads, barlow_loss, parameter_count,
+                              randomize_, tron_loss)
+
+
+class ShapesTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        torch.set_num_threads(1)
+        cls.m = randomize_(CahsorNets(), 5).eval()
+
+    def test_parameter_counts_match_the_original(self):
+        m = self.m
+        self.assertEqual(parameter_count(m.vs.vision) - parameter_count(m.vs.vision.fc), 155_816)
+        self.assertEqual(parameter_count(m.vs.vision.fc), 131_584)
+        self.assertEqual(parameter_count(m.vs.speed), 66_432)
+        self.assertEqual(parameter_count(m.vs), 1_141_288)
+        self.assertEqual(parameter_count(m.inertia), 745_984)
+        self.assertEqual(parameter_count(m.projector), 1_574_913)
+
+    def test_output_shapes_and_norms(self):
+        m = self.m
+        with torch.no_grad():
+            p, s = torch.rand(3, 3, 64, 64), torch.randn(3, 2)
+            stages = m.vs.vision.stages(p)
+            self.assertEqual([tuple(t.shape[1:]) for t in stages],
+                             [(8, 32, 32), (8, 32, 32), (16, 16, 16), (16, 16, 16), (32, 8, 8),
+                              (32, 8, 8), (64, 2, 2), (64, 2, 2)])
+            vs = m.vs(p, s)
+            self.assertEqual(tuple(vs.shape), (3, 512))
+            torch.testing.assert_close(vs.norm(dim=-1), torch.ones(3))
+            i = m.inertia(torch.randn(3, 400, 3), torch.randn(3, 400, 3))
+            self.assertEqual(tuple(i.shape), (3, 512))
+            torch.testing.assert_close(i.norm(dim=-1), torch.ones(3))
+            self.assertEqual(tuple(m.projector(vs).shape), (3, 1024))
+            cmd = torch.randn(3, 2)
+            self.assertEqual(tuple(m.heads_vs(vs, cmd).shape), (3, 3))
+            self.assertEqual(tuple(m.heads_i(i, cmd).shape), (3, 3))
+            self.assertEqual(tuple(m.heads_vsi(torch.cat([vs, i], -1), cmd).shape), (3, 3))
+
+    def test_heads_denormalise_and_depend_on_the_command(self):
+        h = randomize_(CahsorNets(), 6).heads_vs.eval()
+        rep = torch.nn.functional.normalize(torch.randn(4, 512), dim=-1)
+        cmd = torch.randn(4, 2)
+        with torch.no_grad():
+            z = h.forward_z(rep, cmd)
+            torch.testing.assert_close(h(rep, cmd), z * h.label_std + h.label_mean)
+            torch.testing.assert_close(h.normalise_labels(h(rep, cmd)), z)
+            self.assertFalse(torch.allclose(h(rep, cmd), h(rep, cmd + 1.0)))
+        self.assertIsInstance(h, KinodynamicHeads)
+
+    def test_statistics_validated(self):
+        m = CahsorNets()
+        stats = {k: torch.ones(n) for k, n in [("speed_mean", 2), ("speed_std", 2), ("accel_mean", 3),
+                                                 ("accel_std", 3), ("gyro_mean", 3), ("gyro_std", 3),
+                                                 ("cmd_mean", 2), ("cmd_std", 2), ("label_mean", 3),
+                                                 ("label_std", 3)]}
+        m.set_statistics(stats)
+        stats["gyro_std"] = torch.tensor([1.0, 0.0, 1.0])
+        with self.assertRaisesRegex(ValueError, "gyro_std"):
+            m.set_statistics(stats)
+
+
+class BarlowTest(unittest.TestCase):
+    def explicit(self, z1, z2, gamma):
+        z1 = z1 - z1.mean(0)
+        z2 = z2 - z2.mean(0)
+        d = z1.shape[1]
+        loss = 0.0
+        for i in range(d):
+            for j in range(d):
+                c = (z1[:, i] * z2[:, j]).sum() / (z1[:, i].square().sum().sqrt() * z2[:, j].square().sum().sqrt())
+                loss += (1 - c) ** 2 if i == j else gamma * c ** 2
+        return loss
+
+    def test_matches_the_paper_formula(self):
+        g = torch.Generator().manual_seed(0)
+        z1 = torch.randn(32, 6, generator=g, dtype=torch.float64)
+        z2 = z1 + 0.5 * torch.randn(32, 6, generator=g, dtype=torch.float64)
+        got = barlow_loss(z1, z2, gamma=0.3, eps=0.0)
+        torch.testing.assert_close(got, self.explicit(z1, z2, 0.3))
+
+    def test_identical_decorrelated_views_give_zero(self):
+        q, _ = torch.linalg.qr(torch.randn(64, 8, dtype=torch.float64))
+        q = q - q.mean(0)  # columns stay nearly orthogonal; invariance term exactly 0
+        self.assertLess(float(barlow_loss(q, q, gamma=0.0, eps=0.0)), 1e-20)
+
+    def test_tron_loss_weights(self):
+        a, b, c = (torch.randn(16, 4, dtype=torch.float64) for _ in range(3))
+        torch.testing.assert_close(tron_loss(a, b, c),
+                                   barlow_loss(a, b) + 0.5 * barlow_loss(a, c) + 0.5 * barlow_loss(b, c))
+
+    def test_constant_dimension_stays_finite(self):
+        z = torch.randn(16, 4)
+        z[:, 2] = 1.0
+        self.assertTrue(torch.isfinite(barlow_loss(z, z)))
+
+
+if __name__ == "__main__":
+    unittest.main()
