@@ -1,0 +1,279 @@
+#include "cahsor/sim/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <set>
+
+#ifndef CAHSOR_SIM_CONFIG_DIR
+#define CAHSOR_SIM_CONFIG_DIR "config/sim"
+#endif
+
+namespace cahsor::sim {
+
+const char* terrain_name(TerrainType t) {
+  switch (t) {
+    case TerrainType::kPavement:
+      return "pavement";
+    case TerrainType::kGrass:
+      return "grass";
+    case TerrainType::kRocks:
+      return "rocks";
+    case TerrainType::kGravel:
+      return "gravel";
+    case TerrainType::kMud:
+      return "mud";
+  }
+  return "?";
+}
+
+TerrainType terrain_from_name(const std::string& s, const std::string& where) {
+  for (auto t : {TerrainType::kPavement, TerrainType::kGrass, TerrainType::kRocks,
+                 TerrainType::kGravel, TerrainType::kMud}) {
+    if (s == terrain_name(t)) return t;
+  }
+  throw ConfigError(where + ": unknown terrain type '" + s +
+                    "' (pavement, grass, rocks, gravel, mud)");
+}
+
+std::string default_config_dir() {
+  return CAHSOR_SIM_CONFIG_DIR;
+}
+
+namespace {
+
+// Reads keys of one YAML map and rejects keys nobody asked for, so a typo is an error, not a
+// silently ignored setting.
+class Reader {
+ public:
+  Reader(YAML::Node node, std::string where) : node_(std::move(node)), where_(std::move(where)) {
+    if (node_ && !node_.IsMap()) throw ConfigError(where_ + ": expected a map");
+  }
+  template <typename T>
+  void get(const char* key, T& out) {
+    seen_.insert(key);
+    if (!node_ || !node_[key]) return;
+    try {
+      out = node_[key].template as<T>();
+    } catch (const YAML::Exception& e) {
+      throw ConfigError(where_ + "." + key + ": wrong type (" + e.msg + ")");
+    }
+  }
+  template <typename T, std::size_t N>
+  void get_array(const char* key, std::array<T, N>& out) {
+    seen_.insert(key);
+    if (!node_ || !node_[key]) return;
+    const YAML::Node n = node_[key];
+    if (!n.IsSequence() || n.size() != N) {
+      throw ConfigError(where_ + "." + key + ": expected a list of " + std::to_string(N));
+    }
+    for (std::size_t i = 0; i < N; ++i) {
+      try {
+        out[i] = n[i].template as<T>();
+      } catch (const YAML::Exception& e) {
+        throw ConfigError(where_ + "." + key + "[" + std::to_string(i) + "]: " + e.msg);
+      }
+    }
+  }
+  YAML::Node child(const char* key) {
+    seen_.insert(key);
+    return node_ ? node_[key] : YAML::Node();
+  }
+  void finish() const {
+    if (!node_) return;
+    for (const auto& kv : node_) {
+      const auto k = kv.first.as<std::string>();
+      if (!seen_.count(k)) throw ConfigError(where_ + ": unknown key '" + k + "'");
+    }
+  }
+  const std::string& where() const { return where_; }
+
+ private:
+  YAML::Node node_;
+  std::string where_;
+  std::set<std::string> seen_;
+};
+
+YAML::Node load_file(const std::string& path) {
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(path + ": cannot open");
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+void check_positive(double v, const std::string& where) {
+  if (!(v > 0.0)) throw ConfigError(where + ": must be > 0");
+}
+
+}  // namespace
+
+VehicleParams load_vehicle(const std::string& path) {
+  VehicleParams p;
+  const YAML::Node root = load_file(path);
+  Reader top(root, path);
+  Reader r(top.child("vehicle"), path + ": vehicle");
+  top.finish();
+  r.get("mass", p.mass);
+  r.get("wheel_mass", p.wheel_mass);
+  r.get("length", p.length);
+  r.get("width", p.width);
+  r.get("height", p.height);
+  r.get("ground_clearance", p.ground_clearance);
+  r.get("com_height", p.com_height);
+  r.get("com_x", p.com_x);
+  r.get("wheelbase", p.wheelbase);
+  r.get("track", p.track);
+  r.get("wheel_radius", p.wheel_radius);
+  r.get("max_speed", p.max_speed);
+  r.get("max_accel", p.max_accel);
+  r.get("max_decel", p.max_decel);
+  r.get("max_steer_inner", p.max_steer_inner);
+  r.get("steer_rate", p.steer_rate);
+  r.get("wheel_torque_max", p.wheel_torque_max);
+  r.get("drive_kv", p.drive_kv);
+  r.get("steer_kp", p.steer_kp);
+  r.get("steer_kd", p.steer_kd);
+  r.get("susp_stiffness", p.susp_stiffness);
+  r.get("susp_damping", p.susp_damping);
+  r.get("susp_travel", p.susp_travel);
+  r.get_array("tyre_friction", p.tyre_friction);
+  r.get("gear_ratio", p.gear_ratio);
+  r.get("motor_torque_constant", p.motor_torque_constant);
+  r.get("battery_capacity_ah", p.battery_capacity_ah);
+  r.get("battery_full_v", p.battery_full_v);
+  r.get("battery_internal_ohm", p.battery_internal_ohm);
+  r.finish();
+  const std::string w = path + ": vehicle.";
+  check_positive(p.mass, w + "mass");
+  check_positive(p.wheelbase, w + "wheelbase");
+  check_positive(p.track, w + "track");
+  check_positive(p.wheel_radius, w + "wheel_radius");
+  check_positive(p.max_speed, w + "max_speed");
+  check_positive(p.max_steer_inner, w + "max_steer_inner");
+  if (p.mass <= 4.0 * p.wheel_mass) throw ConfigError(w + "mass: must exceed 4 × wheel_mass");
+  if (p.com_height <= p.wheel_radius * 0.5 || p.com_height >= p.height) {
+    throw ConfigError(w + "com_height: must lie between wheel_radius/2 and height");
+  }
+  return p;
+}
+
+CourseParams load_course(const std::string& path) {
+  CourseParams c;
+  const YAML::Node root = load_file(path);
+  Reader top(root, path);
+  Reader r(top.child("course"), path + ": course");
+  top.finish();
+  r.get("cell_size", c.cell_size);
+  r.get("hfield_resolution", c.hfield_resolution);
+  r.get("origin_lat", c.origin_lat);
+  r.get("origin_lon", c.origin_lon);
+  r.get("origin_alt", c.origin_alt);
+  r.get("light_min", c.light_min);
+  r.get("light_max", c.light_max);
+  r.get("physics_dt", c.physics_dt);
+  r.get_array("start", c.start);
+  r.get("rows", c.rows);
+  const YAML::Node legend = r.child("legend");
+  if (!legend || !legend.IsMap()) throw ConfigError(path + ": course.legend: expected a map");
+  for (const auto& kv : legend) {
+    const auto key = kv.first.as<std::string>();
+    const std::string w = path + ": course.legend." + key;
+    if (key.size() != 1) throw ConfigError(w + ": legend keys are single characters");
+    Reader t(kv.second, w);
+    TerrainKind k;
+    std::string type;
+    t.get("type", type);
+    k.type = terrain_from_name(type, w + ".type");
+    t.get("friction", k.friction);
+    t.get("roughness", k.roughness);
+    t.get("rock_height", k.rock_height);
+    t.get("rock_density", k.rock_density);
+    t.get("rock_radius", k.rock_radius);
+    t.get("solref_timeconst", k.solref_timeconst);
+    t.get("training", k.training);
+    t.get_array("color", k.color);
+    t.get("color_variation", k.color_variation);
+    t.get("texture_density", k.texture_density);
+    t.finish();
+    check_positive(k.friction, w + ".friction");
+    check_positive(k.solref_timeconst, w + ".solref_timeconst");
+    c.legend.emplace_back(key[0], k);
+  }
+  const YAML::Node wps = r.child("waypoints");
+  if (wps) {
+    if (!wps.IsSequence()) throw ConfigError(path + ": course.waypoints: expected a list");
+    for (std::size_t i = 0; i < wps.size(); ++i) {
+      if (!wps[i].IsSequence() || wps[i].size() != 2) {
+        throw ConfigError(path + ": course.waypoints[" + std::to_string(i) + "]: expected [x, y]");
+      }
+      c.waypoints.push_back({wps[i][0].as<double>(), wps[i][1].as<double>()});
+    }
+  }
+  r.finish();
+  if (c.rows.empty()) throw ConfigError(path + ": course.rows: empty");
+  for (std::size_t i = 0; i < c.rows.size(); ++i) {
+    if (c.rows[i].size() != c.rows[0].size()) {
+      throw ConfigError(path + ": course.rows[" + std::to_string(i) +
+                        "]: length differs from row 0");
+    }
+    for (std::size_t j = 0; j < c.rows[i].size(); ++j) {
+      bool found = false;
+      for (const auto& [ch, kind] : c.legend)
+        found = found || ch == c.rows[i][j];
+      if (!found) {
+        throw ConfigError(path + ": course.rows[" + std::to_string(i) + "] column " +
+                          std::to_string(j) + ": '" + c.rows[i][j] + "' not in legend");
+      }
+    }
+  }
+  check_positive(c.cell_size, path + ": course.cell_size");
+  check_positive(c.hfield_resolution, path + ": course.hfield_resolution");
+  check_positive(c.physics_dt, path + ": course.physics_dt");
+  return c;
+}
+
+SensorParams load_sensors(const std::string& path) {
+  SensorParams s;
+  const YAML::Node root = load_file(path);
+  Reader top(root, path);
+  Reader i(top.child("imu"), path + ": imu");
+  Reader g(top.child("gps"), path + ": gps");
+  Reader cam(top.child("camera"), path + ": camera");
+  top.finish();
+  i.get("accel_noise", s.imu.accel_noise);
+  i.get("gyro_noise", s.imu.gyro_noise);
+  i.get("accel_bias", s.imu.accel_bias);
+  i.get("gyro_bias", s.imu.gyro_bias);
+  i.get("accel_bias_walk", s.imu.accel_bias_walk);
+  i.get("gyro_bias_walk", s.imu.gyro_bias_walk);
+  i.get("angle_noise_deg", s.imu.angle_noise_deg);
+  i.get("rate_hz", s.imu.rate_hz);
+  i.finish();
+  g.get("rate_hz", s.gps.rate_hz);
+  g.get("latency_s", s.gps.latency_s);
+  g.get("rtk_fixed_sigma", s.gps.rtk_fixed_sigma);
+  g.get("rtk_float_sigma", s.gps.rtk_float_sigma);
+  g.get("autonomous_sigma", s.gps.autonomous_sigma);
+  g.get("vel_sigma", s.gps.vel_sigma);
+  g.get("fix_change_rate", s.gps.fix_change_rate);
+  g.get("float_recover_s", s.gps.float_recover_s);
+  g.get("nmea", s.gps.nmea);
+  g.finish();
+  cam.get("width", s.camera.width);
+  cam.get("height", s.camera.height);
+  cam.get("hfov_deg", s.camera.hfov_deg);
+  cam.get("rate_hz", s.camera.rate_hz);
+  cam.get_array("mount", s.camera.mount);
+  cam.get("pitch_deg", s.camera.pitch_deg);
+  cam.get("jpeg_quality", s.camera.jpeg_quality);
+  cam.finish();
+  check_positive(s.imu.rate_hz, path + ": imu.rate_hz");
+  check_positive(s.gps.rate_hz, path + ": gps.rate_hz");
+  check_positive(s.camera.rate_hz, path + ": camera.rate_hz");
+  if (s.camera.width <= 0 || s.camera.height <= 0) throw ConfigError(path + ": camera size");
+  return s;
+}
+
+}  // namespace cahsor::sim
