@@ -37,6 +37,11 @@ struct SendResult {
   std::string message() const;  // "would-block: Resource temporarily unavailable" etc.
 };
 
+// The status a failed send()/write() errno maps to, the same for every backend:
+// EAGAIN/EWOULDBLOCK/ENOBUFS -> WouldBlock; ENETDOWN/ENODEV/ENXIO/ENETUNREACH/EHOSTUNREACH/
+// ECONNREFUSED -> InterfaceDown; anything else -> Error.
+SendResult send_result_from_errno(int err);
+
 // Monotonic counters since open. Thread-safe snapshot.
 struct CanPortCounters {
   std::uint64_t rx_frames = 0;        // frames returned by receive(), error frames included

@@ -153,7 +153,7 @@ class HunterLink {
   mutable std::mutex mu_;
   HunterCodec codec_;
   ProtocolDetector detector_;
-  EnableState enable_ = EnableState::Idle;
+  mutable EnableState enable_ = EnableState::Idle;  // Requested -> Failed on read
   MonoTime enable_requested_{};
   std::array<std::optional<MonoTime>, kFeedbackCount> last_rx_{};
   std::optional<Stamped<SystemState>> system_;

@@ -4,8 +4,10 @@
 // the HIL simulator speaks the same bytes.
 //
 // - Binds CanPortOptions::udp_bind_host (127.0.0.1 by default); refuses a non-loopback peer
-//   unless udp_allow_remote. Only datagrams from the configured peer address are accepted; others
-//   are counted as malformed and dropped.
+//   unless udp_allow_remote. The socket is connect()ed to the peer, so the kernel discards
+//   datagrams from any other address, and an ICMP port-unreachable from a vanished peer surfaces
+//   as InterfaceDown (ECONNREFUSED) on a later send().
+// - One thread may call send() while another calls receive() (not two senders at once).
 // - send(): one frame per datagram (latency over throughput; cannelloni accepts any count).
 // - receive(): several frames per datagram; all of a datagram or none (see cannelloni.hpp).
 //   rx_time is CLOCK_MONOTONIC read right after recv() returns the datagram: UDP kernel

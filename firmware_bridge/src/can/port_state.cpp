@@ -1,0 +1,143 @@
+#include "port_state.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <string>
+
+namespace cahsor::bridge {
+
+const char* to_string(SendStatus s) {
+  switch (s) {
+    case SendStatus::Ok:
+      return "ok";
+    case SendStatus::WouldBlock:
+      return "would-block";
+    case SendStatus::InterfaceDown:
+      return "interface-down";
+    case SendStatus::Error:
+      return "error";
+  }
+  return "unknown";
+}
+
+std::string SendResult::message() const {
+  std::string m = to_string(status);
+  if (error_number != 0) {
+    m += ": ";
+    m += std::strerror(error_number);
+  }
+  return m;
+}
+
+namespace detail {
+
+namespace {
+std::uint64_t ld(const std::atomic<std::uint64_t>& a) {
+  return a.load(std::memory_order_relaxed);
+}
+}  // namespace
+
+CanPortCounters PortState::snapshot() const {
+  CanPortCounters c;
+  c.rx_frames = ld(rx_frames);
+  c.rx_error_frames = ld(rx_error_frames);
+  c.tx_frames = ld(tx_frames);
+  c.tx_would_block = ld(tx_would_block);
+  c.tx_failed = ld(tx_failed);
+  c.rx_failed = ld(rx_failed);
+  c.malformed = ld(malformed);
+  c.dropped = ld(dropped);
+  c.sequence_gaps = ld(sequence_gaps);
+  c.filtered = ld(filtered);
+  c.bus_off = ld(bus_off_);
+  c.error_passive = ld(error_passive_);
+  c.error_warning = ld(error_warning_);
+  c.restarted = ld(restarted_);
+  return c;
+}
+
+void PortState::count_rx(const CanFrame& f, MonoTime t) {
+  rx_frames.fetch_add(1, std::memory_order_relaxed);
+  if (!f.is_error()) return;
+  rx_error_frames.fetch_add(1, std::memory_order_relaxed);
+  const auto ev = bus_event_from_error_frame(f);
+  if (!ev) return;
+  switch (*ev) {
+    case BusEvent::BusOff:
+      bus_off_.fetch_add(1, std::memory_order_relaxed);
+      break;
+    case BusEvent::ErrorPassive:
+      error_passive_.fetch_add(1, std::memory_order_relaxed);
+      break;
+    case BusEvent::ErrorWarning:
+      error_warning_.fetch_add(1, std::memory_order_relaxed);
+      break;
+    case BusEvent::Restarted:
+      restarted_.fetch_add(1, std::memory_order_relaxed);
+      break;
+    case BusEvent::ErrorActive:
+      break;
+  }
+  state_.store(bus_state_after(*ev), std::memory_order_release);
+  push_event(*ev, t);
+}
+
+void PortState::count_send(const SendResult& r) {
+  switch (r.status) {
+    case SendStatus::Ok:
+      tx_frames.fetch_add(1, std::memory_order_relaxed);
+      break;
+    case SendStatus::WouldBlock:
+      tx_would_block.fetch_add(1, std::memory_order_relaxed);
+      break;
+    case SendStatus::InterfaceDown:
+    case SendStatus::Error:
+      tx_failed.fetch_add(1, std::memory_order_relaxed);
+      break;
+  }
+}
+
+void PortState::push_event(BusEvent e, MonoTime t) {
+  if (size_ == kEventCapacity) {  // keep the newest: the current state matters most
+    head_ = (head_ + 1) % kEventCapacity;
+    --size_;
+  }
+  events_[(head_ + size_) % kEventCapacity] = BusStateEvent{e, t};
+  ++size_;
+}
+
+std::optional<BusStateEvent> PortState::pop_event() {
+  if (size_ == 0) return std::nullopt;
+  const BusStateEvent e = events_[head_];
+  head_ = (head_ + 1) % kEventCapacity;
+  --size_;
+  return e;
+}
+
+SendResult send_failure(int err) {
+  switch (err) {
+    case EAGAIN:
+#if EWOULDBLOCK != EAGAIN
+    case EWOULDBLOCK:
+#endif
+    case ENOBUFS:
+      return {SendStatus::WouldBlock, err};
+    case ENETDOWN:
+    case ENODEV:
+    case ENXIO:
+    case ENETUNREACH:
+    case EHOSTUNREACH:
+    case ECONNREFUSED:
+      return {SendStatus::InterfaceDown, err};
+    default:
+      return {SendStatus::Error, err};
+  }
+}
+
+}  // namespace detail
+
+SendResult send_result_from_errno(int err) {
+  return detail::send_failure(err);
+}
+
+}  // namespace cahsor::bridge
