@@ -1,0 +1,181 @@
+#pragma once
+// The supervisor: a pure state machine (no threads, no I/O, time passed in) that owns the safety
+// envelope (DESIGN.md). The control thread calls tick() once per 50 Hz period and does what the
+// result says: send 0x421 (enable CAN command mode) and/or one 0x111 motion frame.
+//
+// Structure (PX4 failsafe framework, reference B3): detection sets flags (detect()), each with a
+// reason; a fixed policy table maps each flag to an action ordered by severity; the most severe
+// active action drives the state machine. Engagement needs a rising edge of the human's engage
+// input (panda): after any stop or fault, engage must be seen released before it counts again.
+//
+//   BOOT -> WAITING_FOR_SENSORS -> READY -(edge)-> ACTIVE <-> DEGRADED
+//   ACTIVE/DEGRADED -(stop action | release)-> CONTROLLED_STOP -(standstill)-> READY/WAITING
+//   any -(fault action)-> FAULT -(flags clear for fault_clear_hold, standstill)-> WAITING
+//
+// Silent until healthy: nothing is sent before the first READY. From then on a 0x111 goes out
+// every tick (zero unless ACTIVE/DEGRADED or ramping down), so the vehicle's own 500 ms command
+// timeout stays the last line only if this daemon stops ticking.
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+#include "cahsor/bridge/clock.hpp"
+#include "cahsor/daemon/command_filter.hpp"
+#include "cahsor/daemon/envelope.hpp"
+#include "cahsor/daemon/inputs.hpp"
+#include "cahsor/daemon/reasons.hpp"
+
+namespace cahsor::daemon {
+
+enum class State : std::int8_t {
+  Boot = 0,
+  WaitingForSensors = 1,
+  Ready = 2,
+  Active = 3,
+  Degraded = 4,
+  ControlledStop = 5,
+  Fault = 6,
+};
+const char* to_string(State s);
+
+// Ordered by severity (supervisor_state_t.ACTION_*).
+enum class Action : std::int8_t {
+  None = 0,
+  Warn = 1,
+  SpeedLimit = 2,
+  ControlledStop = 3,
+  Fault = 4
+};
+const char* to_string(Action a);
+
+// Detection flags: bit (code - 20) of ReasonCode HumanStale..RcOverride.
+enum class Flag : std::uint8_t {
+  HumanStale = 0,
+  ImuStale,
+  GpsStale,
+  CameraStale,
+  FeedbackLost,
+  VehicleFault,
+  VehicleEstop,
+  BusOff,
+  BusErrorPassive,
+  CanTxDown,
+  ThreadStall,
+  VehicleNotCanMode,
+  kCount
+};
+inline constexpr std::size_t kFlagCount = static_cast<std::size_t>(Flag::kCount);
+constexpr std::uint64_t flag_bit(Flag f) {
+  return std::uint64_t{1} << static_cast<unsigned>(f);
+}
+constexpr ReasonCode flag_reason(Flag f) {
+  return static_cast<ReasonCode>(static_cast<int>(ReasonCode::HumanStale) + static_cast<int>(f));
+}
+
+struct SensorWatch {
+  bool enabled = false;   // configured at all
+  bool required = false;  // needed for READY (else its loss only degrades)
+  Duration timeout{};
+};
+
+struct SupervisorConfig {
+  EnvelopeLimits limits;
+  double control_period_s = 0.02;
+  Duration human_timeout{std::chrono::milliseconds{100}};
+  Duration motion_feedback_timeout{std::chrono::milliseconds{100}};  // 0x221, 20 ms period
+  Duration system_feedback_timeout{std::chrono::milliseconds{500}};  // 0x211, 100 ms period
+  SensorWatch imu{true, true, std::chrono::milliseconds{50}};
+  SensorWatch gps{true, false, std::chrono::milliseconds{500}};
+  SensorWatch camera{false, false, std::chrono::milliseconds{300}};
+  double imu_stale_cap_mps = 1.0;     // VSI -> VS
+  double camera_stale_cap_mps = 1.0;  // VSI -> I
+  double gps_stale_cap_mps = 0.0;     // 0: GPS loss only warns (shared control does not use it)
+  double no_representation_cap_mps = 0.5;
+  double standstill_mps = 0.05;
+  std::uint16_t fault_mask = 0x0BFB;  // 0x211 error bits that are a vehicle fault
+  Duration enable_retry{
+      std::chrono::seconds{1}};  // 0x421 resend while not in CAN mode (not in FAULT)
+  Duration mode_grace{std::chrono::seconds{1}};  // time for the vehicle to enter CAN mode
+  Duration fault_clear_hold{std::chrono::seconds{1}};
+};
+
+struct SupervisorInputs {
+  MonoTime now{};
+  HumanInput human{};  // t == MonoTime{}: never received
+  VehicleFeedback vehicle{};
+  SensorTimes sensors{};
+  std::uint8_t bus_state = 0;         // live port state: 0 active, 1 warning, 2 passive, 3 off
+  bool tx_down = false;               // the last send failed with InterfaceDown/Error
+  std::uint32_t stalled_threads = 0;  // bit per critical thread that stopped progressing
+};
+
+using FlagReasons = ReasonList<kFlagCount>;
+
+struct Detection {
+  std::uint64_t flags = 0;
+  FlagReasons reasons;  // one per set flag, in Flag order
+  bool feedback_seen = false;
+  bool required_sensors_fresh = false;
+  Reason not_ready;  // why WAITING_FOR_SENSORS cannot become READY (code None if it can)
+};
+
+struct TickResult {
+  State state = State::Boot;
+  bool state_changed = false;
+  Reason transition;         // reason of the change (code None when unchanged)
+  bool send_enable = false;  // write 0x421 (CAN command mode) this tick
+  bool send_motion = false;  // write one 0x111 this tick
+  Command motion{};          // what the 0x111 carries
+  Command filtered{};        // CommandFilter stage output (before state overrides)
+  double speed_cap_mps = 0.0;
+  Representation representation = Representation::Vsi;
+  Action action = Action::None;
+  std::uint64_t flags = 0;
+  FlagReasons active;  // active flags with text
+  ClampReasons clamps;
+};
+
+class Supervisor {
+ public:
+  explicit Supervisor(const SupervisorConfig& config);
+
+  // Filters run in order before the envelope (the last stage, always). Empty by default:
+  // the classic envelope is the only CommandFilter today.
+  void set_filters(std::span<CommandFilter* const> filters) { filters_ = filters; }
+
+  TickResult tick(const SupervisorInputs& in);
+
+  // Pure detection for the given inputs (no state change); exposed for tests and telemetry.
+  Detection detect(const SupervisorInputs& in) const;
+  // The policy table.
+  static Action action_for(Flag f, const SupervisorConfig& cfg);
+
+  State state() const { return state_; }
+  MonoTime state_since() const { return state_since_; }
+  std::uint64_t transitions() const { return transitions_; }
+  bool can_enabled() const { return can_enabled_; }
+  bool engaged() const { return state_ == State::Active || state_ == State::Degraded; }
+  const Reason& last_transition() const { return last_transition_; }
+  const SupervisorConfig& config() const { return cfg_; }
+  const Envelope& envelope() const { return envelope_; }
+
+ private:
+  void go(State s, MonoTime now, const Reason& why, TickResult& r);
+
+  SupervisorConfig cfg_;
+  Envelope envelope_;
+  std::span<CommandFilter* const> filters_{};
+  State state_ = State::Boot;
+  MonoTime state_since_{};
+  std::uint64_t transitions_ = 0;
+  Reason last_transition_{};
+  bool can_enabled_ = false;
+  MonoTime enable_sent_{};
+  MonoTime first_enable_{};
+  bool engage_armed_ = false;  // engage seen released since the last disengagement
+  MonoTime fault_clear_since_{};
+  bool fault_clearing_ = false;
+};
+
+}  // namespace cahsor::daemon
