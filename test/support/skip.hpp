@@ -8,12 +8,12 @@
 #include <iostream>
 #include <string>
 
-#define CAHSOR_SKIP(require_env, reason)                                          \
-  do {                                                                            \
-    const char* _req = std::getenv(require_env);                                  \
-    if (_req != nullptr && std::string(_req) == "1") {                            \
-      FAIL(std::string(reason) + " (and " require_env "=1 is set)");              \
-    }                                                                             \
-    std::cout << "CAHSOR-SKIPPED: " << (reason) << std::endl;                     \
-    return;                                                                       \
+#define CAHSOR_SKIP(require_env, reason)                             \
+  do {                                                               \
+    const char* _req = std::getenv(require_env);                     \
+    if (_req != nullptr && std::string(_req) == "1") {               \
+      FAIL(std::string(reason) + " (and " require_env "=1 is set)"); \
+    }                                                                \
+    std::cout << "CAHSOR-SKIPPED: " << (reason) << std::endl;        \
+    return;                                                          \
   } while (0)

@@ -42,7 +42,11 @@ class ManualClock final : public Clock {
 };
 
 // Nanoseconds since the monotonic epoch, for wire formats and logs.
-inline std::int64_t to_ns(MonoTime t) { return t.time_since_epoch().count(); }
-inline MonoTime from_ns(std::int64_t ns) { return MonoTime{Duration{ns}}; }
+inline std::int64_t to_ns(MonoTime t) {
+  return t.time_since_epoch().count();
+}
+inline MonoTime from_ns(std::int64_t ns) {
+  return MonoTime{Duration{ns}};
+}
 
 }  // namespace cahsor
