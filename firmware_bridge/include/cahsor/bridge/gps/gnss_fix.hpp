@@ -58,12 +58,13 @@ struct GnssFix {
   bool height_valid = false;
   double height_ellipsoid_m = 0, height_msl_m = 0;
   bool h_acc_valid = false, v_acc_valid = false;
-  double h_acc_m = 0, v_acc_m = 0;  // UBX hAcc/vAcc; NMEA: from GST (max of lat/lon sigma)
+  double h_acc_m = 0, v_acc_m = 0;  // UBX hAcc/vAcc; NMEA: GST hypot(stdLat, stdLon), stdAlt
   int num_sv = 0;
   double pdop = 0, hdop = 0;     // 0 when not reported
   double correction_age_s = -1;  // -1 unknown; UBX: upper bound of the age bucket
 
-  bool velocity_valid = false;  // full NED velocity (UBX); NMEA gives only speed+course
+  // UBX: NED velocity from the receiver. NMEA: horizontal from speed and course, down = 0.
+  bool velocity_valid = false;
   std::array<double, 3> vel_ned_mps{};
   bool speed_valid = false;
   double ground_speed_mps = 0;
@@ -120,9 +121,10 @@ struct DecoderStats {
   std::uint64_t fixes = 0;
 };
 
-// Frames -> fixes. UBX: one fix per NAV-PVT. NMEA: one fix per GGA (merged with the RMC/VTG/GST
-// of the same epoch seen so far; GST of the same UTC time only), or per RMC when the stream
-// carries no GGA. A valid fix is given to the listener at once (no one-epoch delay).
+// Frames -> fixes. UBX: one fix per NAV-PVT. NMEA: one fix per GGA, merged with the RMC of the
+// same UTC time and the VTG received since the previous GGA (u-blox sends RMC, VTG, GGA, ...,
+// GST per epoch) and the latest GST not older than 1 s; or one per RMC while the stream has
+// carried no GGA. A fix is given to the listener at once (no one-epoch delay).
 class GnssDecoder final : public FrameListener {
  public:
   explicit GnssDecoder(FixListener& out, GnssDecoderConfig config = {});
@@ -132,6 +134,7 @@ class GnssDecoder final : public FrameListener {
   void feed(std::span<const std::uint8_t> bytes, MonoTime rx_time) {
     framer_.feed(bytes, rx_time, *this);
   }
+  void finish() { framer_.finish(*this); }  // end of a recorded stream
   void reset();
   const DecoderStats& stats() const { return stats_; }
   const FramerStats& framer_stats() const { return framer_.stats(); }

@@ -37,6 +37,7 @@ enum class FrameError : std::uint8_t {
   kNmeaMalformed,  // no '*hh', bad character, or too long
   kRtcmBadCrc,
   kRtcmBadHeader,  // reserved bits set
+  kTruncated,      // the stream ended inside a frame (finish())
 };
 const char* to_string(FrameError e);
 
@@ -69,24 +70,23 @@ class GnssFramer {
   static constexpr std::size_t kMaxFrame = 8192 + 8;  // largest bounded UBX frame
 
   void feed(std::span<const std::uint8_t> bytes, MonoTime rx_time, FrameListener& out);
+  // End of stream: the bytes of an unfinished frame are reported (kTruncated) and dropped.
+  void finish(FrameListener& out);
   void reset();
   const FramerStats& stats() const { return stats_; }
 
  private:
-  enum class State : std::uint8_t { kIdle, kUbx, kNmea, kRtcm };
-  void step(MonoTime rx_time, FrameListener& out);
-  void fail(FrameError e, FrameListener& out);
-  void garbage(std::size_t n, FrameListener& out);
+  void process(MonoTime rx_time, FrameListener& out);
+  // Drops n bytes from the front; reports them as one skip of kind e (kGarbage runs merge).
+  void drop(std::size_t n, FrameError e, FrameListener& out);
   void flush_garbage(FrameListener& out);
-  void emit(FrameKind kind, MonoTime rx_time, FrameListener& out);
+  void emit(FrameKind kind, std::size_t n, MonoTime rx_time, FrameListener& out);
 
   std::array<std::uint8_t, kMaxFrame> buf_{};
   std::size_t len_ = 0;           // bytes in buf_ (a frame candidate starting at buf_[0])
   std::uint64_t buf_offset_ = 0;  // stream offset of buf_[0]
-  std::size_t expected_ = 0;      // total frame length once known (UBX/RTCM)
-  State state_ = State::kIdle;
-  std::uint64_t garbage_start_ = 0;
-  std::size_t garbage_len_ = 0;
+  std::size_t nmea_scanned_ = 1;  // NMEA candidate: bytes already checked
+  FrameSkip garbage_{};           // pending merged garbage run
   FramerStats stats_;
 };
 

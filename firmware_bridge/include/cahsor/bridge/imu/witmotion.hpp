@@ -165,6 +165,7 @@ enum class SkipReason : std::uint8_t {
   kBadType,      // 0x55 followed by a byte outside 0x50..0x5F
   kBadChecksum,  // 11 bytes with a wrong SUM
   kUnconfirmed,  // a good-looking packet not followed by another one while acquiring sync
+  kTruncated,    // the stream ended inside a packet (finish())
 };
 const char* to_string(SkipReason r);
 
@@ -197,6 +198,8 @@ struct ParserStats {
 class WitMotionParser {
  public:
   void feed(std::span<const std::uint8_t> bytes, MonoTime rx_time, PacketListener& out);
+  // End of stream: reports the bytes still held (a truncated packet) as skipped.
+  void finish(PacketListener& out);
   void reset();  // forget partial data and sync (e.g. after the port was reopened)
   bool synced() const { return synced_; }
   const ParserStats& stats() const { return stats_; }
@@ -204,13 +207,13 @@ class WitMotionParser {
  private:
   void process(PacketListener& out, MonoTime rx_time);
   void discard(std::size_t n, SkipReason why, PacketListener& out);
+  void flush_skip(PacketListener& out);
 
   std::array<std::uint8_t, 2 * kPacketSize> buf_{};
   std::size_t len_ = 0;
   std::uint64_t buf_offset_ = 0;  // stream offset of buf_[0]
   bool synced_ = false;
-  bool have_candidate_ = false;  // first of two packets while acquiring sync
-  Packet candidate_{};
+  Skip pending_skip_{};  // adjacent skips of one reason are reported as one
   ParserStats stats_;
 };
 
