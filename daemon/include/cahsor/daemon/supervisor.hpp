@@ -93,7 +93,7 @@ struct SupervisorConfig {
   double gps_stale_cap_mps = 0.0;     // 0: GPS loss only warns (shared control does not use it)
   double no_representation_cap_mps = 0.5;
   double standstill_mps = 0.05;
-  std::uint16_t fault_mask = 0x0BFB;  // 0x211 error bits that are a vehicle fault
+  std::uint16_t fault_mask = 0x07FB;  // 0x211 error bits that are a vehicle fault
   Duration enable_retry{
       std::chrono::seconds{1}};  // 0x421 resend while not in CAN mode (not in FAULT)
   Duration mode_grace{std::chrono::seconds{1}};  // time for the vehicle to enter CAN mode

@@ -1,0 +1,96 @@
+#pragma once
+// cahsord's configuration: one YAML file (config/vehicle.yaml, sim.yaml, bench.yaml), validated
+// at start against exactly what the code reads. An unknown key, a missing required key, a wrong
+// type or an out-of-range value throws ConfigError whose message names the file, line, column and
+// the dotted key, e.g.
+//   config/vehicle.yaml:31:3: limits.max_speed_fwd_mps: 9 is out of range [0, 4.8]
+// Command-line overrides (`--set limits.max_speed_fwd_mps=1.0`, and shorthands like --can) are
+// applied to the YAML tree before validation, so they are checked the same way.
+
+#include <chrono>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "cahsor/daemon/inputs.hpp"
+#include "cahsor/daemon/supervisor.hpp"
+
+namespace cahsor::daemon {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ControlConfig {
+  double rate_hz = 50.0;
+  int realtime_priority = 80;  // SCHED_FIFO priority of the control thread; 0 = do not ask
+  bool lock_memory = true;     // mlockall(MCL_CURRENT | MCL_FUTURE)
+  int cpu = -1;                // pin the control thread to this CPU; -1 = no pinning
+};
+
+struct RcConfig {
+  std::string enable_switch = "swa";     // none | swa | swb | swc | swd
+  std::string enable_position = "down";  // up | middle | down
+  double deadband = 0.05;
+  double max_steer_rad = 0.4;
+};
+
+struct HumanConfig {
+  HumanSource source = HumanSource::Rc;
+  std::string gamepad_device = "/dev/input/js0";
+  std::string lcm_channel = "CAHSOR_TELEOP";
+  double lcm_max_speed_mps = 1.5;
+  RcConfig rc;
+};
+
+struct SerialSensorConfig {
+  bool enabled = true;
+  std::string device;
+  int baud = 115200;
+};
+
+struct CameraConfig {
+  bool enabled = false;
+  std::string source = "lcm";  // lcm (images on an LCM channel) | video (V4L2 device / file)
+  std::string device;          // video: /dev/video0 or a file
+  std::string channel = "CAHSOR_CAMERA";
+};
+
+struct TelemetryConfig {
+  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  Duration health_period{std::chrono::seconds{1}};
+  Duration supervisor_period{std::chrono::milliseconds{100}};
+  bool raw_can = true;
+  bool raw_serial = true;
+};
+
+struct WatchdogConfig {
+  // A critical thread with no progress for this long is stalled: controlled stop, and the
+  // systemd watchdog is no longer fed.
+  Duration stall_timeout{std::chrono::milliseconds{200}};
+};
+
+struct DaemonConfig {
+  std::string file;  // where it was loaded from
+  std::string can_uri;
+  ControlConfig control;
+  HumanConfig human;
+  SerialSensorConfig imu;
+  SerialSensorConfig gps;
+  CameraConfig camera;
+  TelemetryConfig telemetry;
+  WatchdogConfig watchdog;
+  SupervisorConfig supervisor;  // limits, timeouts, degradations (sections limits/vehicle/...)
+};
+
+// `overrides` are "dotted.key=value" pairs; the value is parsed as YAML (a number, bool, string).
+DaemonConfig load_config(const std::string& path, const std::vector<std::string>& overrides = {});
+// Same, from text (tests); `name` is used in messages.
+DaemonConfig parse_config(std::string_view yaml_text, const std::string& name,
+                          const std::vector<std::string>& overrides = {});
+
+}  // namespace cahsor::daemon

@@ -1,0 +1,328 @@
+#include "cahsor/daemon/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace cahsor::daemon {
+namespace {
+
+using std::chrono::milliseconds;
+
+std::string where(const std::string& file, const YAML::Mark& m) {
+  if (m.is_null()) return file + ": ";
+  return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1) + ": ";
+}
+
+// Reads one mapping, remembering which keys the code asked for; finish() rejects the rest.
+class Section {
+ public:
+  Section(const std::string& file, const std::set<std::string>& overridden, YAML::Node node,
+          std::string path, YAML::Mark parent_mark)
+      : file_(file),
+        overridden_(overridden),
+        node_(node),
+        path_(std::move(path)),
+        mark_(parent_mark) {
+    if (node_ && !node_.IsNull() && !node_.IsMap()) fail(node_.Mark(), "", "must be a mapping");
+  }
+
+  [[noreturn]] void fail(const YAML::Mark& m, const std::string& key,
+                         const std::string& what) const {
+    const std::string k = dotted(key);
+    const std::string at =
+        overridden_.count(k) ? "command line (--set " + k + "=...): " : where(file_, m);
+    throw ConfigError(at + k + (k.empty() ? "" : ": ") + what);
+  }
+  std::string dotted(const std::string& key) const {
+    if (key.empty()) return path_;
+    return path_.empty() ? key : path_ + "." + key;
+  }
+
+  Section sub(const std::string& key) {
+    known_.insert(key);
+    YAML::Node n = present() ? node_[key] : YAML::Node();
+    return Section(file_, overridden_, n, dotted(key), n ? n.Mark() : mark_);
+  }
+
+  template <typename T>
+  T number(const std::string& key, T def, T lo, T hi, bool required = false) {
+    known_.insert(key);
+    YAML::Node n = present() ? node_[key] : YAML::Node();
+    if (!n || n.IsNull()) {
+      if (required) fail(mark_, key, "missing (required)");
+      return def;
+    }
+    if (!n.IsScalar()) fail(n.Mark(), key, "must be a number, not a " + kind(n));
+    T v{};
+    try {
+      v = n.as<T>();
+    } catch (const YAML::Exception&) {
+      fail(n.Mark(), key,
+           "'" + n.Scalar() + "' is not " + (std::is_integral_v<T> ? "an integer" : "a number"));
+    }
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(v)) fail(n.Mark(), key, "'" + n.Scalar() + "' is not finite");
+    }
+    if (v < lo || v > hi) {
+      std::ostringstream os;
+      os << n.Scalar() << " is out of range [" << lo << ", " << hi << "]";
+      fail(n.Mark(), key, os.str());
+    }
+    return v;
+  }
+  Duration millis(const std::string& key, Duration def, std::int64_t lo, std::int64_t hi) {
+    const auto d = std::chrono::duration_cast<milliseconds>(def).count();
+    return milliseconds{number<std::int64_t>(key, d, lo, hi)};
+  }
+  bool boolean(const std::string& key, bool def) {
+    known_.insert(key);
+    YAML::Node n = present() ? node_[key] : YAML::Node();
+    if (!n || n.IsNull()) return def;
+    bool v = def;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) {
+      fail(n.Mark(), key, "'" + (n.IsScalar() ? n.Scalar() : kind(n)) + "' is not a boolean");
+    }
+    return v;
+  }
+  std::string text(const std::string& key, const std::string& def, bool required = false,
+                   const std::vector<std::string>& choices = {}) {
+    known_.insert(key);
+    YAML::Node n = present() ? node_[key] : YAML::Node();
+    if (!n || n.IsNull()) {
+      if (required) fail(mark_, key, "missing (required)");
+      return def;
+    }
+    if (!n.IsScalar()) fail(n.Mark(), key, "must be a string, not a " + kind(n));
+    const std::string v = n.Scalar();
+    if (!choices.empty()) {
+      bool ok = false;
+      std::string all;
+      for (const auto& c : choices) {
+        ok = ok || c == v;
+        all += (all.empty() ? "" : ", ") + c;
+      }
+      if (!ok) fail(n.Mark(), key, "'" + v + "' is not one of: " + all);
+    }
+    if (required && v.empty()) fail(n.Mark(), key, "must not be empty");
+    return v;
+  }
+
+  // Every key present but never asked for is a mistake (a typo would otherwise be ignored).
+  void finish() const {
+    if (!present()) return;
+    for (const auto& kv : node_) {
+      const std::string k = kv.first.Scalar();
+      if (!known_.count(k)) {
+        std::string all;
+        for (const auto& c : known_)
+          all += (all.empty() ? "" : ", ") + c;
+        fail(kv.first.Mark(), k, "unknown key (known here: " + all + ")");
+      }
+    }
+  }
+
+ private:
+  bool present() const { return node_ && node_.IsMap(); }
+  static std::string kind(const YAML::Node& n) {
+    return n.IsMap() ? "mapping" : n.IsSequence() ? "sequence" : "scalar";
+  }
+  const std::string& file_;
+  const std::set<std::string>& overridden_;
+  YAML::Node node_;
+  std::string path_;
+  YAML::Mark mark_;
+  std::set<std::string> known_;
+};
+
+void apply_override(YAML::Node root, const std::string& ov) {
+  const auto eq = ov.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError("command line: override '" + ov + "' is not KEY=VALUE");
+  }
+  const std::string key = ov.substr(0, eq);
+  YAML::Node value;
+  try {
+    value = YAML::Load(ov.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    throw ConfigError("command line: override '" + ov + "': " + e.msg);
+  }
+  std::vector<std::string> parts;
+  std::string cur;
+  for (char c : key) {
+    if (c == '.')
+      parts.push_back(cur), cur.clear();
+    else
+      cur += c;
+  }
+  parts.push_back(cur);
+  // yaml-cpp nodes are handles: walk with copies of handles, assigning children in place.
+  std::vector<YAML::Node> chain{root};
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node next = chain.back()[parts[i]];
+    if (!next.IsDefined() || next.IsNull()) {
+      chain.back()[parts[i]] = YAML::Node(YAML::NodeType::Map);
+      next = chain.back()[parts[i]];
+    }
+    if (!next.IsMap())
+      throw ConfigError("command line: override '" + ov + "': '" + parts[i] + "' is not a section");
+    chain.push_back(next);
+  }
+  chain.back()[parts.back()] = value;
+}
+
+DaemonConfig build(YAML::Node root, const std::string& file,
+                   const std::set<std::string>& overridden) {
+  DaemonConfig c;
+  c.file = file;
+  Section top(file, overridden, root, "", root.Mark());
+  SupervisorConfig& s = c.supervisor;
+
+  {
+    Section can = top.sub("can");
+    c.can_uri = can.text("uri", "", true);
+    can.finish();
+  }
+  {
+    Section ctl = top.sub("control");
+    c.control.rate_hz = ctl.number<double>("rate_hz", 50.0, 1.0, 1000.0);
+    c.control.realtime_priority = ctl.number<int>("realtime_priority", 80, 0, 99);
+    c.control.lock_memory = ctl.boolean("lock_memory", true);
+    c.control.cpu = ctl.number<int>("cpu", -1, -1, 1023);
+    ctl.finish();
+    s.control_period_s = 1.0 / c.control.rate_hz;
+  }
+  {
+    Section h = top.sub("human");
+    const std::string src = h.text("source", "rc", true, {"rc", "gamepad", "lcm"});
+    c.human.source = src == "rc"        ? HumanSource::Rc
+                     : src == "gamepad" ? HumanSource::Gamepad
+                                        : HumanSource::Lcm;
+    s.human_timeout = h.millis("timeout_ms", milliseconds{100}, 10, 2000);
+    c.human.gamepad_device = h.text("gamepad_device", c.human.gamepad_device);
+    c.human.lcm_channel = h.text("lcm_channel", c.human.lcm_channel);
+    c.human.lcm_max_speed_mps = h.number<double>("lcm_max_speed_mps", 1.5, 0.0, 4.8);
+    Section rc = h.sub("rc");
+    c.human.rc.enable_switch =
+        rc.text("enable_switch", "swa", false, {"none", "swa", "swb", "swc", "swd"});
+    c.human.rc.enable_position =
+        rc.text("enable_position", "down", false, {"up", "middle", "down"});
+    c.human.rc.deadband = rc.number<double>("deadband", 0.05, 0.0, 0.5);
+    c.human.rc.max_steer_rad = rc.number<double>("max_steer_rad", 0.4, 0.0, 0.4);
+    rc.finish();
+    h.finish();
+  }
+  auto sensor = [&](const char* name, SerialSensorConfig& out, SensorWatch& w, int def_timeout,
+                    bool def_required) {
+    Section x = top.sub(name);
+    out.enabled = x.boolean("enabled", true);
+    out.device = x.text("device", "", out.enabled);
+    out.baud = x.number<int>("baud", 115200, 1200, 4000000);
+    w.enabled = out.enabled;
+    w.required = x.boolean("required", def_required);
+    w.timeout = x.millis("timeout_ms", milliseconds{def_timeout}, 5, 10000);
+    x.finish();
+  };
+  sensor("imu", c.imu, s.imu, 50, true);
+  sensor("gps", c.gps, s.gps, 500, false);
+  {
+    Section cam = top.sub("camera");
+    c.camera.enabled = cam.boolean("enabled", false);
+    c.camera.source = cam.text("source", "lcm", false, {"lcm", "video"});
+    c.camera.device = cam.text("device", "", c.camera.enabled && c.camera.source == "video");
+    c.camera.channel = cam.text("channel", c.camera.channel);
+    s.camera.enabled = c.camera.enabled;
+    s.camera.required = cam.boolean("required", false);
+    s.camera.timeout = cam.millis("timeout_ms", milliseconds{300}, 5, 10000);
+    cam.finish();
+  }
+  {
+    Section v = top.sub("vehicle");
+    s.motion_feedback_timeout = v.millis("motion_feedback_timeout_ms", milliseconds{100}, 20, 1000);
+    s.system_feedback_timeout =
+        v.millis("system_feedback_timeout_ms", milliseconds{500}, 100, 5000);
+    s.fault_mask = static_cast<std::uint16_t>(v.number<int>("fault_mask", 0x07FB, 0, 0xFFFF));
+    s.enable_retry = v.millis("enable_retry_ms", milliseconds{1000}, 100, 60000);
+    s.mode_grace = v.millis("mode_grace_ms", milliseconds{1000}, 0, 60000);
+    v.finish();
+  }
+  {
+    // Limits have no defaults: a profile must state every one.
+    Section l = top.sub("limits");
+    EnvelopeLimits& e = s.limits;
+    e.max_speed_fwd_mps = l.number<double>("max_speed_fwd_mps", 0, 0.0, 4.8, true);
+    e.max_speed_rev_mps = l.number<double>("max_speed_rev_mps", 0, 0.0, 4.8, true);
+    e.max_steer_rad = l.number<double>("max_steer_rad", 0, 0.0, 0.4, true);
+    e.max_accel_mps2 = l.number<double>("max_accel_mps2", 0, 0.01, 10.0, true);
+    e.max_decel_mps2 = l.number<double>("max_decel_mps2", 0, 0.01, 10.0, true);
+    e.max_jerk_mps3 = l.number<double>("max_jerk_mps3", 0, 0.1, 1000.0, true);
+    e.max_steer_rate_radps = l.number<double>("max_steer_rate_radps", 0, 0.01, 10.0, true);
+    e.stop_decel_mps2 = l.number<double>("stop_decel_mps2", 0, 0.1, 10.0, true);
+    s.standstill_mps = l.number<double>("standstill_mps", 0.05, 0.0, 0.5);
+    l.finish();
+  }
+  {
+    Section d = top.sub("degradation");
+    s.imu_stale_cap_mps = d.number<double>("imu_stale_cap_mps", 1.0, 0.0, 4.8);
+    s.camera_stale_cap_mps = d.number<double>("camera_stale_cap_mps", 1.0, 0.0, 4.8);
+    s.gps_stale_cap_mps = d.number<double>("gps_stale_cap_mps", 0.0, 0.0, 4.8);
+    s.no_representation_cap_mps = d.number<double>("no_representation_cap_mps", 0.5, 0.0, 4.8);
+    s.fault_clear_hold = d.millis("fault_clear_hold_ms", milliseconds{1000}, 0, 60000);
+    d.finish();
+  }
+  {
+    Section t = top.sub("telemetry");
+    c.telemetry.lcm_url = t.text("lcm_url", c.telemetry.lcm_url);
+    c.telemetry.health_period = t.millis("health_period_ms", milliseconds{1000}, 100, 60000);
+    c.telemetry.supervisor_period = t.millis("supervisor_period_ms", milliseconds{100}, 20, 10000);
+    c.telemetry.raw_can = t.boolean("raw_can", true);
+    c.telemetry.raw_serial = t.boolean("raw_serial", true);
+    t.finish();
+  }
+  {
+    Section w = top.sub("watchdog");
+    c.watchdog.stall_timeout = w.millis("stall_timeout_ms", milliseconds{200}, 40, 10000);
+    w.finish();
+  }
+  top.finish();
+  return c;
+}
+
+DaemonConfig parse_node(YAML::Node root, const std::string& name,
+                        const std::vector<std::string>& overrides) {
+  if (!root.IsMap() && !root.IsNull())
+    throw ConfigError(name + ": the top level must be a mapping");
+  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  std::set<std::string> overridden;
+  for (const auto& ov : overrides) {
+    apply_override(root, ov);
+    overridden.insert(ov.substr(0, ov.find('=')));
+  }
+  return build(root, name, overridden);
+}
+
+}  // namespace
+
+DaemonConfig parse_config(std::string_view yaml_text, const std::string& name,
+                          const std::vector<std::string>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(yaml_text));
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(where(name, e.mark) + e.msg);
+  }
+  return parse_node(root, name, overrides);
+}
+
+DaemonConfig load_config(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open configuration file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path, overrides);
+}
+
+}  // namespace cahsor::daemon

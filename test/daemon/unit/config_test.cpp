@@ -1,0 +1,145 @@
+// Configuration: the shipped profiles load; every kind of mistake stops with file, line, key.
+#include <catch2/catch.hpp>
+
+#include <string>
+
+#include "cahsor/daemon/config.hpp"
+
+using namespace cahsor::daemon;
+using Catch::Matchers::Contains;
+using Catch::Matchers::Equals;
+
+namespace {
+const std::string kMinimal = R"(can:
+  uri: udp:20001:127.0.0.1:20000
+human:
+  source: lcm
+imu:
+  device: /tmp/imu
+gps:
+  enabled: false
+limits:
+  max_speed_fwd_mps: 1.0
+  max_speed_rev_mps: 0.5
+  max_steer_rad: 0.3
+  max_accel_mps2: 1.0
+  max_decel_mps2: 2.0
+  max_jerk_mps3: 10
+  max_steer_rate_radps: 1.0
+  stop_decel_mps2: 2.0
+)";
+
+std::string error_of(const std::string& text, const std::vector<std::string>& ov = {}) {
+  try {
+    parse_config(text, "test.yaml", ov);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+std::string replace(std::string s, const std::string& a, const std::string& b) {
+  const auto p = s.find(a);
+  REQUIRE(p != std::string::npos);
+  return s.replace(p, a.size(), b);
+}
+}  // namespace
+
+TEST_CASE("Config: the shipped profiles load and validate") {
+  for (const char* name : {"vehicle", "sim", "bench"}) {
+    INFO(name);
+    const DaemonConfig c = load_config(std::string(CAHSOR_CONFIG_DIR) + "/" + name + ".yaml");
+    CHECK(c.control.rate_hz == 50.0);
+    CHECK(c.supervisor.control_period_s == Approx(0.02));
+    CHECK(c.supervisor.limits.max_speed_fwd_mps > 0.0);
+    CHECK(c.supervisor.limits.max_steer_rad <= 0.4);
+  }
+  const DaemonConfig v = load_config(std::string(CAHSOR_CONFIG_DIR) + "/vehicle.yaml");
+  CHECK(v.can_uri == "socketcan:can0");
+  CHECK(v.imu.device == "/dev/ttyUSB0");
+  CHECK(v.gps.device == "/dev/ttyACM0");
+  CHECK(v.supervisor.fault_mask == 0x07FB);
+  CHECK(v.human.source == HumanSource::Rc);
+  const DaemonConfig s = load_config(std::string(CAHSOR_CONFIG_DIR) + "/sim.yaml");
+  CHECK_THAT(s.can_uri, Equals("udp:20001:127.0.0.1:20000"));
+  CHECK(s.control.realtime_priority == 0);
+  const DaemonConfig b = load_config(std::string(CAHSOR_CONFIG_DIR) + "/bench.yaml");
+  CHECK_FALSE(b.gps.enabled);
+  CHECK_FALSE(b.supervisor.gps.enabled);
+  CHECK(b.human.source == HumanSource::Gamepad);
+}
+
+TEST_CASE("Config: a minimal file fills the documented defaults") {
+  const DaemonConfig c = parse_config(kMinimal, "test.yaml");
+  CHECK(c.supervisor.human_timeout == std::chrono::milliseconds{100});
+  CHECK(c.supervisor.imu.timeout == std::chrono::milliseconds{50});
+  CHECK(c.supervisor.imu.required);
+  CHECK_FALSE(c.supervisor.camera.enabled);
+  CHECK(c.telemetry.lcm_url == "udpm://239.255.76.67:7667?ttl=0");
+}
+
+TEST_CASE("Config: an unknown key names file, line, column and the dotted key") {
+  const std::string bad =
+      replace(kMinimal, "  max_steer_rad: 0.3\n", "  max_steer_rad: 0.3\n  max_sped: 3\n");
+  CHECK_THAT(error_of(bad), Contains("test.yaml:13:3: limits.max_sped: unknown key"));
+  CHECK_THAT(error_of(kMinimal + "colour: red\n"), Contains("test.yaml:18:1: colour: unknown key"));
+}
+
+TEST_CASE("Config: a wrong type is refused with the key and line") {
+  CHECK_THAT(error_of(replace(kMinimal, "max_jerk_mps3: 10", "max_jerk_mps3: fast")),
+             Contains("test.yaml:15:18: limits.max_jerk_mps3: 'fast' is not a number"));
+  CHECK_THAT(error_of(replace(kMinimal, "  enabled: false", "  enabled: maybe")),
+             Contains("test.yaml:8:12: gps.enabled: 'maybe' is not a boolean"));
+  CHECK_THAT(error_of(replace(kMinimal, "  source: lcm", "  source: [lcm]")),
+             Contains("human.source: must be a string, not a sequence"));
+  CHECK_THAT(error_of(kMinimal + "control:\n  rate_hz: 50\n  cpu: 1.5\n"),
+             Contains("control.cpu: '1.5' is not an integer"));
+  CHECK_THAT(error_of(kMinimal + "vehicle: 3\n"),
+             Contains("test.yaml:18:10: vehicle: must be a mapping"));
+}
+
+TEST_CASE("Config: out-of-range values and bad choices are refused") {
+  CHECK_THAT(error_of(replace(kMinimal, "max_speed_fwd_mps: 1.0", "max_speed_fwd_mps: 9")),
+             Contains("test.yaml:10:22: limits.max_speed_fwd_mps: 9 is out of range [0, 4.8]"));
+  CHECK_THAT(error_of(replace(kMinimal, "max_steer_rad: 0.3", "max_steer_rad: -0.1")),
+             Contains("limits.max_steer_rad: -0.1 is out of range"));
+  CHECK_THAT(error_of(replace(kMinimal, "max_jerk_mps3: 10", "max_jerk_mps3: .nan")),
+             Contains("limits.max_jerk_mps3: '.nan' is not finite"));
+  CHECK_THAT(error_of(replace(kMinimal, "source: lcm", "source: joystick")),
+             Contains("human.source: 'joystick' is not one of: rc, gamepad, lcm"));
+}
+
+TEST_CASE("Config: missing required keys are named") {
+  CHECK_THAT(error_of(replace(kMinimal, "  stop_decel_mps2: 2.0\n", "")),
+             Contains("limits.stop_decel_mps2: missing (required)"));
+  CHECK_THAT(error_of(replace(kMinimal, "  uri: udp:20001:127.0.0.1:20000\n", "")),
+             Contains("can.uri: missing (required)"));
+  CHECK_THAT(error_of(replace(kMinimal, "  device: /tmp/imu\n", "")),
+             Contains("imu.device: missing (required)"));
+  CHECK_THAT(error_of(""), Contains("can.uri: missing"));
+}
+
+TEST_CASE("Config: YAML syntax errors carry the position") {
+  CHECK_THAT(error_of("can:\n  uri: [a\n"), Contains("test.yaml:"));
+}
+
+TEST_CASE("Config: command-line overrides are applied and validated the same way") {
+  const DaemonConfig c =
+      parse_config(kMinimal, "test.yaml",
+                   {"can.uri=udp:0:127.0.0.1:4242", "limits.max_speed_fwd_mps=0.7",
+                    "gps.enabled=true", "gps.device=/tmp/gps"});
+  CHECK(c.can_uri == "udp:0:127.0.0.1:4242");
+  CHECK(c.supervisor.limits.max_speed_fwd_mps == Approx(0.7));
+  CHECK(c.gps.enabled);
+  CHECK(c.gps.device == "/tmp/gps");
+  CHECK_THAT(
+      error_of(kMinimal, {"limits.max_speed_fwd_mps=7"}),
+      Contains("command line (--set limits.max_speed_fwd_mps=...): limits.max_speed_fwd_mps: 7 is "
+               "out of range"));
+  CHECK_THAT(error_of(kMinimal, {"limits.bogus=1"}), Contains("limits.bogus: unknown key"));
+  CHECK_THAT(error_of(kMinimal, {"novalue"}), Contains("override 'novalue' is not KEY=VALUE"));
+}
+
+TEST_CASE("Config: hexadecimal masks") {
+  const DaemonConfig c = parse_config(kMinimal + "vehicle:\n  fault_mask: 0x00FF\n", "test.yaml");
+  CHECK(c.supervisor.fault_mask == 0x00FF);
+}
