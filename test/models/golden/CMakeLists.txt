@@ -1,6 +1,7 @@
 # PyTorch side of the models tests (owner: models engineer, Python). See models/FORMAT.md §5.
-# - models_golden_generate: writes the full-size golden files (fixed random weights, about 23 MB)
-#   into the build tree at test time; fixture cahsor_models_golden. C++ golden tests declare
+# - models_golden_generate: writes the full-size golden files (fixed random weights)
+#   (and four container-valid files the model loader must refuse, FORMAT.md §5) into the build
+#   tree at test time, about 125 MB; fixture cahsor_models_golden. C++ golden tests declare
 #   FIXTURES_REQUIRED cahsor_models_golden and read ${CAHSOR_MODELS_GOLDEN_DIR}/weights_seed7.cahw
 #   and vectors_seed7.cahw (= CAHSOR_BINARY_DIR "/models_golden/...").
 # - models_python_unittest: the Python package's own tests (PSD vs scipy, export round trip,

@@ -82,6 +82,8 @@ def load_folded(tensors: dict[str, np.ndarray], dtype: torch.dtype = torch.float
         t = torch.from_numpy(np.asarray(tensors[key]))
         if tuple(t.shape) != tuple(ref.shape):
             raise ValueError(f"tensor {key}: shape {tuple(t.shape)}, CahsorNets needs {tuple(ref.shape)}")
+        if not bool(torch.isfinite(t).all()):
+            raise ValueError(f"tensor {key} has non-finite values")
         state[key] = t.to(dtype)
     model.load_state_dict(state)
     return model

@@ -179,7 +179,7 @@ def kernel_vectors(seed: int = 11) -> dict[str, np.ndarray]:
     return g
 
 
-def write_network_files(out_dir: str, seed: int) -> tuple[str, str]:
+def write_network_files(out_dir: str, seed: int) -> list[str]:
     os.makedirs(out_dir, exist_ok=True)
     tensors = folded_tensors(random_model(seed))
     wpath = os.path.join(out_dir, f"weights_seed{seed}.cahw")
@@ -189,7 +189,25 @@ def write_network_files(out_dir: str, seed: int) -> tuple[str, str]:
     container.write(vpath, network_vectors(stored, seed),
                     provenance({"type": "random", "seed": seed, "weights": os.path.basename(wpath)},
                                kind="cahsor-golden"))
-    return wpath, vpath
+    written = [wpath, vpath]
+    for suffix, bad in bad_weight_sets(tensors).items():
+        path = os.path.join(out_dir, f"weights_seed{seed}_{suffix}.cahw")
+        container.write(path, bad, provenance({"type": "random", "seed": seed, "defect": suffix}))
+        written.append(path)
+    return written
+
+
+def bad_weight_sets(tensors: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
+    """Container-valid files the model loader must refuse, naming the tensor (FORMAT.md §5)."""
+    bad_shape = dict(tensors)
+    bad_shape["heads_vsi.bumpiness.fc1.weight"] = tensors["heads_vsi.bumpiness.fc1.weight"][:, :1025]
+    missing = {k: v for k, v in tensors.items() if k != "heads_i.roll.fc3.bias"}
+    extra = dict(tensors)
+    extra["heads_vs.roll.fc4.weight"] = np.ones((1, 1), np.float32)
+    nan = dict(tensors)
+    nan["vs.fc2.bias"] = tensors["vs.fc2.bias"].copy()
+    nan["vs.fc2.bias"][17] = np.nan
+    return {"bad_shape": bad_shape, "missing_tensor": missing, "extra_tensor": extra, "nan": nan}
 
 
 def main(argv: list[str] | None = None) -> int:

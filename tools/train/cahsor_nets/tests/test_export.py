@@ -111,6 +111,14 @@ class ExportTest(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "vs.fc1.weight"):
             export.load_folded(t)
 
+    def test_negative_golden_sets_are_refused(self):
+        for defect, bad in golden.bad_weight_sets(self.tensors).items():
+            with self.subTest(defect=defect), self.assertRaises(ValueError) as cm:
+                export.load_folded(bad)
+            name = {"bad_shape": "heads_vsi.bumpiness.fc1.weight", "missing_tensor": "heads_i.roll.fc3.bias",
+                    "extra_tensor": "heads_vs.roll.fc4.weight", "nan": "vs.fc2.bias"}[defect]
+            self.assertIn(name, str(cm.exception))
+
     def test_refuses_non_finite_weights(self):
         m = randomize_(CahsorNets(), 3).eval()
         with torch.no_grad():
