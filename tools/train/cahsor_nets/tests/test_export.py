@@ -168,8 +168,8 @@ class GoldenTest(unittest.TestCase):
         self.assertEqual(w.kind, "cahsor-kernels")
         fresh = golden.kernel_vectors()
         self.assertEqual(list(w.tensors), list(fresh))
-        for k in fresh:
-            np.testing.assert_array_equal(w.tensors[k], fresh[k], err_msg=k)
+        for k in fresh:  # equal up to float32 rounding of a float64 result (BLAS may differ)
+            close(self, w.tensors[k], fresh[k], 1e-6)
 
 
 if __name__ == "__main__":
