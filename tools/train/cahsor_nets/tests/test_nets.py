@@ -66,6 +66,27 @@ class ShapesTest(unittest.TestCase):
             m.set_statistics(stats)
 
 
+class TrainingStepTest(unittest.TestCase):
+    def test_tron_and_head_losses_reach_every_parameter(self):
+        torch.manual_seed(0)
+        m = randomize_(CahsorNets(), 8).train()
+        b = 6
+        p1, p2, s = torch.rand(b, 3, 64, 64), torch.rand(b, 3, 64, 64), torch.randn(b, 2)
+        acc, gyr = torch.randn(b, 400, 3), torch.randn(b, 400, 3)
+        psi_i = m.inertia(acc, gyr)
+        loss = tron_loss(m.projector(m.vs(p1, s)), m.projector(m.vs(p2, s)), m.projector(psi_i))
+        cmd, y = torch.randn(b, 2), torch.randn(b, 3)
+        rep_vs = m.vs(p1, s).detach()
+        for h, rep in ((m.heads_vs, rep_vs), (m.heads_i, psi_i.detach()),
+                       (m.heads_vsi, torch.cat([rep_vs, psi_i.detach()], -1))):
+            loss = loss + torch.nn.functional.mse_loss(h.forward_z(rep, cmd), h.normalise_labels(y))
+        loss.backward()
+        for name, p in m.named_parameters():
+            self.assertIsNotNone(p.grad, name)
+            self.assertTrue(bool(torch.isfinite(p.grad).all()), name)
+            self.assertGreater(float(p.grad.abs().sum()), 0.0, name)
+
+
 class BarlowTest(unittest.TestCase):
     def explicit(self, z1, z2, gamma):
         z1 = z1 - z1.mean(0)
