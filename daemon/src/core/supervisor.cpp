@@ -265,7 +265,7 @@ TickResult Supervisor::tick(const SupervisorInputs& in) {
       else if (!ready_ok)
         go(State::WaitingForSensors, now,
            d.not_ready.code != ReasonCode::None ? d.not_ready : top_nohuman_why, r);
-      else if (edge && top < Action::ControlledStop) {
+      else if (edge && top < Action::ControlledStop && !in.shutdown) {
         for (CommandFilter* f : filters_)
           f->reset(envelope_.last());
         engage_armed_ = false;
@@ -277,6 +277,8 @@ TickResult Supervisor::tick(const SupervisorInputs& in) {
     case State::Degraded:
       if (top == Action::Fault)
         go(State::Fault, now, top_why, r);
+      else if (in.shutdown)
+        go(State::ControlledStop, now, Reason::make(ReasonCode::Shutdown, "daemon stopping"), r);
       else if (top >= Action::ControlledStop)
         go(State::ControlledStop, now, top_why, r);
       else if (!in.human.engage)

@@ -71,3 +71,22 @@ TEST_CASE("Queues and mailboxes never allocate on push/pop/read/write") {
   CHECK(thread_allocations() == before + 1);
   delete p;
 }
+
+#include "cahsor/daemon/schedule.hpp"
+
+TEST_CASE("PeriodicSchedule: absolute deadlines; an overrun jumps ahead and counts misses") {
+  using namespace std::chrono_literals;
+  const cahsor::MonoTime t0{10s};
+  PeriodicSchedule s(t0, 20ms);
+  CHECK(s.advance(t0 + 1ms) == 0);
+  CHECK(s.next() == t0 + 20ms);
+  CHECK(s.advance(t0 + 21ms) == 0);  // woke late but finished before the next deadline
+  CHECK(s.next() == t0 + 40ms);
+  CHECK(s.advance(t0 + 65ms) == 1);  // the 60 ms deadline passed: skip to 80
+  CHECK(s.next() == t0 + 80ms);
+  CHECK(s.advance(t0 + 145ms) == 3);  // 100, 120, 140 missed
+  CHECK(s.next() == t0 + 160ms);
+  CHECK(s.advance(t0 + 180ms) == 1);  // exactly on the next deadline counts as missed
+  CHECK(s.next() == t0 + 200ms);
+  CHECK(s.overruns() == 5);
+}

@@ -434,3 +434,20 @@ TEST_CASE("Supervisor: a CommandFilter runs before the envelope") {
   r.drive(1.6);
   CHECK(r.last.motion.speed_mps == Approx(0.8));
 }
+
+TEST_CASE("Supervisor: shutdown stops under control and never engages") {
+  Rig r;
+  r.to_active();
+  r.drive(1.0);
+  r.in.shutdown = true;
+  auto t = r.step();
+  CHECK(t.state == State::ControlledStop);
+  CHECK(t.transition.code == ReasonCode::Shutdown);
+  r.steps(20);
+  CHECK(r.sup.state() == State::Ready);
+  r.in.human.engage = false;
+  r.step();
+  r.in.human.engage = true;
+  r.steps(3);
+  CHECK(r.sup.state() == State::Ready);
+}

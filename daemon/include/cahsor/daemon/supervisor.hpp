@@ -108,6 +108,7 @@ struct SupervisorInputs {
   std::uint8_t bus_state = 0;         // live port state: 0 active, 1 warning, 2 passive, 3 off
   bool tx_down = false;               // the last send failed with InterfaceDown/Error
   std::uint32_t stalled_threads = 0;  // bit per critical thread that stopped progressing
+  bool shutdown = false;              // the daemon is stopping: stop under control, never engage
 };
 
 using FlagReasons = ReasonList<kFlagCount>;
