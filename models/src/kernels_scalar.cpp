@@ -9,7 +9,9 @@
 
 namespace cahsor::models {
 
-float mish_accurate(float x) { return x * std::tanh(std::log1p(std::exp(x))); }
+float mish_accurate(float x) {
+  return x * std::tanh(std::log1p(std::exp(x)));
+}
 
 float mish_fast(float x) {
   if (x > 20.0f) return x;
@@ -103,15 +105,16 @@ void conv3x3(const Conv3x3Args& a) {
             for (int kx = 0; kx < 3; ++kx) {
               // Padded coordinates: output (y, x) sits at (y+1, x+1); tap (ky, kx) reads
               // (y+ky, x+kx), which is the zero border where the image ends.
-              acc += wt[ky * 3 + kx] * in[static_cast<std::size_t>(y + ky) * wp +
-                                          static_cast<std::size_t>(x + kx)];
+              acc += wt[ky * 3 + kx] *
+                     in[static_cast<std::size_t>(y + ky) * wp + static_cast<std::size_t>(x + kx)];
             }
           }
         }
         float v = act1(acc, a.act, 0.0f, 0.0f);
         if (a.post_scale != nullptr) v *= a.post_scale[co];
         if (a.post_shift != nullptr) v += a.post_shift[co];
-        const std::size_t at = static_cast<std::size_t>(y + 1) * wp + static_cast<std::size_t>(x + 1);
+        const std::size_t at =
+            static_cast<std::size_t>(y + 1) * wp + static_cast<std::size_t>(x + 1);
         if (a.residual != nullptr) v += a.residual[static_cast<std::size_t>(co) * plane + at];
         out[at] = v;
       }
@@ -154,13 +157,16 @@ void layernorm(const float* x, std::size_t ldx, int rows, int n, const float* ga
     const float* xr = x + static_cast<std::size_t>(r) * ldx;
     float* yr = y + static_cast<std::size_t>(r) * ldy;
     float mean = 0.0f;
-    for (int i = 0; i < n; ++i) mean += xr[i];
+    for (int i = 0; i < n; ++i)
+      mean += xr[i];
     mean /= static_cast<float>(n);
     float var = 0.0f;
-    for (int i = 0; i < n; ++i) var += (xr[i] - mean) * (xr[i] - mean);
+    for (int i = 0; i < n; ++i)
+      var += (xr[i] - mean) * (xr[i] - mean);
     var /= static_cast<float>(n);
     const float inv = 1.0f / std::sqrt(var + eps);
-    for (int i = 0; i < n; ++i) yr[i] = (xr[i] - mean) * inv * gamma[i] + beta[i];
+    for (int i = 0; i < n; ++i)
+      yr[i] = (xr[i] - mean) * inv * gamma[i] + beta[i];
   }
 }
 
@@ -170,9 +176,11 @@ void l2_normalize(const float* x, std::size_t ldx, int rows, int n, float eps, f
     const float* xr = x + static_cast<std::size_t>(r) * ldx;
     float* yr = y + static_cast<std::size_t>(r) * ldy;
     float ss = 0.0f;
-    for (int i = 0; i < n; ++i) ss += xr[i] * xr[i];
+    for (int i = 0; i < n; ++i)
+      ss += xr[i] * xr[i];
     const float inv = 1.0f / std::max(std::sqrt(ss), eps);
-    for (int i = 0; i < n; ++i) yr[i] = xr[i] * inv;
+    for (int i = 0; i < n; ++i)
+      yr[i] = xr[i] * inv;
   }
 }
 

@@ -17,15 +17,20 @@ namespace {
 using R = V::R;
 constexpr int W = V::W;
 
-inline std::size_t zu(int v) { return static_cast<std::size_t>(v); }
-inline int imin(int a, int b) { return a < b ? a : b; }
+inline std::size_t zu(int v) {
+  return static_cast<std::size_t>(v);
+}
+inline int imin(int a, int b) {
+  return a < b ? a : b;
+}
 
 // Partial load/store of the first n < W lanes through a stack buffer: never touches memory past
 // n, so it is exact at array ends and clean under AddressSanitizer.
 inline R load_n(const float* p, int n) {
   if (n >= W) return V::loadu(p);
   alignas(64) float tmp[W] = {};
-  for (int i = 0; i < n; ++i) tmp[i] = p[i];
+  for (int i = 0; i < n; ++i)
+    tmp[i] = p[i];
   return V::loadu(tmp);
 }
 inline void store_n(float* p, R v, int n) {
@@ -35,7 +40,8 @@ inline void store_n(float* p, R v, int n) {
   }
   alignas(64) float tmp[W];
   V::storeu(tmp, v);
-  for (int i = 0; i < n; ++i) p[i] = tmp[i];
+  for (int i = 0; i < n; ++i)
+    p[i] = tmp[i];
 }
 
 // e^x: range reduction x = n·ln2 + r, |r| ≤ ln2/2, degree-6 Taylor polynomial (relative error
@@ -97,8 +103,8 @@ inline void epilogue_row(const GemmArgs& g, int m, int n0, int nregs, R* acc) {
     const std::size_t nj = zu(n);
     R v = acc[j];
     for (int r = 0; r < e.rank; ++r) {
-      v = V::fma(V::set1(e.coef[mi * e.ld_coef + zu(r)]), load_n(e.vecs + zu(r) * e.ld_vecs + nj, nv),
-                 v);
+      v = V::fma(V::set1(e.coef[mi * e.ld_coef + zu(r)]),
+                 load_n(e.vecs + zu(r) * e.ld_vecs + nj, nv), v);
     }
     if (e.add != nullptr) {
       const std::size_t row = e.add_row != nullptr ? zu(e.add_row[m]) : mi;
@@ -119,7 +125,8 @@ void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bo
   constexpr int NR = NP * kRP;
   R acc[MR][NR];
   for (int i = 0; i < MR; ++i) {
-    for (int j = 0; j < NR; ++j) acc[i][j] = V::zero();
+    for (int j = 0; j < NR; ++j)
+      acc[i][j] = V::zero();
   }
   const float* bp[NP];
   for (int p = 0; p < NP; ++p) {
@@ -129,11 +136,13 @@ void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bo
   for (int k = 0; k < kc; ++k) {
     R b[NR];
     for (int p = 0; p < NP; ++p) {
-      for (int r = 0; r < kRP; ++r) b[p * kRP + r] = V::loadu(bp[p] + zu(k) * kPanel + zu(r * W));
+      for (int r = 0; r < kRP; ++r)
+        b[p * kRP + r] = V::loadu(bp[p] + zu(k) * kPanel + zu(r * W));
     }
     for (int i = 0; i < MR; ++i) {
       const R av = V::set1(a[zu(i) * g.lda + zu(k)]);
-      for (int j = 0; j < NR; ++j) acc[i][j] = V::fma(av, b[j], acc[i][j]);
+      for (int j = 0; j < NR; ++j)
+        acc[i][j] = V::fma(av, b[j], acc[i][j]);
     }
   }
   for (int i = 0; i < MR; ++i) {
@@ -210,17 +219,20 @@ void conv_block(const Conv3x3Args& a, int co0, std::size_t plane, std::ptrdiff_t
   for (std::ptrdiff_t pos = start; pos < end; pos += kVB * W) {
     R acc[CB][kVB];
     for (int c = 0; c < CB; ++c) {
-      for (int v = 0; v < kVB; ++v) acc[c][v] = V::zero();
+      for (int v = 0; v < kVB; ++v)
+        acc[c][v] = V::zero();
     }
     for (int ci = 0; ci < a.cin; ++ci) {
       const float* ip = a.in + zu(ci) * plane + pos;
       const float* wt = a.weight + (zu(co0) * zu(a.cin) + zu(ci)) * 9;
       for (int t = 0; t < 9; ++t) {
         R x[kVB];
-        for (int v = 0; v < kVB; ++v) x[v] = V::loadu(ip + off[t] + v * W);
+        for (int v = 0; v < kVB; ++v)
+          x[v] = V::loadu(ip + off[t] + v * W);
         for (int c = 0; c < CB; ++c) {
           const R wv = V::set1(wt[zu(c) * zu(a.cin) * 9 + zu(t)]);
-          for (int v = 0; v < kVB; ++v) acc[c][v] = V::fma(wv, x[v], acc[c][v]);
+          for (int v = 0; v < kVB; ++v)
+            acc[c][v] = V::fma(wv, x[v], acc[c][v]);
         }
       }
     }
@@ -243,9 +255,12 @@ void conv3x3(const Conv3x3Args& a) {
   const std::size_t plane = map_plane(a.h, a.w);
   const std::ptrdiff_t wp = a.w + 2;
   int co = 0;
-  for (; co + kCB <= a.cout; co += kCB) conv_block<kCB>(a, co, plane, wp);
-  for (; co < a.cout; ++co) conv_block<1>(a, co, plane, wp);
-  for (int c = 0; c < a.cout; ++c) internal::zero_border(a.out + zu(c) * plane, a.h, a.w);
+  for (; co + kCB <= a.cout; co += kCB)
+    conv_block<kCB>(a, co, plane, wp);
+  for (; co < a.cout; ++co)
+    conv_block<1>(a, co, plane, wp);
+  for (int c = 0; c < a.cout; ++c)
+    internal::zero_border(a.out + zu(c) * plane, a.h, a.w);
 }
 
 void pool2x2(const Pool2x2Args& a) {
@@ -292,8 +307,9 @@ void activate_range(float* x, int n, Act act, float slope, const float* prelu) {
                           prelu != nullptr ? V::loadu(prelu + i) : V::zero()));
   }
   if (i < n) {
-    store_n(x + i, vact(load_n(x + i, n - i), act, slope,
-                        prelu != nullptr ? load_n(prelu + i, n - i) : V::zero()),
+    store_n(x + i,
+            vact(load_n(x + i, n - i), act, slope,
+                 prelu != nullptr ? load_n(prelu + i, n - i) : V::zero()),
             n - i);
   }
 }
@@ -320,7 +336,8 @@ void activate(float* x, std::size_t n, Act act, float slope, const float* prelu,
 inline float sum_row(const float* x, int n) {
   R acc = V::zero();
   int i = 0;
-  for (; i + W <= n; i += W) acc = V::add(acc, V::loadu(x + i));
+  for (; i + W <= n; i += W)
+    acc = V::add(acc, V::loadu(x + i));
   if (i < n) acc = V::add(acc, load_n(x + i, n - i));
   return V::hsum(acc);
 }
@@ -336,7 +353,8 @@ inline float sumsq_row(const float* x, int n, float shift) {
   if (i < n) {
     // Lanes past n load 0; subtracting the shift there would add shift², so mask them back.
     alignas(64) float tmp[W] = {};
-    for (int j = 0; j < n - i; ++j) tmp[j] = x[i + j] - shift;
+    for (int j = 0; j < n - i; ++j)
+      tmp[j] = x[i + j] - shift;
     const R d = V::loadu(tmp);
     acc = V::fma(d, d, acc);
   }
@@ -373,7 +391,8 @@ void l2_normalize(const float* x, std::size_t ldx, int rows, int n, float eps, f
     const float norm = __builtin_sqrtf(sumsq_row(xr, n, 0.0f));
     const R inv = V::set1(1.0f / (norm > eps ? norm : eps));
     int i = 0;
-    for (; i + W <= n; i += W) V::storeu(yr + i, V::mul(V::loadu(xr + i), inv));
+    for (; i + W <= n; i += W)
+      V::storeu(yr + i, V::mul(V::loadu(xr + i), inv));
     if (i < n) store_n(yr + i, V::mul(load_n(xr + i, n - i), inv), n - i);
   }
 }
@@ -388,7 +407,6 @@ void row_sums(const float* x, std::size_t ldx, int rows, int n, float* sums, flo
 
 }  // namespace
 
-const Kernels kTable{V::kIsa, gemm,      conv3x3,      pool2x2,
-                     activate, layernorm, l2_normalize, row_sums};
+const Kernels kTable{V::kIsa, gemm, conv3x3, pool2x2, activate, layernorm, l2_normalize, row_sums};
 
 }  // namespace cahsor::models::CAHSOR_ISA_NS

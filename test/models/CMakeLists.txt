@@ -1,6 +1,27 @@
-# Models tests: kernels per backend against the scalar reference, the weight-file loader, the
-# networks against PyTorch golden vectors, and the factorised query path against the plain one.
-cahsor_catch_test(test_models ${CMAKE_CURRENT_SOURCE_DIR} LIBS cahsor_models)
+# Models tests.
+#   test_models        (test_*.cpp): kernels per backend against the scalar reference, the weight
+#                      loader on damaged files, the factorised query path against the plain one.
+#                      Self-contained (weights are random, written by the test itself).
+#   test_models_golden (golden_*.cpp): every network on every backend against the PyTorch golden
+#                      vectors that test/models/golden generates at test time (CTest fixture).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/golden/CMakeLists.txt)
   add_subdirectory(golden)
+endif()
+
+function(cahsor_models_test name glob)
+  file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${glob})
+  add_executable(${name} ${_srcs})
+  target_link_libraries(${name} PRIVATE cahsor_catch_main cahsor_models)
+  target_include_directories(${name} PRIVATE ${CAHSOR_TEST_SUPPORT})
+  target_compile_definitions(${name} PRIVATE
+    CAHSOR_TEST_DATA="${CAHSOR_TEST_DATA}" CAHSOR_SHARED_DIR="${CAHSOR_SHARED_DIR}"
+    CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}" CAHSOR_MODELS_GOLDEN_DIR="${CAHSOR_MODELS_GOLDEN_DIR}")
+  cahsor_target_warnings(${name})
+  catch_discover_tests(${name} PROPERTIES LABELS unit SKIP_REGULAR_EXPRESSION "CAHSOR-SKIPPED:"
+    ${ARGN})
+endfunction()
+
+cahsor_models_test(test_models "test_*.cpp")
+if(CAHSOR_MODELS_GOLDEN_DIR)
+  cahsor_models_test(test_models_golden "golden_*.cpp" FIXTURES_REQUIRED cahsor_models_golden)
 endif()

@@ -34,7 +34,8 @@ GemmData make_gemm(const GemmCase& c, std::mt19937& rng) {
   d.vecs = random_vec(static_cast<std::size_t>(c.n) * 3, rng);
   d.add = random_vec(static_cast<std::size_t>(5) * c.n, rng);
   d.rows.resize(static_cast<std::size_t>(c.m));
-  for (int i = 0; i < c.m; ++i) d.rows[static_cast<std::size_t>(i)] = (i * 7 + 3) % 5;
+  for (int i = 0; i < c.m; ++i)
+    d.rows[static_cast<std::size_t>(i)] = (i * 7 + 3) % 5;
   d.row_scale = random_vec(static_cast<std::size_t>(c.m), rng, 0.5f, 2.0f);
   d.prelu = random_vec(static_cast<std::size_t>(c.n), rng, 0.0f, 0.5f);
   d.ps = random_vec(static_cast<std::size_t>(c.n), rng, 0.5f, 1.5f);
@@ -120,9 +121,8 @@ TEST_CASE("pack_b + scalar gemm equal the plain triple loop", "[kernels]") {
 
 TEST_CASE("gemm: every backend matches scalar (shapes, tails, every epilogue)", "[kernels]") {
   std::mt19937 rng(2);
-  const GemmCase cases[] = {{1, 1, 1},    {1, 512, 256}, {3, 17, 5},    {8, 32, 64},
-                            {13, 50, 300}, {37, 768, 3},  {100, 64, 256}, {9, 20, 0},
-                            {65, 259, 513}};
+  const GemmCase cases[] = {{1, 1, 1},    {1, 512, 256},  {3, 17, 5}, {8, 32, 64},   {13, 50, 300},
+                            {37, 768, 3}, {100, 64, 256}, {9, 20, 0}, {65, 259, 513}};
   for (Isa isa : vector_isas()) {
     const Kernels& kv = kernels_for(isa);
     for (const auto& c : cases) {
@@ -245,7 +245,8 @@ TEST_CASE("conv3x3: scalar equals the textbook loop with zero padding", "[kernel
         for (int ci = 0; ci < cin; ++ci) {
           for (int ky = 0; ky < 3; ++ky) {
             for (int kx = 0; kx < 3; ++kx) {
-              ref += static_cast<double>(wt[static_cast<std::size_t>(((co * cin + ci) * 3 + ky) * 3 + kx)]) *
+              ref += static_cast<double>(
+                         wt[static_cast<std::size_t>(((co * cin + ci) * 3 + ky) * 3 + kx)]) *
                      static_cast<double>(at(ci, y + ky - 1, x + kx - 1));
             }
           }
@@ -257,7 +258,8 @@ TEST_CASE("conv3x3: scalar equals the textbook loop with zero padding", "[kernel
   }
 }
 
-TEST_CASE("conv3x3: every backend matches scalar (CNN shapes, residual, BN epilogue)", "[kernels]") {
+TEST_CASE("conv3x3: every backend matches scalar (CNN shapes, residual, BN epilogue)",
+          "[kernels]") {
   std::mt19937 rng(5);
   struct C {
     int cin, cout, h, w;
@@ -375,5 +377,6 @@ TEST_CASE("isa: names round-trip and the override is validated", "[kernels]") {
   REQUIRE_FALSE(parse_isa("sse9"));
   REQUIRE(isa_supported(Isa::scalar));
   REQUIRE(kernels_for(Isa::scalar).isa == Isa::scalar);
-  for (Isa i : supported_isas()) REQUIRE(kernels_for(i).isa == i);
+  for (Isa i : supported_isas())
+    REQUIRE(kernels_for(i).isa == i);
 }

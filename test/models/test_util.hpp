@@ -16,7 +16,8 @@ inline std::vector<float> random_vec(std::size_t n, std::mt19937& rng, float lo 
                                      float hi = 1.0f) {
   std::uniform_real_distribution<float> d(lo, hi);
   std::vector<float> v(n);
-  for (auto& x : v) x = d(rng);
+  for (auto& x : v)
+    x = d(rng);
   return v;
 }
 

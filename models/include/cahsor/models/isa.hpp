@@ -1,6 +1,7 @@
 #pragma once
 // Which SIMD backend runs the kernels. Chosen once at run time from CPUID (x86) or the build target
-// (aarch64 always has NEON); CAHSOR_ISA=scalar|avx2|avx512|neon forces one for tests and benchmarks.
+// (aarch64 always has NEON); CAHSOR_ISA=scalar|avx2|avx512|neon forces one for tests and
+// benchmarks.
 #include <optional>
 #include <string_view>
 #include <vector>

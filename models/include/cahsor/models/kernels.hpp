@@ -21,9 +21,12 @@ inline constexpr int kPanel = 16;
 // (covers a 64-float chunk plus one padded row of reads for w <= 64).
 inline constexpr std::size_t kMapSlack = 160;
 
-inline constexpr std::size_t round_up(std::size_t n, std::size_t m) { return (n + m - 1) / m * m; }
+inline constexpr std::size_t round_up(std::size_t n, std::size_t m) {
+  return (n + m - 1) / m * m;
+}
 inline constexpr std::size_t map_plane(int h, int w) {
-  return round_up(static_cast<std::size_t>(h + 2) * static_cast<std::size_t>(w + 2) + kMapSlack, 16);
+  return round_up(static_cast<std::size_t>(h + 2) * static_cast<std::size_t>(w + 2) + kMapSlack,
+                  16);
 }
 inline constexpr std::size_t packed_b_size(int k, int n) {
   return static_cast<std::size_t>(k) * round_up(static_cast<std::size_t>(n), kPanel);

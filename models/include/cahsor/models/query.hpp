@@ -1,0 +1,154 @@
+#pragma once
+// The factorised query path: what the shared-control filter and MPPI call every tick.
+//
+// Exact algebra (models/FORMAT.md §3, performance_anchors.md §2.4), every step tested against the
+// plain networks:
+//  - each patch is encoded once into a PatchCache row: pre = W_x·ψV + b₁ + W_v·b_S2, the patch half
+//    of VS fc1 with the speed encoder's last bias folded in;
+//  - VS fc1 over [ψV ‖ ψS] is split: the speed half is (W_v·W_S2)·mish(W_S1'·s + b_S1'), a
+//    512×128 product (input normalisation folded into W_S1'), added to the cached patch row;
+//  - the heads' LayerNorm over [ψ ‖ c] is folded into their first layers through Σ and Σ² of the
+//    parts, so nothing is concatenated: z = (A·ψ + c₀B₀ + c₁B₁ − μU)/σ + E; with ψ = y/‖y‖ the
+//    normalisation is folded too (scale the low-rank terms by ‖y‖, divide once);
+//  - the three heads' first layers are stacked into one GEMM (768 columns), their last layers
+//    into one block-diagonal GEMM whose epilogue de-normalises the labels.
+// Queries run in chunks of at most QueryWorkspace::chunk() rows so every intermediate stays in
+// L2; nothing allocates after construction.
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "cahsor/models/networks.hpp"
+
+namespace cahsor::models {
+
+// One MPPI-style query: the patch the rollout state reaches, the candidate command (v, δ) and
+// the speed-encoder input (vx, vy) the rollout predicts at that step.
+struct Query {
+  std::int32_t patch = 0;
+  float v = 0.0f, steer = 0.0f;
+  float speed_vx = 0.0f, speed_vy = 0.0f;
+};
+
+enum class QueryError : std::uint8_t { none, bad_patch_index, non_finite_input, bad_count };
+
+// Result of a query call; no allocation, index names the offending query / row.
+struct QueryStatus {
+  QueryError error = QueryError::none;
+  int index = -1;
+  bool ok() const { return error == QueryError::none; }
+  const char* what() const;
+};
+
+// Per-patch cached rows (see above), fixed capacity.
+class PatchCache {
+ public:
+  explicit PatchCache(int capacity);
+  int capacity() const { return capacity_; }
+  int size() const { return size_; }
+  void set_size(int n);  // rows [0, n) are valid; throws std::length_error past capacity
+  float* row(int p) { return pre_.data() + static_cast<std::size_t>(p) * kRep; }
+  const float* row(int p) const { return pre_.data() + static_cast<std::size_t>(p) * kRep; }
+
+ private:
+  int capacity_;
+  int size_ = 0;
+  AlignedFloats pre_;
+};
+
+class QueryWorkspace {
+ public:
+  explicit QueryWorkspace(int chunk = 128);
+  int chunk() const { return chunk_; }
+
+ private:
+  friend class QueryEngine;
+  int chunk_;
+  AlignedFloats h1_, m_, y_, h_, h2_, coef_, scale_;
+  std::vector<std::int32_t> rows_;
+};
+
+// Precomputed once per representation (e.g. per shared-control tick): A·ψ, Σψ, Σψ².
+struct FixedRep {
+  FixedRep();
+  HeadSet set = HeadSet::vsi;
+  AlignedFloats a_psi;  // [768]
+  double sum = 0.0, sumsq = 0.0;
+};
+
+class QueryEngine {
+ public:
+  explicit QueryEngine(const Model& model) : m_(&model) {}
+  const Model& model() const { return *m_; }
+
+  // Encode patches [n][3][64][64] into cache rows [first, first + n) (grows size to cover them).
+  // ws: a Workspace of capacity ≥ n.
+  void encode_patches(const float* patches, int n, int first, PatchCache& cache,
+                      Workspace& ws) const;
+  // Same from given ψV [n][512] (the perception thread may already hold them).
+  void cache_from_vision(const float* vision, int n, int first, PatchCache& cache) const;
+
+  // VS heads for queries against cached patches: out [n][3] physical (sliding, roll, bumpiness).
+  QueryStatus query_vs(const PatchCache& cache, const Query* q, int n, float* out,
+                       QueryWorkspace& ws) const;
+  // Heads of `set` on one fixed representation rep [R] for n candidate commands cmd [n][2].
+  QueryStatus query_fixed(HeadSet set, const float* rep, const float* cmd, int n, float* out,
+                          QueryWorkspace& ws, FixedRep& fixed) const;
+
+  // Building blocks (chunk ≤ ws.chunk(); inputs already validated).
+  QueryStatus validate(const PatchCache& cache, const Query* q, int n) const;
+  void vs_chunk(const PatchCache& cache, const Query* q, int n, float* out,
+                QueryWorkspace& ws) const;
+  QueryStatus prepare_fixed(HeadSet set, const float* rep, FixedRep& fixed) const;
+  void fixed_chunk(const FixedRep& fixed, const float* cmd, int n, float* out,
+                   QueryWorkspace& ws) const;
+
+ private:
+  void heads_tail(const Model::HeadBlock& hb, int n, float* out, QueryWorkspace& ws) const;
+  const Model* m_;
+};
+
+// Runs query batches on `threads` threads (the caller's plus threads − 1 workers started here),
+// one QueryWorkspace each, chunks handed out through an atomic counter. Not re-entrant: one
+// batch at a time (the owning control or planner thread).
+class QueryPool {
+ public:
+  QueryPool(const QueryEngine& engine, int threads, int chunk = 128);
+  ~QueryPool();
+  QueryPool(const QueryPool&) = delete;
+  QueryPool& operator=(const QueryPool&) = delete;
+  int threads() const { return static_cast<int>(ws_.size()); }
+
+  QueryStatus query_vs(const PatchCache& cache, const Query* q, int n, float* out);
+  QueryStatus query_fixed(HeadSet set, const float* rep, const float* cmd, int n, float* out);
+
+ private:
+  struct Job {
+    const PatchCache* cache = nullptr;
+    const Query* q = nullptr;
+    const float* cmd = nullptr;
+    float* out = nullptr;
+    int n = 0;
+    bool fixed = false;
+  };
+  void work(int self);
+  void run_job();
+  void worker_main(int self);
+
+  const QueryEngine* e_;
+  std::vector<QueryWorkspace> ws_;
+  FixedRep fixed_;
+  Job job_;
+  std::atomic<int> next_{0};
+  std::mutex mu_;
+  std::condition_variable cv_start_, cv_done_;
+  std::uint64_t generation_ = 0;
+  int pending_ = 0;
+  bool stop_ = false;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace cahsor::models

@@ -1,0 +1,789 @@
+#include "cahsor/models/networks.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+namespace cahsor::models {
+
+namespace {
+
+using U = std::initializer_list<std::uint32_t>;
+constexpr const char* kHeadNames[kHeadCount] = {"sliding", "roll", "bumpiness"};
+constexpr const char* kConvNames[9] = {
+    "vs.vision.block1.conv", "vs.vision.skip1.conv1", "vs.vision.skip1.conv2",
+    "vs.vision.block2.conv", "vs.vision.skip2.conv1", "vs.vision.skip2.conv2",
+    "vs.vision.block3.conv", "vs.vision.skip3.conv1", "vs.vision.skip3.conv2"};
+constexpr const char* kBnNames[9] = {
+    "vs.vision.block1.bn", "vs.vision.skip1.bn1", "vs.vision.skip1.bn2",
+    "vs.vision.block2.bn", "vs.vision.skip2.bn1", "vs.vision.skip2.bn2",
+    "vs.vision.block3.bn", "vs.vision.skip3.bn1", "vs.vision.skip3.bn2"};
+constexpr int kConvIn[9] = {3, 8, 8, 8, 16, 16, 16, 32, 32};
+constexpr int kConvOut[9] = {8, 8, 8, 16, 16, 16, 32, 32, 32};
+
+std::size_t zu(int v) {
+  return static_cast<std::size_t>(v);
+}
+
+AlignedFloats copy_of(const TensorView& t) {
+  AlignedFloats a(t.count);
+  std::memcpy(a.data(), t.data, t.count * sizeof(float));
+  return a;
+}
+
+PackedLinear pack_linear(const WeightFile& f, const std::string& prefix, int in, int out) {
+  const auto& w =
+      f.get(prefix + ".weight", U{static_cast<std::uint32_t>(out), static_cast<std::uint32_t>(in)});
+  const auto& b = f.get(prefix + ".bias", U{static_cast<std::uint32_t>(out)});
+  PackedLinear l;
+  l.in = in;
+  l.out = out;
+  l.w = AlignedFloats(packed_b_size(in, out));
+  pack_b(w.data, zu(in), true, in, out, l.w.data());
+  l.b = copy_of(b);
+  return l;
+}
+
+PackedLinear pack_matrix(const std::vector<float>& w_out_in, const std::vector<float>& bias, int in,
+                         int out) {
+  PackedLinear l;
+  l.in = in;
+  l.out = out;
+  l.w = AlignedFloats(packed_b_size(in, out));
+  pack_b(w_out_in.data(), zu(in), true, in, out, l.w.data());
+  l.b = AlignedFloats(zu(out));
+  for (int i = 0; i < out; ++i)
+    l.b[zu(i)] = bias.empty() ? 0.0f : bias[zu(i)];
+  return l;
+}
+
+void check_positive(const WeightFile& f, const TensorView& t) {
+  for (std::size_t i = 0; i < t.count; ++i) {
+    if (!(t.data[i] > 0.0f) || !std::isfinite(t.data[i])) {
+      throw WeightFileError(f.path() + ": tensor '" + t.name + "' element " + std::to_string(i) +
+                            " must be a positive standard deviation");
+    }
+  }
+}
+
+// Every tensor of format version 1 with its shape, in file order (FORMAT.md §3).
+std::vector<std::pair<std::string, std::vector<std::uint32_t>>> expected_tensors() {
+  std::vector<std::pair<std::string, std::vector<std::uint32_t>>> e;
+  auto add = [&](std::string n, std::vector<std::uint32_t> s) {
+    e.emplace_back(std::move(n), std::move(s));
+  };
+  auto lin = [&](const std::string& p, std::uint32_t in, std::uint32_t out) {
+    add(p + ".weight", {out, in});
+    add(p + ".bias", {out});
+  };
+  for (int i = 0; i < 9; ++i) {
+    add(std::string(kConvNames[i]) + ".weight",
+        {static_cast<std::uint32_t>(kConvOut[i]), static_cast<std::uint32_t>(kConvIn[i]), 3, 3});
+    add(std::string(kBnNames[i]) + ".scale", {static_cast<std::uint32_t>(kConvOut[i])});
+    add(std::string(kBnNames[i]) + ".shift", {static_cast<std::uint32_t>(kConvOut[i])});
+  }
+  add("vs.vision.block4.conv.weight", {64, 32, 5, 5});
+  add("vs.vision.block4.bn.scale", {64});
+  add("vs.vision.block4.bn.shift", {64});
+  for (int j = 1; j <= 2; ++j) {
+    add("vs.vision.skip4.conv" + std::to_string(j) + ".weight", {64, 64, 3, 3});
+    add("vs.vision.skip4.bn" + std::to_string(j) + ".scale", {64});
+    add("vs.vision.skip4.bn" + std::to_string(j) + ".shift", {64});
+  }
+  lin("vs.vision.fc", 256, 512);
+  add("vs.speed.input_mean", {2});
+  add("vs.speed.input_std", {2});
+  lin("vs.speed.fc1", 2, 128);
+  lin("vs.speed.fc2", 128, 512);
+  lin("vs.fc1", 1024, 512);
+  lin("vs.fc2", 512, 512);
+  for (const char* s : {"accel", "gyro"}) {
+    add(std::string("inertia.") + s + "_mean", {3});
+    add(std::string("inertia.") + s + "_std", {3});
+  }
+  for (const char* s : {"accel", "gyro"}) {
+    lin(std::string("inertia.") + s + ".fc1", 603, 128);
+    lin(std::string("inertia.") + s + ".fc2", 128, 256);
+  }
+  lin("inertia.fc1", 512, 512);
+  lin("inertia.fc2", 512, 512);
+  lin("projector.fc1", 512, 1024);
+  add("projector.prelu.weight", {1});
+  lin("projector.fc2", 1024, 1024);
+  for (HeadSet hs : {HeadSet::vs, HeadSet::i, HeadSet::vsi}) {
+    const std::string p = std::string("heads_") + head_set_name(hs) + ".";
+    const auto d = static_cast<std::uint32_t>(head_rep_size(hs) + 2);
+    add(p + "cmd_mean", {2});
+    add(p + "cmd_std", {2});
+    add(p + "label_mean", {3});
+    add(p + "label_std", {3});
+    for (const char* h : kHeadNames) {
+      add(p + h + ".ln.weight", {d});
+      add(p + h + ".ln.bias", {d});
+      lin(p + h + ".fc1", d, 256);
+      lin(p + h + ".fc2", 256, 64);
+      lin(p + h + ".fc3", 64, 1);
+    }
+  }
+  return e;
+}
+
+}  // namespace
+
+const char* head_set_name(HeadSet h) {
+  switch (h) {
+    case HeadSet::vs:
+      return "vs";
+    case HeadSet::i:
+      return "i";
+    case HeadSet::vsi:
+      return "vsi";
+  }
+  return "?";
+}
+
+Model Model::load(const std::string& path, const Kernels& kernels) {
+  return from(WeightFile::load(path), kernels);
+}
+
+Model Model::from(const WeightFile& f, const Kernels& kernels) {
+  if (f.kind() != "cahsor-weights") {
+    throw WeightFileError(f.path() + ": provenance kind '" + f.kind() +
+                          "' is not a weight file (want cahsor-weights)");
+  }
+  const auto expected = expected_tensors();
+  for (const auto& [name, shape] : expected) {
+    const TensorView* t = f.find(name);
+    if (t == nullptr) throw WeightFileError(f.path() + ": tensor '" + name + "' missing");
+    bool ok = t->ndim == shape.size();
+    for (std::size_t d = 0; ok && d < shape.size(); ++d)
+      ok = t->shape[d] == shape[d];
+    if (!ok) {
+      std::string want = "[";
+      for (std::size_t d = 0; d < shape.size(); ++d)
+        want += (d ? "," : "") + std::to_string(shape[d]);
+      throw WeightFileError(f.path() + ": tensor '" + name + "' has shape " + t->shape_string() +
+                            ", expected " + want + "]");
+    }
+    for (std::size_t i = 0; i < t->count; ++i) {
+      if (!std::isfinite(t->data[i])) {
+        throw WeightFileError(f.path() + ": tensor '" + name + "' element " + std::to_string(i) +
+                              " is not finite");
+      }
+    }
+  }
+  if (f.tensors().size() != expected.size()) {
+    for (const auto& t : f.tensors()) {
+      bool known = false;
+      for (const auto& e : expected)
+        known = known || e.first == t.name;
+      if (!known) throw WeightFileError(f.path() + ": unexpected tensor '" + t.name + "'");
+    }
+  }
+
+  Model m;
+  m.k_ = &kernels;
+  m.provenance_ = f.provenance();
+
+  for (int i = 0; i < 9; ++i) {
+    Conv& c = m.conv_[i];
+    c.cin = kConvIn[i];
+    c.cout = kConvOut[i];
+    c.w = copy_of(*f.find(std::string(kConvNames[i]) + ".weight"));
+    c.scale = copy_of(*f.find(std::string(kBnNames[i]) + ".scale"));
+    c.shift = copy_of(*f.find(std::string(kBnNames[i]) + ".shift"));
+  }
+  {
+    const TensorView& w = *f.find("vs.vision.block4.conv.weight");
+    m.block4_.in = 800;
+    m.block4_.out = 64;
+    m.block4_.w = AlignedFloats(packed_b_size(800, 64));
+    pack_b(w.data, 800, true, 800, 64, m.block4_.w.data());
+    m.block4_scale_ = copy_of(*f.find("vs.vision.block4.bn.scale"));
+    m.block4_shift_ = copy_of(*f.find("vs.vision.block4.bn.shift"));
+  }
+  for (int j = 0; j < 2; ++j) {
+    // A 3×3 pad-1 conv on a 2×2 map is a dense linear map of the flattened (c, y, x) vector:
+    // out (co, y, x) takes in (ci, y', x') through tap (y'−y+1, x'−x+1). The five zero-padding
+    // taps of each output never enter, so this is 4/9 of the dense conv's multiply-adds.
+    const TensorView& w = *f.find("vs.vision.skip4.conv" + std::to_string(j + 1) + ".weight");
+    std::vector<float> dense(256 * 256, 0.0f);
+    for (int co = 0; co < 64; ++co) {
+      for (int p = 0; p < 4; ++p) {
+        for (int ci = 0; ci < 64; ++ci) {
+          for (int q = 0; q < 4; ++q) {
+            const int ky = q / 2 - p / 2 + 1, kx = q % 2 - p % 2 + 1;
+            dense[zu(co * 4 + p) * 256 + zu(ci * 4 + q)] =
+                w.data[((zu(co) * 64 + zu(ci)) * 3 + zu(ky)) * 3 + zu(kx)];
+          }
+        }
+      }
+    }
+    m.skip4_[j] = pack_matrix(dense, {}, 256, 256);
+    const TensorView& s = *f.find("vs.vision.skip4.bn" + std::to_string(j + 1) + ".scale");
+    const TensorView& t = *f.find("vs.vision.skip4.bn" + std::to_string(j + 1) + ".shift");
+    m.skip4_scale_[j] = AlignedFloats(256);
+    m.skip4_shift_[j] = AlignedFloats(256);
+    for (int i = 0; i < 256; ++i) {
+      m.skip4_scale_[j][zu(i)] = s.data[i / 4];
+      m.skip4_shift_[j][zu(i)] = t.data[i / 4];
+    }
+  }
+  m.vis_fc_ = pack_linear(f, "vs.vision.fc", 256, 512);
+
+  {
+    // Speed input normalisation folded into fc1: W' = W·diag(1/std), b' = b − W'·mean.
+    const TensorView& mean = f.get("vs.speed.input_mean", U{2});
+    const TensorView& sd = f.get("vs.speed.input_std", U{2});
+    check_positive(f, sd);
+    const TensorView& w = *f.find("vs.speed.fc1.weight");
+    const TensorView& b = *f.find("vs.speed.fc1.bias");
+    std::vector<float> wf(128 * 2), bf(128);
+    for (int o = 0; o < 128; ++o) {
+      double acc = static_cast<double>(b.data[o]);
+      for (int i = 0; i < 2; ++i) {
+        const double wi = static_cast<double>(w.data[o * 2 + i]) / static_cast<double>(sd.data[i]);
+        wf[zu(o * 2 + i)] = static_cast<float>(wi);
+        acc -= wi * static_cast<double>(mean.data[i]);
+      }
+      bf[zu(o)] = static_cast<float>(acc);
+    }
+    m.speed_fc1_ = pack_matrix(wf, bf, 2, 128);
+  }
+  m.speed_fc2_ = pack_linear(f, "vs.speed.fc2", 128, 512);
+  m.vs_fc1_ = pack_linear(f, "vs.fc1", 1024, 512);
+  m.vs_fc2_ = pack_linear(f, "vs.fc2", 512, 512);
+  {
+    const TensorView& w1 = *f.find("vs.fc1.weight");  // [512][1024]
+    const TensorView& b1 = *f.find("vs.fc1.bias");
+    const TensorView& ws2 = *f.find("vs.speed.fc2.weight");  // [512][128]
+    const TensorView& bs2 = *f.find("vs.speed.fc2.bias");
+    std::vector<float> wx(512 * 512), bx(512), wvw2(512 * 128);
+    std::vector<double> row(128);
+    for (int o = 0; o < 512; ++o) {
+      const float* wr = w1.data + zu(o) * 1024;
+      std::memcpy(wx.data() + zu(o) * 512, wr, 512 * sizeof(float));
+      double bias = static_cast<double>(b1.data[o]);
+      std::fill(row.begin(), row.end(), 0.0);
+      for (int i = 0; i < 512; ++i) {
+        const double wv = static_cast<double>(wr[512 + i]);
+        bias += wv * static_cast<double>(bs2.data[i]);
+        const float* s2 = ws2.data + zu(i) * 128;
+        for (int j = 0; j < 128; ++j)
+          row[zu(j)] += wv * static_cast<double>(s2[j]);
+      }
+      bx[zu(o)] = static_cast<float>(bias);
+      for (int j = 0; j < 128; ++j)
+        wvw2[zu(o) * 128 + zu(j)] = static_cast<float>(row[zu(j)]);
+    }
+    m.vs_wx_ = pack_matrix(wx, bx, 512, 512);
+    m.vs_wvw2_ = pack_matrix(wvw2, {}, 128, 512);
+  }
+
+  for (int a = 0; a < 3; ++a) {
+    m.accel_mean_[a] = f.find("inertia.accel_mean")->data[a];
+    m.accel_std_[a] = f.find("inertia.accel_std")->data[a];
+    m.gyro_mean_[a] = f.find("inertia.gyro_mean")->data[a];
+    m.gyro_std_[a] = f.find("inertia.gyro_std")->data[a];
+  }
+  check_positive(f, *f.find("inertia.accel_std"));
+  check_positive(f, *f.find("inertia.gyro_std"));
+  {
+    // Real DFT as a GEMM: columns k = cos(2πkt/N), columns 201 + k = −sin(2πkt/N); the angle
+    // index k·t mod N is exact, the trigonometry in double.
+    std::vector<float> dft(zu(kImuWindow) * 402);
+    for (int t = 0; t < kImuWindow; ++t) {
+      for (int kk = 0; kk < kPsdBins; ++kk) {
+        const double ang = 2.0 * M_PI * static_cast<double>((kk * t) % kImuWindow) / kImuWindow;
+        dft[zu(t) * 402 + zu(kk)] = static_cast<float>(std::cos(ang));
+        dft[zu(t) * 402 + 201 + zu(kk)] = static_cast<float>(-std::sin(ang));
+      }
+    }
+    m.dft_ = AlignedFloats(packed_b_size(kImuWindow, 402));
+    pack_b(dft.data(), 402, false, kImuWindow, 402, m.dft_.data());
+  }
+  const char* sensors[2] = {"accel", "gyro"};
+  for (int s = 0; s < 2; ++s) {
+    m.imu_fc1_[s] = pack_linear(f, std::string("inertia.") + sensors[s] + ".fc1", 603, 128);
+    m.imu_fc2_[s] = pack_linear(f, std::string("inertia.") + sensors[s] + ".fc2", 128, 256);
+  }
+  m.imu_fuse1_ = pack_linear(f, "inertia.fc1", 512, 512);
+  m.imu_fuse2_ = pack_linear(f, "inertia.fc2", 512, 512);
+  m.proj_fc1_ = pack_linear(f, "projector.fc1", 512, 1024);
+  m.proj_fc2_ = pack_linear(f, "projector.fc2", 1024, 1024);
+  m.prelu_ = f.find("projector.prelu.weight")->data[0];
+
+  for (HeadSet hs : {HeadSet::vs, HeadSet::i, HeadSet::vsi}) {
+    HeadBlock& hb = m.heads_[static_cast<int>(hs)];
+    const std::string p = std::string("heads_") + head_set_name(hs) + ".";
+    const int r = head_rep_size(hs);
+    const int d = r + 2;
+    hb.rep = r;
+    const TensorView& cm = *f.find(p + "cmd_mean");
+    const TensorView& cs = *f.find(p + "cmd_std");
+    check_positive(f, cs);
+    check_positive(f, *f.find(p + "label_std"));
+    for (int i = 0; i < 2; ++i) {
+      hb.cmd_mean[i] = cm.data[i];
+      hb.cmd_inv_std[i] = 1.0f / cs.data[i];
+    }
+    hb.label_mean = copy_of(*f.find(p + "label_mean"));
+    hb.label_std = copy_of(*f.find(p + "label_std"));
+    std::vector<float> fa(zu(768) * zu(r)), fvec(3 * 768), fe(768);
+    std::vector<float> fc3(3 * 192, 0.0f), fc3b(3);
+    for (int h = 0; h < kHeadCount; ++h) {
+      const std::string hp = p + kHeadNames[h];
+      Head& head = hb.head[h];
+      head.ln_w = copy_of(*f.find(hp + ".ln.weight"));
+      head.ln_b = copy_of(*f.find(hp + ".ln.bias"));
+      head.fc1 = pack_linear(f, hp + ".fc1", d, 256);
+      head.fc2 = pack_linear(f, hp + ".fc2", 256, 64);
+      const TensorView& w3 = *f.find(hp + ".fc3.weight");
+      for (int i = 0; i < 64; ++i)
+        fc3[zu(h) * 192 + zu(h * 64 + i)] = w3.data[i];
+      fc3b[zu(h)] = f.find(hp + ".fc3.bias")->data[0];
+      // LayerNorm folded into fc1 (exact algebra, in double).
+      const TensorView& w1 = *f.find(hp + ".fc1.weight");
+      const TensorView& b1 = *f.find(hp + ".fc1.bias");
+      for (int o = 0; o < 256; ++o) {
+        const std::size_t row = zu(h * 256 + o);
+        double u = 0.0, e = static_cast<double>(b1.data[o]);
+        for (int i = 0; i < d; ++i) {
+          const double w = static_cast<double>(w1.data[zu(o) * zu(d) + zu(i)]);
+          const double g = static_cast<double>(head.ln_w[zu(i)]);
+          u += w * g;
+          e += w * static_cast<double>(head.ln_b[zu(i)]);
+          if (i < r) fa[row * zu(r) + zu(i)] = static_cast<float>(w * g);
+        }
+        fvec[row] = static_cast<float>(static_cast<double>(w1.data[zu(o) * zu(d) + zu(r)]) *
+                                       static_cast<double>(head.ln_w[zu(r)]));
+        fvec[768 + row] =
+            static_cast<float>(static_cast<double>(w1.data[zu(o) * zu(d) + zu(r + 1)]) *
+                               static_cast<double>(head.ln_w[zu(r + 1)]));
+        fvec[2 * 768 + row] = static_cast<float>(u);
+        fe[row] = static_cast<float>(e);
+      }
+    }
+    hb.fc3 = pack_matrix(fc3, fc3b, 192, 3);
+    hb.fa = AlignedFloats(packed_b_size(r, 768));
+    pack_b(fa.data(), zu(r), true, r, 768, hb.fa.data());
+    hb.fvec = AlignedFloats(3 * 768);
+    std::memcpy(hb.fvec.data(), fvec.data(), fvec.size() * sizeof(float));
+    hb.fe = AlignedFloats(768);
+    std::memcpy(hb.fe.data(), fe.data(), fe.size() * sizeof(float));
+  }
+  return m;
+}
+
+// ------------------------------------------------------------------------------------------
+// Workspace
+// ------------------------------------------------------------------------------------------
+namespace {
+constexpr std::size_t kMapBuf = 8 * map_plane(64, 64);  // largest map (8×64×64) with slack
+}
+
+std::size_t Model::workspace_floats(int max_batch) const {
+  const std::size_t n = zu(max_batch);
+  const std::size_t vision = 3 * kMapBuf + 4 * 800 + 4 * 64 + n * 256 * 3 + 64;
+  const std::size_t vs = n * (512 + 1024 + 512) + 64;
+  const std::size_t inertia = n * (3 * 400 + 3 * 402 + 603 * 2 + 128 + 512 * 3) + 64;
+  const std::size_t heads = n * (1026 * 2 + 768 + 192 + 3) + 64;
+  const std::size_t proj = n * 1024 + 64;
+  std::size_t m = vision;
+  for (std::size_t v : {vs + vision, inertia, heads, proj})
+    m = v > m ? v : m;
+  return m + 4096;
+}
+
+Workspace::Workspace(const Model& model, int max_batch)
+    : capacity_(max_batch), arena_(model.workspace_floats(max_batch)) {}
+
+float* Workspace::take(std::size_t n) {
+  const std::size_t sz = round_up(n, 16);
+  if (used_ + sz > arena_.size()) throw std::length_error("models::Workspace: arena exhausted");
+  float* p = arena_.data() + used_;
+  used_ += sz;
+  return p;
+}
+
+namespace {
+void check_batch(const Workspace& ws, int n, const char* what) {
+  if (n < 0 || n > ws.capacity()) {
+    throw std::length_error(std::string("models::") + what + ": batch " + std::to_string(n) +
+                            " exceeds the workspace capacity " + std::to_string(ws.capacity()));
+  }
+}
+}  // namespace
+
+void Model::linear(const PackedLinear& l, const float* x, std::size_t ldx, int n, float* y,
+                   std::size_t ldy, Act act, const float* residual) const {
+  GemmArgs g;
+  g.m = n;
+  g.n = l.out;
+  g.k = l.in;
+  g.a = x;
+  g.lda = ldx;
+  g.b = l.w.data();
+  g.c = y;
+  g.ldc = ldy;
+  g.ep.bias = l.b.data();
+  g.ep.act = act;
+  g.ep.residual = residual;
+  g.ep.ld_residual = ldy;
+  k_->gemm(g);
+}
+
+// ------------------------------------------------------------------------------------------
+// Vision encoder
+// ------------------------------------------------------------------------------------------
+void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) const {
+  float* x = ws.take(kMapBuf);
+  float* y = ws.take(kMapBuf);
+  float* z = ws.take(kMapBuf);
+  float* col = ws.take(4 * 800);
+  float* b4 = ws.take(4 * 64);
+  const std::size_t p64 = map_plane(64, 64);
+  for (int c = 0; c < 3; ++c) {
+    float* plane = x + zu(c) * p64;
+    std::memset(plane, 0, p64 * sizeof(float));
+    for (int r = 0; r < 64; ++r) {
+      std::memcpy(plane + zu(r + 1) * 66 + 1, patch + (zu(c) * 64 + zu(r)) * 64,
+                  64 * sizeof(float));
+    }
+  }
+  auto conv = [&](int i, const float* in, int h, float* out, const float* residual) {
+    Conv3x3Args a;
+    a.in = in;
+    a.cin = conv_[i].cin;
+    a.h = h;
+    a.w = h;
+    a.weight = conv_[i].w.data();
+    a.cout = conv_[i].cout;
+    a.act = Act::mish;
+    a.post_scale = conv_[i].scale.data();
+    a.post_shift = conv_[i].shift.data();
+    a.residual = residual;
+    a.out = out;
+    k_->conv3x3(a);
+  };
+  auto pool = [&](const float* in, int c, int h, Pool kind, float* out) {
+    Pool2x2Args a;
+    a.in = in;
+    a.c = c;
+    a.h = h;
+    a.w = h;
+    a.kind = kind;
+    a.out = out;
+    k_->pool2x2(a);
+  };
+  conv(0, x, 64, y, nullptr);    // 8×64×64
+  pool(y, 8, 64, Pool::max, x);  // 8×32×32
+  conv(1, x, 32, y, nullptr);
+  conv(2, y, 32, z, x);           // skip1
+  conv(3, z, 32, x, nullptr);     // 16×32×32
+  pool(x, 16, 32, Pool::max, y);  // 16×16×16
+  conv(4, y, 16, z, nullptr);
+  conv(5, z, 16, x, y);           // skip2
+  conv(6, x, 16, y, nullptr);     // 32×16×16
+  pool(y, 32, 16, Pool::avg, z);  // 32×8×8
+  conv(7, z, 8, x, nullptr);
+  conv(8, x, 8, y, z);  // skip3 → y
+  // block4: 5×5 stride 3 pad 1 on 8×8 → 2×2, as im2col [4 pixels][32·25] × W.
+  const std::size_t p8 = map_plane(8, 8);
+  for (int p = 0; p < 4; ++p) {
+    const int oy = p / 2, ox = p % 2;
+    float* crow = col + zu(p) * 800;
+    for (int ci = 0; ci < 32; ++ci) {
+      for (int ky = 0; ky < 5; ++ky) {
+        // Padded row oy·3 + ky is input row oy·3 − 1 + ky (the border is the zero padding).
+        const float* src = y + zu(ci) * p8 + zu(oy * 3 + ky) * 10 + zu(ox * 3);
+        std::memcpy(crow + zu(ci * 25 + ky * 5), src, 5 * sizeof(float));
+      }
+    }
+  }
+  GemmArgs g;
+  g.m = 4;
+  g.n = 64;
+  g.k = 800;
+  g.a = col;
+  g.lda = 800;
+  g.b = block4_.w.data();
+  g.c = b4;
+  g.ldc = 64;
+  g.ep.act = Act::mish;
+  g.ep.post_scale = block4_scale_.data();
+  g.ep.post_shift = block4_shift_.data();
+  k_->gemm(g);
+  for (int p = 0; p < 4; ++p) {
+    for (int c = 0; c < 64; ++c)
+      trunk[c * 4 + p] = b4[p * 64 + c];
+  }
+}
+
+void Model::vision(const float* patches, int n, float* out, Workspace& ws, float* trunk_out) const {
+  check_batch(ws, n, "vision");
+  ws.reset();
+  float* t0 = ws.take(zu(n) * 256);
+  float* t1 = ws.take(zu(n) * 256);
+  float* t2 = ws.take(zu(n) * 256);
+  const std::size_t mark = ws.used_;
+  for (int i = 0; i < n; ++i) {
+    ws.used_ = mark;
+    vision_trunk_one(patches + zu(i) * kPatchFloats, t0 + zu(i) * 256, ws);
+  }
+  // skip4 as two dense 256 → 256 maps over the whole batch, residual after the second BN.
+  for (int j = 0; j < 2; ++j) {
+    GemmArgs g;
+    g.m = n;
+    g.n = 256;
+    g.k = 256;
+    g.a = j == 0 ? t0 : t1;
+    g.lda = 256;
+    g.b = skip4_[j].w.data();
+    g.c = j == 0 ? t1 : t2;
+    g.ldc = 256;
+    g.ep.act = Act::mish;
+    g.ep.post_scale = skip4_scale_[j].data();
+    g.ep.post_shift = skip4_shift_[j].data();
+    if (j == 1) {
+      g.ep.residual = t0;
+      g.ep.ld_residual = 256;
+    }
+    k_->gemm(g);
+  }
+  if (trunk_out != nullptr) std::memcpy(trunk_out, t2, zu(n) * 256 * sizeof(float));
+  linear(vis_fc_, t2, 256, n, out, 512, Act::none);
+}
+
+void Model::speed(const float* speed, int n, float* out, Workspace& ws) const {
+  check_batch(ws, n, "speed");
+  ws.reset();
+  float* h = ws.take(zu(n) * 128);
+  linear(speed_fc1_, speed, 2, n, h, 128, Act::mish);
+  linear(speed_fc2_, h, 128, n, out, 512, Act::none);
+}
+
+void Model::vs_from_vision(const float* vision, const float* speed_in, int n, float* out,
+                           Workspace& ws) const {
+  check_batch(ws, n, "vs");
+  ws.reset();
+  vs_impl(vision, speed_in, n, out, ws);
+}
+
+void Model::vs_impl(const float* vision, const float* speed_in, int n, float* out,
+                    Workspace& ws) const {
+  float* cat = ws.take(zu(n) * 1024);
+  float* h = ws.take(zu(n) * 512);
+  float* s = ws.take(zu(n) * 512);
+  float* sh = ws.take(zu(n) * 128);
+  linear(speed_fc1_, speed_in, 2, n, sh, 128, Act::mish);
+  linear(speed_fc2_, sh, 128, n, s, 512, Act::none);
+  for (int i = 0; i < n; ++i) {
+    std::memcpy(cat + zu(i) * 1024, vision + zu(i) * 512, 512 * sizeof(float));
+    std::memcpy(cat + zu(i) * 1024 + 512, s + zu(i) * 512, 512 * sizeof(float));
+  }
+  linear(vs_fc1_, cat, 1024, n, h, 512, Act::mish);
+  linear(vs_fc2_, h, 512, n, s, 512, Act::none);
+  k_->l2_normalize(s, 512, n, 512, 1e-12f, out, 512);
+}
+
+void Model::vs(const float* patches, const float* speed_in, int n, float* out,
+               Workspace& ws) const {
+  check_batch(ws, n, "vs");
+  // ψV goes into `out` first (same size), then the fusion overwrites it.
+  vision(patches, n, out, ws);
+  ws.reset();
+  float* v = ws.take(zu(n) * 512);
+  std::memcpy(v, out, zu(n) * 512 * sizeof(float));
+  vs_impl(v, speed_in, n, out, ws);
+}
+
+// ------------------------------------------------------------------------------------------
+// Inertia encoder
+// ------------------------------------------------------------------------------------------
+namespace {
+// [n][400][3] → rows (window, axis) of 400 samples, normalised and detrended.
+void prepare_windows(const float* w, int n, const float* mean, const float* sd, float* rows) {
+  for (int i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      float* r = rows + (zu(i) * 3 + zu(a)) * kImuWindow;
+      double sum = 0.0;
+      for (int t = 0; t < kImuWindow; ++t) {
+        const float v = (w[(zu(i) * kImuWindow + zu(t)) * 3 + zu(a)] - mean[a]) / sd[a];
+        r[t] = v;
+        sum += static_cast<double>(v);
+      }
+      const auto mu = static_cast<float>(sum / kImuWindow);
+      for (int t = 0; t < kImuWindow; ++t)
+        r[t] -= mu;
+    }
+  }
+}
+}  // namespace
+
+void Model::psd(const float* window, int n, float* out, Workspace& ws) const {
+  check_batch(ws, n, "psd");
+  ws.reset();
+  float* rows = ws.take(zu(n) * 3 * kImuWindow);
+  float* spec = ws.take(zu(n) * 3 * 402);
+  const float zero[3] = {0.0f, 0.0f, 0.0f}, one[3] = {1.0f, 1.0f, 1.0f};
+  prepare_windows(window, n, zero, one, rows);
+  GemmArgs g;
+  g.m = 3 * n;
+  g.n = 402;
+  g.k = kImuWindow;
+  g.a = rows;
+  g.lda = kImuWindow;
+  g.b = dft_.data();
+  g.c = spec;
+  g.ldc = 402;
+  k_->gemm(g);
+  const float scale = 1.0f / (kImuRateHz * kImuWindow);
+  for (int i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const float* s = spec + (zu(i) * 3 + zu(a)) * 402;
+      for (int kk = 0; kk < kPsdBins; ++kk) {
+        const float re = s[kk], im = s[201 + kk];
+        const float f = (kk == 0 || kk == kPsdBins - 1) ? scale : 2.0f * scale;
+        out[(zu(i) * kPsdBins + zu(kk)) * 3 + zu(a)] = (re * re + im * im) * f;
+      }
+    }
+  }
+}
+
+void Model::inertia(const float* accel, const float* gyro, int n, float* out, Workspace& ws,
+                    float* psd_accel, float* psd_gyro) const {
+  check_batch(ws, n, "inertia");
+  ws.reset();
+  float* rows = ws.take(zu(n) * 3 * kImuWindow);
+  float* spec = ws.take(zu(n) * 3 * 402);
+  float* feat = ws.take(zu(n) * 603);
+  float* h = ws.take(zu(n) * 128);
+  float* cat = ws.take(zu(n) * 512);
+  float* f1 = ws.take(zu(n) * 512);
+  float* f2 = ws.take(zu(n) * 512);
+  const float scale = 1.0f / (kImuRateHz * kImuWindow);
+  for (int s = 0; s < 2; ++s) {
+    prepare_windows(s == 0 ? accel : gyro, n, s == 0 ? accel_mean_ : gyro_mean_,
+                    s == 0 ? accel_std_ : gyro_std_, rows);
+    GemmArgs g;
+    g.m = 3 * n;
+    g.n = 402;
+    g.k = kImuWindow;
+    g.a = rows;
+    g.lda = kImuWindow;
+    g.b = dft_.data();
+    g.c = spec;
+    g.ldc = 402;
+    k_->gemm(g);
+    for (int i = 0; i < n; ++i) {
+      for (int a = 0; a < 3; ++a) {
+        const float* sp = spec + (zu(i) * 3 + zu(a)) * 402;
+        for (int kk = 0; kk < kPsdBins; ++kk) {
+          const float re = sp[kk], im = sp[201 + kk];
+          const float fct = (kk == 0 || kk == kPsdBins - 1) ? scale : 2.0f * scale;
+          feat[zu(i) * 603 + zu(kk) * 3 + zu(a)] = (re * re + im * im) * fct;
+        }
+      }
+    }
+    float* keep = s == 0 ? psd_accel : psd_gyro;
+    if (keep != nullptr) std::memcpy(keep, feat, zu(n) * 603 * sizeof(float));
+    linear(imu_fc1_[s], feat, 603, n, h, 128, Act::mish);
+    linear(imu_fc2_[s], h, 128, n, cat + zu(s) * 256, 512, Act::none);
+  }
+  linear(imu_fuse1_, cat, 512, n, f1, 512, Act::mish);
+  linear(imu_fuse2_, f1, 512, n, f2, 512, Act::none);
+  k_->l2_normalize(f2, 512, n, 512, 1e-12f, out, 512);
+}
+
+void Model::projector(const float* x, int n, float* out, Workspace& ws) const {
+  check_batch(ws, n, "projector");
+  ws.reset();
+  float* h = ws.take(zu(n) * 1024);
+  GemmArgs g;
+  g.m = n;
+  g.n = 1024;
+  g.k = 512;
+  g.a = x;
+  g.lda = 512;
+  g.b = proj_fc1_.w.data();
+  g.c = h;
+  g.ldc = 1024;
+  g.ep.bias = proj_fc1_.b.data();
+  // One shared PReLU slope (num_parameters = 1): LeakyReLU with that slope is the same function.
+  g.ep.act = Act::leaky_relu;
+  g.ep.slope = prelu_;
+  k_->gemm(g);
+  linear(proj_fc2_, h, 1024, n, out, 1024, Act::none);
+}
+
+// ------------------------------------------------------------------------------------------
+// Heads, plain: x = [ψ ‖ c], per head LayerNorm → fc1 → leaky → fc2 → leaky, stacked fc3.
+// ------------------------------------------------------------------------------------------
+void Model::heads(HeadSet set, const float* rep, const float* cmd, int n, float* out, Workspace& ws,
+                  float* out_z) const {
+  check_batch(ws, n, "heads");
+  ws.reset();
+  const HeadBlock& hb = heads_[static_cast<int>(set)];
+  const int r = hb.rep, d = r + 2;
+  float* x = ws.take(zu(n) * zu(d));
+  float* xn = ws.take(zu(n) * zu(d));
+  float* h1 = ws.take(zu(n) * 768);
+  float* h2 = ws.take(zu(n) * 192);
+  float* z = ws.take(zu(n) * 3);
+  for (int i = 0; i < n; ++i) {
+    std::memcpy(x + zu(i) * zu(d), rep + zu(i) * zu(r), zu(r) * sizeof(float));
+    for (int j = 0; j < 2; ++j) {
+      x[zu(i) * zu(d) + zu(r + j)] = (cmd[zu(i) * 2 + zu(j)] - hb.cmd_mean[j]) * hb.cmd_inv_std[j];
+    }
+  }
+  for (int h = 0; h < kHeadCount; ++h) {
+    const Head& hd = hb.head[h];
+    k_->layernorm(x, zu(d), n, d, hd.ln_w.data(), hd.ln_b.data(), 1e-5f, xn, zu(d));
+    GemmArgs g;
+    g.m = n;
+    g.n = 256;
+    g.k = d;
+    g.a = xn;
+    g.lda = zu(d);
+    g.b = hd.fc1.w.data();
+    g.c = h1 + h * 256;
+    g.ldc = 768;
+    g.ep.bias = hd.fc1.b.data();
+    g.ep.act = Act::leaky_relu;
+    g.ep.slope = 0.01f;
+    k_->gemm(g);
+    g.n = 64;
+    g.k = 256;
+    g.a = h1 + h * 256;
+    g.lda = 768;
+    g.b = hd.fc2.w.data();
+    g.c = h2 + h * 64;
+    g.ldc = 192;
+    g.ep.bias = hd.fc2.b.data();
+    k_->gemm(g);
+  }
+  GemmArgs g;
+  g.m = n;
+  g.n = 3;
+  g.k = 192;
+  g.a = h2;
+  g.lda = 192;
+  g.b = hb.fc3.w.data();
+  g.c = z;
+  g.ldc = 3;
+  g.ep.bias = hb.fc3.b.data();
+  k_->gemm(g);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const float zz = z[zu(i) * 3 + zu(j)];
+      if (out_z != nullptr) out_z[zu(i) * 3 + zu(j)] = zz;
+      out[zu(i) * 3 + zu(j)] = zz * hb.label_std[zu(j)] + hb.label_mean[zu(j)];
+    }
+  }
+}
+
+}  // namespace cahsor::models

@@ -1,0 +1,394 @@
+#include "cahsor/models/query.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+namespace cahsor::models {
+
+namespace {
+std::size_t zu(int v) {
+  return static_cast<std::size_t>(v);
+}
+constexpr int kH = kHeadCount * kHeadHidden1;   // 768 stacked first-layer units
+constexpr int kH2 = kHeadCount * kHeadHidden2;  // 192
+constexpr double kLnEps = 1e-5;
+}  // namespace
+
+const char* QueryStatus::what() const {
+  switch (error) {
+    case QueryError::none:
+      return "ok";
+    case QueryError::bad_patch_index:
+      return "patch index outside the patch cache";
+    case QueryError::non_finite_input:
+      return "non-finite input (NaN or infinity)";
+    case QueryError::bad_count:
+      return "negative query count";
+  }
+  return "?";
+}
+
+PatchCache::PatchCache(int capacity) : capacity_(capacity), pre_(zu(capacity) * kRep) {}
+
+void PatchCache::set_size(int n) {
+  if (n < 0 || n > capacity_) {
+    throw std::length_error("PatchCache: size " + std::to_string(n) + " exceeds capacity " +
+                            std::to_string(capacity_));
+  }
+  size_ = n;
+}
+
+QueryWorkspace::QueryWorkspace(int chunk)
+    : chunk_(chunk),
+      h1_(zu(chunk) * 128),
+      m_(zu(chunk) * kRep),
+      y_(zu(chunk) * kRep),
+      h_(zu(chunk) * kH),
+      h2_(zu(chunk) * kH2),
+      coef_(zu(chunk) * 4),
+      scale_(zu(chunk) * 2),
+      rows_(zu(chunk)) {}
+
+FixedRep::FixedRep() : a_psi(kH) {}
+
+void QueryEngine::cache_from_vision(const float* vision, int n, int first,
+                                    PatchCache& cache) const {
+  if (first < 0 || first + n > cache.capacity()) {
+    throw std::length_error("QueryEngine: patch rows [" + std::to_string(first) + ", " +
+                            std::to_string(first + n) + ") outside the cache capacity " +
+                            std::to_string(cache.capacity()));
+  }
+  GemmArgs g;
+  g.m = n;
+  g.n = kRep;
+  g.k = kRep;
+  g.a = vision;
+  g.lda = kRep;
+  g.b = m_->vs_wx_.w.data();
+  g.c = cache.row(first);
+  g.ldc = kRep;
+  g.ep.bias = m_->vs_wx_.b.data();
+  m_->kernels().gemm(g);
+  if (first + n > cache.size()) cache.set_size(first + n);
+}
+
+void QueryEngine::encode_patches(const float* patches, int n, int first, PatchCache& cache,
+                                 Workspace& ws) const {
+  if (first < 0 || first + n > cache.capacity()) {
+    throw std::length_error("QueryEngine: patch rows outside the cache capacity");
+  }
+  // ψV goes through the cache rows themselves (same size), then the projection overwrites
+  // them; the GEMM reads A rows before writing C rows only within one tile, so use a copy.
+  float* vis = cache.row(first);
+  m_->vision(patches, n, vis, ws);
+  ws.reset();
+  float* tmp = ws.take(zu(n) * kRep);
+  std::memcpy(tmp, vis, zu(n) * kRep * sizeof(float));
+  cache_from_vision(tmp, n, first, cache);
+}
+
+QueryStatus QueryEngine::validate(const PatchCache& cache, const Query* q, int n) const {
+  if (n < 0) return {QueryError::bad_count, n};
+  for (int i = 0; i < n; ++i) {
+    if (q[i].patch < 0 || q[i].patch >= cache.size()) return {QueryError::bad_patch_index, i};
+    if (!std::isfinite(q[i].v) || !std::isfinite(q[i].steer) || !std::isfinite(q[i].speed_vx) ||
+        !std::isfinite(q[i].speed_vy)) {
+      return {QueryError::non_finite_input, i};
+    }
+  }
+  return {};
+}
+
+// Shared by both paths: h_ holds the stacked first-layer activations; layer 2 per head, then
+// the block-diagonal last layer with the label de-normalisation in its epilogue.
+void QueryEngine::heads_tail(const Model::HeadBlock& hb, int n, float* out,
+                             QueryWorkspace& ws) const {
+  const Kernels& k = m_->kernels();
+  for (int h = 0; h < kHeadCount; ++h) {
+    GemmArgs g;
+    g.m = n;
+    g.n = kHeadHidden2;
+    g.k = kHeadHidden1;
+    g.a = ws.h_.data() + h * kHeadHidden1;
+    g.lda = kH;
+    g.b = hb.head[h].fc2.w.data();
+    g.c = ws.h2_.data() + h * kHeadHidden2;
+    g.ldc = kH2;
+    g.ep.bias = hb.head[h].fc2.b.data();
+    g.ep.act = Act::leaky_relu;
+    g.ep.slope = 0.01f;
+    k.gemm(g);
+  }
+  GemmArgs g;
+  g.m = n;
+  g.n = kHeadCount;
+  g.k = kH2;
+  g.a = ws.h2_.data();
+  g.lda = kH2;
+  g.b = hb.fc3.w.data();
+  g.c = out;
+  g.ldc = kHeadCount;
+  g.ep.bias = hb.fc3.b.data();
+  g.ep.post_scale = hb.label_std.data();
+  g.ep.post_shift = hb.label_mean.data();
+  k.gemm(g);
+}
+
+void QueryEngine::vs_chunk(const PatchCache& cache, const Query* q, int n, float* out,
+                           QueryWorkspace& ws) const {
+  const Kernels& k = m_->kernels();
+  const Model::HeadBlock& hb = m_->head_block(HeadSet::vs);
+  float* speed = ws.coef_.data();  // [n][2] physical speeds (reused for the coefficients below)
+  for (int i = 0; i < n; ++i) {
+    speed[2 * i] = q[i].speed_vx;
+    speed[2 * i + 1] = q[i].speed_vy;
+    ws.rows_[zu(i)] = q[i].patch;
+  }
+  // Speed encoder layer 1 (normalisation folded), mish.
+  m_->linear(m_->speed_fc1_, speed, 2, n, ws.h1_.data(), 128, Act::mish);
+  // VS fc1 = cached patch row + (W_v·W_S2)·h, mish.
+  GemmArgs g;
+  g.m = n;
+  g.n = kRep;
+  g.k = 128;
+  g.a = ws.h1_.data();
+  g.lda = 128;
+  g.b = m_->vs_wvw2_.w.data();
+  g.c = ws.m_.data();
+  g.ldc = kRep;
+  g.ep.add = cache.row(0);
+  g.ep.add_row = ws.rows_.data();
+  g.ep.ld_add = kRep;
+  g.ep.act = Act::mish;
+  k.gemm(g);
+  // VS fc2 → y (ψVS = y/‖y‖, folded below).
+  m_->linear(m_->vs_fc2_, ws.m_.data(), kRep, n, ws.y_.data(), kRep, Act::none);
+  float* sums = ws.scale_.data();
+  float* sumsq = ws.scale_.data() + n;
+  k.row_sums(ws.y_.data(), kRep, n, kRep, sums, sumsq);
+  float* coef = ws.coef_.data();  // [n][4]: ‖y‖c₀, ‖y‖c₁, −‖y‖μ, 1/(‖y‖σ) — speeds are consumed
+  const double d = kRep + 2;
+  for (int i = 0; i < n; ++i) {
+    const double nrm = std::max(std::sqrt(static_cast<double>(sumsq[i])), 1e-12);
+    const double sp = static_cast<double>(sums[i]) / nrm;
+    const double sq = static_cast<double>(sumsq[i]) / (nrm * nrm);
+    const double c0 = (static_cast<double>(q[i].v) - static_cast<double>(hb.cmd_mean[0])) *
+                      static_cast<double>(hb.cmd_inv_std[0]);
+    const double c1 = (static_cast<double>(q[i].steer) - static_cast<double>(hb.cmd_mean[1])) *
+                      static_cast<double>(hb.cmd_inv_std[1]);
+    const double mu = (sp + c0 + c1) / d;
+    const double var = std::max((sq + c0 * c0 + c1 * c1) / d - mu * mu, 0.0);
+    const double sigma = std::sqrt(var + kLnEps);
+    coef[4 * i] = static_cast<float>(nrm * c0);
+    coef[4 * i + 1] = static_cast<float>(nrm * c1);
+    coef[4 * i + 2] = static_cast<float>(-nrm * mu);
+    coef[4 * i + 3] = static_cast<float>(1.0 / (nrm * sigma));
+  }
+  float* rscale = ws.h1_.data();  // h1 is consumed: contiguous row scales
+  for (int i = 0; i < n; ++i)
+    rscale[i] = coef[4 * i + 3];
+  GemmArgs h;
+  h.m = n;
+  h.n = kH;
+  h.k = kRep;
+  h.a = ws.y_.data();
+  h.lda = kRep;
+  h.b = hb.fa.data();
+  h.c = ws.h_.data();
+  h.ldc = kH;
+  h.ep.rank = 3;
+  h.ep.coef = coef;
+  h.ep.ld_coef = 4;
+  h.ep.vecs = hb.fvec.data();
+  h.ep.ld_vecs = kH;
+  h.ep.row_scale = rscale;
+  h.ep.bias = hb.fe.data();
+  h.ep.act = Act::leaky_relu;
+  h.ep.slope = 0.01f;
+  k.gemm(h);
+  heads_tail(hb, n, out, ws);
+}
+
+QueryStatus QueryEngine::query_vs(const PatchCache& cache, const Query* q, int n, float* out,
+                                  QueryWorkspace& ws) const {
+  const QueryStatus st = validate(cache, q, n);
+  if (!st.ok()) return st;
+  for (int i = 0; i < n; i += ws.chunk()) {
+    const int c = std::min(ws.chunk(), n - i);
+    vs_chunk(cache, q + i, c, out + zu(i) * 3, ws);
+  }
+  return {};
+}
+
+QueryStatus QueryEngine::prepare_fixed(HeadSet set, const float* rep, FixedRep& fixed) const {
+  const Model::HeadBlock& hb = m_->head_block(set);
+  for (int i = 0; i < hb.rep; ++i) {
+    if (!std::isfinite(rep[i])) return {QueryError::non_finite_input, i};
+  }
+  fixed.set = set;
+  GemmArgs g;
+  g.m = 1;
+  g.n = kH;
+  g.k = hb.rep;
+  g.a = rep;
+  g.lda = zu(hb.rep);
+  g.b = hb.fa.data();
+  g.c = fixed.a_psi.data();
+  g.ldc = kH;
+  m_->kernels().gemm(g);
+  float s = 0.0f, sq = 0.0f;
+  m_->kernels().row_sums(rep, zu(hb.rep), 1, hb.rep, &s, &sq);
+  fixed.sum = s;
+  fixed.sumsq = sq;
+  return {};
+}
+
+void QueryEngine::fixed_chunk(const FixedRep& fixed, const float* cmd, int n, float* out,
+                              QueryWorkspace& ws) const {
+  const Model::HeadBlock& hb = m_->head_block(fixed.set);
+  float* coef = ws.coef_.data();
+  float* rscale = ws.scale_.data();
+  const double d = hb.rep + 2;
+  for (int i = 0; i < n; ++i) {
+    const double c0 = (static_cast<double>(cmd[2 * i]) - static_cast<double>(hb.cmd_mean[0])) *
+                      static_cast<double>(hb.cmd_inv_std[0]);
+    const double c1 = (static_cast<double>(cmd[2 * i + 1]) - static_cast<double>(hb.cmd_mean[1])) *
+                      static_cast<double>(hb.cmd_inv_std[1]);
+    const double mu = (fixed.sum + c0 + c1) / d;
+    const double var = std::max((fixed.sumsq + c0 * c0 + c1 * c1) / d - mu * mu, 0.0);
+    coef[4 * i] = static_cast<float>(c0);
+    coef[4 * i + 1] = static_cast<float>(c1);
+    coef[4 * i + 2] = static_cast<float>(-mu);
+    rscale[i] = static_cast<float>(1.0 / std::sqrt(var + kLnEps));
+  }
+  GemmArgs h;
+  h.m = n;
+  h.n = kH;
+  h.k = 0;  // A·ψ is the same row for every candidate: it enters as the epilogue's add
+  h.a = coef;
+  h.lda = 0;
+  h.b = hb.fa.data();
+  h.c = ws.h_.data();
+  h.ldc = kH;
+  h.ep.rank = 3;
+  h.ep.coef = coef;
+  h.ep.ld_coef = 4;
+  h.ep.vecs = hb.fvec.data();
+  h.ep.ld_vecs = kH;
+  h.ep.add = fixed.a_psi.data();
+  h.ep.ld_add = 0;
+  h.ep.row_scale = rscale;
+  h.ep.bias = hb.fe.data();
+  h.ep.act = Act::leaky_relu;
+  h.ep.slope = 0.01f;
+  m_->kernels().gemm(h);
+  heads_tail(hb, n, out, ws);
+}
+
+QueryStatus QueryEngine::query_fixed(HeadSet set, const float* rep, const float* cmd, int n,
+                                     float* out, QueryWorkspace& ws, FixedRep& fixed) const {
+  if (n < 0) return {QueryError::bad_count, n};
+  for (int i = 0; i < 2 * n; ++i) {
+    if (!std::isfinite(cmd[i])) return {QueryError::non_finite_input, i / 2};
+  }
+  const QueryStatus st = prepare_fixed(set, rep, fixed);
+  if (!st.ok()) return st;
+  for (int i = 0; i < n; i += ws.chunk()) {
+    const int c = std::min(ws.chunk(), n - i);
+    fixed_chunk(fixed, cmd + zu(i) * 2, c, out + zu(i) * 3, ws);
+  }
+  return {};
+}
+
+// ------------------------------------------------------------------------------------------
+// QueryPool
+// ------------------------------------------------------------------------------------------
+QueryPool::QueryPool(const QueryEngine& engine, int threads, int chunk) : e_(&engine) {
+  if (threads < 1) threads = 1;
+  ws_.reserve(zu(threads));
+  for (int i = 0; i < threads; ++i)
+    ws_.emplace_back(chunk);
+  for (int i = 1; i < threads; ++i)
+    workers_.emplace_back([this, i] { worker_main(i); });
+}
+
+QueryPool::~QueryPool() {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    stop_ = true;
+  }
+  cv_start_.notify_all();
+  for (auto& t : workers_)
+    t.join();
+}
+
+void QueryPool::work(int self) {
+  QueryWorkspace& ws = ws_[zu(self)];
+  const int chunk = ws.chunk();
+  for (;;) {
+    const int c = next_.fetch_add(1, std::memory_order_relaxed);
+    const int i = c * chunk;
+    if (i >= job_.n) break;
+    const int len = std::min(chunk, job_.n - i);
+    if (job_.fixed) {
+      e_->fixed_chunk(fixed_, job_.cmd + zu(i) * 2, len, job_.out + zu(i) * 3, ws);
+    } else {
+      e_->vs_chunk(*job_.cache, job_.q + i, len, job_.out + zu(i) * 3, ws);
+    }
+  }
+}
+
+void QueryPool::worker_main(int self) {
+  std::uint64_t seen = 0;
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lk(mu_);
+      cv_start_.wait(lk, [&] { return stop_ || generation_ != seen; });
+      if (stop_) return;
+      seen = generation_;
+    }
+    work(self);
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      if (--pending_ == 0) cv_done_.notify_one();
+    }
+  }
+}
+
+void QueryPool::run_job() {
+  next_.store(0, std::memory_order_relaxed);
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    pending_ = static_cast<int>(workers_.size());
+    ++generation_;
+  }
+  cv_start_.notify_all();
+  work(0);
+  std::unique_lock<std::mutex> lk(mu_);
+  cv_done_.wait(lk, [&] { return pending_ == 0; });
+}
+
+QueryStatus QueryPool::query_vs(const PatchCache& cache, const Query* q, int n, float* out) {
+  const QueryStatus st = e_->validate(cache, q, n);
+  if (!st.ok()) return st;
+  job_ = Job{&cache, q, nullptr, out, n, false};
+  run_job();
+  return {};
+}
+
+QueryStatus QueryPool::query_fixed(HeadSet set, const float* rep, const float* cmd, int n,
+                                   float* out) {
+  if (n < 0) return {QueryError::bad_count, n};
+  for (int i = 0; i < 2 * n; ++i) {
+    if (!std::isfinite(cmd[i])) return {QueryError::non_finite_input, i / 2};
+  }
+  const QueryStatus st = e_->prepare_fixed(set, rep, fixed_);
+  if (!st.ok()) return st;
+  job_ = Job{nullptr, nullptr, cmd, out, n, true};
+  run_job();
+  return {};
+}
+
+}  // namespace cahsor::models
