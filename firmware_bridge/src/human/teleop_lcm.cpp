@@ -1,0 +1,120 @@
+#include "cahsor/bridge/human/teleop_lcm.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <lcm/lcm-cpp.hpp>
+
+#include "cahsor/teleop_cmd_t.hpp"
+
+namespace cahsor::bridge::human {
+
+struct TeleopLcmSource::Impl {
+  TeleopConfig config;
+  const Clock* clock;
+  lcm::LCM lcm;
+  lcm::Subscription* sub = nullptr;
+  TeleopCounters counters;
+  std::optional<HumanCommand> latest;
+  std::int64_t last_seq = -1;
+  std::uint64_t seq = 0;
+
+  Impl(TeleopConfig c, const Clock& clk) : config(std::move(c)), clock(&clk), lcm(config.lcm_url) {}
+
+  void handle(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    const MonoTime now = clock->now();
+    cahsor::teleop_cmd_t m;
+    if (m.decode(rbuf->data, 0, rbuf->data_size) < 0) {
+      ++counters.decode_errors;
+      return;
+    }
+    ++counters.received;
+    if (last_seq >= 0) {
+      if (m.seq <= last_seq) {
+        ++counters.seq_reordered;  // an old or repeated command never replaces a newer one
+        return;
+      }
+      counters.seq_gaps += static_cast<std::uint64_t>(m.seq - last_seq - 1);
+    }
+    last_seq = m.seq;
+    HumanCommand c;
+    c.stamp = now;
+    c.seq = ++seq;
+    c.source = HumanSource::kLcm;
+    auto limit = [&](double v, double lim) {
+      if (!std::isfinite(v)) {
+        ++counters.clamped;
+        return 0.0;
+      }
+      const double r = std::clamp(v, -lim, lim);
+      if (r != v) ++counters.clamped;
+      return r;
+    };
+    c.speed_mps = limit(m.speed_mps, config.max_speed_mps);
+    c.steer_rad = limit(m.steering_rad, config.max_steer_rad);
+    c.enabled = m.enabled;
+    latest = c;
+  }
+};
+
+TeleopLcmSource::TeleopLcmSource(TeleopConfig config, const Clock& clock) {
+  if (!config.enabled) {
+    error_ = "teleop over LCM is disabled (unauthenticated; enable explicitly)";
+    return;
+  }
+  impl_ = std::make_unique<Impl>(std::move(config), clock);
+  if (!impl_->lcm.good()) {
+    error_ = "cannot open LCM at " + impl_->config.lcm_url;
+    impl_.reset();
+    return;
+  }
+  impl_->sub = impl_->lcm.subscribe(impl_->config.channel, &Impl::handle, impl_.get());
+  impl_->sub->setQueueCapacity(100);
+}
+
+TeleopLcmSource::~TeleopLcmSource() = default;
+
+bool TeleopLcmSource::good() const {
+  return impl_ != nullptr;
+}
+
+std::optional<HumanCommand> TeleopLcmSource::poll(int timeout_ms) {
+  if (!impl_) return std::nullopt;
+  impl_->latest.reset();
+  if (impl_->lcm.handleTimeout(timeout_ms) > 0) {
+    while (impl_->lcm.handleTimeout(0) > 0) {
+    }
+  }
+  return impl_->latest;
+}
+
+const TeleopCounters& TeleopLcmSource::counters() const {
+  static const TeleopCounters kNone{};
+  return impl_ ? impl_->counters : kNone;
+}
+
+struct TeleopPublisher::Impl {
+  explicit Impl(const std::string& url) : lcm(url) {}
+  lcm::LCM lcm;
+  std::int64_t seq = 0;
+};
+
+TeleopPublisher::TeleopPublisher(const std::string& lcm_url)
+    : impl_(std::make_unique<Impl>(lcm_url)) {}
+TeleopPublisher::~TeleopPublisher() = default;
+bool TeleopPublisher::good() const {
+  return impl_->lcm.good();
+}
+
+bool TeleopPublisher::publish(const std::string& channel, const HumanCommand& cmd,
+                              const std::string& sender) {
+  cahsor::teleop_cmd_t m;
+  m.t_ns = to_ns(cmd.stamp);
+  m.seq = ++impl_->seq;
+  m.sender = sender;
+  m.speed_mps = cmd.speed_mps;
+  m.steering_rad = cmd.steer_rad;
+  m.enabled = cmd.enabled;
+  return impl_->lcm.publish(channel, &m) == 0;
+}
+
+}  // namespace cahsor::bridge::human
