@@ -1,0 +1,270 @@
+// The CanPort contract, run against every backend (TEMPLATE_TEST_CASE over backends.hpp).
+// UDP runs everywhere (loopback, inside tools/netns-run); SocketCAN runs where AF_CAN and vcan0
+// (or $CAHSOR_TEST_CAN_IFACE) exist and reports Skipped otherwise, or fails when
+// CAHSOR_REQUIRE_SOCKETCAN=1.
+#include <poll.h>
+
+#include <atomic>
+#include <cerrno>
+#include <thread>
+#include <vector>
+
+#include "backends.hpp"
+#include "skip.hpp"
+
+using namespace cahsor;
+using namespace cahsor::bridge;
+using cahsor::test::SocketCanBackend;
+using cahsor::test::UdpBackend;
+using std::chrono::milliseconds;
+
+namespace {
+// Long enough that a loaded CI machine delivers a loopback frame; it bounds a wait, it is not a
+// pass/fail threshold (a frame that arrives earlier returns at once).
+constexpr Duration kWait = std::chrono::seconds(5);
+
+std::vector<CanFrame> frames_of_every_shape() {
+  std::vector<CanFrame> out;
+  for (std::uint8_t dlc = 0; dlc <= 8; ++dlc) {
+    std::array<std::uint8_t, 8> d{};
+    for (std::uint8_t i = 0; i < dlc; ++i)
+      d[i] = static_cast<std::uint8_t>(0xA0 + i + dlc);
+    const std::span<const std::uint8_t> p(d.data(), dlc);
+    for (const std::uint32_t id : {0x000U, 0x123U, 0x7FFU})
+      out.push_back(CanFrame::standard(id, p));
+    for (const std::uint32_t id : {0x0U, 0x1ABCDEFU, 0x1FFFFFFFU}) {
+      out.push_back(CanFrame::extended(id, p));
+    }
+    out.push_back(CanFrame::remote(0x321, dlc));
+    out.push_back(CanFrame::remote(0x1234567, dlc, true));
+  }
+  return out;
+}
+}  // namespace
+
+TEMPLATE_TEST_CASE("round trip of standard/extended ids, DLC 0..8 and RTR", "[contract]",
+                   UdpBackend, SocketCanBackend) {
+  CAHSOR_REQUIRE_BACKEND(TestType);
+  auto [a, b] = TestType::make_pair();
+  const auto frames = frames_of_every_shape();
+  for (const CanFrame& f : frames) {
+    const MonoTime before = std::chrono::steady_clock::now();
+    REQUIRE(a->send(f).ok());
+    const auto rx = b->receive(kWait);
+    const MonoTime after = std::chrono::steady_clock::now();
+    REQUIRE(rx.has_value());
+    CHECK(rx->frame == f);
+    // The reception time lies between the send and the return of receive().
+    CHECK(rx->rx_time >= before);
+    CHECK(rx->rx_time <= after);
+  }
+  // and the other direction
+  for (const CanFrame& f : frames) {
+    REQUIRE(b->send(f).ok());
+    const auto rx = a->receive(kWait);
+    REQUIRE(rx.has_value());
+    CHECK(rx->frame == f);
+  }
+  CHECK(a->counters().tx_frames == frames.size());
+  CHECK(b->counters().rx_frames == frames.size());
+  CHECK(b->counters().malformed == 0);
+}
+
+TEMPLATE_TEST_CASE("error frames become bus-state events", "[contract]", UdpBackend,
+                   SocketCanBackend) {
+  CAHSOR_REQUIRE_BACKEND(TestType);
+  auto [a, b] = TestType::make_pair();
+  CHECK(b->bus_state() == BusState::ErrorActive);
+  const BusEvent sequence[] = {BusEvent::ErrorWarning, BusEvent::ErrorPassive, BusEvent::BusOff,
+                               BusEvent::Restarted, BusEvent::ErrorActive};
+  const BusState states[] = {BusState::ErrorWarning, BusState::ErrorPassive, BusState::BusOff,
+                             BusState::ErrorActive, BusState::ErrorActive};
+  for (std::size_t i = 0; i < std::size(sequence); ++i) {
+    REQUIRE(a->send(error_frame_for(sequence[i])).ok());
+    const auto rx = b->receive(kWait);
+    REQUIRE(rx.has_value());
+    CHECK(rx->frame.is_error());
+    CHECK(rx->frame == error_frame_for(sequence[i]));
+    CHECK(b->bus_state() == states[i]);
+    const auto ev = b->next_bus_event();
+    REQUIRE(ev.has_value());
+    CHECK(ev->event == sequence[i]);
+    CHECK(ev->time == rx->rx_time);
+    CHECK_FALSE(b->next_bus_event().has_value());
+  }
+  const CanPortCounters c = b->counters();
+  CHECK(c.rx_error_frames == std::size(sequence));
+  CHECK(c.bus_off == 1);
+  CHECK(c.error_passive == 1);
+  CHECK(c.error_warning == 1);
+  CHECK(c.restarted == 1);
+}
+
+TEMPLATE_TEST_CASE("error frames outside the error mask are not delivered", "[contract]",
+                   UdpBackend, SocketCanBackend) {
+  CAHSOR_REQUIRE_BACKEND(TestType);
+  CanPortOptions ob;
+  ob.error_mask = kCanErrBusOff;  // only bus-off
+  auto [a, b] = TestType::make_pair({}, ob);
+  REQUIRE(a->send(error_frame_for(BusEvent::ErrorPassive)).ok());  // CRTL class: filtered
+  REQUIRE(a->send(error_frame_for(BusEvent::BusOff)).ok());
+  const auto rx = b->receive(kWait);
+  REQUIRE(rx.has_value());
+  CHECK(rx->frame == error_frame_for(BusEvent::BusOff));
+  CHECK(b->bus_state() == BusState::BusOff);
+  CHECK_FALSE(b->receive(Duration::zero()).has_value());
+}
+
+TEMPLATE_TEST_CASE("receive filters pass only matching frames", "[contract]", UdpBackend,
+                   SocketCanBackend) {
+  CAHSOR_REQUIRE_BACKEND(TestType);
+  CanPortOptions ob;
+  ob.filters = {CanFilter::standard(0x211), CanFilter{0x250, 0x7F0 | kCanEffFlag | kCanRtrFlag}};
+  auto [a, b] = TestType::make_pair({}, ob);
+  const std::uint32_t ids[] = {0x111, 0x211, 0x221, 0x251, 0x252, 0x261, 0x2511};
+  for (const std::uint32_t id : ids) {
+    const CanFrame f = id > 0x7FF ? CanFrame::extended(id) : CanFrame::standard(id);
+    REQUIRE(a->send(f).ok());
+  }
+  REQUIRE(a->send(CanFrame::remote(0x211, 2)).ok());  // RTR does not match the data filter
+  REQUIRE(a->send(CanFrame::standard(0x7FF)).ok());   // filtered too
+  std::vector<std::uint32_t> got;
+  for (int i = 0; i < 3; ++i) {
+    const auto rx = b->receive(kWait);
+    REQUIRE(rx.has_value());
+    got.push_back(rx->frame.can_id);
+  }
+  CHECK(got == std::vector<std::uint32_t>{0x211, 0x251, 0x252});
+  CHECK_FALSE(b->receive(milliseconds(20)).has_value());
+}
+
+TEMPLATE_TEST_CASE("no TX echo: a port never receives its own frames", "[contract]", UdpBackend,
+                   SocketCanBackend) {
+  CAHSOR_REQUIRE_BACKEND(TestType);
+  auto [a, b] = TestType::make_pair();
+  REQUIRE(a->send(CanFrame::standard(0x111)).ok());
+  REQUIRE(b->send(CanFrame::standard(0x222)).ok());
+  const auto at_a = a->receive(kWait);
+  REQUIRE(at_a.has_value());
+  CHECK(at_a->frame == CanFrame::standard(0x222));
+  const auto at_b = b->receive(kWait);
+  REQUIRE(at_b.has_value());
+  CHECK(at_b->frame == CanFrame::standard(0x111));
+  CHECK_FALSE(a->receive(milliseconds(20)).has_value());
+  CHECK_FALSE(b->receive(milliseconds(20)).has_value());
+}
+
+TEMPLATE_TEST_CASE("an invalid frame is an Error and is never sent", "[contract]", UdpBackend,
+                   SocketCanBackend) {
+  CAHSOR_REQUIRE_BACKEND(TestType);
+  auto [a, b] = TestType::make_pair();
+  CanFrame bad;
+  bad.can_id = 0x800;  // 12-bit id without EFF
+  SendResult r = a->send(bad);
+  CHECK(r.status == SendStatus::Error);
+  CHECK(r.error_number == EINVAL);
+  bad.can_id = 0x123;
+  bad.dlc = 9;
+  r = a->send(bad);
+  CHECK(r.status == SendStatus::Error);
+  CHECK(a->counters().tx_failed == 2);
+  CHECK(a->counters().tx_frames == 0);
+  CHECK_FALSE(b->receive(milliseconds(20)).has_value());
+}
+
+TEMPLATE_TEST_CASE("a vanished peer is InterfaceDown, not WouldBlock", "[contract]", UdpBackend,
+                   SocketCanBackend) {
+  CAHSOR_REQUIRE_BACKEND(TestType);
+  if constexpr (!TestType::kCanTakePeerDown) {
+    // Taking can0/vcan0 down needs CAP_NET_ADMIN; the errno mapping is covered by test_can_unit.
+    CAHSOR_SKIP("CAHSOR_REQUIRE_SOCKETCAN_IFDOWN", "socketcan: cannot take the interface down");
+  } else {
+    auto [a, b] = TestType::make_pair();
+    b.reset();  // the peer's socket closes: ICMP port unreachable comes back
+    bool down = false;
+    for (int i = 0; i < 100 && !down; ++i) {
+      const SendResult r = a->send(CanFrame::standard(0x111));
+      CHECK(r.status != SendStatus::WouldBlock);
+      CHECK(r.status != SendStatus::Error);
+      down = r.status == SendStatus::InterfaceDown;
+      if (down) CHECK(r.error_number == ECONNREFUSED);
+      std::this_thread::yield();
+    }
+    CHECK(down);
+    CHECK(a->counters().tx_failed >= 1);
+  }
+}
+
+TEMPLATE_TEST_CASE("receive waits at most its timeout and never blocks with zero", "[contract]",
+                   UdpBackend, SocketCanBackend) {
+  CAHSOR_REQUIRE_BACKEND(TestType);
+  auto [a, b] = TestType::make_pair();
+  for (int i = 0; i < 1000; ++i)
+    REQUIRE_FALSE(b->receive(Duration::zero()).has_value());
+  const auto t0 = std::chrono::steady_clock::now();
+  CHECK_FALSE(b->receive(milliseconds(30)).has_value());
+  // It does not give up early either (monotonic clock: this cannot flake).
+  CHECK(std::chrono::steady_clock::now() - t0 >= milliseconds(30));
+
+  // A frame that arrives during a long wait is returned when it arrives.
+  std::thread sender([&] {
+    std::this_thread::sleep_for(milliseconds(20));
+    (void)a->send(CanFrame::standard(0x42));
+  });
+  const auto rx = b->receive(kWait);
+  sender.join();
+  REQUIRE(rx.has_value());
+  CHECK(rx->frame == CanFrame::standard(0x42));
+  CHECK(b->last_rx_error() == 0);
+}
+
+TEMPLATE_TEST_CASE("fd() polls readable when a frame is waiting", "[contract]", UdpBackend,
+                   SocketCanBackend) {
+  CAHSOR_REQUIRE_BACKEND(TestType);
+  auto [a, b] = TestType::make_pair();
+  pollfd p{b->fd(), POLLIN, 0};
+  CHECK(::poll(&p, 1, 0) == 0);
+  REQUIRE(a->send(CanFrame::standard(0x1)).ok());
+  p.revents = 0;
+  REQUIRE(::poll(&p, 1, 5000) == 1);
+  CHECK((p.revents & POLLIN) != 0);
+  CHECK(b->receive(Duration::zero()).has_value());
+}
+
+TEMPLATE_TEST_CASE("a burst of 1000 frames arrives complete and in order", "[contract]", UdpBackend,
+                   SocketCanBackend) {
+  CAHSOR_REQUIRE_BACKEND(TestType);
+  auto [a, b] = TestType::make_pair();
+  constexpr int kBurst = 1000;
+  std::atomic<int> would_block{0};
+  std::thread sender([&, port = a.get()] {
+    for (int i = 0; i < kBurst; ++i) {
+      const CanFrame f = CanFrame::standard(
+          0x100 + (i % 0x100), std::array<std::uint8_t, 2>{static_cast<std::uint8_t>(i >> 8),
+                                                           static_cast<std::uint8_t>(i)});
+      SendResult r = port->send(f);
+      while (r.status == SendStatus::WouldBlock) {  // back-pressure is allowed, loss is not
+        would_block.fetch_add(1);
+        std::this_thread::yield();
+        r = port->send(f);
+      }
+      if (!r.ok()) return;
+    }
+  });
+  int got = 0;
+  bool in_order = true;
+  while (got < kBurst) {
+    const auto rx = b->receive(kWait);
+    if (!rx) break;
+    const int seq = (rx->frame.data[0] << 8) | rx->frame.data[1];
+    in_order = in_order && seq == got;
+    ++got;
+  }
+  sender.join();
+  CHECK(got == kBurst);
+  CHECK(in_order);
+  CHECK(a->counters().tx_frames == static_cast<std::uint64_t>(kBurst));
+  CHECK(b->counters().dropped == 0);
+  CHECK(b->counters().sequence_gaps == 0);
+  CHECK(b->counters().malformed == 0);
+}
