@@ -84,6 +84,10 @@ UdpCanPort::UdpCanPort(const UdpCanUri& uri, const CanPortOptions& options, std:
 
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) fail_errno(uri_text_, "socket(AF_INET, SOCK_DGRAM)", errno);
+  // Room for bursts (the simulator sends a 20 ms cycle of frames at once): best effort, the
+  // kernel caps it at net.core.rmem_max.
+  const int rcvbuf = 1 << 20;
+  ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
   sockaddr_in local{};
   local.sin_family = AF_INET;
   local.sin_addr = bind_addr;
