@@ -410,6 +410,18 @@ float* Workspace::take(std::size_t n) {
 }
 
 namespace {
+// NaN or infinity in an input is refused before any arithmetic, naming the input and element.
+void check_finite(const float* x, std::size_t rows, std::size_t cols, const char* fn,
+                  const char* input) {
+  for (std::size_t i = 0; i < rows * cols; ++i) {
+    if (!std::isfinite(x[i])) {
+      throw std::invalid_argument(std::string("models::") + fn + ": " + input + " row " +
+                                  std::to_string(i / cols) + " element " +
+                                  std::to_string(i % cols) + " is not finite");
+    }
+  }
+}
+
 void check_batch(const Workspace& ws, int n, const char* what) {
   if (n < 0 || n > ws.capacity()) {
     throw std::length_error(std::string("models::") + what + ": batch " + std::to_string(n) +
@@ -525,6 +537,7 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
 
 void Model::vision(const float* patches, int n, float* out, Workspace& ws, float* trunk_out) const {
   check_batch(ws, n, "vision");
+  check_finite(patches, zu(n), kPatchFloats, "vision", "patch");
   ws.reset();
   float* t0 = ws.take(zu(n) * 256);
   float* t1 = ws.take(zu(n) * 256);
@@ -560,6 +573,7 @@ void Model::vision(const float* patches, int n, float* out, Workspace& ws, float
 
 void Model::speed(const float* speed, int n, float* out, Workspace& ws) const {
   check_batch(ws, n, "speed");
+  check_finite(speed, zu(n), 2, "speed", "speed");
   ws.reset();
   float* h = ws.take(zu(n) * 128);
   linear(speed_fc1_, speed, 2, n, h, 128, Act::mish);
@@ -569,6 +583,8 @@ void Model::speed(const float* speed, int n, float* out, Workspace& ws) const {
 void Model::vs_from_vision(const float* vision, const float* speed_in, int n, float* out,
                            Workspace& ws) const {
   check_batch(ws, n, "vs");
+  check_finite(vision, zu(n), kRep, "vs", "vision representation");
+  check_finite(speed_in, zu(n), 2, "vs", "speed");
   ws.reset();
   vs_impl(vision, speed_in, n, out, ws);
 }
@@ -593,6 +609,7 @@ void Model::vs_impl(const float* vision, const float* speed_in, int n, float* ou
 void Model::vs(const float* patches, const float* speed_in, int n, float* out,
                Workspace& ws) const {
   check_batch(ws, n, "vs");
+  check_finite(speed_in, zu(n), 2, "vs", "speed");
   // ψV goes into `out` first (same size), then the fusion overwrites it.
   vision(patches, n, out, ws);
   ws.reset();
@@ -626,6 +643,7 @@ void prepare_windows(const float* w, int n, const float* mean, const float* sd, 
 
 void Model::psd(const float* window, int n, float* out, Workspace& ws) const {
   check_batch(ws, n, "psd");
+  check_finite(window, zu(n), 3 * kImuWindow, "psd", "window");
   ws.reset();
   float* rows = ws.take(zu(n) * 3 * kImuWindow);
   float* spec = ws.take(zu(n) * 3 * 402);
@@ -657,6 +675,8 @@ void Model::psd(const float* window, int n, float* out, Workspace& ws) const {
 void Model::inertia(const float* accel, const float* gyro, int n, float* out, Workspace& ws,
                     float* psd_accel, float* psd_gyro) const {
   check_batch(ws, n, "inertia");
+  check_finite(accel, zu(n), 3 * kImuWindow, "inertia", "accel window");
+  check_finite(gyro, zu(n), 3 * kImuWindow, "inertia", "gyro window");
   ws.reset();
   float* rows = ws.take(zu(n) * 3 * kImuWindow);
   float* spec = ws.take(zu(n) * 3 * 402);
@@ -701,6 +721,7 @@ void Model::inertia(const float* accel, const float* gyro, int n, float* out, Wo
 
 void Model::projector(const float* x, int n, float* out, Workspace& ws) const {
   check_batch(ws, n, "projector");
+  check_finite(x, zu(n), kRep, "projector", "input");
   ws.reset();
   float* h = ws.take(zu(n) * 1024);
   GemmArgs g;
@@ -726,8 +747,10 @@ void Model::projector(const float* x, int n, float* out, Workspace& ws) const {
 void Model::heads(HeadSet set, const float* rep, const float* cmd, int n, float* out, Workspace& ws,
                   float* out_z) const {
   check_batch(ws, n, "heads");
-  ws.reset();
   const HeadBlock& hb = heads_[static_cast<int>(set)];
+  check_finite(rep, zu(n), zu(hb.rep), "heads", "representation");
+  check_finite(cmd, zu(n), 2, "heads", "command");
+  ws.reset();
   const int r = hb.rep, d = r + 2;
   float* x = ws.take(zu(n) * zu(d));
   float* xn = ws.take(zu(n) * zu(d));
