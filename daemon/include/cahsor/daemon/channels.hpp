@@ -1,0 +1,76 @@
+#pragma once
+// Everything the threads share, allocated once before any thread starts (DESIGN.md data flow):
+// latest-value mailboxes into the control thread, SPSC rings from every thread to telemetry.
+// One writer per mailbox and per ring (the owning thread named in the comment).
+
+#include <atomic>
+#include <cstdint>
+
+#include "cahsor/bridge/can/can_frame.hpp"
+#include "cahsor/bridge/clock.hpp"
+#include "cahsor/bridge/gps/gnss_fix.hpp"
+#include "cahsor/bridge/imu/imu_sample.hpp"
+#include "cahsor/daemon/health.hpp"
+#include "cahsor/daemon/inputs.hpp"
+#include "cahsor/daemon/mailbox.hpp"
+#include "cahsor/daemon/spsc_ring.hpp"
+#include "cahsor/daemon/supervisor.hpp"
+
+namespace cahsor::daemon {
+
+struct StampedFrame {
+  MonoTime t{};
+  bridge::CanFrame frame{};
+};
+
+// One control tick, everything telemetry publishes about it.
+struct TickRecord {
+  MonoTime t{};
+  std::uint64_t tick = 0;
+  TickResult result{};
+  HumanInput human{};
+  VehicleFeedback vehicle{};
+  MonoTime state_since{};
+  std::uint64_t transitions = 0;
+  State previous_state = State::Boot;
+  bool can_enabled = false;
+  bool motion_sent = false;  // the 0x111 left (send() == Ok)
+};
+
+// Raw serial bytes for the *_RAW channels.
+struct SerialChunk {
+  static constexpr std::size_t kMax = 256;
+  MonoTime t{};
+  std::uint64_t offset = 0;
+  std::uint16_t size = 0;
+  std::uint8_t bytes[kMax] = {};
+};
+
+struct Channels {
+  // ---- into the control thread ----
+  Mailbox<HumanInput> human;                 // writer: the human source's thread (CAN rx for RC)
+  Mailbox<VehicleFeedback> vehicle;          // writer: CAN rx
+  std::atomic<std::int64_t> imu_t_ns{0};     // writer: IMU thread (last sample reception)
+  std::atomic<std::int64_t> gps_t_ns{0};     // writer: GPS thread
+  std::atomic<std::int64_t> camera_t_ns{0};  // writer: camera thread
+  std::atomic<std::uint32_t> stalled{0};     // writer: supervisor thread
+  std::atomic<bool> shutdown{false};         // writer: main
+
+  // ---- published by the control thread for the supervisor thread (STATUS=) ----
+  std::atomic<std::int8_t> state{0};
+  std::atomic<std::uint64_t> ticks{0};
+
+  // ---- to telemetry ----
+  SpscRing<TickRecord, 64> ticks_ring;             // writer: control
+  SpscRing<StampedFrame, 256> can_tx;              // writer: control
+  SpscRing<StampedFrame, 1024> can_rx;             // writer: CAN rx
+  SpscRing<HumanInput, 256> human_ring;            // writer: the human source's thread
+  SpscRing<bridge::imu::ImuSample, 512> imu_ring;  // writer: IMU
+  SpscRing<SerialChunk, 256> imu_raw;              // writer: IMU
+  SpscRing<bridge::gps::GnssFix, 64> gps_ring;     // writer: GPS
+  SpscRing<SerialChunk, 128> gps_raw;              // writer: GPS
+
+  HealthRegistry health;
+};
+
+}  // namespace cahsor::daemon

@@ -1,0 +1,38 @@
+#pragma once
+// cahsord: the threads of DESIGN.md "Data flow inside the daemon" around one ControlCore.
+//   can_rx     CAN receive: Hunter feedback -> vehicle mailbox; RC 0x241 -> human mailbox (rc)
+//   imu, gps   serial sensors -> sample rings + last-reception times
+//   human      gamepad or LCM teleop -> human mailbox (absent for the RC source)
+//   camera     frames -> last-reception time (when a camera is configured)
+//   control    SCHED_FIFO, 50 Hz absolute-time: supervisor + envelope -> 0x421/0x111
+//   supervisor stall detection, systemd notify (READY, STATUS, WATCHDOG gated on progress)
+//   telemetry  rings -> LCM
+// The perception slot (the CAHSOR filter's feature pipeline) is a CommandFilter plus a thread
+// that lands with the models; nothing runs there today.
+//
+// Test-only fault hook: CAHSOR_TEST_STALL=<thread>:<ms> makes that thread stop making progress
+// <ms> after start (it keeps sleeping, so the watchdog path is exercised exactly as a hang).
+
+#include <memory>
+
+#include "cahsor/daemon/config.hpp"
+
+namespace cahsor::daemon {
+
+class Daemon {
+ public:
+  // Opens the CAN port and the sensors' configuration; throws std::runtime_error with a message
+  // naming what failed (the CAN uri, the device).
+  explicit Daemon(DaemonConfig cfg);
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+  // Runs until SIGTERM/SIGINT; returns the process exit code.
+  int run();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cahsor::daemon

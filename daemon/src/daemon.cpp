@@ -1,0 +1,566 @@
+#include "cahsor/daemon/daemon.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "cahsor/bridge/camera/frame_source.hpp"
+#include "cahsor/bridge/can/can_port.hpp"
+#include "cahsor/bridge/can/hunter_codec.hpp"
+#include "cahsor/bridge/gps/gnss_fix.hpp"
+#include "cahsor/bridge/human/gamepad.hpp"
+#include "cahsor/bridge/human/rc_mapping.hpp"
+#include "cahsor/bridge/human/teleop_lcm.hpp"
+#include "cahsor/bridge/imu/imu_sample.hpp"
+#include "cahsor/bridge/imu/witmotion.hpp"
+#include "cahsor/bridge/serial/serial_port.hpp"
+#include "cahsor/daemon/alloc_counter.hpp"
+#include "cahsor/daemon/channels.hpp"
+#include "cahsor/daemon/control_core.hpp"
+#include "cahsor/daemon/log.hpp"
+#include "cahsor/daemon/schedule.hpp"
+#include "cahsor/daemon/sd_notify.hpp"
+#include "cahsor/daemon/telemetry.hpp"
+
+namespace cahsor::daemon {
+
+namespace hunter = bridge::hunter;
+namespace human = bridge::human;
+using namespace std::chrono_literals;
+
+namespace {
+
+timespec to_timespec(MonoTime t) {
+  const std::int64_t ns = to_ns(t);
+  return timespec{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+}
+
+void sleep_until(MonoTime t) {
+  const timespec ts = to_timespec(t);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+HumanInput to_input(const human::HumanCommand& c) {
+  HumanInput h;
+  h.t = c.stamp;
+  h.seq = c.seq;
+  h.source = static_cast<HumanSource>(c.source);
+  h.speed_mps = c.speed_mps;
+  h.steering_rad = c.steer_rad;
+  h.engage = c.enabled;
+  return h;
+}
+
+human::RcMapping rc_mapping(const RcConfig& c) {
+  human::RcMapping m;
+  const std::string& s = c.enable_switch;
+  m.enable_switch = s == "none"  ? human::RcSwitch::kNone
+                    : s == "swb" ? human::RcSwitch::kSwb
+                    : s == "swc" ? human::RcSwitch::kSwc
+                    : s == "swd" ? human::RcSwitch::kSwd
+                                 : human::RcSwitch::kSwa;
+  const std::string& p = c.enable_position;
+  m.enable_position = p == "up"       ? hunter::SwitchPos::Up
+                      : p == "middle" ? hunter::SwitchPos::Middle
+                                      : hunter::SwitchPos::Down;
+  m.deadband = c.deadband;
+  m.max_steer_rad = c.max_steer_rad;
+  return m;
+}
+
+// Test-only: CAHSOR_TEST_STALL=<thread>:<ms>.
+struct StallHook {
+  std::string thread;
+  Duration after{};
+  static StallHook from_environment() {
+    StallHook h;
+    if (const char* v = std::getenv("CAHSOR_TEST_STALL")) {
+      const std::string s(v);
+      const auto colon = s.find(':');
+      if (colon != std::string::npos) {
+        h.thread = s.substr(0, colon);
+        h.after = std::chrono::milliseconds{std::strtoll(s.c_str() + colon + 1, nullptr, 10)};
+      }
+    }
+    return h;
+  }
+};
+
+}  // namespace
+
+struct Daemon::Impl {
+  DaemonConfig cfg;
+  const Clock& clock = SteadyClock::instance();
+  std::unique_ptr<Channels> ch = std::make_unique<Channels>();
+  std::unique_ptr<bridge::CanPort> port;
+  std::unique_ptr<ControlCore> core;
+  SdNotifier sd = SdNotifier::from_environment();
+  std::atomic<bool> running{true};
+  std::atomic<bool> watchdog_ok{false};
+  std::atomic<std::uint64_t> watchdog_pings{0};
+  MonoTime start{};
+  StallHook stall = StallHook::from_environment();
+  std::vector<pthread_t> threads;
+  struct Thread {
+    Impl* self;
+    std::string name;
+    std::function<void()> body;
+  };
+  std::vector<std::unique_ptr<Thread>> thread_args;
+
+  explicit Impl(DaemonConfig c) : cfg(std::move(c)) {
+    bridge::CanPortOptions opt;
+    port = bridge::open_can_port(cfg.can_uri, opt);
+    core = std::make_unique<ControlCore>(cfg.supervisor, *port, *ch);
+  }
+
+  // A thread that should stall now (test hook) sleeps without progress until stop.
+  void maybe_stall(const char* name, MonoTime now) {
+    if (stall.thread != name || now - start < stall.after) return;
+    log_warn("test fault hook: thread '%s' stalls now (CAHSOR_TEST_STALL)", name);
+    while (running.load())
+      sleep_until(clock.now() + 50ms);
+  }
+
+  void spawn(const std::string& name, std::size_t stack, std::function<void()> body) {
+    auto arg = std::make_unique<Thread>(Thread{this, name, std::move(body)});
+    pthread_attr_t attr;
+    pthread_attr_init(&attr);
+    pthread_attr_setstacksize(&attr, stack);
+    pthread_t t;
+    const int rc = pthread_create(
+        &t, &attr,
+        [](void* p) -> void* {
+          auto* a = static_cast<Thread*>(p);
+          pthread_setname_np(pthread_self(), a->name.substr(0, 15).c_str());
+          a->body();
+          return nullptr;
+        },
+        arg.get());
+    pthread_attr_destroy(&attr);
+    if (rc != 0) throw std::runtime_error("pthread_create(" + name + "): " + std::strerror(rc));
+    threads.push_back(t);
+    thread_args.push_back(std::move(arg));
+  }
+
+  // ---------------------------------------------------------------- threads
+  void can_rx_thread(ThreadSlot* slot) {
+    VehicleFeedback fb;
+    human::RcSource rc(rc_mapping(cfg.human.rc));
+    const bool rc_is_human = cfg.human.source == HumanSource::Rc;
+    const std::uint64_t base = thread_allocations();
+    while (running.load(std::memory_order_relaxed)) {
+      const auto rx = port->receive(20ms);
+      const MonoTime now = clock.now();
+      if (rx) {
+        ch->can_rx.try_push(StampedFrame{rx->rx_time, rx->frame});
+        const auto d = hunter::HunterCodec::decode_frame(rx->frame);
+        if (d.ok()) {
+          bool state_changed = true;
+          std::visit(
+              [&](const auto& m) {
+                using T = std::decay_t<decltype(m)>;
+                if constexpr (std::is_same_v<T, hunter::SystemState>) {
+                  fb.system_t = rx->rx_time;
+                  fb.vehicle_state = m.vehicle_state_raw;
+                  fb.control_mode =
+                      m.control_mode == hunter::ControlMode::Can ? 1 : m.control_mode_raw;
+                  fb.error_code = m.error_code;
+                  fb.battery_voltage_v = m.battery_voltage_v;
+                } else if constexpr (std::is_same_v<T, hunter::MotionState>) {
+                  fb.motion_t = rx->rx_time;
+                  fb.linear_velocity_mps = m.speed_mps;
+                  fb.steering_angle_rad = m.steer_rad;
+                } else if constexpr (std::is_same_v<T, hunter::ActuatorHs>) {
+                  const std::size_t i = static_cast<std::size_t>(m.motor - 1) % 3;
+                  fb.motor_rpm[i] = m.speed_rpm;
+                  fb.motor_current_a[i] = m.current_a;
+                } else if constexpr (std::is_same_v<T, hunter::ActuatorLs>) {
+                  const std::size_t i = static_cast<std::size_t>(m.motor - 1) % 3;
+                  fb.driver_state[i] = m.driver_state;
+                  fb.driver_temp_c[i] = m.driver_temp_c;
+                  fb.motor_temp_c[i] = m.motor_temp_c;
+                } else if constexpr (std::is_same_v<T, hunter::Odometry>) {
+                  fb.odometry_left_mm = static_cast<std::int64_t>(m.left_m * 1000.0);
+                  fb.odometry_right_mm = static_cast<std::int64_t>(m.right_m * 1000.0);
+                } else if constexpr (std::is_same_v<T, hunter::BmsBasic>) {
+                  fb.bms_soc_pct = m.soc_pct;
+                } else if constexpr (std::is_same_v<T, hunter::RcState>) {
+                  state_changed = false;
+                  if (rc_is_human) {
+                    const HumanInput h = to_input(rc.on_rc_state(m, rx->rx_time));
+                    ch->human.write(h);
+                    ch->human_ring.try_push(h);
+                  }
+                } else {
+                  state_changed = false;
+                }
+              },
+              *d.message);
+          if (state_changed) {
+            fb.t = rx->rx_time;
+            fb.bus_state = static_cast<std::uint8_t>(port->bus_state());
+            fb.bus_off_count = port->counters().bus_off;
+            ch->vehicle.write(fb);
+          }
+        }
+      }
+      while (const auto ev = port->next_bus_event()) {
+        fb.bus_state = static_cast<std::uint8_t>(bridge::bus_state_after(ev->event));
+        ch->vehicle.write(fb);
+      }
+      slot->progress(now);
+      slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
+                              std::memory_order_relaxed);
+      maybe_stall("can_rx", now);
+    }
+  }
+
+  // IMU: SerialLink -> WitMotionParser -> ImuAssembler -> sample ring (the parts of ImuDriver,
+  // composed here so the raw bytes go to CAHSOR_IMU_RAW as well).
+  struct ImuOut final : bridge::imu::SampleListener {
+    Channels* ch;
+    void on_sample(const bridge::imu::ImuSample& s) override {
+      ch->imu_ring.try_push(s);
+      ch->imu_t_ns.store(to_ns(s.rx_time), std::memory_order_release);
+    }
+  };
+  struct GpsOut final : bridge::gps::FixListener {
+    Channels* ch;
+    void on_fix(const bridge::gps::GnssFix& f) override {
+      ch->gps_ring.try_push(f);
+      if (f.position_valid) ch->gps_t_ns.store(to_ns(f.rx_time), std::memory_order_release);
+    }
+  };
+
+  template <typename Ring>
+  static void push_raw(Ring& ring, std::span<const std::uint8_t> bytes, MonoTime t,
+                       std::uint64_t& offset) {
+    while (!bytes.empty()) {
+      SerialChunk c;
+      c.t = t;
+      c.offset = offset;
+      c.size = static_cast<std::uint16_t>(std::min(bytes.size(), SerialChunk::kMax));
+      std::memcpy(c.bytes, bytes.data(), c.size);
+      ring.try_push(c);
+      offset += c.size;
+      bytes = bytes.subspan(c.size);
+    }
+  }
+
+  void imu_thread(ThreadSlot* slot) {
+    bridge::serial::SerialConfig sc;
+    sc.path = cfg.imu.device;
+    sc.baud = cfg.imu.baud;
+    bridge::serial::SerialLink link(sc, clock);
+    ImuOut out;
+    out.ch = ch.get();
+    bridge::imu::witmotion::WitMotionParser parser;
+    bridge::imu::ImuAssembler assembler(out);
+    std::uint64_t offset = 0;
+    const std::uint64_t base = thread_allocations();
+    while (running.load(std::memory_order_relaxed)) {
+      bridge::serial::SerialLink::Chunk chunk;
+      link.poll(50, chunk);
+      if (link.take_reopened()) {
+        parser.reset();
+        assembler.reset();
+      }
+      if (!chunk.bytes.empty()) {
+        push_raw(ch->imu_raw, chunk.bytes, chunk.rx_time, offset);
+        parser.feed(chunk.bytes, chunk.rx_time, assembler);
+      }
+      const MonoTime now = clock.now();
+      slot->progress(now);
+      slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
+                              std::memory_order_relaxed);
+      maybe_stall("imu", now);
+    }
+  }
+
+  void gps_thread(ThreadSlot* slot) {
+    bridge::serial::SerialConfig sc;
+    sc.path = cfg.gps.device;
+    sc.baud = cfg.gps.baud;
+    bridge::serial::SerialLink link(sc, clock);
+    GpsOut out;
+    out.ch = ch.get();
+    bridge::gps::GnssDecoder decoder(out);
+    std::uint64_t offset = 0;
+    const std::uint64_t base = thread_allocations();
+    while (running.load(std::memory_order_relaxed)) {
+      bridge::serial::SerialLink::Chunk chunk;
+      link.poll(50, chunk);
+      if (link.take_reopened()) decoder.reset();
+      if (!chunk.bytes.empty()) {
+        push_raw(ch->gps_raw, chunk.bytes, chunk.rx_time, offset);
+        decoder.feed(chunk.bytes, chunk.rx_time);
+      }
+      const MonoTime now = clock.now();
+      slot->progress(now);
+      slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
+                              std::memory_order_relaxed);
+      maybe_stall("gps", now);
+    }
+  }
+
+  void human_thread(ThreadSlot* slot) {
+    std::unique_ptr<human::GamepadSource> pad;
+    std::unique_ptr<human::TeleopLcmSource> teleop;
+    if (cfg.human.source == HumanSource::Gamepad) {
+      human::GamepadConfig g;
+      g.path = cfg.human.gamepad_device;
+      g.max_speed_mps = cfg.supervisor.limits.max_speed_fwd_mps;
+      g.max_steer_rad = cfg.supervisor.limits.max_steer_rad;
+      pad = std::make_unique<human::GamepadSource>(g, clock);
+    } else {
+      human::TeleopConfig t;
+      t.enabled = true;
+      t.lcm_url = cfg.telemetry.lcm_url;
+      t.channel = cfg.human.lcm_channel;
+      t.max_speed_mps = cfg.human.lcm_max_speed_mps;
+      t.max_steer_rad = cfg.supervisor.limits.max_steer_rad;
+      teleop = std::make_unique<human::TeleopLcmSource>(t, clock);
+      if (!teleop->good()) log_error("LCM teleop source: %s", teleop->error().c_str());
+    }
+    const std::uint64_t base = thread_allocations();
+    while (running.load(std::memory_order_relaxed)) {
+      const std::optional<human::HumanCommand> c = pad ? pad->poll(50) : teleop->poll(50);
+      if (c) {
+        const HumanInput h = to_input(*c);
+        ch->human.write(h);
+        ch->human_ring.try_push(h);
+      }
+      const MonoTime now = clock.now();
+      slot->progress(now);
+      slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
+                              std::memory_order_relaxed);
+      maybe_stall("human", now);
+    }
+  }
+
+  void camera_thread(ThreadSlot* slot) {
+    bridge::camera::CameraConfig cc;
+    std::unique_ptr<bridge::camera::FrameSource> src;
+    if (cfg.camera.source == "video") {
+      cc.kind = cfg.camera.device.starts_with("/dev/") ? bridge::camera::CameraSourceKind::kV4l2
+                                                       : bridge::camera::CameraSourceKind::kFile;
+      cc.uri = cfg.camera.device;
+      src = std::make_unique<bridge::camera::VideoCaptureSource>(cc, clock);
+    } else {
+      cc.kind = bridge::camera::CameraSourceKind::kLcm;
+      cc.uri = cfg.telemetry.lcm_url;
+      cc.channel = cfg.camera.channel;
+      src = std::make_unique<bridge::camera::LcmImageSource>(cc, clock);
+    }
+    bridge::camera::CameraFrame frame;
+    while (running.load(std::memory_order_relaxed)) {
+      if (src->grab(frame, 100) == bridge::camera::GrabStatus::kFrame) {
+        ch->camera_t_ns.store(to_ns(frame.stamp), std::memory_order_release);
+      }
+      const MonoTime now = clock.now();
+      slot->progress(now);
+      maybe_stall("camera", now);
+    }
+  }
+
+  void control_thread(ThreadSlot* slot) {
+    if (cfg.control.cpu >= 0) {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(static_cast<unsigned>(cfg.control.cpu), &set);
+      const int rc = pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+      if (rc != 0)
+        log_warn("control: CPU %d affinity refused: %s", cfg.control.cpu, std::strerror(rc));
+    }
+    if (cfg.control.realtime_priority > 0) {
+      sched_param sp{};
+      sp.sched_priority = cfg.control.realtime_priority;
+      const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+      if (rc == 0) {
+        slot->realtime.store(true);
+        log_info("control: SCHED_FIFO priority %d", sp.sched_priority);
+      } else {
+        log_warn(
+            "control: SCHED_FIFO priority %d not permitted (%s); running SCHED_OTHER, "
+            "deadlines are best effort",
+            sp.sched_priority, std::strerror(rc));
+      }
+    } else {
+      log_info("control: SCHED_OTHER (control.realtime_priority = 0)");
+    }
+    const Duration period = std::chrono::duration_cast<Duration>(
+        std::chrono::duration<double>(1.0 / cfg.control.rate_hz));
+    PeriodicSchedule sched(clock.now() + period, period);
+    const std::uint64_t base = thread_allocations();
+    while (running.load(std::memory_order_relaxed)) {
+      sleep_until(sched.next());
+      const MonoTime wake = clock.now();
+      slot->late(to_ns(wake) - to_ns(sched.next()));
+      core->tick(wake, clock);
+      const MonoTime done = clock.now();
+      slot->progress(done);
+      sched.advance(done);
+      slot->overruns.store(sched.overruns(), std::memory_order_relaxed);
+      slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
+                              std::memory_order_relaxed);
+      maybe_stall("control", done);
+    }
+  }
+
+  void supervisor_thread(ThreadSlot* slot) {
+    ProgressGate gate(ch->health);
+    const Duration wd = sd.watchdog_interval();
+    // Check progress at a quarter of the interval, so a ping goes out well within half of it.
+    const Duration check_period = wd > Duration::zero() ? wd / 4 : Duration{250ms};
+    MonoTime next_check = clock.now() + check_period;
+    std::int8_t last_state = -1;
+    std::uint32_t last_stalled = 0;
+    while (running.load(std::memory_order_relaxed)) {
+      sleep_until(clock.now() + 20ms);
+      const MonoTime now = clock.now();
+      const std::uint32_t stalled = ch->health.stalled(now, cfg.watchdog.stall_timeout, start);
+      ch->stalled.store(stalled, std::memory_order_release);
+      if (stalled != last_stalled) {
+        for (std::size_t i = 0; i < ch->health.size(); ++i) {
+          if ((stalled & ~last_stalled) & (1U << i)) {
+            log_error("thread '%s' stalled: no progress for > %lld ms", ch->health[i].name.data(),
+                      static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                 cfg.watchdog.stall_timeout)
+                                                 .count()));
+          }
+        }
+        last_stalled = stalled;
+      }
+      if (now >= next_check) {
+        next_check += check_period;
+        if (next_check < now) next_check = now + check_period;
+        const bool ok = gate.check() && stalled == 0;
+        watchdog_ok.store(ok, std::memory_order_relaxed);
+        if (ok && wd > Duration::zero()) {
+          if (sd.watchdog()) watchdog_pings.fetch_add(1, std::memory_order_relaxed);
+        }
+      }
+      const std::int8_t st = ch->state.load(std::memory_order_relaxed);
+      if (st != last_state) {
+        last_state = st;
+        char text[96];
+        std::snprintf(text, sizeof text, "%s, control %.0f Hz, CAN %s",
+                      to_string(static_cast<State>(st)), cfg.control.rate_hz, cfg.can_uri.c_str());
+        sd.status(text);
+      }
+      slot->progress(now);
+    }
+  }
+
+  void telemetry_thread(ThreadSlot* slot, Telemetry* tel) {
+    while (running.load(std::memory_order_relaxed)) {
+      sleep_until(clock.now() + 10ms);
+      const MonoTime now = clock.now();
+      tel->step(now, watchdog_ok.load(), watchdog_pings.load());
+      slot->progress(now);
+    }
+    tel->step(clock.now(), false, watchdog_pings.load());  // last records
+  }
+
+  int run() {
+    sigset_t sigs;
+    sigemptyset(&sigs);
+    sigaddset(&sigs, SIGTERM);
+    sigaddset(&sigs, SIGINT);
+    sigaddset(&sigs, SIGHUP);
+    pthread_sigmask(SIG_BLOCK, &sigs, nullptr);  // every thread inherits the mask; main waits
+
+    if (cfg.control.lock_memory) {
+      if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
+        log_info("memory locked (mlockall)");
+      else
+        log_warn("mlockall refused (%s): pages may fault in the control loop",
+                 std::strerror(errno));
+    }
+    if (!sd.error().empty()) log_warn("sd_notify: %s", sd.error().c_str());
+    Telemetry tel(cfg, *ch);
+    if (!tel.good()) log_error("telemetry: %s; continuing without telemetry", tel.error().c_str());
+
+    start = clock.now();
+    HealthRegistry& reg = ch->health;
+    ThreadSlot* s_control = reg.add("control", true);
+    ThreadSlot* s_can = reg.add("can_rx", true);
+    ThreadSlot* s_imu = cfg.imu.enabled ? reg.add("imu", true) : nullptr;
+    ThreadSlot* s_gps = cfg.gps.enabled ? reg.add("gps", true) : nullptr;
+    ThreadSlot* s_human = cfg.human.source != HumanSource::Rc ? reg.add("human", true) : nullptr;
+    ThreadSlot* s_camera = cfg.camera.enabled ? reg.add("camera", false) : nullptr;
+    ThreadSlot* s_sup = reg.add("supervisor", false);
+    ThreadSlot* s_tel = reg.add("telemetry", false);
+
+    constexpr std::size_t kHotStack = 256 * 1024, kBigStack = 2 * 1024 * 1024;
+    spawn("cahsor-can-rx", kHotStack, [this, s_can] { can_rx_thread(s_can); });
+    if (s_imu) spawn("cahsor-imu", kHotStack, [this, s_imu] { imu_thread(s_imu); });
+    if (s_gps) spawn("cahsor-gps", kHotStack, [this, s_gps] { gps_thread(s_gps); });
+    if (s_human) spawn("cahsor-human", kBigStack, [this, s_human] { human_thread(s_human); });
+    if (s_camera) spawn("cahsor-camera", kBigStack, [this, s_camera] { camera_thread(s_camera); });
+    spawn("cahsor-control", kHotStack, [this, s_control] { control_thread(s_control); });
+    spawn("cahsor-super", kHotStack, [this, s_sup] { supervisor_thread(s_sup); });
+    spawn("cahsor-telem", kBigStack, [this, s_tel, &tel] { telemetry_thread(s_tel, &tel); });
+
+    log_info(
+        "running: config %s, CAN %s, human %s, imu %s, gps %s, watchdog %lld ms", cfg.file.c_str(),
+        cfg.can_uri.c_str(),
+        cfg.human.source == HumanSource::Rc        ? "rc"
+        : cfg.human.source == HumanSource::Gamepad ? "gamepad"
+                                                   : "lcm",
+        cfg.imu.enabled ? cfg.imu.device.c_str() : "off",
+        cfg.gps.enabled ? cfg.gps.device.c_str() : "off",
+        static_cast<long long>(
+            std::chrono::duration_cast<std::chrono::milliseconds>(sd.watchdog_interval()).count()));
+    sd.ready();
+
+    int sig = 0;
+    const timespec poll_ts{0, 200 * 1000 * 1000};
+    while (sig <= 0)
+      sig = sigtimedwait(&sigs, nullptr, &poll_ts);
+    log_info("signal %d: stopping under control", sig);
+    sd.stopping();
+    ch->shutdown.store(true);
+    // Give the supervisor a controlled stop (at most 3 s), then stop every thread.
+    const MonoTime deadline = clock.now() + 3s;
+    while (clock.now() < deadline) {
+      const auto st = static_cast<State>(ch->state.load());
+      VehicleFeedback v;
+      ch->vehicle.read(v);
+      const bool moving =
+          st == State::Active || st == State::Degraded || st == State::ControlledStop;
+      if (!moving) break;
+      sleep_until(clock.now() + 20ms);
+    }
+    running.store(false);
+    for (pthread_t t : threads)
+      pthread_join(t, nullptr);
+    const ControlCounters& cc = core->counters();
+    log_info("stopped: %llu ticks, %llu motion frames, %llu enable frames, %llu send failures",
+             static_cast<unsigned long long>(cc.ticks),
+             static_cast<unsigned long long>(cc.motion_frames),
+             static_cast<unsigned long long>(cc.enable_frames),
+             static_cast<unsigned long long>(cc.send_failed));
+    return 0;
+  }
+};
+
+Daemon::Daemon(DaemonConfig cfg) : impl_(std::make_unique<Impl>(std::move(cfg))) {}
+Daemon::~Daemon() = default;
+int Daemon::run() {
+  return impl_->run();
+}
+
+}  // namespace cahsor::daemon

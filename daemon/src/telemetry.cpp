@@ -1,0 +1,314 @@
+#include "cahsor/daemon/telemetry.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <cahsor/can_frame_batch_t.hpp>
+#include <cahsor/filtered_command_t.hpp>
+#include <cahsor/gps_fix_t.hpp>
+#include <cahsor/human_command_t.hpp>
+#include <cahsor/imu_sample_t.hpp>
+#include <cahsor/serial_chunk_t.hpp>
+#include <cahsor/supervisor_state_t.hpp>
+#include <cahsor/thread_health_t.hpp>
+#include <cahsor/vehicle_state_t.hpp>
+#include <cstdio>
+#include <optional>
+
+#include "cahsor/bridge/gps/local_frame.hpp"
+#include "cahsor/daemon/log.hpp"
+
+namespace cahsor::daemon {
+
+namespace {
+std::int64_t ns_or_zero(MonoTime t) {
+  return t == MonoTime{} ? 0 : to_ns(t);
+}
+reason_t to_lcm(const Reason& r) {
+  reason_t o;
+  o.code = static_cast<std::int16_t>(r.code);
+  o.text = std::string(r.view());
+  return o;
+}
+}  // namespace
+
+void to_lcm(const TickRecord& r, const std::string& filter_name, filtered_command_t& o) {
+  const TickResult& t = r.result;
+  o.t_ns = to_ns(r.t);
+  o.tick = static_cast<std::int64_t>(r.tick);
+  o.state = static_cast<std::int8_t>(t.state);
+  o.filter_name = filter_name;
+  o.human_t_ns = ns_or_zero(r.human.t);
+  o.human_speed_mps = r.human.speed_mps;
+  o.human_steering_rad = r.human.steering_rad;
+  o.filter_speed_mps = t.filtered.speed_mps;
+  o.filter_steering_rad = t.filtered.steering_rad;
+  o.frame_sent = r.motion_sent;
+  o.out_speed_mps = r.motion_sent ? t.motion.speed_mps : 0.0;
+  o.out_steering_rad = r.motion_sent ? t.motion.steering_rad : 0.0;
+  o.speed_cap_mps = t.speed_cap_mps;
+  o.clamp_mask = 0;
+  o.reasons.clear();
+  for (const Reason& c : t.clamps) {
+    o.clamp_mask |= 1 << static_cast<int>(c.code);
+    o.reasons.push_back(to_lcm(c));
+  }
+  o.num_reasons = static_cast<std::int16_t>(o.reasons.size());
+}
+
+void to_lcm(const TickRecord& r, supervisor_state_t& o) {
+  const TickResult& t = r.result;
+  o.t_ns = to_ns(r.t);
+  o.state = static_cast<std::int8_t>(t.state);
+  o.previous_state = static_cast<std::int8_t>(r.previous_state);
+  o.state_since_ns = ns_or_zero(r.state_since);
+  o.transitions = static_cast<std::int64_t>(r.transitions);
+  o.flags = static_cast<std::int64_t>(t.flags);
+  o.action = static_cast<std::int8_t>(t.action);
+  o.representation = static_cast<std::int8_t>(t.representation);
+  o.speed_cap_mps = t.speed_cap_mps;
+  o.can_enabled = r.can_enabled;
+  o.engaged = t.state == State::Active || t.state == State::Degraded;
+  o.active.clear();
+  for (const Reason& a : t.active)
+    o.active.push_back(to_lcm(a));
+  o.num_active = static_cast<std::int16_t>(o.active.size());
+}
+
+void to_lcm(const VehicleFeedback& v, MonoTime t, vehicle_state_t& o) {
+  o.t_ns = ns_or_zero(v.t == MonoTime{} ? t : v.t);
+  o.motion_t_ns = ns_or_zero(v.motion_t);
+  o.system_t_ns = ns_or_zero(v.system_t);
+  o.linear_velocity_mps = v.linear_velocity_mps;
+  o.steering_angle_rad = v.steering_angle_rad;
+  o.vehicle_state = static_cast<std::int8_t>(v.vehicle_state);
+  o.control_mode = static_cast<std::int8_t>(v.control_mode);
+  o.error_code = v.error_code;
+  o.battery_voltage_v = v.battery_voltage_v;
+  for (int i = 0; i < 3; ++i) {
+    o.motor_rpm[i] = v.motor_rpm[i];
+    o.motor_current_a[i] = v.motor_current_a[i];
+    o.driver_state[i] = v.driver_state[i];
+    o.driver_temp_c[i] = v.driver_temp_c[i];
+    o.motor_temp_c[i] = v.motor_temp_c[i];
+  }
+  o.odometry_left_mm = v.odometry_left_mm;
+  o.odometry_right_mm = v.odometry_right_mm;
+  o.bms_soc_pct = v.bms_soc_pct;
+  o.bus_state = static_cast<std::int8_t>(v.bus_state);
+  o.bus_off_count = static_cast<std::int64_t>(v.bus_off_count);
+}
+
+void to_lcm(const HumanInput& h, human_command_t& o) {
+  o.t_ns = ns_or_zero(h.t);
+  o.seq = static_cast<std::int64_t>(h.seq);
+  o.source = static_cast<std::int8_t>(h.source);
+  o.speed_mps = h.speed_mps;
+  o.steering_rad = h.steering_rad;
+  o.engage = h.engage;
+}
+
+void to_lcm(const bridge::imu::ImuSample& s, imu_sample_t& o) {
+  o.t_ns = ns_or_zero(s.rx_time);
+  o.seq = static_cast<std::int64_t>(s.seq);
+  for (int i = 0; i < 3; ++i) {
+    o.accel_mps2[i] = s.accel_mps2[static_cast<std::size_t>(i)];
+    o.gyro_radps[i] = s.gyro_rads[static_cast<std::size_t>(i)];
+    o.mag[i] = s.mag_raw[static_cast<std::size_t>(i)];
+  }
+  o.euler_rad[0] = s.roll_rad;
+  o.euler_rad[1] = s.pitch_rad;
+  o.euler_rad[2] = s.yaw_rad;
+  for (int i = 0; i < 4; ++i)
+    o.quat_wxyz[i] = s.quat_wxyz[static_cast<std::size_t>(i)];
+  o.temperature_c = s.temperature_c;
+}
+
+struct Telemetry::Impl {
+  const DaemonConfig& cfg;
+  Channels& ch;
+  lcm::LCM lcm;
+  MonoTime next_supervisor{};
+  MonoTime next_health{};
+  MonoTime last_health{};
+  std::uint64_t last_loops[HealthRegistry::kMaxThreads] = {};
+  std::optional<bridge::gps::LocalEnuFrame> enu;
+  TickRecord last_tick{};
+  bool have_tick = false;
+  std::uint64_t rx_dropped_seen = 0;
+
+  Impl(const DaemonConfig& c, Channels& channels)
+      : cfg(c), ch(channels), lcm(c.telemetry.lcm_url) {}
+};
+
+Telemetry::Telemetry(const DaemonConfig& cfg, Channels& ch)
+    : impl_(std::make_unique<Impl>(cfg, ch)) {
+  if (!impl_->lcm.good()) error_ = "LCM could not be opened on " + cfg.telemetry.lcm_url;
+}
+
+Telemetry::~Telemetry() = default;
+
+bool Telemetry::good() const {
+  return impl_->lcm.good();
+}
+
+void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_pings) {
+  Impl& m = *impl_;
+  if (!m.lcm.good()) return;
+  auto pub = [&](const char* channel, const auto& msg) {
+    if (m.lcm.publish(channel, &msg) == 0)
+      ++published_;
+    else
+      ++failed_;
+  };
+
+  // Control ticks: every tick a filtered command and a vehicle state; a supervisor state on every
+  // change and at the configured period.
+  filtered_command_t fc;
+  supervisor_state_t ss;
+  vehicle_state_t vs;
+  while (m.ch.ticks_ring.try_pop(m.last_tick)) {
+    const TickRecord& r = m.last_tick;
+    m.have_tick = true;
+    to_lcm(r, "envelope", fc);
+    pub("CAHSOR_CMD", fc);
+    to_lcm(r.vehicle, r.t, vs);
+    pub("CAHSOR_VEHICLE_STATE", vs);
+    if (r.result.state_changed || now >= m.next_supervisor) {
+      to_lcm(r, ss);
+      ss.reason = to_lcm(r.result.state_changed ? r.result.transition : Reason{});
+      pub("CAHSOR_SUPERVISOR", ss);
+      m.next_supervisor = now + m.cfg.telemetry.supervisor_period;
+      if (r.result.state_changed) {
+        log_info("state %s -> %s: %s", to_string(r.previous_state), to_string(r.result.state),
+                 r.result.transition.text.data());
+      }
+    }
+  }
+
+  // Raw CAN, batched per direction.
+  auto drain_frames = [&](auto& ring, std::int8_t dir, const char* channel) {
+    can_frame_batch_t b;
+    b.direction = dir;
+    b.t_ns = to_ns(now);
+    StampedFrame f;
+    while (ring.try_pop(f)) {
+      can_frame_t cf;
+      cf.t_ns = to_ns(f.t);
+      cf.id = static_cast<std::int32_t>(f.frame.can_id);
+      cf.dlc = static_cast<std::int8_t>(f.frame.dlc);
+      for (int i = 0; i < 8; ++i)
+        cf.data[i] = static_cast<std::int8_t>(f.frame.data[static_cast<std::size_t>(i)]);
+      b.frames.push_back(cf);
+    }
+    b.dropped = static_cast<std::int64_t>(ring.counters().dropped);
+    b.num_frames = static_cast<std::int16_t>(b.frames.size());
+    if (m.cfg.telemetry.raw_can && b.num_frames > 0) pub(channel, b);
+  };
+  drain_frames(m.ch.can_rx, can_frame_batch_t::DIR_RX, "CAHSOR_CAN_RX");
+  drain_frames(m.ch.can_tx, can_frame_batch_t::DIR_TX, "CAHSOR_CAN_TX");
+
+  HumanInput h;
+  human_command_t hc;
+  while (m.ch.human_ring.try_pop(h)) {
+    to_lcm(h, hc);
+    pub("CAHSOR_HUMAN_CMD", hc);
+  }
+  bridge::imu::ImuSample s;
+  imu_sample_t is;
+  while (m.ch.imu_ring.try_pop(s)) {
+    to_lcm(s, is);
+    pub("CAHSOR_IMU", is);
+  }
+  bridge::gps::GnssFix fx;
+  gps_fix_t gf;
+  while (m.ch.gps_ring.try_pop(fx)) {
+    gf.t_ns = ns_or_zero(fx.rx_time);
+    gf.gps_time_ns = 0;
+    gf.fix_type = static_cast<std::int8_t>(fx.fix_type);
+    gf.num_sv = static_cast<std::int16_t>(fx.num_sv);
+    gf.latitude_deg = fx.lat_deg;
+    gf.longitude_deg = fx.lon_deg;
+    gf.altitude_m = fx.height_valid ? fx.height_ellipsoid_m : 0.0;
+    gf.h_acc_m = fx.h_acc_m;
+    gf.v_acc_m = fx.v_acc_m;
+    for (int i = 0; i < 3; ++i)
+      gf.vel_ned_mps[i] = fx.vel_ned_mps[static_cast<std::size_t>(i)];
+    gf.ground_speed_mps = fx.ground_speed_mps;
+    gf.heading_rad = fx.motion_heading_rad;
+    gf.enu_valid = false;
+    if (fx.position_valid) {
+      const bridge::gps::Geodetic g{fx.lat_deg, fx.lon_deg,
+                                    fx.height_valid ? fx.height_ellipsoid_m : 0.0};
+      if (!m.enu) m.enu.emplace(g);  // origin: the first valid fix
+      const auto e = m.enu->to_enu(g);
+      for (int i = 0; i < 3; ++i)
+        gf.enu_m[i] = e[static_cast<std::size_t>(i)];
+      gf.enu_valid = true;
+    }
+    pub("CAHSOR_GPS", gf);
+  }
+  auto drain_raw = [&](auto& ring, const std::string& device, const char* channel) {
+    SerialChunk c;
+    serial_chunk_t sc;
+    sc.device = device;
+    while (ring.try_pop(c)) {
+      sc.t_ns = to_ns(c.t);
+      sc.offset = static_cast<std::int64_t>(c.offset);
+      sc.data.assign(c.bytes, c.bytes + c.size);
+      sc.num_bytes = static_cast<std::int32_t>(c.size);
+      if (m.cfg.telemetry.raw_serial) pub(channel, sc);
+    }
+  };
+  drain_raw(m.ch.imu_raw, m.cfg.imu.device, "CAHSOR_IMU_RAW");
+  drain_raw(m.ch.gps_raw, m.cfg.gps.device, "CAHSOR_GPS_RAW");
+
+  // Health at its period.
+  if (now >= m.next_health) {
+    const double dt = m.last_health == MonoTime{}
+                          ? 0.0
+                          : std::chrono::duration<double>(now - m.last_health).count();
+    thread_health_t th;
+    th.t_ns = to_ns(now);
+    th.watchdog_ok = watchdog_ok;
+    th.watchdog_pings = static_cast<std::int64_t>(watchdog_pings);
+    th.lcm_publish_failed = static_cast<std::int64_t>(failed_);
+    for (std::size_t i = 0; i < m.ch.health.size(); ++i) {
+      ThreadSlot& slot = m.ch.health[i];
+      thread_stat_t t;
+      t.name = std::string(slot.view());
+      t.critical = slot.critical;
+      t.realtime = slot.realtime.load(std::memory_order_relaxed);
+      const std::uint64_t loops = slot.loops.load(std::memory_order_relaxed);
+      t.loops = static_cast<std::int64_t>(loops);
+      t.rate_hz = dt > 0.0 ? static_cast<double>(loops - m.last_loops[i]) / dt : 0.0;
+      m.last_loops[i] = loops;
+      t.overruns = static_cast<std::int64_t>(slot.overruns.load(std::memory_order_relaxed));
+      t.max_late_ns = slot.max_late_ns.exchange(0, std::memory_order_relaxed);
+      t.last_progress_ns = slot.last_progress_ns.load(std::memory_order_relaxed);
+      t.allocations = slot.allocations.load(std::memory_order_relaxed);
+      th.threads.push_back(t);
+    }
+    th.num_threads = static_cast<std::int16_t>(th.threads.size());
+    const QueueInfo queues[] = {
+        {"ticks", m.ch.ticks_ring.counters()}, {"can_tx", m.ch.can_tx.counters()},
+        {"can_rx", m.ch.can_rx.counters()},    {"human", m.ch.human_ring.counters()},
+        {"imu", m.ch.imu_ring.counters()},     {"imu_raw", m.ch.imu_raw.counters()},
+        {"gps", m.ch.gps_ring.counters()},     {"gps_raw", m.ch.gps_raw.counters()},
+    };
+    for (const QueueInfo& q : queues) {
+      queue_stat_t qs;
+      qs.name = q.name;
+      qs.capacity = static_cast<std::int32_t>(q.counters.capacity);
+      qs.high_water = static_cast<std::int32_t>(q.counters.high_water);
+      qs.pushed = static_cast<std::int64_t>(q.counters.pushed);
+      qs.dropped = static_cast<std::int64_t>(q.counters.dropped);
+      th.queues.push_back(qs);
+    }
+    th.num_queues = static_cast<std::int16_t>(th.queues.size());
+    pub("CAHSOR_HEALTH", th);
+    m.last_health = now;
+    m.next_health = now + m.cfg.telemetry.health_period;
+  }
+}
+
+}  // namespace cahsor::daemon
