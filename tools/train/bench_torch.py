@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--weights", help="a .cahw weight file (default: random weights, seed 7)")
     ap.add_argument("--repeats", type=int, default=7, help="at least this many timed calls per case")
     ap.add_argument("--min-seconds", type=float, default=0.3, help="keep timing at least this long")
-    ap.add_argument("--quick", action="store_true", help="skip the 765-patch and 4400-query cases")
+    ap.add_argument("--quick", action="store_true", help="skip the 765-patch, 4400-query and MPPI cases")
     args = ap.parse_args(argv)
 
     torch.set_num_threads(1)
@@ -99,6 +99,30 @@ def main(argv: list[str] | None = None) -> int:
                 rep = torch.nn.functional.normalize(torch.randn(b, r, generator=g), dim=-1)
                 cmd = torch.randn(b, 2, generator=g)
                 row(f"{name}(3 heads)", b, lambda h=heads, rep=rep, cmd=cmd: h(rep, cmd))
+
+        # Composite cycles, batched the obvious way in PyTorch (each patch encoded once, no
+        # algebraic factoring), for side-by-side with the C++ query paths.
+        grid_v = m.vs.vision(torch.rand(765, 3, 64, 64, generator=g)) if not args.quick else None
+        if grid_v is not None:
+            new = torch.rand(51, 3, 64, 64, generator=g)
+            q = 4400  # 550 samples x 8 steps, speed varying per step
+            idx = torch.randint(0, 765, (q,), generator=g)
+            spd, cmd = torch.randn(q, 2, generator=g), torch.randn(q, 2, generator=g)
+
+            def mppi_cycle():
+                grid_v[:51] = m.vs.vision(new)  # the 51 new patches of this frame
+                psi = m.vs.fuse(grid_v[idx], m.vs.speed(spd))
+                return m.heads_vs(psi, cmd)
+
+            row("mppi_cycle(51 new, 4400 q)", q, mppi_cycle)
+        p1, s1 = torch.rand(1, 3, 64, 64, generator=g), torch.randn(1, 2, generator=g)
+        cand = torch.randn(1000, 2, generator=g)
+
+        def shared_tick():
+            rep = torch.cat([m.vs(p1, s1), m.inertia(a, w)], dim=-1)
+            return m.heads_vsi(rep.expand(1000, -1), cand)
+
+        row("shared_tick(VSI, 1000 cand)", 1000, shared_tick)
     return 0
 
 
