@@ -8,8 +8,10 @@ set(CAHSOR_TEST_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support)
 get_filename_component(CAHSOR_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
 
 # Our own Catch2 main (not libCatch2WithMain.a), so cross builds link too.
-add_library(cahsor_catch_main STATIC ${CAHSOR_TEST_SUPPORT}/catch_main.cpp)
-target_link_libraries(cahsor_catch_main PUBLIC Catch2::Catch2)
+if(CAHSOR_TESTS)  # a fuzz-only tree (CAHSOR_TESTS=OFF) has no Catch2
+  add_library(cahsor_catch_main STATIC ${CAHSOR_TEST_SUPPORT}/catch_main.cpp)
+  target_link_libraries(cahsor_catch_main PUBLIC Catch2::Catch2)
+endif()
 # Every binary with a "tsan" test is built by the ThreadSanitizer stage of tools/test.
 add_custom_target(cahsor_tsan_tests)
 
