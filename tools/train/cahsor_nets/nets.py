@@ -11,6 +11,7 @@ Deliberate departures from the original code (its bugs, see the reference §6):
 - The TRON loss weights both visual-inertial terms by 0.5 (the paper), not 1.0 and 0.5.
 - The Barlow loss standardises each dimension over the batch with an epsilon, so a constant
   dimension does not produce NaN.
+- freeze_encoders_() keeps the encoders in eval mode through train() (original bug 9).
 - Normalisation statistics are buffers of the modules, so every network takes physical inputs and
   the heads return physical outputs; nothing is re-normalised in a loop (original bug 5).
 """
@@ -278,6 +279,24 @@ class CahsorNets(nn.Module):
         self.heads_vs = KinodynamicHeads(rep)
         self.heads_i = KinodynamicHeads(rep)
         self.heads_vsi = KinodynamicHeads(2 * rep)
+
+    encoders_frozen = False
+
+    def freeze_encoders_(self) -> "CahsorNets":
+        """For the downstream (heads) stage: encoders and projector get no gradients and stay in
+        eval mode even when train() is called (original bug 9: .train() re-enabled their Dropout
+        and BatchNorm statistics updates)."""
+        self.encoders_frozen = True
+        for mod in (self.vs, self.inertia, self.projector):
+            mod.requires_grad_(False)
+        return self.train(self.training)
+
+    def train(self, mode: bool = True) -> "CahsorNets":
+        super().train(mode)
+        if self.encoders_frozen:
+            for mod in (self.vs, self.inertia, self.projector):
+                mod.eval()
+        return self
 
     def heads(self, representation: str) -> KinodynamicHeads:
         return {"VS": self.heads_vs, "I": self.heads_i, "VSI": self.heads_vsi}[representation]

@@ -87,6 +87,23 @@ class TrainingStepTest(unittest.TestCase):
             self.assertGreater(float(p.grad.abs().sum()), 0.0, name)
 
 
+class FreezeTest(unittest.TestCase):
+    def test_frozen_encoders_stay_frozen_in_train_mode(self):
+        m = randomize_(CahsorNets(), 9).freeze_encoders_()
+        m.train()
+        self.assertTrue(m.heads_vs.training)
+        self.assertFalse(m.vs.training or m.inertia.training or m.vs.vision.block1.bn.training)
+        before = m.vs.vision.block1.bn.running_mean.clone()
+        p, s = torch.rand(4, 3, 64, 64), torch.randn(4, 2)
+        a, b = m.vs(p, s), m.vs(p, s)
+        torch.testing.assert_close(a, b)  # Dropout off
+        torch.testing.assert_close(m.vs.vision.block1.bn.running_mean, before)  # BN stats fixed
+        loss = m.heads_vs(a, torch.randn(4, 2)).square().sum()
+        loss.backward()
+        self.assertTrue(all(q.grad is None for q in m.vs.parameters()))
+        self.assertIsNotNone(m.heads_vs.roll.fc1.weight.grad)
+
+
 class BarlowTest(unittest.TestCase):
     def explicit(self, z1, z2, gamma):
         z1 = z1 - z1.mean(0)
