@@ -13,10 +13,13 @@ foreach(_p IN LISTS _mj_inc)
 endforeach()
 set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mj_inc_ok}")
 
+cahsor_lcm_types(cahsor_sim_lcmtypes ${CMAKE_CURRENT_SOURCE_DIR}/lcmtypes)
 file(GLOB _sim_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(cahsor_sim STATIC ${_sim_srcs})
 target_include_directories(cahsor_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(cahsor_sim PUBLIC mujoco::mujoco yaml-cpp Eigen3::Eigen Threads::Threads)
+target_link_libraries(cahsor_sim PUBLIC mujoco::mujoco yaml-cpp Eigen3::Eigen Threads::Threads
+  cahsor_bridge_can cahsor_bridge_imu cahsor_bridge_gps cahsor_bridge_lcmtypes
+  cahsor_daemon_lcmtypes cahsor_sim_lcmtypes ${OpenCV_LIBS} util)
 target_compile_definitions(cahsor_sim PRIVATE
   CAHSOR_SIM_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config/sim")
 cahsor_target_warnings(cahsor_sim)

@@ -244,6 +244,21 @@ void World::step() {
   update_truth();
 }
 
+void World::reset(double x, double y, double yaw) {
+  mju_copy(data_->qpos, model_->qpos0, model_->nq);
+  mju_zero(data_->qvel, model_->nv);
+  mju_zero(data_->ctrl, model_->nu);
+  data_->qpos[0] = x;
+  data_->qpos[1] = y;
+  data_->qpos[2] = terrain_.height_at(x, y) + v_.wheel_radius + 0.01;
+  data_->qpos[3] = std::cos(yaw / 2);
+  data_->qpos[4] = data_->qpos[5] = 0;
+  data_->qpos[6] = std::sin(yaw / 2);
+  v_ref_ = steer_ref_ = v_target_ = steer_target_ = 0;
+  mj_forward(model_, data_);
+  update_truth();
+}
+
 void World::update_truth() {
   TruthState& s = truth_;
   s.t = data_->time;
@@ -288,8 +303,8 @@ void World::update_truth() {
     }
     if (c.geom1 == chassis_geom_ || c.geom2 == chassis_geom_) chassis = true;
   }
-  for (int w = 0; w < 4; ++w)
-    s.susp[w] = data_->qpos[q_susp_[w]];
+  for (int k = 0; k < 4; ++k)
+    s.susp[k] = data_->qpos[q_susp_[k]];
   s.wheel_contact_mask = on;
   s.wheels_on_ground = __builtin_popcount(static_cast<unsigned>(on));
   s.chassis_contact = chassis;

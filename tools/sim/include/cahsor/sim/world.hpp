@@ -59,6 +59,9 @@ class World {
   // Holding brake: wheel servos hold zero speed regardless of the speed target.
   void set_brake(bool on) { brake_ = on; }
   void step();
+  // Put the vehicle back on its wheels at (x, y) with heading yaw, at rest (a person resetting a
+  // rolled-over vehicle). Odometers keep counting.
+  void reset(double x, double y, double yaw);
   const TruthState& state() const { return truth_; }
   double time() const { return data_->time; }
   double dt() const { return model_->opt.timestep; }

@@ -1,0 +1,100 @@
+#pragma once
+// Scripted drivers. Each returns the (speed, inner-wheel steer) it wants at time t from what a
+// person standing next to the course sees (the true pose). Where that command goes (straight into
+// the vehicle, through the RC channel 0x241, or through a daemon) is up to the caller.
+
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "cahsor/sim/terrain.hpp"
+#include "cahsor/sim/world.hpp"
+
+namespace cahsor::sim {
+
+struct DriveCommand {
+  double speed = 0;  // m/s
+  double steer = 0;  // rad, inner wheel, + left
+};
+
+class Driver {
+ public:
+  virtual ~Driver() = default;
+  virtual DriveCommand command(const TruthState& s, double t) = 0;
+  virtual bool done(double /*t*/) const { return false; }
+  virtual std::string name() const = 0;
+};
+
+// Fixed segments: for tests and quick experiments. "2.0:4.8:0,1.5:4.8:0.4" = hold 4.8 m/s
+// straight for 2 s, then full left lock for 1.5 s.
+struct Segment {
+  double duration, speed, steer;
+};
+class ManeuverDriver : public Driver {
+ public:
+  explicit ManeuverDriver(std::vector<Segment> segs) : segs_(std::move(segs)) {}
+  static std::vector<Segment> parse(const std::string& spec);  // throws std::invalid_argument
+  DriveCommand command(const TruthState& s, double t) override;
+  bool done(double t) const override;
+  std::string name() const override { return "maneuver"; }
+
+ private:
+  std::vector<Segment> segs_;
+};
+
+// Pure pursuit towards a point; shared by the waypoint drivers.
+double pursuit_steer(const TruthState& s, double tx, double ty, double wheelbase, double max_steer);
+
+// The paper's data collection: random aggressive manoeuvres (full-lock turns, slaloms, speed
+// steps up to full speed) over every *training* terrain; routes avoid held-out cells.
+class CollectDriver : public Driver {
+ public:
+  CollectDriver(const Terrain& terrain, const VehicleParams& v, std::uint64_t seed);
+  DriveCommand command(const TruthState& s, double t) override;
+  std::string name() const override { return "collect"; }
+
+ private:
+  void pick_target(const TruthState& s);
+  void pick_manoeuvre(double t);
+  const Terrain& terrain_;
+  VehicleParams v_;
+  std::mt19937_64 rng_;
+  double tx_ = 0, ty_ = 0, cruise_ = 2.0;
+  int kind_ = 0;  // 0 cruise to target, 1 hard turn, 2 slalom, 3 brake-and-go
+  double m_end_ = 0, m_dir_ = 1, m_freq_ = 0.5;
+};
+
+// The scripted aggressive human of the loop course: full speed everywhere (rocks included),
+// hard turns at the waypoints on grass and pavement.
+class AggressiveHuman : public Driver {
+ public:
+  AggressiveHuman(const Terrain& terrain, const VehicleParams& v, int laps = 1);
+  DriveCommand command(const TruthState& s, double t) override;
+  bool done(double) const override { return lap_ >= laps_; }
+  std::string name() const override { return "human"; }
+  int waypoint() const { return wp_; }
+
+ private:
+  const Terrain& terrain_;
+  VehicleParams v_;
+  int laps_, lap_ = 0;
+  std::size_t wp_ = 1;
+};
+
+// Replays a recorded joystick track: CSV "t,throttle,steer" with throttle and steer in -1..1
+// (steer + = left), linearly interpolated; scaled by max speed / max steer.
+class JoystickReplay : public Driver {
+ public:
+  JoystickReplay(const std::string& csv_path, const VehicleParams& v);  // throws ConfigError
+  DriveCommand command(const TruthState& s, double t) override;
+  bool done(double t) const override { return rows_.empty() || t > rows_.back()[0]; }
+  std::string name() const override { return "replay"; }
+
+ private:
+  std::vector<std::array<double, 3>> rows_;
+  VehicleParams v_;
+};
+
+}  // namespace cahsor::sim
