@@ -36,10 +36,12 @@ bool is_space(char c) {
 CandumpParseResult parse_candump_line(std::string_view text) {
   std::size_t pos = 0;
   std::size_t end = text.size();
-  while (pos < end && is_space(text[pos]))
+  while (pos < end && is_space(text[pos])) {
     ++pos;
-  while (end > pos && is_space(text[end - 1]))
+  }
+  while (end > pos && is_space(text[end - 1])) {
     --end;
+  }
   if (pos == end) return error_at(pos, "empty line");
 
   CandumpLine line;
@@ -58,15 +60,18 @@ CandumpParseResult parse_candump_line(std::string_view text) {
     line.timestamp_s = t;
     pos = close + 1;
     if (pos >= end || !is_space(text[pos])) return error_at(pos, "expected ' ' after timestamp");
-    while (pos < end && is_space(text[pos]))
+    while (pos < end && is_space(text[pos])) {
       ++pos;
+    }
     const std::size_t iface_begin = pos;
-    while (pos < end && !is_space(text[pos]))
+    while (pos < end && !is_space(text[pos])) {
       ++pos;
+    }
     if (pos >= end) return error_at(iface_begin, "expected 'IFACE FRAME' after timestamp");
     line.interface = std::string(text.substr(iface_begin, pos - iface_begin));
-    while (pos < end && is_space(text[pos]))
+    while (pos < end && is_space(text[pos])) {
       ++pos;
+    }
   }
 
   const std::string_view body = text.substr(pos, end - pos);
@@ -100,8 +105,9 @@ CandumpParseResult parse_candump_line(std::string_view text) {
   }
 
   std::size_t i = hash + 1;
-  if (i < body.size() && body[i] == '#')
+  if (i < body.size() && body[i] == '#') {
     return error_at(pos + i, "CAN FD frames are not supported");
+  }
   if (i < body.size() && (body[i] == 'R' || body[i] == 'r')) {
     if ((f.can_id & kCanErrFlag) != 0) return error_at(pos + i, "an error frame cannot be RTR");
     f.can_id |= kCanRtrFlag;

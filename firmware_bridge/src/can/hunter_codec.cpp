@@ -335,8 +335,9 @@ std::uint8_t rc_switch_bits(SwitchPos p, bool three_way) {
 
 std::string VersionChunk::printable() const {
   std::string s;
-  for (const std::uint8_t b : bytes)
+  for (const std::uint8_t b : bytes) {
     s += (b < 32 || b > 126) ? ' ' : static_cast<char>(b);
+  }
   return s;
 }
 

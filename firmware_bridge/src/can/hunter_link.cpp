@@ -139,8 +139,9 @@ std::vector<std::string> HunterFaults::describe() const {
   if (vehicle_state != VehicleState::Normal) {
     out.push_back(std::string("vehicle_state=") + to_string(vehicle_state));
   }
-  for (auto& n : se_error_names(error_code))
+  for (auto& n : se_error_names(error_code)) {
     out.push_back("se_error=" + n);
+  }
   char buf[48];
   for (std::size_t i = 0; i < driver_faults.size(); ++i) {
     if (driver_faults[i] == 0) continue;
@@ -180,11 +181,10 @@ DecodeResult HunterLink::on_frame(const ReceivedFrame& rx) {
         if constexpr (std::is_same_v<T, SystemState>) {
           system_ = Stamped<SystemState>{m, t};
           const bool can_mode = m.control_mode == ControlMode::Can;
-          if (enable_ == EnableState::Requested && can_mode && t >= enable_requested_) {
+          const bool waiting = enable_ == EnableState::Requested || enable_ == EnableState::Failed;
+          if (waiting && can_mode && t >= enable_requested_) {
             // Only a report received after the request counts; a Failed request that is
             // answered late still reaches command mode (the caller reads the state).
-            enable_ = EnableState::CommandMode;
-          } else if (enable_ == EnableState::Failed && can_mode && t >= enable_requested_) {
             enable_ = EnableState::CommandMode;
           } else if (enable_ == EnableState::CommandMode && !can_mode) {
             enable_ = EnableState::Lost;

@@ -24,7 +24,7 @@ std::string SendResult::message() const {
   std::string m = to_string(status);
   if (error_number != 0) {
     m += ": ";
-    m += std::strerror(error_number);
+    m += detail::errno_text(error_number);
   }
   return m;
 }
@@ -112,6 +112,12 @@ std::optional<BusStateEvent> PortState::pop_event() {
   head_ = (head_ + 1) % kEventCapacity;
   --size_;
   return e;
+}
+
+std::string errno_text(int err) {
+  char buf[128];
+  // GNU strerror_r: returns a pointer to the text (in buf or a static string).
+  return ::strerror_r(err, buf, sizeof buf);
 }
 
 SendResult send_failure(int err) {

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdint>
 #include <optional>
+#include <string>
 
 #include "cahsor/bridge/can/can_port.hpp"
 
@@ -49,5 +50,8 @@ class PortState {
 
 // Maps errno of a failed send to our status (shared by both backends).
 SendResult send_failure(int err);
+
+// strerror() is not thread-safe; this is.
+std::string errno_text(int err);
 
 }  // namespace cahsor::bridge::detail

@@ -23,7 +23,7 @@ namespace {
   throw CanPortError("can uri '" + uri + "': " + what);
 }
 [[noreturn]] void fail_errno(const std::string& uri, const std::string& call, int err) {
-  fail(uri, call + ": " + std::strerror(err));
+  fail(uri, call + ": " + detail::errno_text(err));
 }
 
 // Kernel reception time (CLOCK_REALTIME) -> our monotonic timebase, see socketcan_port.hpp.

@@ -34,7 +34,7 @@ bool is_loopback(in_addr a) {
   throw CanPortError("can uri '" + uri + "': " + what);
 }
 [[noreturn]] void fail_errno(const std::string& uri, const std::string& call, int err) {
-  fail(uri, call + ": " + std::strerror(err));
+  fail(uri, call + ": " + detail::errno_text(err));
 }
 }  // namespace
 
