@@ -170,11 +170,17 @@ struct LcmImageSource::Impl {
   bool have = false;
   CameraFrame latest;
   std::string error;
+  lcm_subscription_t* sub = nullptr;
   Impl(CameraConfig c, const Clock& clk) : config(std::move(c)), clock(&clk), lcm(config.uri) {}
-  void handle(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  // The C API directly: lcm-cpp's member-function subscription trips UBSan's vptr check
+  // (a false positive in LCM 1.3.1's header).
+  static void on_message(const lcm_recv_buf_t* rbuf, const char*, void* self) {
+    static_cast<Impl*>(self)->handle(rbuf->data, rbuf->data_size);
+  }
+  void handle(const void* data, unsigned size) {
     const MonoTime now = clock->now();
     cahsor::image_t m;
-    if (m.decode(rbuf->data, 0, rbuf->data_size) < 0) {
+    if (m.decode(data, 0, size) < 0) {
       ++counters.decode_errors;
       error = "undecodable image_t on " + config.channel;
       return;
@@ -201,11 +207,14 @@ LcmImageSource::LcmImageSource(CameraConfig config, const Clock& clock) {
     error_ = "cannot open LCM at " + url;
     return;
   }
-  auto* sub = impl_->lcm.subscribe(impl_->config.channel, &Impl::handle, impl_.get());
-  sub->setQueueCapacity(4);  // frames are big; the newest one is what matters
+  impl_->sub = lcm_subscribe(impl_->lcm.getUnderlyingLCM(), impl_->config.channel.c_str(),
+                             &Impl::on_message, impl_.get());
+  lcm_subscription_set_queue_capacity(impl_->sub, 4);  // frames are big; the newest matters
 }
 
-LcmImageSource::~LcmImageSource() = default;
+LcmImageSource::~LcmImageSource() {
+  if (impl_->sub) lcm_unsubscribe(impl_->lcm.getUnderlyingLCM(), impl_->sub);
+}
 
 bool LcmImageSource::good() const {
   return impl_->lcm.good();

@@ -12,7 +12,7 @@ struct TeleopLcmSource::Impl {
   TeleopConfig config;
   const Clock* clock;
   lcm::LCM lcm;
-  lcm::Subscription* sub = nullptr;
+  lcm_subscription_t* sub = nullptr;
   TeleopCounters counters;
   std::optional<HumanCommand> latest;
   std::int64_t last_seq = -1;
@@ -20,10 +20,16 @@ struct TeleopLcmSource::Impl {
 
   Impl(TeleopConfig c, const Clock& clk) : config(std::move(c)), clock(&clk), lcm(config.lcm_url) {}
 
-  void handle(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  // The C API directly: lcm-cpp's member-function subscription trips UBSan's vptr check
+  // (a false positive in LCM 1.3.1's header), and this is all it would do.
+  static void on_message(const lcm_recv_buf_t* rbuf, const char*, void* self) {
+    static_cast<Impl*>(self)->handle(rbuf->data, rbuf->data_size);
+  }
+
+  void handle(const void* data, unsigned size) {
     const MonoTime now = clock->now();
     cahsor::teleop_cmd_t m;
-    if (m.decode(rbuf->data, 0, rbuf->data_size) < 0) {
+    if (m.decode(data, 0, size) < 0) {
       ++counters.decode_errors;
       return;
     }
@@ -67,11 +73,14 @@ TeleopLcmSource::TeleopLcmSource(TeleopConfig config, const Clock& clock) {
     impl_.reset();
     return;
   }
-  impl_->sub = impl_->lcm.subscribe(impl_->config.channel, &Impl::handle, impl_.get());
-  impl_->sub->setQueueCapacity(100);
+  impl_->sub = lcm_subscribe(impl_->lcm.getUnderlyingLCM(), impl_->config.channel.c_str(),
+                             &Impl::on_message, impl_.get());
+  lcm_subscription_set_queue_capacity(impl_->sub, 100);
 }
 
-TeleopLcmSource::~TeleopLcmSource() = default;
+TeleopLcmSource::~TeleopLcmSource() {
+  if (impl_ && impl_->sub) lcm_unsubscribe(impl_->lcm.getUnderlyingLCM(), impl_->sub);
+}
 
 bool TeleopLcmSource::good() const {
   return impl_ != nullptr;
