@@ -15,3 +15,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   cahsor_target_warnings(cahsord)
   install(TARGETS cahsord RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 endif()
+
+# cahsor-lcm-decode: prints an lcm-logger recording of the cahsord channels, decoded.
+add_executable(cahsor-lcm-decode ${CMAKE_CURRENT_SOURCE_DIR}/tools/lcm_decode.cpp)
+target_link_libraries(cahsor-lcm-decode PRIVATE cahsor_daemon_lcmtypes cahsor_bridge_lcmtypes)
+cahsor_target_warnings(cahsor-lcm-decode)
+install(TARGETS cahsor-lcm-decode RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

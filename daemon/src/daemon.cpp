@@ -105,7 +105,8 @@ struct Daemon::Impl {
   std::unique_ptr<Channels> ch = std::make_unique<Channels>();
   std::unique_ptr<bridge::CanPort> port;
   std::unique_ptr<ControlCore> core;
-  SdNotifier sd = SdNotifier::from_environment();
+  SdNotifier sd = SdNotifier::from_environment();       // supervisor thread: WATCHDOG, STATUS
+  SdNotifier sd_main = SdNotifier::from_environment();  // main thread: READY, STOPPING
   std::atomic<bool> running{true};
   std::atomic<bool> watchdog_ok{false};
   std::atomic<std::uint64_t> watchdog_pings{0};
@@ -128,7 +129,8 @@ struct Daemon::Impl {
   // A thread that should stall now (test hook) sleeps without progress until stop.
   void maybe_stall(const char* name, MonoTime now) {
     if (stall.thread != name || now - start < stall.after) return;
-    log_warn("test fault hook: thread '%s' stalls now (CAHSOR_TEST_STALL)", name);
+    log_warn("test fault hook: thread '%s' stalls now (CAHSOR_TEST_STALL) t_ns=%lld", name,
+             static_cast<long long>(to_ns(now)));
     while (running.load())
       sleep_until(clock.now() + 50ms);
   }
@@ -524,14 +526,14 @@ struct Daemon::Impl {
         cfg.gps.enabled ? cfg.gps.device.c_str() : "off",
         static_cast<long long>(
             std::chrono::duration_cast<std::chrono::milliseconds>(sd.watchdog_interval()).count()));
-    sd.ready();
+    sd_main.ready();
 
     int sig = 0;
     const timespec poll_ts{0, 200 * 1000 * 1000};
     while (sig <= 0)
       sig = sigtimedwait(&sigs, nullptr, &poll_ts);
     log_info("signal %d: stopping under control", sig);
-    sd.stopping();
+    sd_main.stopping();
     ch->shutdown.store(true);
     // Give the supervisor a controlled stop (at most 3 s), then stop every thread.
     const MonoTime deadline = clock.now() + 3s;

@@ -82,7 +82,9 @@ bool SdNotifier::send(std::string_view message) {
   } else {
     len += 1;
   }
-  const ssize_t n = ::sendto(fd_, message.data(), message.size(), MSG_NOSIGNAL,
+  // Never block: a notify socket nobody reads must not stall the daemon (the message is lost
+  // and reported instead).
+  const ssize_t n = ::sendto(fd_, message.data(), message.size(), MSG_NOSIGNAL | MSG_DONTWAIT,
                              reinterpret_cast<const sockaddr*>(&addr), len);
   if (n < 0) {
     error_ = "sendto(" + path_ + "): " + std::strerror(errno);

@@ -138,9 +138,10 @@ Detection Supervisor::detect(const SupervisorInputs& in) const {
   Reason sys_why;
   const bool system_stale = stale(now, v.system_t, cfg_.system_feedback_timeout,
                                   ReasonCode::FeedbackLost, "system feedback 0x211", sys_why);
-  if (d.feedback_seen && (motion_stale || system_stale)) {
-    set(Flag::FeedbackLost, motion_stale ? fb_why : sys_why);
-  }
+  // A frame that never arrived keeps us waiting (not ready); one that stopped is lost.
+  const bool motion_lost = !never(v.motion_t) && motion_stale;
+  const bool system_lost = !never(v.system_t) && system_stale;
+  if (motion_lost || system_lost) set(Flag::FeedbackLost, motion_lost ? fb_why : sys_why);
   if (!system_stale) {
     const unsigned bits = v.error_code & cfg_.fault_mask;
     if (v.vehicle_state == 2 || bits != 0) {

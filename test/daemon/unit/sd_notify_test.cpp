@@ -100,6 +100,17 @@ TEST_CASE("sd_notify: environment parsing") {
   CHECK(off.ready());  // a no-op outside systemd
 }
 
+TEST_CASE("sd_notify: a notify socket nobody reads never blocks the sender") {
+  FakeSystemd sd(false);
+  SdNotifier n(sd.name, 1s);
+  int failed = 0;
+  for (int i = 0; i < 5000; ++i)
+    failed += n.watchdog() ? 0 : 1;  // fills the receive buffer
+  CHECK(failed > 0);
+  CHECK(n.error().find("Resource temporarily unavailable") != std::string::npos);
+  CHECK(sd.recv() == "WATCHDOG=1");
+}
+
 TEST_CASE("sd_notify: a vanished socket is reported, not fatal") {
   SdNotifier n("/tmp/cahsor-no-such-notify-socket", 1s);
   CHECK_FALSE(n.watchdog());

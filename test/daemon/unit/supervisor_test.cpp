@@ -451,3 +451,15 @@ TEST_CASE("Supervisor: shutdown stops under control and never engages") {
   r.steps(3);
   CHECK(r.sup.state() == State::Ready);
 }
+
+TEST_CASE("Supervisor: a feedback frame not seen yet keeps it waiting, it is not a fault") {
+  Rig r;
+  r.vehicle_live = false;
+  r.step();
+  for (int i = 0; i < 30; ++i) {  // 0x221 arrives, 0x211 not yet
+    r.in.vehicle.motion_t = r.clock.now();
+    r.step();
+  }
+  CHECK(r.sup.state() == State::WaitingForSensors);
+  CHECK((r.last.flags & flag_bit(Flag::FeedbackLost)) == 0);
+}

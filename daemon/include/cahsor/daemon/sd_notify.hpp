@@ -4,6 +4,7 @@
 // reference B5. READY=1 once start-up is done, STATUS=<text> for `systemctl status`, WATCHDOG=1
 // at most every WATCHDOG_USEC/2 and only while every critical thread makes progress, STOPPING=1.
 // Without $NOTIFY_SOCKET every call is a successful no-op (running outside systemd).
+// Sends never block. One instance per thread (error() is not synchronised).
 
 #include <chrono>
 #include <string>

@@ -1,0 +1,26 @@
+# Integration tests: the real cahsord binary against a scripted vehicle peer (UDP CAN backend),
+# pty sensors, a fake notify socket and lcm-logger. Each TEST_CASE is one CTest test run inside
+# tools/netns-run (private network namespace: LCM and UDP stay on this loopback).
+file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(daemon_integration_tests ${_srcs})
+target_link_libraries(daemon_integration_tests PRIVATE cahsor_catch_main cahsor_bridge_can
+  cahsor_bridge_imu cahsor_bridge_gps cahsor_daemon_lcmtypes util)
+target_include_directories(daemon_integration_tests PRIVATE ${CAHSOR_TEST_SUPPORT})
+target_compile_definitions(daemon_integration_tests PRIVATE CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}")
+cahsor_target_warnings(daemon_integration_tests)
+add_dependencies(daemon_integration_tests cahsord cahsor-lcm-decode)
+
+set(_cases
+  "cahsord is silent until healthy then sends 0x421 once and 0x111 at 50 Hz"
+  "cahsord stops under control when RC input goes stale"
+  "cahsord stops and reports on vehicle fault bits and re-engages only on a new edge"
+  "cahsord faults on CAN bus-off and sends only zero commands"
+  "cahsord telemetry recorded by lcm-logger decodes and hot threads never allocate"
+  "cahsord stops under control and withholds WATCHDOG when the IMU thread stalls"
+  "cahsord with a hung control thread stops 0x111 and WATCHDOG"
+  "cahsord refuses a bad configuration naming file line and key")
+foreach(_c IN LISTS _cases)
+  add_test(NAME "${_c}" COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
+           $<TARGET_FILE:daemon_integration_tests> "${_c}")
+  set_tests_properties("${_c}" PROPERTIES LABELS "integration" TIMEOUT 120)
+endforeach()

@@ -1,0 +1,340 @@
+// The real cahsord binary against a scripted Hunter SE peer (UDP CAN backend), pty sensors, a fake
+// systemd notify socket and lcm-logger, inside a private network namespace (tools/netns-run).
+#include <catch2/catch.hpp>
+
+#include <signal.h>
+
+#include <algorithm>
+#include <cahsor/filtered_command_t.hpp>
+#include <cahsor/supervisor_state_t.hpp>
+#include <cahsor/thread_health_t.hpp>
+#include <cstdio>
+#include <map>
+#include <set>
+
+#include "cahsor/bridge/can/hunter_codec.hpp"
+#include "harness.hpp"
+
+using namespace cahsor;
+using namespace cahsor::itest;
+namespace hunter = cahsor::bridge::hunter;
+
+namespace {
+
+constexpr std::uint16_t kDaemonPort = 21001;
+constexpr std::uint16_t kPeerPort = 21000;
+
+// One daemon under test with everything around it.
+struct Rig {
+  std::string dir;
+  HunterPeer peer{kPeerPort, kDaemonPort};
+  PtySensor imu{PtySensor::Kind::Imu};
+  PtySensor gps{PtySensor::Kind::Gps};
+  FakeNotifySocket notify;
+  std::unique_ptr<Process> logger;
+  std::unique_ptr<Process> daemon;
+  MonoTime started{};
+
+  explicit Rig(const std::string& name, const std::vector<std::string>& env = {},
+               bool feedback = true) {
+    dir = make_workdir(name);
+    const std::string cfg = write_config(dir, imu.path(), gps.path(), kDaemonPort, kPeerPort);
+    peer.feedback_on = feedback;
+    peer.rc_engage = false;
+    peer.start();
+    logger =
+        std::make_unique<Process>(std::vector<std::string>{"lcm-logger", "-q", "-c", "CAHSOR_.*",
+                                                           "-f", dir + "/telemetry.lcmlog"},
+                                  std::vector<std::string>{}, dir + "/logger.log");
+    std::vector<std::string> e = {"NOTIFY_SOCKET=" + notify.path(), "WATCHDOG_USEC=1000000"};
+    e.insert(e.end(), env.begin(), env.end());
+    started = SteadyClock::instance().now();
+    daemon = std::make_unique<Process>(std::vector<std::string>{cahsord_path(), "--config", cfg}, e,
+                                       dir + "/cahsord.log");
+  }
+  ~Rig() {
+    if (daemon) daemon->stop(SIGKILL);
+    if (logger) logger->stop(SIGINT);
+  }
+  bool got(const std::string& msg) {
+    for (const auto& m : notify.messages())
+      if (m.text.find(msg) != std::string::npos) return true;
+    return false;
+  }
+  std::vector<double> speeds(MonoTime after = MonoTime{}) const {
+    std::vector<double> v;
+    for (const auto& f : peer.received()) {
+      if (f.frame.id() != hunter::kIdMotionCommand || f.t < after) continue;
+      const auto d = hunter::HunterCodec::decode_frame(f.frame);
+      v.push_back(std::get<hunter::MotionCommand>(*d.message).speed_mps);
+    }
+    return v;
+  }
+  double last_speed() const {
+    const auto v = speeds();
+    return v.empty() ? -1.0 : v.back();
+  }
+  // Engage on the RC with a rising edge and drive at the stick value.
+  void engage_and_drive(int stick) {
+    REQUIRE(eventually([&] { return peer.count(hunter::kIdMotionCommand) > 10; }));
+    peer.rc_speed_stick = stick;
+    peer.rc_engage = true;
+    REQUIRE(eventually([&] { return peer.speed() > 0.5; }));
+  }
+  // Stops daemon and logger; returns the daemon's exit status.
+  int finish() {
+    const int rc = daemon->stop(SIGTERM);
+    logger->stop(SIGINT);
+    INFO(daemon->log());
+    return rc;
+  }
+  std::vector<cahsor::supervisor_state_t> transitions() const {
+    std::vector<cahsor::supervisor_state_t> out;
+    for (const auto& e : read_log(dir + "/telemetry.lcmlog")) {
+      if (e.channel != "CAHSOR_SUPERVISOR") continue;
+      cahsor::supervisor_state_t m;
+      REQUIRE(m.decode(e.data.data(), 0, static_cast<int>(e.data.size())) ==
+              static_cast<int>(e.data.size()));
+      if (m.reason.code != 0) out.push_back(m);
+    }
+    return out;
+  }
+};
+
+bool has_transition(const std::vector<cahsor::supervisor_state_t>& ts, int to, int reason) {
+  return std::any_of(ts.begin(), ts.end(),
+                     [&](const auto& t) { return t.state == to && t.reason.code == reason; });
+}
+
+// From the highest command after the cut (the vehicle may still have been accelerating during the
+// detection time) the commands fall monotonically to zero through intermediate values.
+void check_ramp_to_zero(const std::vector<double>& all) {
+  REQUIRE(all.size() >= 3);
+  const std::vector<double> v(std::max_element(all.begin(), all.end()), all.end());
+  REQUIRE(v.size() >= 3);
+  CHECK(v.back() == 0.0);
+  bool intermediate = false;
+  for (std::size_t i = 1; i < v.size(); ++i) {
+    CHECK(v[i] <= v[i - 1] + 1e-9);  // never speeds up while stopping
+    intermediate = intermediate || (v[i] > 0.0 && v[i] < v.front());
+  }
+  CHECK(intermediate);  // a ramp, not a jump to zero
+}
+
+// The moment the fault hook stalled a thread, from the daemon's log (CLOCK_MONOTONIC is shared).
+MonoTime stall_time(Rig& r) {
+  MonoTime t{};
+  eventually([&] {
+    const std::string log = r.daemon->log();
+    const auto p = log.find("stalls now (CAHSOR_TEST_STALL) t_ns=");
+    if (p == std::string::npos) return false;
+    t = from_ns(std::stoll(log.substr(p + 36)));
+    return true;
+  });
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("cahsord is silent until healthy then sends 0x421 once and 0x111 at 50 Hz") {
+  Rig r("enable", {}, /*feedback=*/false);
+  REQUIRE(eventually([&] { return r.got("READY=1"); }));
+  // No vehicle feedback: nothing goes out, whatever the RC says.
+  std::this_thread::sleep_for(600ms);
+  CHECK(r.peer.received().empty());
+  r.peer.feedback_on = true;
+  REQUIRE(eventually([&] { return r.peer.count(hunter::kIdMotionCommand) >= 150; }));
+  const auto rx = r.peer.received();
+  CHECK(r.peer.count(hunter::kIdControlMode) == 1);
+  CHECK(rx.front().frame.id() == hunter::kIdControlMode);  // the enable comes first
+  CHECK(r.peer.control_mode() == 1);
+  std::set<std::uint32_t> ids;
+  std::vector<double> dt_ms;
+  MonoTime prev{};
+  for (const auto& f : rx) {
+    ids.insert(f.frame.id());
+    if (f.frame.id() != hunter::kIdMotionCommand) continue;
+    if (prev != MonoTime{})
+      dt_ms.push_back(std::chrono::duration<double, std::milli>(f.t - prev).count());
+    prev = f.t;
+  }
+  CHECK(ids ==
+        std::set<std::uint32_t>{hunter::kIdControlMode, hunter::kIdMotionCommand});  // whitelist
+  for (double s : r.speeds())
+    CHECK(s == 0.0);  // not engaged: hold still
+  // The frame period: absolute-deadline scheduling keeps the median on the 20 ms grid; missed
+  // deadlines are skipped (and counted), never sent in a burst.
+  std::nth_element(dt_ms.begin(), dt_ms.begin() + static_cast<long>(dt_ms.size() / 2), dt_ms.end());
+  const double median = dt_ms[dt_ms.size() / 2];
+  INFO("median 0x111 interval " << median << " ms");
+  CHECK(median == Approx(20.0).margin(2.0));
+  CHECK(r.finish() == 0);
+  const auto ts = r.transitions();
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_WAITING_FOR_SENSORS, 40));
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_READY, 41));
+}
+
+TEST_CASE("cahsord stops under control when RC input goes stale") {
+  Rig r("human-stale");
+  r.engage_and_drive(60);
+  const MonoTime cut = SteadyClock::instance().now();
+  r.peer.rc_on = false;
+  REQUIRE(eventually([&] { return r.last_speed() == 0.0 && r.peer.speed() < 0.01; }));
+  check_ramp_to_zero(r.speeds(cut));
+  // Back on, engage still held: no rising edge, no motion.
+  r.peer.rc_on = true;
+  std::this_thread::sleep_for(500ms);
+  CHECK(r.last_speed() == 0.0);
+  CHECK(r.finish() == 0);
+  const auto ts = r.transitions();
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_ACTIVE, 42));
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_CONTROLLED_STOP, 20));
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_READY, 44));
+}
+
+TEST_CASE("cahsord stops and reports on vehicle fault bits and re-engages only on a new edge") {
+  Rig r("fault");
+  r.engage_and_drive(60);
+  const MonoTime cut = SteadyClock::instance().now();
+  r.peer.error_code = hunter::kSeErrSteerDriverComm;
+  REQUIRE(eventually([&] { return r.last_speed() == 0.0; }));
+  check_ramp_to_zero(r.speeds(cut));
+  r.peer.error_code = 0;
+  std::this_thread::sleep_for(1500ms);  // fault_clear_hold 500 ms, then READY
+  CHECK(r.last_speed() == 0.0);         // still engaged on the RC: no edge, no motion
+  r.peer.rc_engage = false;
+  std::this_thread::sleep_for(100ms);
+  r.peer.rc_engage = true;
+  REQUIRE(eventually([&] { return r.last_speed() > 0.2; }));
+  CHECK(r.finish() == 0);
+  const auto ts = r.transitions();
+  bool reported = false;
+  for (const auto& t : ts) {
+    if (t.state == cahsor::supervisor_state_t::STATE_FAULT && t.reason.code == 25) {
+      reported = t.reason.text.find("error code 0x0008") != std::string::npos;
+    }
+  }
+  CHECK(reported);
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_WAITING_FOR_SENSORS, 45));
+}
+
+TEST_CASE("cahsord faults on CAN bus-off and sends only zero commands") {
+  Rig r("busoff");
+  r.engage_and_drive(60);
+  r.peer.inject_bus_off();
+  REQUIRE(eventually([&] { return r.last_speed() == 0.0; }));
+  CHECK(r.finish() == 0);
+  CHECK(has_transition(r.transitions(), cahsor::supervisor_state_t::STATE_FAULT, 27));
+}
+
+TEST_CASE("cahsord telemetry recorded by lcm-logger decodes and hot threads never allocate") {
+  Rig r("telemetry");
+  r.engage_and_drive(40);
+  std::this_thread::sleep_for(2500ms);
+  CHECK(r.finish() == 0);
+  std::map<std::string, int> count;
+  cahsor::thread_health_t last_health;
+  bool clamp_seen = false;
+  for (const auto& e : read_log(r.dir + "/telemetry.lcmlog")) {
+    ++count[e.channel];
+    const int n = static_cast<int>(e.data.size());
+    if (e.channel == "CAHSOR_HEALTH") REQUIRE(last_health.decode(e.data.data(), 0, n) == n);
+    if (e.channel == "CAHSOR_CMD") {
+      cahsor::filtered_command_t c;
+      REQUIRE(c.decode(e.data.data(), 0, n) == n);
+      for (const auto& reason : c.reasons)
+        clamp_seen = clamp_seen || reason.code == 3;  // accel
+    }
+  }
+  for (const char* ch : {"CAHSOR_CMD", "CAHSOR_VEHICLE_STATE", "CAHSOR_SUPERVISOR", "CAHSOR_HEALTH",
+                         "CAHSOR_IMU", "CAHSOR_GPS", "CAHSOR_HUMAN_CMD", "CAHSOR_CAN_RX",
+                         "CAHSOR_CAN_TX", "CAHSOR_IMU_RAW", "CAHSOR_GPS_RAW"}) {
+    INFO(ch);
+    CHECK(count[ch] > 0);
+  }
+  CHECK(count["CAHSOR_CMD"] >= 100);
+  CHECK(count["CAHSOR_IMU"] >= 200);
+  CHECK(clamp_seen);  // the step to 40 % stick is acceleration-limited, with its reason
+  std::set<std::string> hot;
+  for (const auto& t : last_health.threads) {
+    INFO(t.name << " allocations " << t.allocations);
+    if (t.name == "control" || t.name == "can_rx" || t.name == "imu" || t.name == "gps") {
+      hot.insert(t.name);
+      CHECK(t.allocations == 0);
+      CHECK(t.critical);
+    }
+  }
+  CHECK(hot.size() == 4);
+  for (const auto& q : last_health.queues) {
+    INFO(q.name);
+    CHECK(q.dropped == 0);
+  }
+  // The decoder tool reads the same log.
+  const std::string cmd = std::string(CAHSOR_BINARY_DIR) + "/daemon/cahsor-lcm-decode --summary " +
+                          r.dir + "/telemetry.lcmlog";
+  FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::string out;
+  char buf[256];
+  while (fgets(buf, sizeof buf, p))
+    out += buf;
+  CHECK(pclose(p) == 0);
+  CHECK(out.find("CAHSOR_SUPERVISOR      supervisor_state_t") != std::string::npos);
+  CHECK(out.find(" 0 undecodable") != std::string::npos);
+}
+
+TEST_CASE("cahsord stops under control and withholds WATCHDOG when the IMU thread stalls") {
+  Rig r("stall-imu", {"CAHSOR_TEST_STALL=imu:2500"});
+  r.engage_and_drive(60);
+  REQUIRE(eventually([&] { return r.got("WATCHDOG=1"); }));
+  const MonoTime stall = stall_time(r);
+  REQUIRE(stall != MonoTime{});
+  REQUIRE(eventually([&] { return r.last_speed() == 0.0; }));
+  check_ramp_to_zero(r.speeds(stall));
+  std::this_thread::sleep_until(stall + 1500ms);
+  // The progress gate runs every WATCHDOG_USEC/4 = 250 ms: the first check after the stall may
+  // still count the thread's last loops, the second cannot. No ping after that, although the
+  // control thread keeps sending zero commands: systemd would restart us.
+  MonoTime last_ping{};
+  int pings = 0;
+  for (const auto& m : r.notify.messages())
+    if (m.text == "WATCHDOG=1") last_ping = m.t, ++pings;
+  CHECK(pings > 0);
+  CHECK(last_ping < stall + 600ms);
+  const std::size_t n = r.peer.count(hunter::kIdMotionCommand);
+  std::this_thread::sleep_for(200ms);
+  CHECK(r.peer.count(hunter::kIdMotionCommand) > n);
+  CHECK(r.last_speed() == 0.0);
+  r.finish();
+  CHECK(has_transition(r.transitions(), cahsor::supervisor_state_t::STATE_CONTROLLED_STOP, 30));
+}
+
+TEST_CASE("cahsord with a hung control thread stops 0x111 and WATCHDOG") {
+  Rig r("stall-control", {"CAHSOR_TEST_STALL=control:2500"});
+  r.engage_and_drive(60);
+  REQUIRE(eventually([&] { return r.got("WATCHDOG=1"); }));
+  const MonoTime stall = stall_time(r);
+  REQUIRE(stall != MonoTime{});
+  std::this_thread::sleep_until(stall + 1500ms);
+  MonoTime last_ping{}, last_frame{};
+  for (const auto& m : r.notify.messages())
+    if (m.text == "WATCHDOG=1") last_ping = m.t;
+  for (const auto& f : r.peer.received())
+    last_frame = f.t;
+  // Nothing is sent once control hangs: the vehicle's own 500 ms command timeout stops it, and
+  // systemd (no WATCHDOG=1) restarts the daemon.
+  CHECK(last_frame < stall + 50ms);  // the hook fires after the tick's frame went out
+  CHECK(last_ping < stall + 600ms);
+  CHECK(r.daemon->alive());
+  r.finish();
+}
+
+TEST_CASE("cahsord refuses a bad configuration naming file line and key") {
+  const std::string dir = make_workdir("badconfig");
+  const std::string cfg = write_config(dir, "/tmp/none-imu", "/tmp/none-gps", kDaemonPort,
+                                       kPeerPort, "telemetry:\n  health_period: 1000\n");
+  Process p({cahsord_path(), "--config", cfg}, {}, dir + "/cahsord.log");
+  CHECK(p.wait() == 2);
+  INFO(p.log());
+  CHECK(p.log().find(cfg + ":33:3: telemetry.health_period: unknown key") != std::string::npos);
+}

@@ -1,0 +1,298 @@
+#include "harness.hpp"
+
+#include <fcntl.h>
+#include <pty.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "cahsor/bridge/gps/ubx.hpp"
+#include "cahsor/bridge/imu/witmotion.hpp"
+
+namespace cahsor::itest {
+
+namespace hunter = bridge::hunter;
+
+// ------------------------------------------------------------------ HunterPeer
+HunterPeer::HunterPeer(std::uint16_t local_port, std::uint16_t daemon_port) {
+  port_ = bridge::open_can_port("udp:" + std::to_string(local_port) +
+                                ":127.0.0.1:" + std::to_string(daemon_port));
+}
+HunterPeer::~HunterPeer() {
+  stop();
+}
+void HunterPeer::start() {
+  running_ = true;
+  thread_ = std::thread([this] { loop(); });
+}
+void HunterPeer::stop() {
+  running_ = false;
+  if (thread_.joinable()) thread_.join();
+}
+void HunterPeer::inject_bus_off() {
+  bus_off_ = true;
+}
+
+std::vector<RxFrame> HunterPeer::received() const {
+  std::lock_guard<std::mutex> l(mu_);
+  return rx_;
+}
+std::size_t HunterPeer::count(std::uint32_t id) const {
+  std::lock_guard<std::mutex> l(mu_);
+  std::size_t n = 0;
+  for (const auto& f : rx_)
+    n += f.frame.id() == id ? 1 : 0;
+  return n;
+}
+
+void HunterPeer::loop() {
+  const Clock& clock = SteadyClock::instance();
+  MonoTime next = clock.now();
+  std::uint64_t k = 0;
+  std::uint8_t count211 = 0, count241 = 0;
+  while (running_) {
+    // Drain everything the daemon sent.
+    while (auto rx = port_->receive(Duration::zero())) {
+      const auto d = hunter::HunterCodec::decode_frame(rx->frame);
+      if (d.ok()) {
+        if (const auto* m = std::get_if<hunter::ControlModeCommand>(&*d.message)) mode_ = m->mode;
+        if (const auto* m = std::get_if<hunter::MotionCommand>(&*d.message)) {
+          if (mode_ == 1) cmd_ = m->speed_mps;  // standby ignores 0x111
+        }
+      }
+      std::lock_guard<std::mutex> l(mu_);
+      rx_.push_back({rx->rx_time, rx->frame});
+    }
+    if (bus_off_.exchange(false)) port_->send(bridge::error_frame_for(bridge::BusEvent::BusOff));
+    // First-order lag toward the command (tau 100 ms at 10 ms steps).
+    speed_ = speed_ + 0.1 * (cmd_ - speed_);
+    if (std::fabs(speed_ - cmd_) < 1e-4) speed_ = cmd_.load();
+    if (feedback_on && k % 2 == 0) {
+      port_->send(hunter::HunterCodec::encode(hunter::MotionState{speed_, 0.0}).frame);
+    }
+    if (feedback_on && k % 10 == 0) {
+      hunter::SystemState s;
+      s.vehicle_state_raw = static_cast<std::uint8_t>(vehicle_state.load());
+      s.vehicle_state = vehicle_state == 0   ? hunter::VehicleState::Normal
+                        : vehicle_state == 1 ? hunter::VehicleState::EStop
+                                             : hunter::VehicleState::Exception;
+      s.control_mode_raw = static_cast<std::uint8_t>(mode_.load());
+      s.control_mode = mode_ == 1 ? hunter::ControlMode::Can : hunter::ControlMode::Standby;
+      s.battery_voltage_v = 25.5;
+      s.error_code = static_cast<std::uint16_t>(error_code.load());
+      s.count = count211++;
+      port_->send(hunter::HunterCodec::encode(s).frame);
+    }
+    if (rc_on && k % 2 == 1) {
+      hunter::RcState rc;
+      rc.swa = rc_engage ? hunter::SwitchPos::Down : hunter::SwitchPos::Up;
+      rc.swb = hunter::SwitchPos::Up;
+      rc.swc = hunter::SwitchPos::Up;
+      rc.swd = hunter::SwitchPos::Up;
+      rc.left_v = static_cast<std::int8_t>(rc_speed_stick.load());
+      rc.count = count241++;
+      port_->send(hunter::HunterCodec::encode(rc).frame);
+    }
+    ++k;
+    next += 10ms;
+    std::this_thread::sleep_until(next);
+  }
+}
+
+// ------------------------------------------------------------------ PtySensor
+PtySensor::PtySensor(Kind kind) : kind_(kind) {
+  char name[256] = {};
+  if (openpty(&master_, &slave_, name, nullptr, nullptr) != 0)
+    throw std::runtime_error("openpty failed");
+  for (int fd : {master_, slave_}) {
+    termios t{};
+    tcgetattr(fd, &t);
+    cfmakeraw(&t);
+    tcsetattr(fd, TCSANOW, &t);
+  }
+  path_ = name;
+  thread_ = std::thread([this] { loop(); });
+}
+PtySensor::~PtySensor() {
+  running_ = false;
+  thread_.join();
+  ::close(master_);
+  ::close(slave_);
+}
+void PtySensor::loop() {
+  namespace wm = bridge::imu::witmotion;
+  MonoTime next = SteadyClock::instance().now();
+  std::uint32_t k = 0;
+  while (running_) {
+    if (streaming) {
+      std::vector<std::uint8_t> out;
+      if (kind_ == Kind::Imu) {
+        const auto a = wm::encode_accel({0.0, 0.0, 9.81}, 25.0);
+        const auto g = wm::encode_gyro({0.0, 0.0, 0.01});
+        const auto an = wm::encode_angle(0.0, 0.0, 0.1);
+        for (const auto* p : {&a, &g, &an})
+          out.insert(out.end(), p->begin(), p->end());
+      } else if (k % 20 == 0) {  // 10 Hz
+        bridge::gps::ubx::NavPvt p;
+        p.itow_ms = k * 5;
+        p.fix_type = 3;
+        p.flags = 0x01;
+        p.num_sv = 12;
+        p.lat_1e7deg = 301234567;
+        p.lon_1e7deg = -977654321;
+        p.height_mm = 150000;
+        p.h_acc_mm = 20;
+        p.v_acc_mm = 30;
+        out = bridge::gps::ubx::encode_nav_pvt(p);
+      }
+      if (!out.empty()) {
+        const ssize_t n = ::write(master_, out.data(), out.size());
+        (void)n;  // a full pty buffer (daemon not reading yet) just drops this sample
+      }
+    }
+    ++k;
+    next += 5ms;  // IMU 200 Hz
+    std::this_thread::sleep_until(next);
+  }
+}
+
+// ------------------------------------------------------------------ FakeNotifySocket
+FakeNotifySocket::FakeNotifySocket() {
+  fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  path_ = "/tmp/cahsor-itest-notify-" + std::to_string(getpid()) + "-" + std::to_string(fd_);
+  ::unlink(path_.c_str());
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  std::strncpy(a.sun_path, path_.c_str(), sizeof a.sun_path - 1);
+  if (::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0)
+    throw std::runtime_error("bind notify");
+  thread_ = std::thread([this] {
+    char buf[1024];
+    while (running_) {
+      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+      if (n < 0) {
+        std::this_thread::sleep_for(5ms);
+        continue;
+      }
+      std::lock_guard<std::mutex> l(mu_);
+      got_.push_back(
+          {SteadyClock::instance().now(), std::string(buf, static_cast<std::size_t>(n))});
+    }
+  });
+}
+FakeNotifySocket::~FakeNotifySocket() {
+  running_ = false;
+  thread_.join();
+  ::close(fd_);
+  ::unlink(path_.c_str());
+}
+std::vector<FakeNotifySocket::Msg> FakeNotifySocket::messages() {
+  std::lock_guard<std::mutex> l(mu_);
+  return got_;
+}
+
+// ------------------------------------------------------------------ Process
+Process::Process(std::vector<std::string> argv, std::vector<std::string> env,
+                 const std::string& log_path)
+    : log_path_(log_path) {
+  pid_ = ::fork();
+  if (pid_ == 0) {
+    const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    for (const auto& e : env)
+      ::putenv(const_cast<char*>(e.c_str()));
+    std::vector<char*> args;
+    for (auto& a : argv)
+      args.push_back(a.data());
+    args.push_back(nullptr);
+    ::execvp(args[0], args.data());
+    std::fprintf(stderr, "exec %s: %s\n", args[0], std::strerror(errno));
+    ::_exit(127);
+  }
+}
+Process::~Process() {
+  if (!reaped_ && pid_ > 0) stop(SIGKILL);
+}
+bool Process::alive() {
+  if (reaped_) return false;
+  const pid_t r = ::waitpid(pid_, &status_, WNOHANG);
+  if (r == pid_) reaped_ = true;
+  return !reaped_;
+}
+int Process::wait() {
+  if (!reaped_) {
+    ::waitpid(pid_, &status_, 0);
+    reaped_ = true;
+  }
+  if (WIFEXITED(status_)) return WEXITSTATUS(status_);
+  if (WIFSIGNALED(status_)) return 128 + WTERMSIG(status_);
+  return -1;
+}
+int Process::stop(int sig) {
+  if (!reaped_) ::kill(pid_, sig);
+  return wait();
+}
+std::string Process::log() const {
+  std::ifstream in(log_path_);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// ------------------------------------------------------------------ helpers
+std::string make_workdir(const std::string& name) {
+  const std::string dir = "/tmp/cahsor-itest-" + name + "-" + std::to_string(getpid());
+  ::mkdir(dir.c_str(), 0755);
+  return dir;
+}
+
+std::string write_config(const std::string& dir, const std::string& imu, const std::string& gps,
+                         std::uint16_t daemon_port, std::uint16_t peer_port,
+                         const std::string& extra) {
+  const std::string path = dir + "/cahsord.yaml";
+  std::ofstream o(path);
+  o << "can:\n  uri: udp:" << daemon_port << ":127.0.0.1:" << peer_port << "\n"
+    << "control:\n  rate_hz: 50\n  realtime_priority: 0\n  lock_memory: false\n"
+    // Timeouts generous for a loaded 2-core CI machine under ASan; the logic is the same.
+    << "human:\n  source: rc\n  timeout_ms: 300\n"
+    << "imu:\n  device: " << imu << "\n  timeout_ms: 300\n"
+    << "gps:\n  device: " << gps << "\n  timeout_ms: 500\n"
+    << "limits:\n  max_speed_fwd_mps: 1.2\n  max_speed_rev_mps: 0.5\n  max_steer_rad: 0.38\n"
+    << "  max_accel_mps2: 2.0\n  max_decel_mps2: 3.0\n  max_jerk_mps3: 50\n"
+    << "  max_steer_rate_radps: 1.0\n  stop_decel_mps2: 3.0\n"
+    << "vehicle:\n  motion_feedback_timeout_ms: 300\n  system_feedback_timeout_ms: 800\n"
+    << "degradation:\n  fault_clear_hold_ms: 500\n"
+    << "watchdog:\n  stall_timeout_ms: 400\n"
+    << extra;
+  return path;
+}
+
+std::string cahsord_path() {
+  return std::string(CAHSOR_BINARY_DIR) + "/daemon/cahsord";
+}
+
+std::vector<LogEvent> read_log(const std::string& path) {
+  std::vector<LogEvent> out;
+  lcm::LogFile log(path, "r");
+  if (!log.good()) return out;
+  while (const lcm::LogEvent* e = log.readNextEvent()) {
+    const auto* p = static_cast<const std::uint8_t*>(e->data);
+    out.push_back({e->channel, std::vector<std::uint8_t>(p, p + e->datalen)});
+  }
+  return out;
+}
+
+}  // namespace cahsor::itest

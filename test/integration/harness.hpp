@@ -1,0 +1,152 @@
+#pragma once
+// Harness for the integration tests: the REAL cahsord binary against
+//  - a scripted Hunter SE peer on the UDP CAN backend (cannelloni format, loopback),
+//  - WitMotion IMU and u-blox GPS streams on ptys,
+//  - a fake systemd notify socket,
+//  - lcm-logger recording the telemetry, decoded afterwards with the generated types.
+// Every test runs inside tools/netns-run (a private network namespace).
+
+#include <sys/types.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cahsor/bridge/can/can_port.hpp"
+#include "cahsor/bridge/can/hunter_codec.hpp"
+#include "cahsor/bridge/clock.hpp"
+
+namespace cahsor::itest {
+
+using namespace std::chrono_literals;
+
+struct RxFrame {
+  MonoTime t;
+  bridge::CanFrame frame;
+};
+
+// The vehicle: 0x221 every 20 ms, 0x211 every 100 ms, RC 0x241 every 20 ms (while rc_on); obeys
+// 0x421 (standby -> CAN mode) and integrates 0x111 speed with a first-order lag.
+class HunterPeer {
+ public:
+  HunterPeer(std::uint16_t local_port, std::uint16_t daemon_port);
+  ~HunterPeer();
+  void start();
+  void stop();
+
+  // Scripting (any thread).
+  std::atomic<bool> feedback_on{true};
+  std::atomic<bool> rc_on{true};
+  std::atomic<bool> rc_engage{true};   // SWA down
+  std::atomic<int> rc_speed_stick{0};  // left stick V, -100..100
+  std::atomic<int> error_code{0};
+  std::atomic<int> vehicle_state{0};
+  void inject_bus_off();
+
+  std::vector<RxFrame> received() const;  // every frame the daemon sent, with reception time
+  std::size_t count(std::uint32_t id) const;
+  double speed() const { return speed_.load(); }
+  int control_mode() const { return mode_.load(); }
+
+ private:
+  void loop();
+  std::unique_ptr<bridge::CanPort> port_;
+  std::thread thread_;
+  std::atomic<bool> running_{false};
+  std::atomic<double> speed_{0.0};
+  std::atomic<double> cmd_{0.0};
+  std::atomic<int> mode_{0};
+  std::atomic<bool> bus_off_{false};
+  mutable std::mutex mu_;
+  std::vector<RxFrame> rx_;
+};
+
+// A pty whose slave path goes into the daemon's config; a thread writes a sensor stream.
+class PtySensor {
+ public:
+  enum class Kind { Imu, Gps };
+  explicit PtySensor(Kind kind);
+  ~PtySensor();
+  const std::string& path() const { return path_; }
+  std::atomic<bool> streaming{true};
+
+ private:
+  void loop();
+  Kind kind_;
+  int master_ = -1, slave_ = -1;
+  std::string path_;
+  std::atomic<bool> running_{true};
+  std::thread thread_;
+};
+
+// The systemd side of sd_notify.
+class FakeNotifySocket {
+ public:
+  FakeNotifySocket();
+  ~FakeNotifySocket();
+  const std::string& path() const { return path_; }
+  // Messages received so far (drains the socket), each with its arrival time.
+  struct Msg {
+    MonoTime t;
+    std::string text;
+  };
+  std::vector<Msg> messages();
+
+ private:
+  int fd_ = -1;
+  std::string path_;
+  std::mutex mu_;
+  std::vector<Msg> got_;
+  std::atomic<bool> running_{true};
+  std::thread thread_;  // drains the socket like systemd does
+};
+
+// A child process (cahsord, lcm-logger) with its stderr captured to a file.
+class Process {
+ public:
+  Process(std::vector<std::string> argv, std::vector<std::string> env, const std::string& log_path);
+  ~Process();
+  pid_t pid() const { return pid_; }
+  bool alive();
+  // SIGTERM (or the given signal), wait; returns the exit status (or 128+signal).
+  int stop(int sig = 15);
+  int wait();
+  std::string log() const;
+
+ private:
+  pid_t pid_ = -1;
+  std::string log_path_;
+  int status_ = -1;
+  bool reaped_ = false;
+};
+
+// A fresh working directory under /tmp for one test.
+std::string make_workdir(const std::string& name);
+std::string write_config(const std::string& dir, const std::string& imu, const std::string& gps,
+                         std::uint16_t daemon_port, std::uint16_t peer_port,
+                         const std::string& extra = "");
+std::string cahsord_path();
+// Polls `pred` every 10 ms up to `limit`; true when it held. The limit only bounds a hung test.
+template <typename Pred>
+bool eventually(Pred pred, Duration limit = 10s) {
+  const MonoTime end = SteadyClock::instance().now() + limit;
+  while (SteadyClock::instance().now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return pred();
+}
+
+// Decoded lcm-logger output.
+struct LogEvent {
+  std::string channel;
+  std::vector<std::uint8_t> data;
+};
+std::vector<LogEvent> read_log(const std::string& path);
+
+}  // namespace cahsor::itest
