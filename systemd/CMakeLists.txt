@@ -1,5 +1,5 @@
-file(GLOB _units CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.service
-     ${CMAKE_CURRENT_SOURCE_DIR}/*.socket ${CMAKE_CURRENT_SOURCE_DIR}/*.conf)
-install(FILES ${_units} DESTINATION lib/systemd/system)
-file(GLOB _scripts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.sh)
-install(PROGRAMS ${_scripts} DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/cahsord)
+# systemd units: cahsord.service (configured with the install paths) and the can0 bring-up.
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/cahsord.service.in ${CMAKE_CURRENT_BINARY_DIR}/cahsord.service
+               @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cahsord.service ${CMAKE_CURRENT_SOURCE_DIR}/cahsor-can0.service
+        DESTINATION lib/systemd/system)
