@@ -21,3 +21,23 @@ add_executable(cahsor-lcm-decode ${CMAKE_CURRENT_SOURCE_DIR}/tools/lcm_decode.cp
 target_link_libraries(cahsor-lcm-decode PRIVATE cahsor_daemon_lcmtypes cahsor_bridge_lcmtypes)
 cahsor_target_warnings(cahsor-lcm-decode)
 install(TARGETS cahsor-lcm-decode RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# One jar with every LCM type of the project (firmware_bridge + daemon), so lcm-spy decodes every
+# channel (tools/lcm-spy puts it on the class path). Built with the rest when a JDK is present.
+find_program(CAHSOR_JAVAC javac)
+find_program(CAHSOR_JAR jar)
+find_file(CAHSOR_LCM_JAVA_JAR lcm.jar PATHS /usr/share/java NO_DEFAULT_PATH)
+if(CAHSOR_JAVAC AND CAHSOR_JAR AND CAHSOR_LCM_JAVA_JAR)
+  get_property(_java_dirs GLOBAL PROPERTY CAHSOR_LCM_JAVA_DIRS)
+  get_property(_gen_targets GLOBAL PROPERTY CAHSOR_LCM_GEN_TARGETS)
+  set(_jar ${CMAKE_BINARY_DIR}/cahsor-lcmtypes.jar)
+  set(_classes ${CMAKE_CURRENT_BINARY_DIR}/lcm_java_classes)
+  add_custom_command(OUTPUT ${_jar}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/build-lcm-jar.sh ${CAHSOR_JAVAC} ${CAHSOR_JAR}
+            ${CAHSOR_LCM_JAVA_JAR} ${_jar} ${_classes} ${_java_dirs}
+    DEPENDS ${_gen_targets} ${CMAKE_CURRENT_SOURCE_DIR}/tools/build-lcm-jar.sh
+    COMMENT "javac + jar: cahsor-lcmtypes.jar (every LCM type, for lcm-spy)")
+  add_custom_target(cahsor_lcm_jar ALL DEPENDS ${_jar})
+  add_dependencies(cahsor_lcm_jar ${_gen_targets})
+  install(FILES ${_jar} DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
+endif()

@@ -24,3 +24,19 @@ foreach(_c IN LISTS _cases)
            $<TARGET_FILE:daemon_integration_tests> "${_c}")
   set_tests_properties("${_c}" PROPERTIES LABELS "integration" TIMEOUT 120)
 endforeach()
+
+# tools/lcm-spy (Debian's launcher is broken on Java 17) loads every project type headless.
+find_program(CAHSOR_XVFB_RUN xvfb-run)
+if(TARGET cahsor_lcm_jar AND CAHSOR_XVFB_RUN)
+  file(GLOB _all_lcm ${CMAKE_SOURCE_DIR}/daemon/lcmtypes/*.lcm ${CMAKE_SOURCE_DIR}/firmware_bridge/lcmtypes/*.lcm)
+  set(_n_types 0)
+  foreach(_f IN LISTS _all_lcm)
+    file(STRINGS ${_f} _structs REGEX "^struct ")
+    list(LENGTH _structs _k)
+    math(EXPR _n_types "${_n_types} + ${_k}")
+  endforeach()
+  add_test(NAME lcm_spy_loads_every_type
+           COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_CURRENT_SOURCE_DIR}/lcm_spy_check.sh
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cahsor-lcmtypes.jar ${_n_types})
+  set_tests_properties(lcm_spy_loads_every_type PROPERTIES LABELS "integration" TIMEOUT 60)
+endif()
