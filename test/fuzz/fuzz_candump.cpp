@@ -12,6 +12,7 @@
 
 using namespace cahsor::bridge;
 
+// NOLINTNEXTLINE(readability-identifier-naming): the name libFuzzer calls
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   const CandumpParseResult r = parse_candump_line(text);

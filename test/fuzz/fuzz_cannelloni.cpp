@@ -11,6 +11,7 @@
 
 using namespace cahsor::bridge;
 
+// NOLINTNEXTLINE(readability-identifier-naming): the name libFuzzer calls
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::span<const std::uint8_t> in(data, size);
   // A small output buffer too, so "more frames than the receive buffer holds" gets exercised.

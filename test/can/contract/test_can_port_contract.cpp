@@ -27,11 +27,13 @@ std::vector<CanFrame> frames_of_every_shape() {
   std::vector<CanFrame> out;
   for (std::uint8_t dlc = 0; dlc <= 8; ++dlc) {
     std::array<std::uint8_t, 8> d{};
-    for (std::uint8_t i = 0; i < dlc; ++i)
+    for (std::uint8_t i = 0; i < dlc; ++i) {
       d[i] = static_cast<std::uint8_t>(0xA0 + i + dlc);
+    }
     const std::span<const std::uint8_t> p(d.data(), dlc);
-    for (const std::uint32_t id : {0x000U, 0x123U, 0x7FFU})
+    for (const std::uint32_t id : {0x000U, 0x123U, 0x7FFU}) {
       out.push_back(CanFrame::standard(id, p));
+    }
     for (const std::uint32_t id : {0x0U, 0x1ABCDEFU, 0x1FFFFFFFU}) {
       out.push_back(CanFrame::extended(id, p));
     }
@@ -198,9 +200,13 @@ TEMPLATE_TEST_CASE("a vanished peer is InterfaceDown, not WouldBlock", "[contrac
 TEMPLATE_TEST_CASE("receive waits at most its timeout and never blocks with zero", "[contract]",
                    UdpBackend, SocketCanBackend) {
   CAHSOR_REQUIRE_BACKEND(TestType);
-  auto [a, b] = TestType::make_pair();
-  for (int i = 0; i < 1000; ++i)
+  // (not a structured binding: clang 14 cannot capture one in a lambda)
+  auto ports = TestType::make_pair();
+  CanPort* a = ports.first.get();
+  CanPort* b = ports.second.get();
+  for (int i = 0; i < 1000; ++i) {
     REQUIRE_FALSE(b->receive(Duration::zero()).has_value());
+  }
   const auto t0 = std::chrono::steady_clock::now();
   CHECK_FALSE(b->receive(milliseconds(30)).has_value());
   // It does not give up early either (monotonic clock: this cannot flake).

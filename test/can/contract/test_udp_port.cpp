@@ -81,8 +81,9 @@ TEST_CASE("udp: what we send is cannelloni v2, one frame per datagram, seq count
 TEST_CASE("udp: several frames in one datagram are all delivered, in order, same time", "[udp]") {
   Fixture fx;
   std::vector<CanFrame> frames;
-  for (std::uint32_t i = 0; i < 100; ++i)
+  for (std::uint32_t i = 0; i < 100; ++i) {
     frames.push_back(CanFrame::standard(0x200 + i));
+  }
   fx.peer.send_to(fx.port_no(), datagram(0, frames));
   std::optional<MonoTime> t;
   for (const CanFrame& f : frames) {
@@ -107,8 +108,9 @@ TEST_CASE("udp: malformed datagrams are counted and dropped, then good ones flow
       {0x02, 0x00, 0x00, 0xFF, 0xFF, 0, 0, 1, 0x11, 0},        // count 65535, one frame present
       {0x02, 0x00, 0x00, 0x00, 0x01, 0, 0, 1, 0x11, 8, 1, 2},  // truncated data
   };
-  for (const Bytes& b : bad)
+  for (const Bytes& b : bad) {
     fx.peer.send_to(fx.port_no(), b);
+  }
   const CanFrame good = CanFrame::standard(0x221, std::array<std::uint8_t, 1>{0x5A});
   fx.peer.send_to(fx.port_no(), datagram(0, {good}));
   const auto rx = fx.port->receive(kWait);
@@ -124,8 +126,9 @@ TEST_CASE("udp: sequence gaps are counted, late datagrams are not gaps", "[udp]"
   for (const std::uint8_t seq : {250, 251, 255, 254, 0, 5}) {
     fx.peer.send_to(fx.port_no(), datagram(seq, {f}));
   }
-  for (int i = 0; i < 6; ++i)
+  for (int i = 0; i < 6; ++i) {
     REQUIRE(fx.port->receive(kWait).has_value());
+  }
   // 252..254 missing at 255 (3); 254 late (not a gap); 0 in order across the wrap; 1..4 (4).
   CHECK(fx.port->counters().sequence_gaps == 3 + 4);
 }
@@ -133,8 +136,9 @@ TEST_CASE("udp: sequence gaps are counted, late datagrams are not gaps", "[udp]"
 TEST_CASE("udp: CAN FD frames are skipped and counted as dropped", "[udp]") {
   Fixture fx;
   Bytes b{0x02, 0x00, 0x00, 0x00, 0x02, 0x00, 0x00, 0x01, 0x23, 0x82, 0x00, 0xAA, 0xBB};
-  for (const std::uint8_t x : {0x00, 0x00, 0x01, 0x24, 0x00})
+  for (const std::uint8_t x : {0x00, 0x00, 0x01, 0x24, 0x00}) {
     b.push_back(x);
+  }
   fx.peer.send_to(fx.port_no(), b);
   const auto rx = fx.port->receive(kWait);
   REQUIRE(rx.has_value());
@@ -165,12 +169,14 @@ TEST_CASE("udp: a bus-off injected by the peer reaches the bus state", "[udp]") 
 TEST_CASE("udp: the bus-event queue keeps the newest 64", "[udp]") {
   Fixture fx;
   std::vector<CanFrame> frames;
+  frames.reserve(70);
   for (int i = 0; i < 70; ++i) {
     frames.push_back(error_frame_for(i % 2 == 0 ? BusEvent::ErrorPassive : BusEvent::Restarted));
   }
   fx.peer.send_to(fx.port_no(), datagram(0, frames));
-  for (int i = 0; i < 70; ++i)
+  for (int i = 0; i < 70; ++i) {
     REQUIRE(fx.port->receive(kWait).has_value());
+  }
   int n = 0;
   std::optional<BusStateEvent> first;
   while (auto e = fx.port->next_bus_event()) {

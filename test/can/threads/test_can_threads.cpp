@@ -14,7 +14,10 @@ using namespace cahsor::bridge;
 using namespace cahsor::bridge::hunter;
 
 TEST_CASE("link and udp port under concurrent receive, send and read", "[threads]") {
-  auto [host, vehicle] = cahsor::test::UdpBackend::make_pair();
+  // (not a structured binding: clang 14 cannot capture one in a lambda)
+  auto ports = cahsor::test::UdpBackend::make_pair();
+  CanPort* host = ports.first.get();
+  CanPort* vehicle = ports.second.get();
   HunterLink link(*host, SteadyClock::instance());
   constexpr int kCommands = 2000;
   constexpr int kFeedback = 2000;
@@ -37,8 +40,9 @@ TEST_CASE("link and udp port under concurrent receive, send and read", "[threads
   std::thread control([&] {
     for (int i = 0; i < kCommands; ++i) {
       SendResult r = link.send_motion({(i % 100) / 100.0, 0.0}).send;
-      while (r.status == SendStatus::WouldBlock)
+      while (r.status == SendStatus::WouldBlock) {
         r = link.send_motion({0.0, 0.0}).send;
+      }
     }
   });
   std::thread sim([&] {

@@ -92,8 +92,9 @@ TEST_CASE("format is what cansend accepts, and round-trips", "[candump]") {
   // Every DLC, standard/extended/RTR/error: format -> parse gives the same frame.
   for (std::uint8_t dlc = 0; dlc <= 8; ++dlc) {
     std::array<std::uint8_t, 8> d{};
-    for (std::uint8_t i = 0; i < 8; ++i)
+    for (std::uint8_t i = 0; i < 8; ++i) {
       d[i] = static_cast<std::uint8_t>(0x11 * i + dlc);
+    }
     const CanFrame frames[] = {
         CanFrame::standard(0x7FF, std::span<const std::uint8_t>(d.data(), dlc)),
         CanFrame::extended(0x1FFFFFFF, std::span<const std::uint8_t>(d.data(), dlc)),

@@ -130,10 +130,12 @@ TEST_CASE("decode: every malformed shape drops the whole datagram", "[cannelloni
 TEST_CASE("decode: a well-formed CAN FD frame is skipped and counted", "[cannelloni]") {
   // FD frame len 12 with flags byte, then a classic frame.
   Bytes b{0x02, 0x00, 0x00, 0x00, 0x02, 0x00, 0x00, 0x01, 0x23, 0x8C, 0x01};
-  for (int i = 0; i < 12; ++i)
+  for (int i = 0; i < 12; ++i) {
     b.push_back(static_cast<std::uint8_t>(i));
-  for (const std::uint8_t x : {0x00, 0x00, 0x01, 0x24, 0x01, 0x77})
+  }
+  for (const std::uint8_t x : {0x00, 0x00, 0x01, 0x24, 0x01, 0x77}) {
     b.push_back(x);
+  }
   std::vector<CanFrame> out;
   const auto r = decode(b, out);
   REQUIRE(r.ok);

@@ -337,8 +337,9 @@ TEST_CASE("decode then encode is byte-exact for every robot frame (random payloa
       CanFrame f;
       f.can_id = c.id;
       f.dlc = 8;
-      for (auto& b : f.data)
+      for (auto& b : f.data) {
         b = static_cast<std::uint8_t>(rng());
+      }
       const DecodeResult d = HunterCodec::decode_frame(f);
       REQUIRE(d.ok());
       const EncodeResult e = HunterCodec::encode(*d.message);
@@ -346,8 +347,9 @@ TEST_CASE("decode then encode is byte-exact for every robot frame (random payloa
       REQUIRE_FALSE(e.clamped);
       REQUIRE(e.frame.can_id == f.can_id);
       REQUIRE(e.frame.dlc == 8);
-      for (std::size_t k = 0; k < 8; ++k)
+      for (std::size_t k = 0; k < 8; ++k) {
         REQUIRE(e.frame.data[k] == (f.data[k] & c.keep[k]));
+      }
     }
   }
 }
