@@ -1,8 +1,12 @@
 #pragma once
 // Single-writer latest-value cell (DESIGN.md "mailbox"): a seqlock. The writer never waits; a
 // reader retries only while a write is in flight (a few hundred ns). The payload is stored as
-// relaxed atomic words, so a torn read is detected by the sequence check and is never a C++ data
-// race (ThreadSanitizer-clean, unlike a memcpy seqlock). T must be trivially copyable.
+// atomic words, so a torn read is detected by the sequence check and is never a C++ data race
+// (ThreadSanitizer-clean, unlike a memcpy seqlock). T must be trivially copyable.
+// Ordering without stand-alone fences (which ThreadSanitizer does not model, and g++ refuses under
+// -fsanitize=thread): each payload store is a release, so it cannot become visible before the odd
+// sequence number; each payload load is an acquire, so the second sequence load cannot move above
+// it. On x86 and ARMv8 (ldar/stlr) these cost no more than the fenced version.
 
 #include <atomic>
 #include <cstdint>
@@ -28,9 +32,8 @@ class Mailbox {
     std::memcpy(buf, &v, sizeof(T));
     const std::uint64_t s = seq_.load(std::memory_order_relaxed);
     seq_.store(s + 1, std::memory_order_relaxed);  // odd: write in progress
-    std::atomic_thread_fence(std::memory_order_release);
     for (std::size_t i = 0; i < kWords; ++i)
-      words_[i].store(buf[i], std::memory_order_relaxed);
+      words_[i].store(buf[i], std::memory_order_release);
     seq_.store(s + 2, std::memory_order_release);
   }
 
@@ -44,8 +47,7 @@ class Mailbox {
       if (s1 == 0) return 0;
       if (s1 & 1U) continue;
       for (std::size_t i = 0; i < kWords; ++i)
-        buf[i] = words_[i].load(std::memory_order_relaxed);
-      std::atomic_thread_fence(std::memory_order_acquire);
+        buf[i] = words_[i].load(std::memory_order_acquire);
       if (seq_.load(std::memory_order_relaxed) == s1) {
         std::memcpy(&out, buf, sizeof(T));
         return s1 / 2;
