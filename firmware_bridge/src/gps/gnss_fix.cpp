@@ -125,7 +125,10 @@ GnssFix fix_from_nav_pvt(const ubx::NavPvt& m, MonoTime rx_time) {
   f.source = FixSource::kUbxNavPvt;
   f.fix_type = m.fix_type <= 5 ? static_cast<FixType>(m.fix_type) : FixType::kNone;
   f.status = status_from_nav_pvt(m);
-  f.position_valid = m.gnss_fix_ok() && m.fix_type >= 2 && m.fix_type <= 4 && !m.invalid_llh();
+  // Out-of-range coordinates can only come from a corrupted (yet checksummed) frame.
+  const bool in_range = std::abs(m.lat_1e7deg) <= 900000000 && std::abs(m.lon_1e7deg) <= 1800000000;
+  f.position_valid =
+      m.gnss_fix_ok() && m.fix_type >= 2 && m.fix_type <= 4 && !m.invalid_llh() && in_range;
   f.itow_valid = true;
   f.itow_ms = m.itow_ms;
   f.date_valid = m.valid & 0x01;

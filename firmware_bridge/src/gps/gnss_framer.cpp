@@ -51,6 +51,7 @@ std::uint32_t crc24q(std::span<const std::uint8_t> bytes) {
 }
 
 void GnssFramer::reset() {
+  head_ = 0;
   len_ = 0;
   buf_offset_ = stats_.bytes;
   nmea_scanned_ = 1;
@@ -101,39 +102,42 @@ void GnssFramer::drop(std::size_t n, FrameError e, FrameListener& out) {
     }
     out.on_skip(FrameSkip{buf_offset_, n, e});
   }
-  std::memmove(buf_.data(), buf_.data() + n, len_ - n);
+  head_ += n;
   len_ -= n;
+  if (len_ == 0) head_ = 0;
   buf_offset_ += n;
   nmea_scanned_ = 1;
 }
 
 void GnssFramer::emit(FrameKind kind, std::size_t n, MonoTime rx_time, FrameListener& out) {
   flush_garbage(out);
+  const std::uint8_t* b = cand();
   Frame f;
   f.kind = kind;
-  f.bytes = std::span<const std::uint8_t>(buf_.data(), n);
+  f.bytes = std::span<const std::uint8_t>(b, n);
   f.rx_time = rx_time;
   f.stream_offset = buf_offset_;
   if (kind == FrameKind::kUbx) {
-    f.ubx_class = buf_[2];
-    f.ubx_id = buf_[3];
-    f.ubx_payload = std::span<const std::uint8_t>(buf_.data() + 6, n - 8);
+    f.ubx_class = b[2];
+    f.ubx_id = b[3];
+    f.ubx_payload = std::span<const std::uint8_t>(b + 6, n - 8);
     ++stats_.ubx_frames;
   } else if (kind == FrameKind::kRtcm3) {
-    if (n >= 8) f.rtcm_type = static_cast<std::uint16_t>((buf_[3] << 4) | (buf_[4] >> 4));
+    if (n >= 8) f.rtcm_type = static_cast<std::uint16_t>((b[3] << 4) | (b[4] >> 4));
     ++stats_.rtcm_frames;
   } else {
     // Hand over "$...*hh" without the line ending.
     std::size_t m = n;
-    while (m > 0 && (buf_[m - 1] == '\n' || buf_[m - 1] == '\r'))
+    while (m > 0 && (b[m - 1] == '\n' || b[m - 1] == '\r'))
       --m;
-    f.bytes = std::span<const std::uint8_t>(buf_.data(), m);
+    f.bytes = std::span<const std::uint8_t>(b, m);
     ++stats_.nmea_frames;
   }
   out.on_frame(f);
   // The listener has seen the bytes; now they may go.
-  std::memmove(buf_.data(), buf_.data() + n, len_ - n);
+  head_ += n;
   len_ -= n;
+  if (len_ == 0) head_ = 0;
   buf_offset_ += n;
   nmea_scanned_ = 1;
 }
@@ -141,30 +145,31 @@ void GnssFramer::emit(FrameKind kind, std::size_t n, MonoTime rx_time, FrameList
 void GnssFramer::process(MonoTime rx_time, FrameListener& out) {
   for (;;) {
     if (len_ == 0) return;
-    const std::uint8_t b0 = buf_[0];
+    const std::uint8_t* b = cand();
+    const std::uint8_t b0 = b[0];
     if (!is_start(b0)) {
       std::size_t k = 1;
-      while (k < len_ && !is_start(buf_[k]))
+      while (k < len_ && !is_start(b[k]))
         ++k;
       drop(k, FrameError::kGarbage, out);
       continue;
     }
     if (b0 == ubx::kSync1) {
       if (len_ < 2) return;
-      if (buf_[1] != ubx::kSync2) {
+      if (b[1] != ubx::kSync2) {
         drop(1, FrameError::kGarbage, out);
         continue;
       }
       if (len_ < 6) return;
-      const std::size_t length = buf_[4] | (static_cast<std::size_t>(buf_[5]) << 8);
-      if (length > ubx::max_payload(buf_[2], buf_[3])) {
+      const std::size_t length = b[4] | (static_cast<std::size_t>(b[5]) << 8);
+      if (length > ubx::max_payload(b[2], b[3])) {
         drop(1, FrameError::kUbxOversize, out);
         continue;
       }
       const std::size_t need = length + ubx::kOverhead;
       if (len_ < need) return;
-      auto ck = ubx::checksum(std::span<const std::uint8_t>(buf_.data() + 2, need - 4));
-      if (ck[0] != buf_[need - 2] || ck[1] != buf_[need - 1]) {
+      auto ck = ubx::checksum(std::span<const std::uint8_t>(b + 2, need - 4));
+      if (ck[0] != b[need - 2] || ck[1] != b[need - 1]) {
         drop(1, FrameError::kUbxBadChecksum, out);
         continue;
       }
@@ -173,20 +178,20 @@ void GnssFramer::process(MonoTime rx_time, FrameListener& out) {
     }
     if (b0 == kRtcmPreamble) {
       if (len_ < 3) return;
-      if ((buf_[1] & 0xFC) != 0) {
+      if ((b[1] & 0xFC) != 0) {
         drop(1, FrameError::kRtcmBadHeader, out);
         continue;
       }
-      const std::size_t length = ((buf_[1] & 0x03u) << 8) | buf_[2];
+      const std::size_t length = ((b[1] & 0x03u) << 8) | b[2];
       const std::size_t need = length + 6;
       if (length > kRtcmMaxPayload) {  // cannot happen with 10 bits; kept for clarity
         drop(1, FrameError::kRtcmBadHeader, out);
         continue;
       }
       if (len_ < need) return;
-      const std::uint32_t crc = crc24q(std::span<const std::uint8_t>(buf_.data(), need - 3));
-      const std::uint32_t got = (static_cast<std::uint32_t>(buf_[need - 3]) << 16) |
-                                (static_cast<std::uint32_t>(buf_[need - 2]) << 8) | buf_[need - 1];
+      const std::uint32_t crc = crc24q(std::span<const std::uint8_t>(b, need - 3));
+      const std::uint32_t got = (static_cast<std::uint32_t>(b[need - 3]) << 16) |
+                                (static_cast<std::uint32_t>(b[need - 2]) << 8) | b[need - 1];
       if (crc != got) {
         drop(1, FrameError::kRtcmBadCrc, out);
         continue;
@@ -198,21 +203,21 @@ void GnssFramer::process(MonoTime rx_time, FrameListener& out) {
     std::size_t i = nmea_scanned_;
     bool done = false;
     for (; i < len_; ++i) {
-      const std::uint8_t c = buf_[i];
+      const std::uint8_t c = b[i];
       if (c == '\n') {
         done = true;
         break;
       }
-      const bool cr_ok = c == '\r' && (i + 1 == len_ || buf_[i + 1] == '\n');
+      const bool cr_ok = c == '\r' && (i + 1 == len_ || b[i + 1] == '\n');
       if (!cr_ok && (c < 0x20 || c > 0x7E || c == '$')) break;
     }
     if (done) {
-      std::string_view line(reinterpret_cast<const char*>(buf_.data()), i + 1);
+      std::string_view line(reinterpret_cast<const char*>(b), i + 1);
       if (nmea::verify(line)) {
         emit(FrameKind::kNmea, i + 1, rx_time, out);
       } else {
         // A complete printable line: a corrupt sentence, dropped whole.
-        const bool has_star = i >= 4 && buf_[i - (buf_[i - 1] == '\r' ? 4 : 3)] == '*';
+        const bool has_star = i >= 4 && b[i - (b[i - 1] == '\r' ? 4 : 3)] == '*';
         drop(i + 1, has_star ? FrameError::kNmeaBadChecksum : FrameError::kNmeaMalformed, out);
       }
       continue;
@@ -232,8 +237,12 @@ void GnssFramer::process(MonoTime rx_time, FrameListener& out) {
 }
 
 void GnssFramer::feed(std::span<const std::uint8_t> bytes, MonoTime rx_time, FrameListener& out) {
-  for (std::uint8_t b : bytes) {
-    buf_[len_++] = b;
+  for (std::uint8_t byte : bytes) {
+    if (head_ + len_ == buf_.size()) {  // compact: the candidate moves to the front
+      std::memmove(buf_.data(), buf_.data() + head_, len_);
+      head_ = 0;
+    }
+    buf_[head_ + len_++] = byte;
     ++stats_.bytes;
     process(rx_time, out);
   }

@@ -37,7 +37,8 @@ std::optional<double> num(std::string_view s, bool& ok) {
   const char* b = s.data();
   const char* e = s.data() + s.size();
   if (*b == '+') ++b;
-  auto r = std::from_chars(b, e, v);
+  // Fixed notation only: NMEA never uses exponents, and "1e300" or "nan" is not a value.
+  auto r = std::from_chars(b, e, v, std::chars_format::fixed);
   if (r.ec != std::errc{} || r.ptr != e || !std::isfinite(v)) {
     ok = false;
     return std::nullopt;

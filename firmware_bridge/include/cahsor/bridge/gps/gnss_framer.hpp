@@ -83,8 +83,12 @@ class GnssFramer {
   void emit(FrameKind kind, std::size_t n, MonoTime rx_time, FrameListener& out);
 
   std::array<std::uint8_t, kMaxFrame> buf_{};
-  std::size_t len_ = 0;           // bytes in buf_ (a frame candidate starting at buf_[0])
-  std::uint64_t buf_offset_ = 0;  // stream offset of buf_[0]
+  // The candidate is buf_[head_, head_ + len_): dropping bytes moves head_ instead of copying,
+  // so a resync after a large bad frame costs O(frame) rather than O(frame^2).
+  std::uint8_t* cand() { return buf_.data() + head_; }
+  std::size_t head_ = 0;
+  std::size_t len_ = 0;
+  std::uint64_t buf_offset_ = 0;  // stream offset of the candidate's first byte
   std::size_t nmea_scanned_ = 1;  // NMEA candidate: bytes already checked
   FrameSkip garbage_{};           // pending merged garbage run
   FramerStats stats_;
