@@ -1,7 +1,10 @@
 #pragma once
 // UdpCanPort: CAN frames over UDP in cannelloni's UDP format version 2 (see cannelloni.hpp), so a
-// stock `cannelloni -I can0 -R <our host> -r <our port> -l <its port>` bridges a real bus to us and
-// the HIL simulator speaks the same bytes.
+// stock cannelloni bridges a real bus to us and the HIL simulator speaks the same bytes. Bench:
+//   bench host (has can0):  cannelloni -I can0 -R <daemon ip> -r <LOCAL_PORT> -l <PEER_PORT> -t
+//   1000 daemon:                 udp:LOCAL_PORT:<bench ip>:PEER_PORT, udp_allow_remote,
+//   udp_bind_host
+// (-t 1000: flush every 1 ms; cannelloni's default 100 ms aggregation would delay 0x111.)
 //
 // - Binds CanPortOptions::udp_bind_host (127.0.0.1 by default); refuses a non-loopback peer
 //   unless udp_allow_remote. The socket is connect()ed to the peer, so the kernel discards
@@ -12,9 +15,11 @@
 // - receive(): several frames per datagram; all of a datagram or none (see cannelloni.hpp).
 //   rx_time is CLOCK_MONOTONIC read right after recv() returns the datagram: UDP kernel
 //   timestamps are CLOCK_REALTIME and on loopback add nothing worth a clock conversion.
-// - Error frames travel like any other frame, so the peer can inject bus-off/error-passive.
-//   (cannelloni itself forwards whatever its CAN socket receives, including error frames when
-//   its socket subscribes to them.)
+// - Error frames travel like any other frame (the format carries the ERR flag), so the simulator
+//   can inject bus-off/error-passive. A stock cannelloni forwards only what its CAN socket
+//   receives: the canthread.cpp read (2017) sets no CAN_RAW_ERR_FILTER, so it forwards no error
+//   frames; later versions subscribe to them for their own bus handling (not checked whether they
+//   forward them). Over a cannelloni bridge, rely on HunterLink's feedback timeouts for a dead bus.
 // - Sequence numbers: ours count up per datagram; gaps in the peer's are counted.
 
 #include <cstdint>
