@@ -25,7 +25,10 @@ vehicle:
   susp_stiffness: 6000.0  # N/m per wheel: ~15 mm static sag
   susp_damping: 160.0     # N·s/m, ~0.45 of critical for the sprung corner mass
   susp_travel: 0.04
-  tyre_friction: [0.05, 0.005, 0.0001]  # low on purpose: MuJoCo takes max(), terrain decides
+  # Tyre forces come from a saturating slip model with the terrain's friction (World::step), not
+  # from MuJoCo's contact friction, whose sliding contacts bounce (soft-contact artefact).
+  tyre_slip_min: 0.2      # m/s of slip at which grip saturates at low speed
+  tyre_slip_ratio: 0.05   # ... and as a fraction of wheel speed (grip saturates near 5-10 % slip)
   gear_ratio: 4.0
   motor_torque_constant: 0.12
   battery_capacity_ah: 30.0

@@ -69,14 +69,14 @@ TEST_CASE("sim: full-speed full lock on pavement rolls far more than a slow turn
   INFO("roll metric fast " << fast.roll << " slow " << slow.roll << ", max |roll| "
                            << fast.max_abs_roll);
   CHECK(fast.roll > 10.0 * slow.roll);
-  // High friction: the lateral load transfer lifts the inside wheels.
+  // High friction: the lateral load transfer lifts the inside wheels (and rolls it over).
   CHECK(fast.min_wheels <= 2);
   CHECK(slow.min_wheels == 4);
 }
 
 TEST_CASE("sim: the same full-lock turn slides far more on grass than on pavement", "[sim]") {
-  const RunStats pave = run(2, 8, kFullLock, 2.0, 2.8);
-  const RunStats grass = run(18, 8, kFullLock, 2.0, 2.8);
+  const RunStats pave = run(2, 8, kFullLock, 2.0, 3.5);
+  const RunStats grass = run(18, 8, kFullLock, 2.0, 3.5);
   INFO("sliding pavement " << pave.sliding << " grass " << grass.sliding);
   CHECK(grass.sliding > 3.0 * pave.sliding);
   CHECK(grass.sliding > 0.3);

@@ -2,39 +2,19 @@
 //
 //   hunter-sim course  [--driver D] [--duration S] [--csv PATH] [--log PATH]   headless, fast
 //   hunter-sim collect --duration S --log PATH                                  dataset run, fast
-//   hunter-sim hil --can udp:LOCAL:127.0.0.1:PEER --imu-link PATH --gps-link PATH
+//   hunter-sim hil --can udp:LOCAL:127.0.0.1:PEER [--imu-link PATH] [--gps-link PATH]
 //                  [--lcm URL] [--driver human|replay:CSV|none] [--rc-direct]    real time
 // Common: --seed N --course YAML --vehicle YAML --sensors YAML --scenario YAML --fault SPEC
 //         --realtime / --fast, --recover S (put a rolled-over vehicle back after S seconds)
 // Drivers: human (aggressive, loop waypoints, via RC 0x241), collect (random aggressive, training
 // terrain only), replay:CSV (joystick track t,throttle,steer), maneuver:DUR:V:STEER,...
-#include <time.h>
-
 #include <atomic>
-#include <chrono>
 #include <csignal>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <iostream>
-#include <memory>
-#include <optional>
 #include <string>
-#include <vector>
 
-#include "cahsor/bridge/can/can_port.hpp"
-#include "cahsor/bridge/can/hunter_codec.hpp"
-#include "cahsor/human_command_t.hpp"
-#include "cahsor/sim/drivers.hpp"
-#include "cahsor/sim/faults.hpp"
-#include "cahsor/sim/pty_link.hpp"
-#include "cahsor/sim/recorder.hpp"
-#include "cahsor/sim/sensors.hpp"
-#include "cahsor/sim/simulation.hpp"
-
-using namespace cahsor::sim;
-namespace bridge = cahsor::bridge;
-namespace hunter = cahsor::bridge::hunter;
+#include "cahsor/sim/runner.hpp"
 
 namespace {
 
@@ -42,19 +22,6 @@ std::atomic<bool> g_stop{false};
 void on_signal(int) {
   g_stop = true;
 }
-
-struct Options {
-  std::string mode;
-  std::string driver = "human";
-  double duration = 60;
-  std::string csv, log, can_uri, imu_link, gps_link, lcm_url;
-  std::string course, vehicle, sensors, scenario;
-  std::vector<std::string> faults;
-  std::uint64_t seed = 1;
-  bool realtime = false, rc_direct = false, quiet = false;
-  double recover_s = 2.0;
-  int laps = 1;
-};
 
 [[noreturn]] void usage(const std::string& why) {
   std::cerr
@@ -68,8 +35,11 @@ struct Options {
   std::exit(2);
 }
 
-Options parse(int argc, char** argv) {
-  Options o;
+}  // namespace
+
+int main(int argc, char** argv) {
+  cahsor::sim::RunOptions o;
+  bool quiet = false;
   if (argc < 2) usage("no mode");
   o.mode = argv[1];
   if (o.mode != "course" && o.mode != "collect" && o.mode != "hil")
@@ -122,7 +92,7 @@ Options parse(int argc, char** argv) {
       else if (a == "--laps")
         o.laps = std::stoi(val());
       else if (a == "--quiet")
-        o.quiet = true;
+        quiet = true;
       else
         usage("unknown option '" + a + "'");
     } catch (const std::logic_error&) {
@@ -131,267 +101,25 @@ Options parse(int argc, char** argv) {
   }
   if (o.mode == "hil" && o.can_uri.empty()) usage("hil needs --can");
   if (o.mode == "collect" && o.log.empty()) usage("collect needs --log");
-  return o;
-}
-
-void flip_can_bit(bridge::CanFrame& f, std::mt19937_64& rng) {
-  if (f.dlc == 0) return;
-  const auto byte = static_cast<std::size_t>(rng() % f.dlc);
-  f.data[byte] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
-}
-void flip_serial_byte(std::vector<std::uint8_t>& b, std::mt19937_64& rng) {
-  if (b.empty()) return;
-  b[static_cast<std::size_t>(rng() % b.size())] ^= static_cast<std::uint8_t>(1 + rng() % 255);
-}
-
-}  // namespace
-
-int main(int argc, char** argv) {
-  const Options o = parse(argc, argv);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {
-    const std::string d = default_config_dir();
-    SimConfig cfg = load_config(o.vehicle.empty() ? d + "/vehicle_hunter_se.yaml" : o.vehicle,
-                                o.course.empty() ? d + "/course_loop.yaml" : o.course,
-                                o.sensors.empty() ? d + "/sensors.yaml" : o.sensors, o.seed);
-    FaultSchedule faults(o.scenario.empty() ? std::vector<Fault>{} : load_faults(o.scenario));
-    for (const auto& f : o.faults)
-      faults.add(parse_fault(f));
-
-    Simulation sim(cfg);
-    Terrain& terrain = sim.terrain();
-    World& world = sim.world();
-    VehicleEcu& ecu = sim.ecu();
-    ImuModel imu(cfg.sensors.imu, cfg.seed);
-    GpsModel gps(cfg.sensors.gps, cfg.course, cfg.seed);
-    Camera camera(cfg.sensors.camera, terrain);
-    std::mt19937_64 reset_rng(hash64(cfg.seed ^ 0x5E7ull));
-
-    std::unique_ptr<Driver> driver;
-    if (o.driver == "human")
-      driver = std::make_unique<AggressiveHuman>(terrain, cfg.vehicle, o.laps);
-    else if (o.driver == "collect")
-      driver = std::make_unique<CollectDriver>(terrain, cfg.vehicle, cfg.seed);
-    else if (o.driver.rfind("replay:", 0) == 0)
-      driver = std::make_unique<JoystickReplay>(o.driver.substr(7), cfg.vehicle);
-    else if (o.driver.rfind("maneuver:", 0) == 0)
-      driver = std::make_unique<ManeuverDriver>(ManeuverDriver::parse(o.driver.substr(9)));
-    else if (o.driver != "none")
-      usage("unknown driver '" + o.driver + "'");
-    const bool hil = o.mode == "hil";
-    // Without a daemon the scripted human drives the vehicle directly in RC mode; in HIL the RC
-    // is in command mode (SWB up) so the daemon reads the sticks on 0x241 and commands on 0x111.
-    const bool via_rc = hil || (driver && driver->name() == "human");
-    const bool rc_direct = o.rc_direct || (!hil && via_rc);
-
-    std::unique_ptr<bridge::CanPort> port;
-    if (hil) port = bridge::open_can_port(o.can_uri);
-    std::unique_ptr<PtyLink> imu_pty, gps_pty;
-    if (!o.imu_link.empty()) {
-      imu_pty = std::make_unique<PtyLink>(o.imu_link);
-      imu_pty->plug();
-    }
-    if (!o.gps_link.empty()) {
-      gps_pty = std::make_unique<PtyLink>(o.gps_link);
-      gps_pty->plug();
-    }
-    std::unique_ptr<Recorder> rec, live;
-    if (!o.log.empty()) rec = std::make_unique<Recorder>("file://" + o.log);
-    if (hil && !o.lcm_url.empty()) live = std::make_unique<Recorder>(o.lcm_url);
-    if ((rec && !rec->good()) || (live && !live->good()))
-      throw std::runtime_error("LCM output not ready");
-    std::ofstream csv;
-    if (!o.csv.empty()) {
-      csv.open(o.csv);
-      if (!csv) throw std::runtime_error(o.csv + ": cannot write");
-      csv << "t,x,y,z,roll,pitch,yaw,speed,v_lat,cmd_speed,cmd_steer,steer,sliding,roll_metric,"
-             "bumpiness,terrain,training,wheels,mode,error_code,reset\n";
-    }
-    if (!hil && !via_rc) ecu.enable_can_mode(0);
-
-    FaultyChannel<bridge::CanFrame> can_ch(FaultTarget::kCan, faults, hash64(cfg.seed ^ 1),
-                                           flip_can_bit);
-    FaultyChannel<std::vector<std::uint8_t>> imu_ch(FaultTarget::kImu, faults, hash64(cfg.seed ^ 2),
-                                                    flip_serial_byte);
-    FaultyChannel<std::vector<std::uint8_t>> gps_ch(FaultTarget::kGps, faults, hash64(cfg.seed ^ 3),
-                                                    flip_serial_byte);
-
-    std::vector<bridge::CanFrame> fb, host_rx;
-    std::vector<std::uint8_t> last_jpeg;
-    DriveCommand cmd;
-    std::int64_t imu_seq = 0, cam_seq = 0, tick = 0, can_rx = 0, can_tx = 0;
-    double next_cam = 0, next_cmd = 0;
-    bool bus_off = false;
-    const auto wall0 = std::chrono::steady_clock::now();
-    timespec ts0{};
-    clock_gettime(CLOCK_MONOTONIC, &ts0);
-
-    while (!g_stop && sim.t() < o.duration && !(driver && driver->done(sim.t()))) {
-      const double t = sim.t();
-      // ---- CAN from the host
-      const bool off_now = faults.active(FaultKind::kBusOff, FaultTarget::kCan, t).has_value();
-      if (port) {
-        if (off_now != bus_off) {
-          port->send(bridge::error_frame_for(off_now ? bridge::BusEvent::BusOff
-                                                     : bridge::BusEvent::Restarted));
-          bus_off = off_now;
-        }
-        host_rx.clear();
-        while (auto f = port->receive(cahsor::Duration::zero())) {
-          if (bus_off) continue;  // a bus-off controller hears nothing
-          ecu.on_frame(f->frame, t);
-          host_rx.push_back(f->frame);
-        }
-        if (rec) rec->can(t, true, host_rx);
+    const auto r = cahsor::sim::run(o, &g_stop);
+    if (!quiet) {
+      std::printf(
+          "hunter-sim %s: sim %.2f s in %.2f s wall, real-time factor %.2f, resets %d, imu %lld, "
+          "gps %lld, camera %lld",
+          o.mode.c_str(), r.sim_s, r.wall_s, r.real_time_factor(), r.resets,
+          static_cast<long long>(r.imu_packets), static_cast<long long>(r.gps_messages),
+          static_cast<long long>(r.camera_frames));
+      if (!o.log.empty()) {
+        std::printf(", log %llu events %.1f MB", static_cast<unsigned long long>(r.log_events),
+                    static_cast<double>(r.log_bytes) / 1e6);
       }
-      // ---- driver, every 20 ms
-      if (driver && t + 1e-9 >= next_cmd) {
-        next_cmd += 0.02;
-        cmd = driver->command(world.state(), t);
-        if (via_rc) {
-          RcInput rc = ecu.rc();
-          rc.swb = rc_direct ? hunter::SwitchPos::Middle : hunter::SwitchPos::Up;
-          rc.throttle = cmd.speed / 4.8;
-          rc.steer = cmd.steer / cfg.vehicle.max_steer_inner;
-          ecu.set_rc(rc);
-        } else {
-          ecu.command(cmd.speed, cmd.steer, t);
-          if (rec)
-            rec->can(
-                t, true,
-                {hunter::HunterCodec::encode(hunter::MotionCommand{cmd.speed, cmd.steer}).frame});
-        }
-        if (rec) {
-          rec->command(
-              t, tick,
-              via_rc ? cahsor::human_command_t::SOURCE_RC : cahsor::human_command_t::SOURCE_LCM,
-              cmd, !via_rc);
-        }
+      if (!o.can_uri.empty()) {
+        std::printf(", can rx %lld tx %lld", static_cast<long long>(r.can_rx),
+                    static_cast<long long>(r.can_tx));
       }
-      // ---- injected faults on the vehicle and the receiver
-      ecu.set_injected_faults(static_cast<std::uint16_t>(
-          faults.active(FaultKind::kVehicle, FaultTarget::kVehicle, t).value_or(0)));
-      if (auto f = faults.active(FaultKind::kFix, FaultTarget::kGps, t)) {
-        gps.force_fix(*f < 0.5   ? FixState::kNone
-                      : *f < 1.5 ? FixState::kAutonomous
-                                 : FixState::kRtkFloat);
-      } else {
-        gps.force_fix(std::nullopt);
-      }
-      // ---- physics
-      sim.tick();
-      ++tick;
-      const double tn = sim.t();
-      bool reset = false;
-      if (o.recover_s > 0) {
-        std::uniform_real_distribution<double> ux(4.0, terrain.width() - 4.0),
-            uy(4.0, terrain.depth() - 4.0), uyaw(-M_PI, M_PI);
-        double rx = world.state().pos.x, ry = world.state().pos.y;
-        if (driver && driver->name() == "collect") {
-          for (int k = 0; k < 32; ++k) {
-            rx = ux(reset_rng);
-            ry = uy(reset_rng);
-            if (terrain.kind_at(rx, ry).training) break;
-          }
-        }
-        reset = sim.recover_if_rolled(o.recover_s, std::clamp(rx, 2.0, terrain.width() - 2.0),
-                                      std::clamp(ry, 2.0, terrain.depth() - 2.0), uyaw(reset_rng));
-      }
-      const TruthState& s = world.state();
-      // ---- IMU
-      const ImuReading ir = imu.sample(s);
-      auto ib = ImuModel::encode(ir);
-      if (rec) rec->imu(tn, imu_seq, ir, ib);
-      ++imu_seq;
-      if (imu_pty) {
-        const bool unplug = faults.active(FaultKind::kUnplug, FaultTarget::kImu, tn).has_value();
-        if (unplug && imu_pty->plugged()) imu_pty->unplug();
-        if (!unplug && !imu_pty->plugged()) imu_pty->plug();
-        imu_ch.push(tn, std::move(ib));
-        for (auto& b : imu_ch.ready(tn))
-          imu_pty->write(b);
-      }
-      // ---- GPS
-      for (const auto& g : gps.update(s)) {
-        auto gb = GpsModel::encode(g, cfg.sensors.gps.nmea);
-        if (rec) rec->gps(tn, g, gps.frame(), gb);
-        if (gps_pty) gps_ch.push(tn, std::move(gb));
-      }
-      if (gps_pty) {
-        const bool unplug = faults.active(FaultKind::kUnplug, FaultTarget::kGps, tn).has_value();
-        if (unplug && gps_pty->plugged()) gps_pty->unplug();
-        if (!unplug && !gps_pty->plugged()) gps_pty->plug();
-        for (auto& b : gps_ch.ready(tn))
-          gps_pty->write(b);
-      }
-      // ---- CAN feedback
-      fb.clear();
-      ecu.feedback(tn, fb);
-      if (rec) rec->can(tn, false, fb);
-      if (port) {
-        for (auto& f : fb)
-          can_ch.push(tn, f);
-        for (auto& f : can_ch.ready(tn)) {
-          if (bus_off) continue;
-          if (port->send(f).ok()) ++can_tx;
-        }
-      }
-      can_rx += static_cast<std::int64_t>(host_rx.size());
-      // ---- camera
-      if ((rec || live) && tn + 1e-9 >= next_cam) {
-        next_cam += 1.0 / cfg.sensors.camera.rate_hz;
-        if (!faults.active(FaultKind::kFreeze, FaultTarget::kCamera, tn) || last_jpeg.empty()) {
-          last_jpeg = Camera::jpeg(camera.render(s, tn), cfg.sensors.camera.jpeg_quality);
-        }
-        if (rec)
-          rec->camera(tn, cam_seq, cfg.sensors.camera.width, cfg.sensors.camera.height, last_jpeg);
-        if (live)
-          live->camera(tn, cam_seq, cfg.sensors.camera.width, cfg.sensors.camera.height, last_jpeg);
-        ++cam_seq;
-      }
-      if (rec) {
-        if (tick % 4 == 0) rec->vehicle(tn, ecu, s, can_rx, can_tx);
-        rec->truth(tn, s, sim.metrics(), terrain.kind_at(s.pos.x, s.pos.y), reset);
-      }
-      if (csv.is_open() && (tick % 4 == 0 || reset)) {
-        const Metrics& m = sim.metrics();
-        const TerrainKind& k = terrain.kind_at(s.pos.x, s.pos.y);
-        char line[512];
-        std::snprintf(line, sizeof line,
-                      "%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.3f,%.3f,%"
-                      "s,%d,%d,%d,%d,%d\n",
-                      tn, s.pos.x, s.pos.y, s.pos.z, s.roll, s.pitch, s.yaw, s.speed, s.vel_body.y,
-                      ecu.status().cmd_speed, ecu.status().cmd_steer, s.steer_inner, m.sliding,
-                      m.roll, m.bumpiness, terrain_name(k.type), k.training ? 1 : 0,
-                      s.wheels_on_ground, ecu.status().mode_raw, ecu.status().error_code,
-                      reset ? 1 : 0);
-        csv << line;
-      }
-      // ---- pacing
-      if (o.realtime) {
-        timespec ts = ts0;
-        const auto ns = static_cast<long long>(tn * 1e9);
-        ts.tv_sec += static_cast<time_t>(ns / 1000000000LL);
-        ts.tv_nsec += static_cast<long>(ns % 1000000000LL);
-        if (ts.tv_nsec >= 1000000000L) {
-          ts.tv_sec += 1;
-          ts.tv_nsec -= 1000000000L;
-        }
-        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-      }
-    }
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    if (!o.quiet) {
-      std::printf("hunter-sim %s: sim %.2f s in %.2f s wall, real-time factor %.2f, resets %d",
-                  o.mode.c_str(), sim.t(), wall, sim.t() / wall, sim.resets());
-      if (rec)
-        std::printf(", log %llu events %.1f MB", static_cast<unsigned long long>(rec->events()),
-                    static_cast<double>(rec->bytes()) / 1e6);
-      if (port)
-        std::printf(", can rx %lld tx %lld", static_cast<long long>(can_rx),
-                    static_cast<long long>(can_tx));
       std::printf("\n");
     }
   } catch (const std::exception& e) {

@@ -138,7 +138,8 @@ VehicleParams load_vehicle(const std::string& path) {
   r.get("susp_stiffness", p.susp_stiffness);
   r.get("susp_damping", p.susp_damping);
   r.get("susp_travel", p.susp_travel);
-  r.get_array("tyre_friction", p.tyre_friction);
+  r.get("tyre_slip_min", p.tyre_slip_min);
+  r.get("tyre_slip_ratio", p.tyre_slip_ratio);
   r.get("gear_ratio", p.gear_ratio);
   r.get("motor_torque_constant", p.motor_torque_constant);
   r.get("battery_capacity_ah", p.battery_capacity_ah);
@@ -152,6 +153,7 @@ VehicleParams load_vehicle(const std::string& path) {
   check_positive(p.wheel_radius, w + "wheel_radius");
   check_positive(p.max_speed, w + "max_speed");
   check_positive(p.max_steer_inner, w + "max_steer_inner");
+  check_positive(p.tyre_slip_min, w + "tyre_slip_min");
   if (p.mass <= 4.0 * p.wheel_mass) throw ConfigError(w + "mass: must exceed 4 × wheel_mass");
   if (p.com_height <= p.wheel_radius * 0.5 || p.com_height >= p.height) {
     throw ConfigError(w + "com_height: must lie between wheel_radius/2 and height");
@@ -192,6 +194,7 @@ CourseParams load_course(const std::string& path) {
     t.get("rock_density", k.rock_density);
     t.get("rock_radius", k.rock_radius);
     t.get("solref_timeconst", k.solref_timeconst);
+    t.get("rolling_resistance", k.rolling_resistance);
     t.get("training", k.training);
     t.get_array("color", k.color);
     t.get("color_variation", k.color_variation);

@@ -31,7 +31,7 @@ std::string mjcf_for(const VehicleParams& v, const Terrain& terrain, double dt,
     // Euler: joint damping is integrated implicitly; 2.2.2 has no implicitfast.
     << "  <option timestep=\"" << fmt(dt)
     << "\" integrator=\"Euler\" cone=\"elliptic\" gravity=\"0 0 " << -kGravity << "\"/>\n"
-    << "  <size nconmax=\"400\" njmax=\"2000\"/>\n"
+    << "  <size nconmax=\"100\" njmax=\"600\"/>\n"
     << "  <asset>\n";
   const double half = c.cell_size / 2.0;
   for (int cell = 0; cell < terrain.rows() * terrain.cols(); ++cell) {
@@ -108,15 +108,25 @@ std::string mjcf_for(const VehicleParams& v, const Terrain& terrain, double dt,
       << "          <joint name=\"spin_" << n
       << "\" type=\"hinge\" axis=\"0 1 0\" damping=\"0.01\"/>\n"
       // A sphere rolls on planes and heightfields alike and keeps the contact under the hub.
-      << "          <geom name=\"tyre_" << n << "\" type=\"sphere\" size=\"" << fmt(r)
-      << "\" mass=\"" << fmt(m_wheel) << "\" friction=\"" << fmt(v.tyre_friction[0]) << ' '
-      << fmt(v.tyre_friction[1]) << ' ' << fmt(v.tyre_friction[2])
-      << "\" solmix=\"0.001\" contype=\"1\" conaffinity=\"2\"/>\n"
+      << "          <geom name=\"tyre_" << n << "\" type=\"sphere\" size=\""
+      << fmt(r)
+      // No dynamic collisions: wheel-ground contacts come from the explicit frictionless pairs.
+      << "\" mass=\"" << fmt(m_wheel) << "\" contype=\"0\" conaffinity=\"0\"/>\n"
       << "        </body>\n";
     if (front) x << "        </body>\n";
     x << "      </body>\n";
   }
-  x << "    </body>\n  </worldbody>\n  <actuator>\n"
+  x << "    </body>\n  </worldbody>\n  <contact>\n";
+  // Wheel-ground: normal force only (condim 1); World::step adds the tyre's slip forces.
+  for (int w = 0; w < 4; ++w) {
+    for (int cell = -1; cell < terrain.rows() * terrain.cols(); ++cell) {
+      const double tc = cell < 0 ? 0.02 : terrain.kind_of_cell(cell).solref_timeconst;
+      x << "    <pair geom1=\"tyre_" << kWheelNames[w] << "\" geom2=\""
+        << (cell < 0 ? std::string("catch") : "cell" + std::to_string(cell))
+        << "\" condim=\"1\" solref=\"" << fmt(tc) << " 1\"/>\n";
+    }
+  }
+  x << "  </contact>\n  <actuator>\n"
     << "    <motor name=\"drive_rl\" joint=\"spin_rl\" ctrlrange=\"" << fmt(-v.wheel_torque_max)
     << ' ' << fmt(v.wheel_torque_max) << "\"/>\n"
     << "    <motor name=\"drive_rr\" joint=\"spin_rr\" ctrlrange=\"" << fmt(-v.wheel_torque_max)
@@ -155,6 +165,19 @@ World::World(const SimConfig& cfg, const Terrain& terrain) : v_(cfg.vehicle), te
     std::copy(src.begin(), src.end(), model_->hfield_data + model_->hfield_adr[h]);
   }
   data_ = mj_makeData(model_);
+  geom_mu_.assign(static_cast<std::size_t>(model_->ngeom), 0.0);
+  geom_rr_.assign(static_cast<std::size_t>(model_->ngeom), 0.0);
+  for (int g = 0; g < model_->ngeom; ++g) {
+    const char* gname = model_->names + model_->name_geomadr[g];
+    if (std::strncmp(gname, "cell", 4) == 0) {
+      const TerrainKind& k = terrain_.kind_of_cell(std::atoi(gname + 4));
+      geom_mu_[static_cast<std::size_t>(g)] = k.friction;
+      geom_rr_[static_cast<std::size_t>(g)] = k.rolling_resistance;
+    } else if (std::strcmp(gname, "catch") == 0) {
+      geom_mu_[static_cast<std::size_t>(g)] = 0.8;
+      geom_rr_[static_cast<std::size_t>(g)] = 0.02;
+    }
+  }
   // Initial heading: rotate the free joint's quaternion about z.
   const double yaw = start[2];
   data_->qpos[3] = std::cos(yaw / 2);
@@ -171,6 +194,7 @@ World::World(const SimConfig& cfg, const Terrain& terrain) : v_(cfg.vehicle), te
   for (int w = 0; w < 4; ++w) {
     wheel_geom_[w] = id(mjOBJ_GEOM, std::string("tyre_") + kWheelNames[w]);
     q_susp_[w] = model_->jnt_qposadr[id(mjOBJ_JOINT, std::string("susp_") + kWheelNames[w])];
+    wheel_body_[w] = id(mjOBJ_BODY, std::string("wheel_") + kWheelNames[w]);
   }
   q_steer_l_ = model_->jnt_qposadr[id(mjOBJ_JOINT, "steer_fl")];
   q_steer_r_ = model_->jnt_qposadr[id(mjOBJ_JOINT, "steer_fr")];
@@ -237,6 +261,7 @@ void World::step() {
   data_->ctrl[act_rl_] = std::clamp(v_.drive_kv * (wl - data_->qvel[v_spin_rl_]), -tmax, tmax);
   data_->ctrl[act_rr_] = std::clamp(v_.drive_kv * (wr - data_->qvel[v_spin_rr_]), -tmax, tmax);
 
+  apply_tyre_forces();
   mj_step(model_, data_);
   const double om_l = data_->qvel[v_spin_rl_], om_r = data_->qvel[v_spin_rr_];
   truth_.odometer[0] += om_l * r * dt;
@@ -244,10 +269,70 @@ void World::step() {
   update_truth();
 }
 
+void World::apply_tyre_forces() {
+  // Contacts and their normal forces are those of the last step (one step of lag, 1 ms).
+  mju_zero(data_->qfrc_applied, model_->nv);
+  for (int i = 0; i < data_->ncon; ++i) {
+    const mjContact& c = data_->contact[i];
+    int w = -1, ground = -1;
+    for (int k = 0; k < 4; ++k) {
+      if (c.geom1 == wheel_geom_[k]) {
+        w = k;
+        ground = c.geom2;
+      }
+      if (c.geom2 == wheel_geom_[k]) {
+        w = k;
+        ground = c.geom1;
+      }
+    }
+    if (w < 0) continue;
+    mjtNum f6[6];
+    mj_contactForce(model_, data_, i, f6);
+    const double normal = f6[0];
+    if (normal <= 0) continue;
+    const int body = wheel_body_[w];
+    const mjtNum* centre = data_->xpos + 3 * body;
+    mjtNum n[3] = {c.frame[0], c.frame[1], c.frame[2]};
+    if ((centre[0] - c.pos[0]) * n[0] + (centre[1] - c.pos[1]) * n[1] +
+            (centre[2] - c.pos[2]) * n[2] <
+        0) {
+      mju_scl3(n, n, -1);
+    }
+    mjtNum vel[6];
+    mj_objectVelocity(model_, data_, mjOBJ_BODY, body, vel, 0);  // [angular, linear], world axes
+    mjtNum r[3] = {c.pos[0] - centre[0], c.pos[1] - centre[1], c.pos[2] - centre[2]}, wr[3];
+    mju_cross(wr, vel, r);
+    mjtNum slip[3] = {vel[3] + wr[0], vel[4] + wr[1], vel[5] + wr[2]};
+    const double sn = mju_dot3(slip, n);
+    for (int k = 0; k < 3; ++k)
+      slip[k] -= sn * n[k];
+    // Saturating slip curve: linear (cornering / slip stiffness) for small slip, mu N when sliding.
+    const double speed = mju_norm3(vel + 3);
+    const double v0 = std::max(v_.tyre_slip_min, v_.tyre_slip_ratio * speed);
+    const double mu = geom_mu_[static_cast<std::size_t>(ground)];
+    const double scale = -mu * normal / std::sqrt(mju_dot3(slip, slip) + v0 * v0);
+    mjtNum force[3] = {scale * slip[0], scale * slip[1], scale * slip[2]};
+    // Rolling resistance against the wheel's heading, at the hub.
+    const mjtNum* R = data_->xmat + 9 * body;
+    mjtNum fwd[3] = {R[0], R[3], R[6]};
+    const double fn = mju_dot3(fwd, n);
+    for (int k = 0; k < 3; ++k)
+      fwd[k] -= fn * n[k];
+    mju_normalize3(fwd);
+    const double vf = mju_dot3(vel + 3, fwd);
+    const double rr = -geom_rr_[static_cast<std::size_t>(ground)] * normal * std::tanh(vf / 0.1);
+    mjtNum zero[3] = {0, 0, 0};
+    mj_applyFT(model_, data_, force, zero, c.pos, body, data_->qfrc_applied);
+    mjtNum frr[3] = {rr * fwd[0], rr * fwd[1], rr * fwd[2]};
+    mj_applyFT(model_, data_, frr, zero, centre, body, data_->qfrc_applied);
+  }
+}
+
 void World::reset(double x, double y, double yaw) {
   mju_copy(data_->qpos, model_->qpos0, model_->nq);
   mju_zero(data_->qvel, model_->nv);
   mju_zero(data_->ctrl, model_->nu);
+  mju_zero(data_->qfrc_applied, model_->nv);
   data_->qpos[0] = x;
   data_->qpos[1] = y;
   data_->qpos[2] = terrain_.height_at(x, y) + v_.wheel_radius + 0.01;

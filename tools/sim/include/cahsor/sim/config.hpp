@@ -41,8 +41,12 @@ struct VehicleParams {
   double susp_stiffness = 6000.0;  // N/m per wheel
   double susp_damping = 160.0;     // N·s/m per wheel
   double susp_travel = 0.04;       // ± m
-  std::array<double, 3> tyre_friction{0.05, 0.005, 0.0001};  // low: terrain sets friction (max())
-  double gear_ratio = 4.0;                                   // motor : wheel (1:4)
+  // Tyre force model (World::step): the wheel-ground contact is frictionless in MuJoCo and the
+  // tyre force is -mu N s / sqrt(|s|^2 + v0^2) for slip velocity s, mu from the terrain under the
+  // wheel, v0 = max(tyre_slip_min, tyre_slip_ratio |v|): a saturating slip curve.
+  double tyre_slip_min = 0.2;           // m/s
+  double tyre_slip_ratio = 0.05;        // fraction of the wheel's speed at which grip saturates
+  double gear_ratio = 4.0;              // motor : wheel (1:4)
   double motor_torque_constant = 0.12;  // N·m/A at the motor shaft (for 0x251 currents)
   double battery_capacity_ah = 30.0;
   double battery_full_v = 26.8;
@@ -55,13 +59,14 @@ TerrainType terrain_from_name(const std::string& s, const std::string& where);
 
 struct TerrainKind {
   TerrainType type = TerrainType::kPavement;
-  double friction = 1.0;           // sliding friction (MuJoCo takes the max with the tyre's)
-  double roughness = 0.0;          // fine height noise amplitude, m (heightfield terrains)
-  double rock_height = 0.0;        // rock bump height max, m
-  double rock_density = 0.0;       // rocks per m²
-  double rock_radius = 0.2;        // mean rock radius, m
-  double solref_timeconst = 0.02;  // contact softness (mud sinks)
-  bool training = true;            // false: kept out of the training set (unseen terrain)
+  double friction = 1.0;              // sliding friction (MuJoCo takes the max with the tyre's)
+  double roughness = 0.0;             // fine height noise amplitude, m (heightfield terrains)
+  double rock_height = 0.0;           // rock bump height max, m
+  double rock_density = 0.0;          // rocks per m²
+  double rock_radius = 0.2;           // mean rock radius, m
+  double solref_timeconst = 0.02;     // contact softness (mud sinks)
+  double rolling_resistance = 0.015;  // coefficient × normal force, against rolling
+  bool training = true;               // false: kept out of the training set (unseen terrain)
   std::array<double, 3> color{0.5, 0.5, 0.5};  // base colour, RGB 0..1
   double color_variation = 0.1;                // per-cell tint spread
   double texture_density = 0.5;  // 0..1 (grass blades, gravel stones, pavement cracks)
@@ -79,7 +84,7 @@ struct CourseParams {
   double origin_alt = 92.2;  // m above ellipsoid
   double light_min = 0.7;    // sun intensity range over cells / time
   double light_max = 1.15;
-  double physics_dt = 0.001;  // s
+  double physics_dt = 0.0005;  // s
 };
 
 struct ImuNoise {

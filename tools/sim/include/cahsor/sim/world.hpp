@@ -10,6 +10,7 @@
 #include <array>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "cahsor/sim/config.hpp"
 #include "cahsor/sim/terrain.hpp"
@@ -72,6 +73,7 @@ class World {
 
  private:
   void update_truth();
+  void apply_tyre_forces();
 
   VehicleParams v_;
   const Terrain& terrain_;
@@ -82,6 +84,8 @@ class World {
   int chassis_body_ = -1, chassis_geom_ = -1, imu_site_ = -1, rear_site_ = -1;
   std::array<int, 4> wheel_geom_{};
   std::array<int, 4> q_susp_{};
+  std::array<int, 4> wheel_body_{};
+  std::vector<double> geom_mu_, geom_rr_;  // terrain friction / rolling resistance per geom id
   int q_steer_l_ = 0, q_steer_r_ = 0, v_steer_l_ = 0, v_steer_r_ = 0;
   int v_spin_rl_ = 0, v_spin_rr_ = 0;
   int act_rl_ = 0, act_rr_ = 0, act_sl_ = 0, act_sr_ = 0;

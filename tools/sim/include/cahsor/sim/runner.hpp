@@ -1,0 +1,40 @@
+#pragma once
+// One run of hunter-sim from start to end: builds the world, the driver, the protocol endpoints
+// (CAN over UDP, WitMotion and u-blox ptys, camera on LCM) and the recorder, then steps the
+// simulation tick by tick, in real time or as fast as it goes. hunter-sim (main.cpp) and
+// hunter-sim-bench both call run().
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cahsor::sim {
+
+struct RunOptions {
+  std::string mode = "course";   // course | collect | hil
+  std::string driver = "human";  // human | collect | replay:CSV | maneuver:SPEC | none
+  double duration = 60;
+  std::string csv, log, can_uri, imu_link, gps_link, lcm_url;
+  std::string course, vehicle, sensors, scenario;  // empty: the shipped config/sim files
+  std::vector<std::string> faults;                 // KIND:TARGET:START:END[:VALUE]
+  std::uint64_t seed = 1;
+  bool realtime = false;
+  bool rc_direct =
+      false;  // HIL: the human drives in RC mode (SWB middle) instead of via the daemon
+  double recover_s = 2.0;  // put a rolled-over vehicle back after this long (0: never)
+  int laps = 1;
+};
+
+struct RunResult {
+  double sim_s = 0, wall_s = 0;
+  double real_time_factor() const { return wall_s > 0 ? sim_s / wall_s : 0; }
+  int resets = 0;
+  std::uint64_t log_events = 0, log_bytes = 0;
+  std::int64_t can_rx = 0, can_tx = 0, imu_packets = 0, gps_messages = 0, camera_frames = 0;
+};
+
+// Throws ConfigError / std::runtime_error naming what was wrong. `stop` ends the run early.
+RunResult run(const RunOptions& o, const std::atomic<bool>* stop = nullptr);
+
+}  // namespace cahsor::sim
