@@ -57,7 +57,7 @@ struct SocketCanBackend {
   static constexpr const char* kName = "socketcan";
   static constexpr bool kCanTakePeerDown = false;  // needs CAP_NET_ADMIN to down the interface
   static std::string iface() {
-    const char* e = std::getenv("CAHSOR_TEST_CAN_IFACE");
+    const char* e = std::getenv("CAHSOR_TEST_CAN_IFACE");  // NOLINT(concurrency-mt-unsafe)
     return e != nullptr ? e : "vcan0";
   }
   static std::optional<std::string> unavailable() {
