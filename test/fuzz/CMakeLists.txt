@@ -1,6 +1,7 @@
 # libFuzzer harnesses: every fuzz_<name>.cpp here becomes the binary fuzz_<name>, linked against
 # the bridge libraries. Seed corpora live in corpus/<name>/. tools/test runs each briefly;
 # run one longer with: build/fuzz/test/fuzz/fuzz_<name> -max_total_time=600 test/fuzz/corpus/<name>
+add_custom_target(cahsor_fuzzers)
 file(GLOB _fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
 foreach(_src IN LISTS _fuzzers)
   get_filename_component(_name ${_src} NAME_WE)
@@ -9,4 +10,5 @@ foreach(_src IN LISTS _fuzzers)
   target_compile_options(${_name} PRIVATE -fsanitize=fuzzer)
   target_link_options(${_name} PRIVATE -fsanitize=fuzzer)
   cahsor_target_warnings(${_name})
+  add_dependencies(cahsor_fuzzers ${_name})
 endforeach()
