@@ -15,3 +15,9 @@ if(CAHSOR_TESTS)
     set_tests_properties(cahsor_gps_decode_${_log} PROPERTIES LABELS unit)
   endforeach()
 endif()
+
+if(CAHSOR_TESTS)
+  add_test(NAME cahsor_gps_listen_pty
+    COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_listen.py gps $<TARGET_FILE:cahsor-gps>)
+  set_tests_properties(cahsor_gps_listen_pty PROPERTIES LABELS integration)
+endif()
