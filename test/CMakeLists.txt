@@ -35,7 +35,7 @@ function(cahsor_catch_test name dir)
     SKIP_REGULAR_EXPRESSION "CAHSOR-SKIPPED:")
 endfunction()
 
-set(_areas can sensors models daemon sim integration systemd)
+set(_areas can sensors models daemon sim integration systemd demo)
 if(CAHSOR_MODELS_ONLY)
   set(_areas models)
 endif()
