@@ -279,6 +279,12 @@ void WitMotionParser::process(PacketListener& out, MonoTime rx_time) {
   for (;;) {
     if (len_ == 0) return;
     if (buf_[0] != kHeader) {
+      // Bytes between packets: the stream is not what it was, so the next packet must be
+      // confirmed again (a 0x55 inside noise would otherwise pass with a 1-in-4096 chance).
+      if (synced_) {
+        synced_ = false;
+        ++stats_.sync_losses;
+      }
       std::size_t k = 1;
       while (k < len_ && buf_[k] != kHeader)
         ++k;

@@ -194,7 +194,7 @@ struct ParserStats {
 // Byte-wise state machine. Rule from the vendor SDK: when byte 0 is not 0x55 or SUM is wrong,
 // drop one byte and retry. Because 0x55 also occurs inside data, the type must be 0x50..0x5F and,
 // while acquiring sync, two good packets must follow back to back before either is reported.
-// Once synced, a bad packet drops sync again. Allocation-free.
+// Once synced, a bad packet or any byte between packets drops sync again. Allocation-free.
 class WitMotionParser {
  public:
   void feed(std::span<const std::uint8_t> bytes, MonoTime rx_time, PacketListener& out);
