@@ -1,0 +1,48 @@
+#!/usr/bin/python3
+"""Checks what tools/run-demo wrote: summary.json with 0x111 frames at about 50 Hz (as the
+vehicle received them and as the daemon logged them), a supervisor that reached ACTIVE, and
+non-empty PNG plots. Exit status 1 names every check that failed.
+  check_summary.py OUT_DIR
+"""
+import json
+import os
+import sys
+
+out = sys.argv[1]
+failed = []
+
+
+def check(ok, what):
+    print(("ok      " if ok else "FAILED  ") + what)
+    if not ok:
+        failed.append(what)
+
+
+path = os.path.join(out, "summary.json")
+if not os.path.isfile(path):
+    sys.exit("check_summary: %s was not written" % path)
+with open(path) as f:
+    s = json.load(f)
+can = s["can_0x111"]
+at = can["at_vehicle"]
+check(at["n_0x111"] > 0, "the vehicle received 0x111 frames (%d)" % at["n_0x111"])
+# 50 Hz control tick (config/sim.yaml control.rate_hz), within 20 %.
+check(40.0 <= at["rate_0x111_hz"] <= 60.0,
+      "0x111 at the vehicle at ~50 Hz (%.2f Hz)" % at["rate_0x111_hz"])
+check(40.0 <= can["rate_hz_logged"] <= 60.0,
+      "0x111 in CAHSOR_CAN_TX at ~50 Hz (%.2f Hz)" % can["rate_hz_logged"])
+check(s["supervisor"]["reached_active"],
+      "the supervisor reached active (states seen: %s)" % ", ".join(s["supervisor"]["states_seen"]))
+check(s["control_ticks"] > 0 and s["engaged_s"] > 0,
+      "control ticks logged (%d), engaged %.1f s" % (s["control_ticks"], s["engaged_s"]))
+check(bool(s["metrics_per_terrain"]), "metrics per terrain: %s" % ", ".join(s["metrics_per_terrain"]))
+check(os.path.getsize(os.path.join(out, "summary.txt")) > 0, "summary.txt written")
+for p in ("path.png", "speed.png", "metrics.png", "commands.png"):
+    f = os.path.join(out, p)
+    ok = os.path.isfile(f) and os.path.getsize(f) > 1000
+    if ok:
+        with open(f, "rb") as fh:
+            ok = fh.read(8) == b"\x89PNG\r\n\x1a\n"
+    check(ok, "plot %s is a PNG" % p)
+if failed:
+    sys.exit("check_summary: %d checks failed" % len(failed))
