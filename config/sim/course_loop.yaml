@@ -24,7 +24,7 @@ course:
     X: {type: gravel, friction: 0.6, rolling_resistance: 0.04, roughness: 0.02, rock_height: 0.025, rock_density: 6.0,
         rock_radius: 0.06, training: false, color: [0.58, 0.54, 0.48], color_variation: 0.1,
         texture_density: 0.8}
-    M: {type: mud, friction: 0.3, rolling_resistance: 0.12, roughness: 0.03, solref_timeconst: 0.06, training: false,
+    M: {type: mud, friction: 0.3, rolling_resistance: 0.06, roughness: 0.03, solref_timeconst: 0.06, training: false,
         color: [0.33, 0.24, 0.15], color_variation: 0.1, texture_density: 0.5}
   waypoints:
     - [12.0, 8.0]

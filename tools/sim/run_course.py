@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Run hunter-sim headless on a course and write plots + metrics CSVs.
 
-  tools/sim/run_course.py --out build/sim-plots/human --driver human --laps 2
+  tools/sim/run_course.py --out build/sim-plots/human --driver human -- --laps 2
   tools/sim/run_course.py --out build/sim-plots/collect --driver collect --duration 300
   tools/sim/run_course.py --out build/sim-plots/failure --preset failure-modes
 

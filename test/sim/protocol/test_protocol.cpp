@@ -7,9 +7,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <fcntl.h>
+
+#include <cerrno>
 #include <chrono>
+#include <cstdlib>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "cahsor/bridge/can/can_port.hpp"
 #include "cahsor/bridge/can/hunter_codec.hpp"
@@ -112,4 +117,68 @@ TEST_CASE("sim protocol: 0x421 gating, 0x111 obeyed, timeout to standby over UDP
   CHECK(seen.sys.control_mode == hunter::ControlMode::Standby);
   CHECK((seen.sys.error_code & 0x1000) != 0);
   CHECK(std::abs(seen.motion.speed_mps) < 0.05);
+}
+
+namespace {
+bool exists(const std::string& p) {
+  return access(p.c_str(), F_OK) == 0;
+}
+}  // namespace
+
+TEST_CASE("sim protocol: WitMotion on a pty link, unplugged and plugged back by the fault script",
+          "[sim][netns]") {
+  const std::string dir = "/tmp/hunter-sim-test-" + std::to_string(getpid());
+  REQUIRE(system(("mkdir -p " + dir).c_str()) == 0);
+  const std::string imu = dir + "/imu", gps = dir + "/gps";
+  pid_t pid = fork();
+  if (pid == 0) {
+    execl(HUNTER_SIM_BIN, HUNTER_SIM_BIN, "hil", "--driver", "none", "--can",
+          "udp:21010:127.0.0.1:21011", "--imu-link", imu.c_str(), "--gps-link", gps.c_str(),
+          "--fault", "unplug:imu:2:3", "--duration", "20", "--quiet", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  for (int i = 0; i < 200 && !exists(imu); ++i)
+    usleep(10000);
+  REQUIRE(exists(imu));
+  const int fd = open(imu.c_str(), O_RDONLY | O_NOCTTY);
+  REQUIRE(fd >= 0);
+  std::vector<std::uint8_t> buf;
+  std::uint8_t tmp[512];
+  for (int i = 0; i < 100 && buf.size() < 440; ++i) {
+    const ssize_t n = read(fd, tmp, sizeof tmp);
+    if (n > 0) buf.insert(buf.end(), tmp, tmp + n);
+  }
+  // Find a packet boundary and check a run of packets: header 0x55, type 0x51..0x59, checksum.
+  std::size_t start = 0;
+  while (start + 11 <= buf.size() && !(buf[start] == 0x55 && buf[start + 1] == 0x51))
+    ++start;
+  int good = 0;
+  for (std::size_t off = start; off + 11 <= buf.size(); off += 11) {
+    std::uint8_t sum = 0;
+    for (int k = 0; k < 10; ++k)
+      sum = static_cast<std::uint8_t>(sum + buf[off + static_cast<std::size_t>(k)]);
+    if (buf[off] == 0x55 && sum == buf[off + 10]) ++good;
+  }
+  CHECK(good >= 20);
+  // Unplug at t = 2 s: the reader sees hang-up (read() == 0 or EIO) and the link disappears.
+  bool hung_up = false;
+  for (int i = 0; i < 2000 && !hung_up; ++i) {
+    const ssize_t n = read(fd, tmp, sizeof tmp);
+    hung_up = n == 0 || (n < 0 && errno == EIO);
+  }
+  CHECK(hung_up);
+  close(fd);
+  CHECK_FALSE(exists(imu));
+  // Plugged back at t = 3 s.
+  for (int i = 0; i < 500 && !exists(imu); ++i)
+    usleep(10000);
+  CHECK(exists(imu));
+  CHECK(exists(gps));
+  kill(pid, SIGTERM);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  CHECK(WIFEXITED(st));
+  CHECK(WEXITSTATUS(st) == 0);
+  CHECK_FALSE(exists(imu));  // links removed on exit
+  REQUIRE(system(("rm -rf " + dir).c_str()) == 0);
 }

@@ -125,7 +125,7 @@ DriveCommand AggressiveHuman::command(const TruthState& s, double) {
   const auto& wps = terrain_.course().waypoints;
   if (wps.empty()) return {0, 0};
   const auto& w = wps[wp_ % wps.size()];
-  if (std::hypot(w[0] - s.pos.x, w[1] - s.pos.y) < 2.5) {
+  if (std::hypot(w[0] - s.pos.x, w[1] - s.pos.y) < 3.0) {
     wp_ = (wp_ + 1) % wps.size();
     if (wp_ == 1 % wps.size()) ++lap_;
   }
@@ -134,7 +134,13 @@ DriveCommand AggressiveHuman::command(const TruthState& s, double) {
   const double steer =
       std::clamp(2.0 * pursuit_steer(s, tw[0], tw[1], v_.wheelbase, v_.max_steer_inner),
                  -v_.max_steer_inner, v_.max_steer_inner);
-  return {v_.max_speed, steer};
+  // Only when the waypoint is close and well off the nose (about to orbit it on a slippery
+  // surface) does the human lift off.
+  const double dx = tw[0] - s.pos.x, dy = tw[1] - s.pos.y;
+  const double bearing = std::atan2(dy, dx) - s.yaw;
+  const double off = std::abs(std::atan2(std::sin(bearing), std::cos(bearing)));
+  const bool orbiting = std::hypot(dx, dy) < 6.0 && off > 1.2;
+  return {orbiting ? 2.0 : v_.max_speed, steer};
 }
 
 // ---------------------------------------------------------------- joystick replay

@@ -113,7 +113,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
   DriveCommand cmd;
   std::int64_t gps_count = 0;
   std::int64_t imu_seq = 0, cam_seq = 0, tick = 0, can_rx = 0, can_tx = 0;
-  double next_cam = 0, next_cmd = 0;
+  double next_cam = 0, next_cmd = 0, stuck_since = -1.0, released_at = -1.0;
   bool bus_off = false;
   const auto wall0 = std::chrono::steady_clock::now();
   timespec ts0{};
@@ -145,6 +145,18 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
       if (via_rc) {
         RcInput rc = ecu.rc();
         rc.swb = rc_direct ? hunter::SwitchPos::Middle : hunter::SwitchPos::Up;
+        // The deadman SWA: a person flips it down to engage after power-on, and flips it up and
+        // down again when the daemon has stopped the vehicle (it needs a rising edge after any
+        // stop or fault) while they still want to drive.
+        const bool stuck = !rc_direct && cmd.speed > 0.5 && std::abs(world.state().speed) < 0.1;
+        stuck_since = stuck ? (stuck_since < 0 ? t : stuck_since) : -1.0;
+        if (t < 1.0 || (stuck_since >= 0 && t - stuck_since > 1.5)) {
+          rc.swa = hunter::SwitchPos::Up;
+          released_at = t;
+          stuck_since = -1.0;
+        } else if (t - released_at > 0.3) {
+          rc.swa = hunter::SwitchPos::Down;
+        }
         rc.throttle = cmd.speed / 4.8;
         rc.steer = cmd.steer / cfg.vehicle.max_steer_inner;
         ecu.set_rc(rc);
@@ -256,10 +268,9 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
                     "%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.3f,%.3f,%"
                     "s,%d,%d,%d,%d,%d\n",
                     tn, s.pos.x, s.pos.y, s.pos.z, s.roll, s.pitch, s.yaw, s.speed, s.vel_body.y,
-                    ecu.status().cmd_speed, ecu.status().cmd_steer, s.steer_inner, m.sliding,
-                    m.roll, m.bumpiness, terrain_name(k.type), k.training ? 1 : 0,
-                    s.wheels_on_ground, ecu.status().mode_raw, ecu.status().error_code,
-                    reset ? 1 : 0);
+                    cmd.speed, cmd.steer, s.steer_inner, m.sliding, m.roll, m.bumpiness,
+                    terrain_name(k.type), k.training ? 1 : 0, s.wheels_on_ground,
+                    ecu.status().mode_raw, ecu.status().error_code, reset ? 1 : 0);
       csv << line;
     }
     // ---- pacing
