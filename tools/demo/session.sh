@@ -57,8 +57,9 @@ if ! kill -0 "$daemon_pid" 2>/dev/null; then
 fi
 
 date +%s.%N >"$run/sim_start_wall"
+# --laps: the scripted human stops after its laps; enough of them that --duration ends the run.
 "${prio[@]}" "$build/tools/sim/hunter-sim" hil --can udp:20000:127.0.0.1:20010 --driver human \
-  --imu-link "$run/dev/imu" --gps-link "$run/dev/gps" --duration "$duration" --seed "$seed" \
+  --laps 1000 --imu-link "$run/dev/imu" --gps-link "$run/dev/gps" --duration "$duration" --seed "$seed" \
   --csv "$run/sim.csv" >"$run/hunter-sim.log" 2>&1 &
 sim_pid=$!
 pids+=("$sim_pid")

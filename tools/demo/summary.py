@@ -182,20 +182,32 @@ def main():
     engaged = np.isin(states, (3, 4))
     tx_111 = [w for w, s in ev["CAHSOR_CAN_TX"] for _ in range(s.count(" 111#"))]
     span_111 = (tx_111[-1] - tx_111[0]) if len(tx_111) > 1 else 0.0
-    wd = [h["watchdog_ok"] for h in health]
     threads = {}
-    for h in health[1:]:  # the first report covers start-up, before any thread ran a period
+    # Reports of the drive only: the daemon starts before the simulator (its sensor threads
+    # retry the absent ptys then) and outlives it.
+    end_s = float(t[-1])
+    drive_health = [h for h in health if SETTLE_S <= h["wall_s"] - t0_wall <= end_s]
+    for h in drive_health:
         for name, st in h["threads"].items():
             e = threads.setdefault(name, {"min_rate_hz": 1e9, "max_rate_hz": 0.0, "overruns": 0,
                                           "max_late_ms": 0.0, "allocations": 0})
             e["min_rate_hz"] = round(min(e["min_rate_hz"], st["rate"]), 1)
             e["max_rate_hz"] = round(max(e["max_rate_hz"], st["rate"]), 1)
-            e["overruns"] = int(max(e["overruns"], st["overruns"]))  # cumulative counter
+            # overruns is a counter since start: the drive's are the last minus the first
+            e.setdefault("_overruns0", st["overruns"])
+            e["overruns"] = int(st["overruns"] - e["_overruns0"])
             e["max_late_ms"] = round(max(e["max_late_ms"], st["late_max"] / 1000.0), 2)
             e["allocations"] = int(max(e["allocations"], st["allocs"]))
+    wd = [h["watchdog_ok"] for h in drive_health]
+    for e in threads.values():
+        del e["_overruns0"]
     changes_rel = [dict(c, t_s=round(c["wall_s"] - t0_wall, 3)) for c in changes]
     for c in changes_rel:
         del c["wall_s"]
+    # After the simulator's last tick the feedback stops and the daemon is told to stop: those
+    # changes are the session ending, not the drive.
+    teardown = [c for c in changes_rel if c["t_s"] > end_s]
+    changes_rel = [c for c in changes_rel if c["t_s"] <= end_s]
     transitions = {}
     for c in changes_rel:
         k = c["from"] + " -> " + c["to"]
@@ -230,7 +242,7 @@ def main():
         "supervisor": {"reached_active": 3 in states_seen,
                        "states_seen": sorted(STATE_NAMES[x] for x in states_seen),
                        "changes": len(changes_rel), "by_transition": transitions,
-                       "timeline": changes_rel},
+                       "timeline": changes_rel, "after_the_run": teardown},
         "can_0x111": {"frames_logged": len(tx_111),
                       "rate_hz_logged": round((len(tx_111) - 1) / span_111, 2) if span_111 else 0,
                       "ticks_with_frame": int(sent.sum()),
@@ -276,8 +288,11 @@ def main():
         ", ".join("%s x%d" % kvp for kvp in sup["by_transition"].items())))
     reasons = {}
     for c in changes_rel:
-        key = re.sub(r"[-\d.]+", "N", c["reason"])  # group "stale: 51.5 ms > 50.0 ms" alike
+        key = re.sub(r"(?<![\w.])-?\d+(?:\.\d+)?(?![\w.])", "N", c["reason"])  # group "stale: 51.5 ms > 50.0 ms" alike
         reasons[key] = reasons.get(key, 0) + 1
+    L.append("  after the simulator stopped: " +
+             ("; ".join("%s -> %s (%s)" % (c["from"], c["to"], c["reason"]) for c in teardown)
+              or "nothing"))
     L.append("  reasons: " + "; ".join("%s x%d" % kvp for kvp in
                                        sorted(reasons.items(), key=lambda kvp: -kvp[1])))
     c = s["can_0x111"]
@@ -288,7 +303,8 @@ def main():
                  c["at_vehicle"]["gap_0x111_p99_ms"], c["at_vehicle"]["gap_0x111_max_ms"],
                  json.dumps(c["frames_to_vehicle_by_id"])))
     w = s["watchdog"]
-    L.append("watchdog: %d of %d health reports ok" % (w["ok_reports"], w["health_reports"]))
+    L.append("watchdog: %d of %d health reports during the drive ok (WATCHDOG=1 sent for the "
+             "period)" % (w["ok_reports"], w["health_reports"]))
     for name, e in w["threads"].items():
         L.append("  %-10s rate %.1f..%.1f Hz, overruns %d, worst lateness %.2f ms, allocations "
                  "after start %s" % (name, e["min_rate_hz"], e["max_rate_hz"], e["overruns"],
