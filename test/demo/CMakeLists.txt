@@ -2,7 +2,7 @@
 # binaries (no install, no build), then the summary is checked: 0x111 at about 50 Hz at the
 # vehicle, a supervisor that reached ACTIVE, the plots written. run-demo enters tools/netns-run
 # itself (LCM and the UDP CAN ports stay on a private loopback).
-if(TARGET cahsord AND TARGET hunter-sim AND TARGET cahsor-lcm-decode AND TARGET cahsor-demo-relay)
+if(TARGET cahsord AND TARGET hunter-sim AND TARGET cahsor-lcm-decode)
   add_test(NAME run_demo_short
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/demo)

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
-"""Checks what tools/run-demo wrote: summary.json with 0x111 frames at about 50 Hz (as the
-vehicle received them and as the daemon logged them), a supervisor that reached ACTIVE, and
-non-empty PNG plots. Exit status 1 names every check that failed.
+"""Checks what tools/run-demo wrote: summary.json with 0x111 frames at about 50 Hz (logged by
+the daemon, received by the simulator), a supervisor that reached ACTIVE, and non-empty PNG
+plots. Exit status 1 names every check that failed.
   check_summary.py OUT_DIR
 """
 import json
@@ -24,13 +24,13 @@ if not os.path.isfile(path):
 with open(path) as f:
     s = json.load(f)
 can = s["can_0x111"]
-at = can["at_vehicle"]
-check(at["n_0x111"] > 0, "the vehicle received 0x111 frames (%d)" % at["n_0x111"])
+check(can["frames_logged"] > 0, "0x111 frames in CAHSOR_CAN_TX (%d)" % can["frames_logged"])
 # 50 Hz control tick (config/sim.yaml control.rate_hz), within 20 %.
-check(40.0 <= at["rate_0x111_hz"] <= 60.0,
-      "0x111 at the vehicle at ~50 Hz (%.2f Hz)" % at["rate_0x111_hz"])
 check(40.0 <= can["rate_hz_logged"] <= 60.0,
-      "0x111 in CAHSOR_CAN_TX at ~50 Hz (%.2f Hz)" % can["rate_hz_logged"])
+      "0x111 at ~50 Hz (%.2f Hz)" % can["rate_hz_logged"])
+# Loopback UDP loses nothing; the margin covers frames in flight when the simulator stopped.
+check(can["frames_received_by_simulator"] >= 0.95 * can["frames_logged"],
+      "the simulator received them (%d frames)" % can["frames_received_by_simulator"])
 check(s["supervisor"]["reached_active"],
       "the supervisor reached active (states seen: %s)" % ", ".join(s["supervisor"]["states_seen"]))
 check(s["control_ticks"] > 0 and s["engaged_s"] > 0,

@@ -2,16 +2,12 @@
 # One shared-control session, run by tools/run-demo INSIDE tools/netns-run (private network
 # namespace: LCM multicast and the UDP CAN ports exist only on this loopback).
 #   tools/demo/session.sh BUILD_DIR RUN_DIR DURATION_S SEED
-# Starts, in this order: lcm-logger (every CAHSOR_ channel), cahsor-demo-relay (CAN between the
-# two, the operator's deadman), cahsord with the sim profile, then hunter-sim hil (real time,
-# scripted aggressive human on RC 0x241, IMU/GPS on ptys, CAN over UDP). When the simulator's run ends
-# the daemon gets SIGTERM (controlled stop), then the relay and the logger.
-#
-# CAN over UDP on loopback (cannelloni format):
-#   hunter-sim  udp:20000 -> 20010 | relay sim side udp:20010 -> 20000
-#   cahsord     udp:20001 -> 20011 | relay daemon side udp:20011 -> 20001
-# config/sim.yaml has cahsord talk to 20000 directly; the demo passes --can so the relay sits
-# between (see deadman_relay.cpp for why).
+# Starts, in this order: lcm-logger (every CAHSOR_ channel), cahsord with config/sim.yaml, then
+# hunter-sim hil (real time, scripted aggressive human on RC 0x241, IMU/GPS on ptys, CAN over UDP
+# on config/sim.yaml's ports: cahsord binds 20001 and sends to 20000, hunter-sim the reverse).
+# When the simulator's run ends the daemon gets SIGTERM (controlled stop), then the logger.
+# The pty links live in RUN_DIR/dev (not config/sim.yaml's /tmp/cahsor-sim) so runs never share
+# them; cahsord gets them with --imu/--gps.
 set -euo pipefail
 build=$1 run=$2 duration=$3 seed=$4
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -30,11 +26,6 @@ lcm-logger -q -f -c 'CAHSOR_.*' --lcm-url='udpm://239.255.76.67:7667?ttl=0' \
 logger_pid=$!
 pids+=("$logger_pid")
 
-"$build/tools/demo/cahsor-demo-relay" --sim udp:20010:127.0.0.1:20000 \
-  --daemon udp:20011:127.0.0.1:20001 --stats "$run/relay.json" 2>"$run/relay.log" &
-relay_pid=$!
-pids+=("$relay_pid")
-
 # Loading cahsord and hunter-sim (about 250 shared libraries each, OpenCV's video I/O pulls in
 # the media stack) takes seconds on a busy machine, so the daemon starts first and waits for its
 # sensors; it opens the pty links once the simulator has made them. Both run at a raised priority
@@ -42,7 +33,7 @@ pids+=("$relay_pid")
 # cores. Without the privilege nice says so and runs them at normal priority.
 prio=(nice -n -5)
 "${prio[@]}" "$build/daemon/cahsord" --config "$root/config/sim.yaml" \
-  --can udp:20001:127.0.0.1:20011 --imu "$run/dev/imu" --gps "$run/dev/gps" >"$run/cahsord.log" 2>&1 &
+  --imu "$run/dev/imu" --gps "$run/dev/gps" >"$run/cahsord.log" 2>&1 &
 daemon_pid=$!
 pids+=("$daemon_pid")
 for _ in $(seq 600); do
@@ -56,9 +47,8 @@ if ! kill -0 "$daemon_pid" 2>/dev/null; then
   exit 1
 fi
 
-date +%s.%N >"$run/sim_start_wall"
 # --laps: the scripted human stops after its laps; enough of them that --duration ends the run.
-"${prio[@]}" "$build/tools/sim/hunter-sim" hil --can udp:20000:127.0.0.1:20010 --driver human \
+"${prio[@]}" "$build/tools/sim/hunter-sim" hil --can udp:20000:127.0.0.1:20001 --driver human \
   --laps 1000 --imu-link "$run/dev/imu" --gps-link "$run/dev/gps" --duration "$duration" --seed "$seed" \
   --csv "$run/sim.csv" >"$run/hunter-sim.log" 2>&1 &
 sim_pid=$!
@@ -74,8 +64,6 @@ else
   wait "$daemon_pid" || daemon_rc=$?
   echo "session: cahsord exited before the end of the run (status $daemon_rc)" >&2
 fi
-kill -TERM "$relay_pid"
-wait "$relay_pid" || true
 sleep 0.3  # let the logger flush the last telemetry
 kill -INT "$logger_pid"
 wait "$logger_pid" || true

@@ -9,8 +9,10 @@ Reads what tools/demo/session.sh left in --run:
                      (Debian has no python3-lcm): CAHSOR_CMD (human -> envelope -> 0x111 with
                      clamp reasons), CAHSOR_SUPERVISOR, CAHSOR_HEALTH, CAHSOR_CAN_TX
   sim.csv            hunter-sim's ground truth every 20 ms with the paper's metrics per terrain
-  relay.json         cahsor-demo-relay: 0x111 timing as the vehicle receives it, deadman flips,
-                     the wall-clock time of the simulator's t = 0 (aligns the two time bases)
+  hunter-sim.log     the simulator's closing line (real-time factor, CAN frames received)
+The two time bases meet at the RC channel: hunter-sim sends 0x241 every 20 ms from its t = 0 and
+the daemon, started first, numbers each one (CAHSOR_HUMAN_CMD seq), so the simulator's t = 0 on
+lcm-logger's wall clock is the first such event's time minus seq x 20 ms.
 Writes into --out: summary.txt, summary.json and (unless --no-plots) path.png, speed.png and
 metrics.png (tools/sim/run_course.py's plots, reused as they are), commands.png (human vs
 commanded speed and steering, supervisor state) and summary.csv (run_course.py's per-terrain
@@ -36,6 +38,7 @@ CLAMP_NAMES = {1: "speed", 2: "speed_cap", 3: "accel", 4: "jerk", 5: "steer", 6:
 # The simulator drops the vehicle onto the ground at t = 0; the first samples carry that landing
 # (hundreds of m/s^3 of jerk), which is the spawn, not the drive.
 SETTLE_S = 1.0
+RC_PERIOD_S = 0.02  # hunter-sim's 0x241 period
 
 
 def load_run_course():
@@ -142,10 +145,11 @@ def main():
     rc = load_run_course()
 
     d = rc.load_csv(os.path.join(a.run, "sim.csv"))
-    with open(os.path.join(a.run, "relay.json")) as f:
-        relay = json.load(f)
     ev = decode_log(a.decoder, os.path.join(a.run, "telemetry.lcmlog"))
-    t0_wall = relay["first_sim_frame_wall_s"]  # the simulator's t = 0 on the wall clock
+    human = [(w, kv(x)) for w, x in ev["CAHSOR_HUMAN_CMD"]]
+    if not human:
+        sys.exit("summary: no CAHSOR_HUMAN_CMD in the log: the daemon never heard the RC (0x241)")
+    t0_wall = human[0][0] - int(human[0][1]["seq"]) * RC_PERIOD_S  # the simulator's t = 0
     cmd = parse_cmd(ev["CAHSOR_CMD"])
     changes, states_seen = parse_supervisor(ev["CAHSOR_SUPERVISOR"])
     health = parse_health(ev["CAHSOR_HEALTH"])
@@ -180,12 +184,23 @@ def main():
             n = CLAMP_NAMES.get(c, str(c))
             clamp_counts[n] = clamp_counts.get(n, 0) + 1
     engaged = np.isin(states, (3, 4))
-    tx_111 = [w for w, s in ev["CAHSOR_CAN_TX"] for _ in range(s.count(" 111#"))]
+    end_s = float(t[-1])
+    # 0x111 while the simulator ran (after it the daemon stops under control, talking to nobody).
+    tx_111 = [w for w, x in ev["CAHSOR_CAN_TX"] for _ in range(x.count(" 111#"))
+              if w - t0_wall <= end_s]
     span_111 = (tx_111[-1] - tx_111[0]) if len(tx_111) > 1 else 0.0
+    gaps = np.diff(np.array(tx_111)) * 1e3 if len(tx_111) > 1 else np.zeros(1)
+    m_rx = re.search(r"can rx (\d+)", sim_line)
+    sim_can_rx = int(m_rx.group(1)) if m_rx else -1
+    # The operator's deadman (SWA), as the daemon received it: each run of engage = 0 is a release.
+    eng = np.array([int(h["engage"]) for _, h in human])
+    eng_t = np.array([w - t0_wall for w, _ in human])
+    releases = eng_t[np.flatnonzero((eng[1:] == 0) & (eng[:-1] == 1)) + 1].tolist()
+    if len(eng) and eng[0] == 0:
+        releases.insert(0, float(eng_t[0]))
     threads = {}
     # Reports of the drive only: the daemon starts before the simulator (its sensor threads
     # retry the absent ptys then) and outlives it.
-    end_s = float(t[-1])
     drive_health = [h for h in health if SETTLE_S <= h["wall_s"] - t0_wall <= end_s]
     for h in drive_health:
         for name, st in h["threads"].items():
@@ -232,7 +247,7 @@ def main():
         "resets": int(d["reset"].sum()),
         "time_per_terrain_s": {k: v["seconds"] for k, v in per_terrain.items()},
         "metrics_per_terrain": per_terrain,
-        "metrics_window": "t >= %.1f s of simulated time (the spawn landing excluded)" % SETTLE_S,
+        "metrics_window": "simulated t >= %.1f s, the spawn landing excluded" % SETTLE_S,
         "control_ticks": len(cmd),
         "engaged_s": round(float(engaged.sum()) * 0.02, 2),
         "human_mean_speed_engaged_mps": round(float(hum[engaged].mean()), 3) if engaged.any() else 0,
@@ -245,14 +260,15 @@ def main():
                        "timeline": changes_rel, "after_the_run": teardown},
         "can_0x111": {"frames_logged": len(tx_111),
                       "rate_hz_logged": round((len(tx_111) - 1) / span_111, 2) if span_111 else 0,
+                      "gap_ms_logged": {"p50": round(float(np.percentile(gaps, 50)), 1),
+                                        "p99": round(float(np.percentile(gaps, 99)), 1),
+                                        "max": round(float(gaps.max()), 1)},
                       "ticks_with_frame": int(sent.sum()),
-                      "at_vehicle": {k: relay[k] for k in ("n_0x111", "rate_0x111_hz",
-                                                           "gap_0x111_p50_ms", "gap_0x111_p99_ms",
-                                                           "gap_0x111_max_ms")},
-                      "frames_to_vehicle_by_id": relay["to_sim_by_id"]},
+                      "frames_received_by_simulator": sim_can_rx},
         "watchdog": {"health_reports": len(wd), "ok_reports": int(sum(wd)),
                      "threads": threads},
-        "operator_deadman_flips": relay["deadman_releases"],
+        "deadman_releases_s": [round(x, 2) for x in releases],
+        "engagements": sum(1 for c in changes_rel if c["reason"].startswith("engaged")),
     }
     if a.wall_s is not None:
         s["demo_wall_s"] = round(a.wall_s, 1)
@@ -296,12 +312,11 @@ def main():
     L.append("  reasons: " + "; ".join("%s x%d" % kvp for kvp in
                                        sorted(reasons.items(), key=lambda kvp: -kvp[1])))
     c = s["can_0x111"]
-    L.append("0x111: %d frames logged at %.2f Hz; at the vehicle %d frames at %.2f Hz, gap p50 "
-             "%.1f ms, p99 %.1f ms, max %.1f ms; frames to the vehicle %s" % (
-                 c["frames_logged"], c["rate_hz_logged"], c["at_vehicle"]["n_0x111"],
-                 c["at_vehicle"]["rate_0x111_hz"], c["at_vehicle"]["gap_0x111_p50_ms"],
-                 c["at_vehicle"]["gap_0x111_p99_ms"], c["at_vehicle"]["gap_0x111_max_ms"],
-                 json.dumps(c["frames_to_vehicle_by_id"])))
+    g = c["gap_ms_logged"]
+    L.append("0x111 during the run: %d frames in CAHSOR_CAN_TX at %.2f Hz (gaps as lcm-logger saw them: p50 %.1f "
+             "ms, p99 %.1f ms, max %.1f ms); the simulator received %d frames from the daemon "
+             "(0x111 + 0x421)" % (c["frames_logged"], c["rate_hz_logged"], g["p50"], g["p99"],
+                                  g["max"], c["frames_received_by_simulator"]))
     w = s["watchdog"]
     L.append("watchdog: %d of %d health reports during the drive ok (WATCHDOG=1 sent for the "
              "period)" % (w["ok_reports"], w["health_reports"]))
@@ -310,7 +325,8 @@ def main():
                  "after start %s" % (name, e["min_rate_hz"], e["max_rate_hz"], e["overruns"],
                                      e["max_late_ms"],
                                      "not counted" if e["allocations"] < 0 else e["allocations"]))
-    L.append("operator deadman flips (cahsor-demo-relay): %d" % s["operator_deadman_flips"])
+    L.append("deadman (SWA) released by the scripted human at t = %s s; engagements %d" % (
+        ", ".join("%.1f" % x for x in s["deadman_releases_s"]) or "never", s["engagements"]))
     if a.wall_s is not None:
         L.append("demo wall time so far: %.1f s" % a.wall_s)
 
@@ -338,16 +354,17 @@ def main():
         axs[2].step(cmd_t, states, where="post", lw=0.9)
         axs[2].set_yticks(list(STATE_NAMES))
         axs[2].set_yticklabels(list(STATE_NAMES.values()), fontsize=7)
-        for wall in relay.get("release_wall_s", []):
-            axs[2].axvline(wall - t0_wall, color="r", lw=0.6, ls=":")
+        for x in releases:
+            axs[2].axvline(x, color="r", lw=0.6, ls=":")
         axs[2].set_ylabel("supervisor")
-        axs[2].set_xlabel("simulated time [s] (dotted: operator flips the deadman)")
+        axs[2].set_xlabel("simulated time [s] (dotted: the human releases the deadman SWA)")
         axs[0].set_title("cahsord shared control: human vs commanded (background: terrain)")
         fig.tight_layout()
         fig.savefig(os.path.join(a.out, "commands.png"), dpi=120)
         plt.close(fig)
         plots.append(os.path.join(a.out, "commands.png"))
-        L.append("plots: " + " ".join(os.path.relpath(p) for p in plots))
+        rel = [os.path.relpath(p) for p in plots]
+        L.append("plots: " + " ".join(r if not r.startswith("..") else p for r, p in zip(rel, plots)))
     s["plots"] = [os.path.basename(p) for p in plots]
 
     text = "\n".join(L) + "\n"
