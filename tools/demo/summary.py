@@ -158,6 +158,9 @@ def main():
 
     # ---- driving, from the simulator's ground truth
     t = d["t"]
+    end_s = float(t[-1])
+    # Control ticks of the run (after it the daemon stops under control, talking to nobody).
+    cmd = [r for r in cmd if r[0] - t0_wall <= end_s]
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.02
     speed = np.abs(d["speed"])
     settled = t >= SETTLE_S
@@ -184,8 +187,7 @@ def main():
             n = CLAMP_NAMES.get(c, str(c))
             clamp_counts[n] = clamp_counts.get(n, 0) + 1
     engaged = np.isin(states, (3, 4))
-    end_s = float(t[-1])
-    # 0x111 while the simulator ran (after it the daemon stops under control, talking to nobody).
+    # 0x111 while the simulator ran.
     tx_111 = [w for w, x in ev["CAHSOR_CAN_TX"] for _ in range(x.count(" 111#"))
               if w - t0_wall <= end_s]
     span_111 = (tx_111[-1] - tx_111[0]) if len(tx_111) > 1 else 0.0
