@@ -4,9 +4,11 @@
 // can be picked by the linker for another (no std:: templates are instantiated in here either).
 //
 // V provides: R (register), W (lanes), zero, set1, loadu, storeu, add, sub, mul, div, fma
-// (a·b + c), max, min, round (to nearest), pow2i (2^n for integral n), gt_select(a, b, x, y)
-// (a > b ? x : y), hsum, deinterleave(p, even, odd) (2W floats → even and odd lanes), and
-// constants kConvVB (vector registers per channel in the convolution) and kMR (GEMM rows).
+// (a·b + c), max, min, round (to nearest), gt_select(a, b, x, y)
+// (a > b ? x : y), ldexp(p, n) (p·2^n for integral n in the normal range), hsum, recip (1/x to ~1
+// ulp for normal x > 0), deinterleave(p, even, odd) (2W floats → even and odd lanes), and constants
+// kConvCB × kConvVB (output channels × vector registers of positions in the convolution's register
+// tile) and kMR (GEMM rows).
 #ifndef CAHSOR_ISA_NS
 #error "define CAHSOR_ISA_NS and the traits type V before including simd_impl.hpp"
 #endif
@@ -44,10 +46,9 @@ inline void store_n(float* p, R v, int n) {
     p[i] = tmp[i];
 }
 
-// e^x: range reduction x = n·ln2 + r, |r| ≤ ln2/2, degree-6 Taylor polynomial (relative error
-// below 2e-7), 2^n built in the exponent field. Clamped to the float range.
-inline R vexp(R x) {
-  x = V::min(V::max(x, V::set1(-87.3f)), V::set1(88.3f));
+// e^x for x already clamped to [-87, 20]: range reduction x = n·ln2 + r, |r| ≤ ln2/2, degree-6
+// Taylor polynomial (relative error below 2e-7), then p·2^n (V::ldexp).
+inline R vexp_clamped(R x) {
   const R n = V::round(V::mul(x, V::set1(1.44269504088896341f)));
   R r = V::fma(n, V::set1(-0.693145751953125f), x);
   r = V::fma(n, V::set1(-1.428606765330187e-06f), r);
@@ -58,15 +59,18 @@ inline R vexp(R x) {
   p = V::fma(p, r, V::set1(0.5f));
   p = V::fma(p, r, V::set1(1.0f));
   p = V::fma(p, r, V::set1(1.0f));
-  return V::mul(p, V::pow2i(n));
+  return V::ldexp(p, n);
 }
 
-// Mish(x) = x·tanh(softplus x) = x·n/(n+2), n = eˣ(eˣ+2); x > 20 → x (n would overflow).
+// Mish(x) = x·tanh(softplus x) = x·n/(n+2), n = eˣ(eˣ+2). eˣ is taken at x clamped to
+// [−87, 20]: above 20, n/(n+2) = 1 in float already (PyTorch switches softplus to x there), so
+// the result is x without a select; below −87 the result is ~1e-36·x either way.
 inline R vmish(R x) {
-  const R e = vexp(V::min(x, V::set1(20.0f)));
+  const R e = vexp_clamped(V::max(V::min(x, V::set1(20.0f)), V::set1(-87.0f)));
   const R n = V::mul(e, V::add(e, V::set1(2.0f)));
-  const R y = V::div(V::mul(x, n), V::add(n, V::set1(2.0f)));
-  return V::gt_select(x, V::set1(20.0f), x, y);
+  // n + 2 ≥ 2: the hardware reciprocal estimate refined by Newton steps (V::recip) is accurate
+  // to a few ulp and several times cheaper than a divide.
+  return V::mul(V::mul(x, n), V::recip(V::add(n, V::set1(2.0f))));
 }
 
 inline R vact(R v, Act act, float slope, R prelu) {
@@ -93,10 +97,14 @@ constexpr int kMR = V::kMR;
 constexpr int kNC = 256;
 constexpr int kKC = 256;
 
-inline void epilogue_row(const GemmArgs& g, int m, int n0, int nregs, R* acc) {
+// One row of a tile, out of line: inlining it into every tile shape multiplies compile time
+// (and code size) for no measurable gain.
+template <int NR>
+__attribute__((noinline)) void epilogue_row(const GemmArgs& g, int m, int n0, R* acc) {
   const Epilogue& e = g.ep;
   const std::size_t mi = zu(m);
-  for (int j = 0; j < nregs; ++j) {
+#pragma GCC unroll 8
+  for (int j = 0; j < NR; ++j) {
     const int n = n0 + j * W;
     const int nv = g.n - n;
     if (nv <= 0) break;
@@ -124,7 +132,9 @@ template <int MR, int NP>
 void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bool last) {
   constexpr int NR = NP * kRP;
   R acc[MR][NR];
+#pragma GCC unroll 16
   for (int i = 0; i < MR; ++i) {
+#pragma GCC unroll 16
     for (int j = 0; j < NR; ++j)
       acc[i][j] = V::zero();
   }
@@ -135,12 +145,16 @@ void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bo
   const float* a = g.a + zu(m0) * g.lda + zu(k0);
   for (int k = 0; k < kc; ++k) {
     R b[NR];
+#pragma GCC unroll 16
     for (int p = 0; p < NP; ++p) {
+#pragma GCC unroll 16
       for (int r = 0; r < kRP; ++r)
         b[p * kRP + r] = V::loadu(bp[p] + zu(k) * kPanel + zu(r * W));
     }
+#pragma GCC unroll 16
     for (int i = 0; i < MR; ++i) {
       const R av = V::set1(a[zu(i) * g.lda + zu(k)]);
+#pragma GCC unroll 16
       for (int j = 0; j < NR; ++j)
         acc[i][j] = V::fma(av, b[j], acc[i][j]);
     }
@@ -148,12 +162,14 @@ void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bo
   for (int i = 0; i < MR; ++i) {
     float* c = g.c + zu(m0 + i) * g.ldc;
     if (!first) {
+#pragma GCC unroll 16
       for (int j = 0; j < NR; ++j) {
         const int nv = g.n - (n0 + j * W);
         if (nv > 0) acc[i][j] = V::add(acc[i][j], load_n(c + zu(n0 + j * W), nv));
       }
     }
-    if (last) epilogue_row(g, m0 + i, n0, NR, acc[i]);
+    if (last) epilogue_row<NR>(g, m0 + i, n0, acc[i]);
+#pragma GCC unroll 16
     for (int j = 0; j < NR; ++j) {
       const int nv = g.n - (n0 + j * W);
       if (nv > 0) store_n(c + zu(n0 + j * W), acc[i][j], nv);
@@ -185,20 +201,27 @@ void gemm_dispatch(const GemmArgs& g, int mr, int m0, int nb, int ne, int k0, in
   gemm_rows<MR>(g, m0, nb, ne, k0, kc, first, last);
 }
 
+// Rows in blocks of kMC so a block's A rows (≤ kMC × K) and C tile (kMC × kNC) stay in L2
+// while the B block streams through; large M is otherwise bound by re-reading C and A.
+constexpr int kMC = 96;
+
 void gemm(const GemmArgs& g) {
   if (g.m <= 0 || g.n <= 0) return;
-  for (int nb = 0; nb < g.n; nb += kNC) {
-    const int ne = imin(g.n, nb + kNC);
-    int k0 = 0;
-    do {
-      const int kc = imin(kKC, g.k - k0);
-      const bool first = k0 == 0;
-      const bool last = k0 + kc >= g.k;
-      for (int m0 = 0; m0 < g.m; m0 += kMR) {
-        gemm_dispatch<kMR>(g, imin(kMR, g.m - m0), m0, nb, ne, k0, kc, first, last);
-      }
-      k0 += kc;
-    } while (k0 < g.k);
+  for (int mb = 0; mb < g.m; mb += kMC) {
+    const int me = imin(g.m, mb + kMC);
+    for (int nb = 0; nb < g.n; nb += kNC) {
+      const int ne = imin(g.n, nb + kNC);
+      int k0 = 0;
+      do {
+        const int kc = imin(kKC, g.k - k0);
+        const bool first = k0 == 0;
+        const bool last = k0 + kc >= g.k;
+        for (int m0 = mb; m0 < me; m0 += kMR) {
+          gemm_dispatch<kMR>(g, imin(kMR, me - m0), m0, nb, ne, k0, kc, first, last);
+        }
+        k0 += kc;
+      } while (k0 < g.k);
+    }
   }
 }
 
@@ -208,7 +231,7 @@ void gemm(const GemmArgs& g) {
 // every interior pixel (plus the border columns in between, which get garbage and are re-zeroed).
 // Register tile: kCB output channels × kConvVB vectors of positions.
 // ------------------------------------------------------------------------------------------
-constexpr int kCB = 4;
+constexpr int kCB = V::kConvCB;
 constexpr int kVB = V::kConvVB;
 
 template <int CB>
@@ -216,32 +239,49 @@ void conv_block(const Conv3x3Args& a, int co0, std::size_t plane, std::ptrdiff_t
   const std::ptrdiff_t start = wp + 1;
   const std::ptrdiff_t end = static_cast<std::ptrdiff_t>(a.h) * wp + a.w + 1;
   const std::ptrdiff_t off[9] = {-wp - 1, -wp, -wp + 1, -1, 0, 1, wp - 1, wp, wp + 1};
+  // This block's weights interleaved [ci][tap][c]: every broadcast comes off one pointer.
+  alignas(64) float wl[kConvMaxCin * 9 * CB];
+  for (int ci = 0; ci < a.cin; ++ci) {
+    for (int t = 0; t < 9; ++t) {
+      for (int c = 0; c < CB; ++c) {
+        wl[(ci * 9 + t) * CB + c] = a.weight[(zu(co0 + c) * zu(a.cin) + zu(ci)) * 9 + zu(t)];
+      }
+    }
+  }
   for (std::ptrdiff_t pos = start; pos < end; pos += kVB * W) {
     R acc[CB][kVB];
+#pragma GCC unroll 16
     for (int c = 0; c < CB; ++c) {
+#pragma GCC unroll 16
       for (int v = 0; v < kVB; ++v)
         acc[c][v] = V::zero();
     }
     for (int ci = 0; ci < a.cin; ++ci) {
       const float* ip = a.in + zu(ci) * plane + pos;
-      const float* wt = a.weight + (zu(co0) * zu(a.cin) + zu(ci)) * 9;
+      const float* wt = wl + ci * 9 * CB;
+#pragma GCC unroll 16
       for (int t = 0; t < 9; ++t) {
         R x[kVB];
+#pragma GCC unroll 16
         for (int v = 0; v < kVB; ++v)
           x[v] = V::loadu(ip + off[t] + v * W);
+#pragma GCC unroll 16
         for (int c = 0; c < CB; ++c) {
-          const R wv = V::set1(wt[zu(c) * zu(a.cin) * 9 + zu(t)]);
+          const R wv = V::set1(wt[t * CB + c]);
+#pragma GCC unroll 16
           for (int v = 0; v < kVB; ++v)
             acc[c][v] = V::fma(wv, x[v], acc[c][v]);
         }
       }
     }
+#pragma GCC unroll 16
     for (int c = 0; c < CB; ++c) {
       const int co = co0 + c;
       const R s = a.post_scale != nullptr ? V::set1(a.post_scale[co]) : V::set1(1.0f);
       const R t = a.post_shift != nullptr ? V::set1(a.post_shift[co]) : V::zero();
       float* op = a.out + zu(co) * plane + pos;
       const float* rp = a.residual != nullptr ? a.residual + zu(co) * plane + pos : nullptr;
+#pragma GCC unroll 16
       for (int v = 0; v < kVB; ++v) {
         R y = V::fma(vact(acc[c][v], a.act, 0.0f, V::zero()), s, t);
         if (rp != nullptr) y = V::add(y, V::loadu(rp + v * W));

@@ -9,7 +9,8 @@ struct V {
   using R = float32x4_t;
   static constexpr int W = 4;
   static constexpr int kMR = 6;
-  static constexpr int kConvVB = 4;
+  static constexpr int kConvCB = 8;
+  static constexpr int kConvVB = 2;
   static constexpr Isa kIsa = Isa::neon;
   static R zero() { return vdupq_n_f32(0.0f); }
   static R set1(float v) { return vdupq_n_f32(v); }
@@ -23,11 +24,18 @@ struct V {
   static R max(R a, R b) { return vmaxq_f32(a, b); }
   static R min(R a, R b) { return vminq_f32(a, b); }
   static R round(R a) { return vrndnq_f32(a); }
-  static R pow2i(R n) {
+  static R ldexp(R p, R n) {
     const int32x4_t e = vaddq_s32(vcvtnq_s32_f32(n), vdupq_n_s32(127));
-    return vreinterpretq_f32_s32(vshlq_n_s32(e, 23));
+    return vmulq_f32(p, vreinterpretq_f32_s32(vshlq_n_s32(e, 23)));
   }
   static R gt_select(R a, R b, R x, R y) { return vbslq_f32(vcgtq_f32(a, b), x, y); }
+  static R recip(R x) {
+    // 8-bit estimate, three Newton steps (vrecps computes 2 − x·r).
+    R r = vrecpeq_f32(x);
+    r = vmulq_f32(r, vrecpsq_f32(x, r));
+    r = vmulq_f32(r, vrecpsq_f32(x, r));
+    return vmulq_f32(r, vrecpsq_f32(x, r));
+  }
   static float hsum(R v) { return vaddvq_f32(v); }
   static void deinterleave(const float* p, R& even, R& odd) {
     const float32x4x2_t v = vld2q_f32(p);

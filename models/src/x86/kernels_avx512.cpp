@@ -12,7 +12,8 @@ struct V {
   using R = __m512;
   static constexpr int W = 16;
   static constexpr int kMR = 8;
-  static constexpr int kConvVB = 4;
+  static constexpr int kConvCB = 8;
+  static constexpr int kConvVB = 2;
   static constexpr Isa kIsa = Isa::avx512;
   static R zero() { return _mm512_setzero_ps(); }
   static R set1(float v) { return _mm512_set1_ps(v); }
@@ -28,12 +29,13 @@ struct V {
   static R round(R a) {
     return _mm512_roundscale_ps(a, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
   }
-  static R pow2i(R n) {
-    const __m512i e = _mm512_add_epi32(_mm512_cvtps_epi32(n), _mm512_set1_epi32(127));
-    return _mm512_castsi512_ps(_mm512_slli_epi32(e, 23));
-  }
+  static R ldexp(R p, R n) { return _mm512_scalef_ps(p, n); }
   static R gt_select(R a, R b, R x, R y) {
     return _mm512_mask_blend_ps(_mm512_cmp_ps_mask(a, b, _CMP_GT_OQ), y, x);
+  }
+  static R recip(R x) {
+    const R r = _mm512_rcp14_ps(x);  // 2^-14 relative error, one Newton step → ~2^-28
+    return _mm512_mul_ps(r, _mm512_fnmadd_ps(x, r, _mm512_set1_ps(2.0f)));
   }
   static float hsum(R v) { return _mm512_reduce_add_ps(v); }
   static void deinterleave(const float* p, R& even, R& odd) {

@@ -70,7 +70,10 @@ struct GemmArgs {
   Epilogue ep;
 };
 
-// 3×3, stride 1, padding 1 on padded planar maps, then the per-channel epilogue:
+inline constexpr int kConvMaxCin = 64;
+
+// 3×3, stride 1, padding 1 on padded planar maps (cin ≤ kConvMaxCin, w ≤ 64), then the
+// per-channel epilogue:
 // out = act(conv) · post_scale[c] + post_shift[c] (+ residual map, same geometry as out).
 struct Conv3x3Args {
   const float* in = nullptr;

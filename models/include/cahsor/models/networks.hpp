@@ -76,7 +76,11 @@ class Model {
                       Workspace& ws) const;
   // patches + speeds → ψVS (vision, speed encoder, fusion, L2).
   void vs(const float* patches, const float* speed, int n, float* out, Workspace& ws) const;
-  // Periodogram (FORMAT.md §3.4 step 2) of n windows [n][400][3] → [n][201][3].
+  // Periodogram (FORMAT.md §3.4 step 2) of n windows [n][400][3] → [n][201][3]: detrend in
+  // float with a double mean, then the real DFT as one GEMM against a [400][402] cos/−sin matrix
+  // (angles k·t mod 400 exact, trigonometry in double). Accuracy against scipy's float64
+  // periodogram: max|c − g| ≤ 4e-7·max|g| on the golden windows (every backend); small bins carry
+  // an absolute error of that order, not a relative one.
   void psd(const float* window, int n, float* out, Workspace& ws) const;
   // accel, gyro [n][400][3] → ψI [n][512]. psd_accel/psd_gyro (optional) [n][603].
   void inertia(const float* accel, const float* gyro, int n, float* out, Workspace& ws,
