@@ -4,6 +4,7 @@
   tools/sim/run_course.py --out build/sim-plots/human --driver human -- --laps 2
   tools/sim/run_course.py --out build/sim-plots/collect --driver collect --duration 300
   tools/sim/run_course.py --out build/sim-plots/failure --preset failure-modes
+  tools/sim/run_course.py --out build/sim-plots/hil --plot-csv hil_sim.csv
 
 Writes into --out: run.csv (per 20 ms: pose, speed, the paper's metrics, terrain), summary.csv
 (metrics per terrain), path.png (path over the terrain map), speed.png, metrics.png (sliding =
@@ -81,7 +82,7 @@ def shade_terrain(ax, d):
     for i in range(1, len(t) + 1):
         if i == len(t) or terr[i] != terr[start]:
             ax.axvspan(t[start], t[min(i, len(t) - 1)], color=TERRAIN_COLORS.get(terr[start], "w"),
-                       alpha=0.18, lw=0)
+                       alpha=0.3, lw=0)
             start = i
 
 
@@ -225,9 +226,13 @@ def main():
     ap.add_argument("--course", default=os.path.join(ROOT, "config", "sim", "course_loop.yaml"))
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--preset", choices=["failure-modes"])
+    ap.add_argument("--plot-csv", help="only plot an existing run CSV (e.g. hunter-sim hil --csv)")
     ap.add_argument("extra", nargs="*", help="more hunter-sim options after --")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
+    if a.plot_csv:
+        plot_run(load_csv(a.plot_csv), a.course, a.out, "hunter-sim " + os.path.basename(a.plot_csv))
+        return
     sim = find_sim(a.sim)
     if a.preset == "failure-modes":
         failure_modes(sim, a.out, a.seed)

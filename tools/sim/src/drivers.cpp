@@ -88,7 +88,8 @@ void CollectDriver::pick_manoeuvre(double t) {
                      : kind_ == 1 ? 0.6 + 1.2 * u(rng_)
                                   : 1.5 + 2.5 * u(rng_);
   m_end_ = t + len;
-  std::uniform_real_distribution<double> sp(2.0, v_.max_speed);
+  // Hard turns and slaloms mostly near full speed: that is where the failure modes live.
+  std::uniform_real_distribution<double> sp(kind_ == 1 || kind_ == 2 ? 3.5 : 1.5, v_.max_speed);
   cruise_ = sp(rng_);
 }
 

@@ -113,14 +113,16 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
   DriveCommand cmd;
   std::int64_t gps_count = 0;
   std::int64_t imu_seq = 0, cam_seq = 0, tick = 0, can_rx = 0, can_tx = 0;
-  double next_cam = 0, next_cmd = 0, stuck_since = -1.0, released_at = -1.0;
+  double next_cam = 1.0 / cfg.sensors.camera.rate_hz, next_cmd = 0, stuck_since = -1.0,
+         released_at = -1.0;
   bool bus_off = false;
   const auto wall0 = std::chrono::steady_clock::now();
   timespec ts0{};
   clock_gettime(CLOCK_MONOTONIC, &ts0);
 
-  while (!(stop != nullptr && *stop) && sim.t() < o.duration &&
-         !(driver && driver->done(sim.t()))) {
+  // Whole ticks, counted: summing tick lengths would drift by one tick over a run.
+  const auto total_ticks = static_cast<std::int64_t>(std::llround(o.duration / sim.tick_s()));
+  while (!(stop != nullptr && *stop) && tick < total_ticks && !(driver && driver->done(sim.t()))) {
     const double t = sim.t();
     // ---- CAN from the host
     const bool off_now = faults.active(FaultKind::kBusOff, FaultTarget::kCan, t).has_value();

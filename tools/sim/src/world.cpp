@@ -69,7 +69,8 @@ std::string mjcf_for(const VehicleParams& v, const Terrain& terrain, double dt,
   const double ixx = m_chassis / 12.0 * (bw * bw + bh * bh);
   const double iyy = m_chassis / 12.0 * (bl * bl + bh * bh);
   const double izz = m_chassis / 12.0 * (bl * bl + bw * bw);
-  const double z0 = start[2] + r + 0.01;
+  // Wheels just touching: the springs carry their preload at rest, so the run starts settled.
+  const double z0 = start[2] + r;
   // Spring preload: at rest the suspension sits in the middle of its travel.
   const double preload = m_chassis * kGravity / 4.0 / v.susp_stiffness;
   x << "    <body name=\"chassis\" pos=\"" << fmt(start[0]) << ' ' << fmt(start[1]) << ' '
@@ -335,7 +336,7 @@ void World::reset(double x, double y, double yaw) {
   mju_zero(data_->qfrc_applied, model_->nv);
   data_->qpos[0] = x;
   data_->qpos[1] = y;
-  data_->qpos[2] = terrain_.height_at(x, y) + v_.wheel_radius + 0.01;
+  data_->qpos[2] = terrain_.height_at(x, y) + v_.wheel_radius + 0.02;
   data_->qpos[3] = std::cos(yaw / 2);
   data_->qpos[4] = data_->qpos[5] = 0;
   data_->qpos[6] = std::sin(yaw / 2);
