@@ -7,6 +7,7 @@
 // (listen). A summary object goes to stderr at the end.
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -16,6 +17,7 @@
 #include <iterator>
 #include <numbers>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "cahsor/bridge/gps/gnss_fix.hpp"
@@ -163,11 +165,24 @@ void summary(const GnssDecoder& d, const GnssFramer& fr, const JsonOut& o) {
 std::size_t gpsd_header_length(const std::vector<std::uint8_t>& d) {
   std::size_t i = 0;
   while (i < d.size() && d[i] == '#') {
-    while (i < d.size() && d[i] != '\n')
+    while (i < d.size() && d[i] != '\n') {
       ++i;
+    }
     if (i < d.size()) ++i;
   }
   return i;
+}
+
+// Strict number parsing for options: the whole argument must be a number.
+template <typename T>
+bool parse_option(const std::string& name, const char* text, T& out) {
+  const std::string_view s(text);
+  auto r = std::from_chars(s.data(), s.data() + s.size(), out);
+  if (r.ec != std::errc{} || r.ptr != s.data() + s.size()) {
+    std::fprintf(stderr, "invalid value '%s' for %s\n", text, name.c_str());
+    return false;
+  }
+  return true;
 }
 
 int usage() {
@@ -184,14 +199,15 @@ int decode(int argc, char** argv) {
   std::string path = "-";
   for (int i = 0; i < argc; ++i) {
     std::string a = argv[i];
-    if (a == "--gpsd-log")
+    if (a == "--gpsd-log") {
       gpsd_log = true;
-    else if (a == "--all")
+    } else if (a == "--all") {
       all = true;
-    else if (a.size() > 1 && a[0] == '-')
+    } else if (a.size() > 1 && a[0] == '-') {
       return usage();
-    else
+    } else {
       path = a;
+    }
   }
   std::vector<std::uint8_t> data;
   if (path == "-") {
@@ -199,7 +215,8 @@ int decode(int argc, char** argv) {
   } else {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
-      std::fprintf(stderr, "cahsor-gps: cannot open %s: %s\n", path.c_str(), std::strerror(errno));
+      std::fprintf(stderr, "cahsor-gps: cannot open %s: %s\n", path.c_str(),
+                   cahsor::bridge::serial::errno_text(errno).c_str());
       return 1;
     }
     data.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -227,15 +244,15 @@ int listen(int argc, char** argv) {
     if (a == "--baud") {
       const char* v = next();
       if (!v) return usage();
-      cfg.port.baud = std::atoi(v);
+      if (!parse_option(a, v, cfg.port.baud)) return 2;
     } else if (a == "--count") {
       const char* v = next();
       if (!v) return usage();
-      count = std::atol(v);
+      if (!parse_option(a, v, count)) return 2;
     } else if (a == "--seconds") {
       const char* v = next();
       if (!v) return usage();
-      seconds = std::atof(v);
+      if (!parse_option(a, v, seconds)) return 2;
     } else if (a == "--all") {
       cfg.decoder.prefer_ubx = false;
     } else if (!a.empty() && a[0] == '-') {

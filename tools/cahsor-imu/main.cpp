@@ -5,6 +5,7 @@
 // names), {"type":"bad_bytes","offset":N,"length":L,"error":"..."} for skipped bytes,
 // {"type":"link",...} for port state changes (listen). A summary goes to stderr at the end.
 
+#include <charconv>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include <iostream>
 #include <iterator>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "cahsor/bridge/imu/imu_driver.hpp"
@@ -107,6 +109,18 @@ class Tap final : public witmotion::PacketListener {
   std::uint64_t period_start_ = 0;
 };
 
+// Strict number parsing for options: the whole argument must be a number.
+template <typename T>
+bool parse_option(const std::string& name, const char* text, T& out) {
+  const std::string_view s(text);
+  auto r = std::from_chars(s.data(), s.data() + s.size(), out);
+  if (r.ec != std::errc{} || r.ptr != s.data() + s.size()) {
+    std::fprintf(stderr, "invalid value '%s' for %s\n", text, name.c_str());
+    return false;
+  }
+  return true;
+}
+
 int usage() {
   std::fprintf(stderr,
                "usage: cahsor-imu decode [--accel-range-g G] [--gyro-range-dps D] [FILE|-]\n"
@@ -120,8 +134,8 @@ int decode(int argc, char** argv) {
   for (int i = 0; i < argc; ++i) {
     std::string a = argv[i];
     if ((a == "--accel-range-g" || a == "--gyro-range-dps") && i + 1 < argc) {
-      double v = std::atof(argv[++i]);
-      if (v <= 0) return usage();
+      double v = 0;
+      if (!parse_option(a, argv[++i], v) || v <= 0) return usage();
       (a == "--accel-range-g" ? cfg.scale.accel_range_g : cfg.scale.gyro_range_dps) = v;
     } else if (a.size() > 1 && a[0] == '-') {
       return usage();
@@ -135,7 +149,8 @@ int decode(int argc, char** argv) {
   } else {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
-      std::fprintf(stderr, "cahsor-imu: cannot open %s: %s\n", path.c_str(), std::strerror(errno));
+      std::fprintf(stderr, "cahsor-imu: cannot open %s: %s\n", path.c_str(),
+                   cahsor::bridge::serial::errno_text(errno).c_str());
       return 1;
     }
     data.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -169,9 +184,10 @@ int listen(int argc, char** argv) {
     if (a == "--baud" || a == "--count" || a == "--seconds") {
       const char* v = next();
       if (!v) return usage();
-      if (a == "--baud") cfg.port.baud = std::atoi(v);
-      if (a == "--count") count = std::atol(v);
-      if (a == "--seconds") seconds = std::atof(v);
+      const bool ok = a == "--baud"    ? parse_option(a, v, cfg.port.baud)
+                      : a == "--count" ? parse_option(a, v, count)
+                                       : parse_option(a, v, seconds);
+      if (!ok) return 2;
     } else if (!a.empty() && a[0] == '-') {
       return usage();
     } else {

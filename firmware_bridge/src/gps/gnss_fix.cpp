@@ -347,10 +347,11 @@ void GnssDecoder::emit_nmea_fix(MonoTime rx_time) {
   if (vtg_ &&
       (vtg_->pos_mode == 0 || status_from_pos_mode(vtg_->pos_mode) != FixStatus::kInvalid)) {
     if (!speed) {
-      if (vtg_->speed_kmh)
+      if (vtg_->speed_kmh) {
         speed = *vtg_->speed_kmh / 3.6;
-      else if (vtg_->speed_knots)
+      } else if (vtg_->speed_knots) {
         speed = *vtg_->speed_knots * kKnotsToMps;
+      }
     }
     if (!course) course = vtg_->course_true_deg;
   }

@@ -128,8 +128,9 @@ void GnssFramer::emit(FrameKind kind, std::size_t n, MonoTime rx_time, FrameList
   } else {
     // Hand over "$...*hh" without the line ending.
     std::size_t m = n;
-    while (m > 0 && (b[m - 1] == '\n' || b[m - 1] == '\r'))
+    while (m > 0 && (b[m - 1] == '\n' || b[m - 1] == '\r')) {
       --m;
+    }
     f.bytes = std::span<const std::uint8_t>(b, m);
     ++stats_.nmea_frames;
   }
@@ -149,8 +150,9 @@ void GnssFramer::process(MonoTime rx_time, FrameListener& out) {
     const std::uint8_t b0 = b[0];
     if (!is_start(b0)) {
       std::size_t k = 1;
-      while (k < len_ && !is_start(b[k]))
+      while (k < len_ && !is_start(b[k])) {
         ++k;
+      }
       drop(k, FrameError::kGarbage, out);
       continue;
     }

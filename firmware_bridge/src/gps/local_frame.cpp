@@ -62,8 +62,9 @@ std::array<double, 3> LocalEnuFrame::to_enu(const Geodetic& g) const {
 Geodetic LocalEnuFrame::to_geodetic(const std::array<double, 3>& enu) const {
   std::array<double, 3> p = origin_ecef_;
   for (int c = 0; c < 3; ++c) {
-    for (int r = 0; r < 3; ++r)
+    for (int r = 0; r < 3; ++r) {
       p[c] += r_enu_ecef_[3 * r + c] * enu[r];  // transpose
+    }
   }
   return ecef_to_geodetic(p);
 }
@@ -87,7 +88,7 @@ std::array<double, 3> vehicle_velocity(const std::array<double, 3>& v, double ya
   return {c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]};
 }
 
-LocalFrameTracker::LocalFrameTracker(LocalFrameConfig config) : config_(std::move(config)) {
+LocalFrameTracker::LocalFrameTracker(LocalFrameConfig config) : config_(config) {
   if (config_.origin) frame_.emplace(*config_.origin);
 }
 

@@ -173,24 +173,27 @@ void append_trimmed(std::string& out, double v, int max_decimals) {
   std::snprintf(b, sizeof b, "%.*f", max_decimals, v);
   std::string s = b;
   if (s.find('.') != std::string::npos) {
-    while (!s.empty() && s.back() == '0')
+    while (!s.empty() && s.back() == '0') {
       s.pop_back();
+    }
     if (!s.empty() && s.back() == '.') s.pop_back();
   }
   out += s;
 }
 std::string zero_pad(long long v, int width) {
   std::string s = std::to_string(v);
-  if (static_cast<int>(s.size()) < width)
+  if (static_cast<int>(s.size()) < width) {
     s.insert(0, static_cast<std::size_t>(width) - s.size(), '0');
+  }
   return s;
 }
 void append_time(std::string& out, const std::optional<UtcTime>& t, int decimals) {
   if (!t) return;
   decimals = std::clamp(decimals, 0, 6);
   long long scale = 1;
-  for (int i = 0; i < decimals; ++i)
+  for (int i = 0; i < decimals; ++i) {
     scale *= 10;
+  }
   long long total = std::llround(t->seconds_of_day() * static_cast<double>(scale));
   const long long per_min = 60 * scale;
   total %= 24LL * 60 * per_min;
@@ -210,8 +213,9 @@ void append_angle(std::string& out, const std::optional<double>& v, bool is_lat,
   }
   decimals = std::clamp(decimals, 0, 10);
   long long scale = 1;
-  for (int i = 0; i < decimals; ++i)
+  for (int i = 0; i < decimals; ++i) {
     scale *= 10;
+  }
   const long long per_deg = 60 * scale;
   const long long total = std::llround(std::abs(*v) * 60.0 * static_cast<double>(scale));
   out += zero_pad(total / per_deg, is_lat ? 2 : 3);
@@ -229,14 +233,16 @@ void append_angle(std::string& out, const std::optional<double>& v, bool is_lat,
 
 std::uint8_t checksum(std::string_view body) {
   std::uint8_t c = 0;
-  for (char ch : body)
+  for (char ch : body) {
     c ^= static_cast<std::uint8_t>(ch);
+  }
   return c;
 }
 
 std::optional<std::string_view> verify(std::string_view s) {
-  while (!s.empty() && (s.back() == '\n' || s.back() == '\r'))
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) {
     s.remove_suffix(1);
+  }
   if (s.size() < 4 || s[0] != '$' || s.size() > kMaxSentence) return std::nullopt;
   if (s[s.size() - 3] != '*') return std::nullopt;
   int hi = hexval(s[s.size() - 2]), lo = hexval(s[s.size() - 1]);

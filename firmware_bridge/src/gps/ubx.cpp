@@ -33,8 +33,9 @@ struct Writer {
   }
   void i2(std::size_t o, std::int16_t v) { u2(o, static_cast<std::uint16_t>(v)); }
   void u4(std::size_t o, std::uint32_t v) {
-    for (int i = 0; i < 4; ++i)
+    for (int i = 0; i < 4; ++i) {
       p[o + i] = static_cast<std::uint8_t>((v >> (8 * i)) & 0xFF);
+    }
   }
   void i4(std::size_t o, std::int32_t v) { u4(o, static_cast<std::uint32_t>(v)); }
 };
@@ -162,8 +163,9 @@ std::optional<NavPvt> decode_nav_pvt(std::span<const std::uint8_t> payload) {
   m.head_acc_1e5deg = r.u4(72);
   m.p_dop_0_01 = r.u2(76);
   m.flags3 = r.u1(78);
-  for (std::size_t i = 0; i < 5; ++i)
+  for (std::size_t i = 0; i < 5; ++i) {
     m.reserved[i] = r.u1(79 + i);
+  }
   m.head_veh_1e5deg = r.i4(84);
   m.mag_dec_1e2deg = r.i2(88);
   m.mag_acc_1e2deg = r.u2(90);
@@ -202,8 +204,9 @@ std::array<std::uint8_t, kNavPvtLength> encode_nav_pvt_payload(const NavPvt& m) 
   w.u4(72, m.head_acc_1e5deg);
   w.u2(76, m.p_dop_0_01);
   w.u1(78, m.flags3);
-  for (std::size_t i = 0; i < 5; ++i)
+  for (std::size_t i = 0; i < 5; ++i) {
     w.u1(79 + i, m.reserved[i]);
+  }
   w.i4(84, m.head_veh_1e5deg);
   w.i2(88, m.mag_dec_1e2deg);
   w.u2(90, m.mag_acc_1e2deg);

@@ -11,6 +11,13 @@
 
 namespace cahsor::bridge::human {
 
+namespace {
+std::string errno_text(int err) {  // strerror() is not thread-safe
+  char buf[128];
+  return ::strerror_r(err, buf, sizeof buf);
+}
+}  // namespace
+
 GamepadMapper::GamepadMapper(GamepadConfig config) : config_(std::move(config)) {}
 
 void GamepadMapper::reset() {
@@ -100,7 +107,7 @@ void GamepadSource::try_open() {
   const MonoTime now = clock_->now();
   if (fd < 0) {
     ++counters_.open_failures;
-    last_error_ = "cannot open " + cfg.path + ": " + std::strerror(errno);
+    last_error_ = "cannot open " + cfg.path + ": " + errno_text(errno);
     if (state_ == GamepadState::kClosed) state_ = GamepadState::kLost;
     next_attempt_ = now + backoff_;
     backoff_ = std::min<Duration>(backoff_ * 2, cfg.reopen_max);
@@ -172,7 +179,7 @@ std::optional<HumanCommand> GamepadSource::poll(int timeout_ms) {
       buf_len_ -= off;
     } else if (n == 0 || (errno != EAGAIN && errno != EINTR)) {
       lost(n == 0 ? "end of file on " + mapper_.config().path
-                  : "read error on " + mapper_.config().path + ": " + std::strerror(errno));
+                  : "read error on " + mapper_.config().path + ": " + errno_text(errno));
       ++counters_.commands;
       HumanCommand c = mapper_.command(clock_->now(), ++seq_);
       return c;  // deadman released

@@ -27,8 +27,9 @@ bool valid_type(std::uint8_t t) {
 
 std::uint8_t checksum(std::span<const std::uint8_t> first10) {
   unsigned sum = 0;
-  for (std::size_t i = 0; i < first10.size() && i < 10; ++i)
+  for (std::size_t i = 0; i < first10.size() && i < 10; ++i) {
     sum += first10[i];
+  }
   return static_cast<std::uint8_t>(sum & 0xFF);
 }
 
@@ -221,8 +222,9 @@ bool setup_sequence(const DeviceSetup& setup, std::vector<std::uint8_t>& out) {
   cmds.push_back(unlock_command());
   cmds.push_back(save_command());
   out.clear();
-  for (const auto& c : cmds)
+  for (const auto& c : cmds) {
     out.insert(out.end(), c.begin(), c.end());
+  }
   return true;
 }
 
@@ -286,8 +288,9 @@ void WitMotionParser::process(PacketListener& out, MonoTime rx_time) {
         ++stats_.sync_losses;
       }
       std::size_t k = 1;
-      while (k < len_ && buf_[k] != kHeader)
+      while (k < len_ && buf_[k] != kHeader) {
         ++k;
+      }
       discard(k, SkipReason::kNoHeader, out);
       continue;
     }

@@ -15,8 +15,8 @@ namespace cahsor::bridge::serial {
 
 namespace {
 
-std::string errno_text(const std::string& what, const std::string& path, int err) {
-  return what + " " + path + ": " + std::strerror(err);
+std::string describe(const std::string& what, const std::string& path, int err) {
+  return what + " " + path + ": " + errno_text(err);
 }
 
 bool is_hangup_errno(int err) {
@@ -24,6 +24,11 @@ bool is_hangup_errno(int err) {
 }
 
 }  // namespace
+
+std::string errno_text(int err) {
+  char buf[128];
+  return ::strerror_r(err, buf, sizeof buf);  // GNU: returns the text (buf or a static string)
+}
 
 bool baud_to_speed(int baud, unsigned int& speed) {
   struct Entry {
@@ -66,21 +71,22 @@ bool SerialPort::open(const SerialConfig& config, std::string* error) {
   close();
   unsigned int speed = 0;
   if (!baud_to_speed(config.baud, speed)) {
-    if (error)
+    if (error) {
       *error = "unsupported baud rate " + std::to_string(config.baud) + " for " + config.path;
+    }
     last_errno_ = EINVAL;
     return false;
   }
   int fd = ::open(config.path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) {
     last_errno_ = errno;
-    if (error) *error = errno_text("cannot open", config.path, last_errno_);
+    if (error) *error = describe("cannot open", config.path, last_errno_);
     return false;
   }
   termios tio{};
   if (::tcgetattr(fd, &tio) != 0) {
     last_errno_ = errno;
-    if (error) *error = errno_text("not a terminal (tcgetattr)", config.path, last_errno_);
+    if (error) *error = describe("not a terminal (tcgetattr)", config.path, last_errno_);
     ::close(fd);
     return false;
   }
@@ -95,14 +101,15 @@ bool SerialPort::open(const SerialConfig& config, std::string* error) {
   ::cfsetospeed(&tio, speed);
   if (::tcsetattr(fd, TCSANOW, &tio) != 0) {
     last_errno_ = errno;
-    if (error) *error = errno_text("cannot configure (tcsetattr)", config.path, last_errno_);
+    if (error) *error = describe("cannot configure (tcsetattr)", config.path, last_errno_);
     ::close(fd);
     return false;
   }
   if (config.exclusive && ::ioctl(fd, TIOCEXCL) != 0) {
     last_errno_ = errno;
-    if (error)
-      *error = errno_text("cannot get exclusive access (TIOCEXCL)", config.path, last_errno_);
+    if (error) {
+      *error = describe("cannot get exclusive access (TIOCEXCL)", config.path, last_errno_);
+    }
     ::close(fd);
     return false;
   }
@@ -263,11 +270,11 @@ LinkState SerialLink::poll(int timeout_ms, Chunk& chunk) {
       break;
     case ReadStatus::kHangUp:
       mark_lost("hang-up on " + config_.path +
-                (port_.last_errno() ? std::string(": ") + std::strerror(port_.last_errno()) : ""));
+                (port_.last_errno() ? std::string(": ") + errno_text(port_.last_errno()) : ""));
       break;
     case ReadStatus::kError:
       ++counters_.read_errors;
-      mark_lost("read error on " + config_.path + ": " + std::strerror(port_.last_errno()));
+      mark_lost("read error on " + config_.path + ": " + errno_text(port_.last_errno()));
       break;
     case ReadStatus::kNotOpen:
       mark_lost("not open: " + config_.path);

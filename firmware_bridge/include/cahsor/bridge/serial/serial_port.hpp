@@ -39,6 +39,9 @@ struct SerialCounters {
   std::uint64_t opens = 0;  // successful opens (first open + reopens)
 };
 
+// strerror() is not thread-safe and every sensor has its own thread: this uses strerror_r.
+std::string errno_text(int err);
+
 // Maps an integer baud rate to the termios speed constant; returns false for a non-standard rate.
 bool baud_to_speed(int baud, unsigned int& speed);
 
