@@ -41,3 +41,7 @@ if(CAHSOR_JAVAC AND CAHSOR_JAR AND CAHSOR_LCM_JAVA_JAR)
   add_dependencies(cahsor_lcm_jar ${_gen_targets})
   install(FILES ${_jar} DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
 endif()
+
+if(CAHSOR_BENCH)
+  add_subdirectory(bench)
+endif()
