@@ -116,6 +116,10 @@ int main(int argc, char** argv) {
         std::printf(", log %llu events %.1f MB", static_cast<unsigned long long>(r.log_events),
                     static_cast<double>(r.log_bytes) / 1e6);
       }
+      if (!o.imu_link.empty() || !o.gps_link.empty()) {
+        std::printf(", serial bytes undrained %llu",
+                    static_cast<unsigned long long>(r.serial_bytes_dropped));
+      }
       if (!o.can_uri.empty()) {
         std::printf(", can rx %lld tx %lld", static_cast<long long>(r.can_rx),
                     static_cast<long long>(r.can_tx));

@@ -301,6 +301,8 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
   res.imu_packets = imu_seq;
   res.gps_messages = gps_count;
   res.camera_frames = cam_seq;
+  res.serial_bytes_dropped =
+      (imu_pty ? imu_pty->dropped_bytes() : 0) + (gps_pty ? gps_pty->dropped_bytes() : 0);
   return res;
 }
 

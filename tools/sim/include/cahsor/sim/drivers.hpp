@@ -74,7 +74,6 @@ class AggressiveHuman : public Driver {
   DriveCommand command(const TruthState& s, double t) override;
   bool done(double) const override { return lap_ >= laps_; }
   std::string name() const override { return "human"; }
-  int waypoint() const { return wp_; }
 
  private:
   const Terrain& terrain_;

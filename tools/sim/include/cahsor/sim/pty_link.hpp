@@ -22,7 +22,6 @@ class PtyLink {
   bool plugged() const { return master_ >= 0; }
   void write(std::span<const std::uint8_t> bytes);
   const std::string& link() const { return link_; }
-  const std::string& slave() const { return slave_; }
   std::uint64_t dropped_bytes() const { return dropped_; }
 
  private:

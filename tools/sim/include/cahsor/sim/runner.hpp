@@ -32,6 +32,7 @@ struct RunResult {
   int resets = 0;
   std::uint64_t log_events = 0, log_bytes = 0;
   std::int64_t can_rx = 0, can_tx = 0, imu_packets = 0, gps_messages = 0, camera_frames = 0;
+  std::uint64_t serial_bytes_dropped = 0;  // pty writes nobody drained (reader absent or slow)
 };
 
 // Throws ConfigError / std::runtime_error naming what was wrong. `stop` ends the run early.

@@ -66,7 +66,6 @@ class World {
   const TruthState& state() const { return truth_; }
   double time() const { return data_->time; }
   double dt() const { return model_->opt.timestep; }
-  double speed_setpoint() const { return v_ref_; }
   const VehicleParams& vehicle() const { return v_; }
   const Terrain& terrain() const { return terrain_; }
   const mjModel* model() const { return model_; }
