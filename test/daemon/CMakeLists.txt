@@ -5,7 +5,7 @@ cahsor_catch_test(daemon_unit_tests ${CMAKE_CURRENT_SOURCE_DIR}/unit
 target_compile_definitions(daemon_unit_tests PRIVATE
   CAHSOR_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config")
 cahsor_catch_test(daemon_stress_tests ${CMAKE_CURRENT_SOURCE_DIR}/stress
-  LIBS cahsor_daemon_core LABELS "unit;tsan")
+  LIBS cahsor_daemon_core LABELS tsan)
 
 # The daemon's data path under ThreadSanitizer (opens UDP on loopback: runs in tools/netns-run).
 add_executable(daemon_core_stress_tests ${CMAKE_CURRENT_SOURCE_DIR}/stress_core/control_core_stress.cpp
@@ -16,4 +16,4 @@ cahsor_target_warnings(daemon_core_stress_tests)
 add_dependencies(cahsor_tsan_tests daemon_core_stress_tests)
 add_test(NAME daemon_core_stress COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
          $<TARGET_FILE:daemon_core_stress_tests>)
-set_tests_properties(daemon_core_stress PROPERTIES LABELS "unit;tsan" TIMEOUT 300)
+set_tests_properties(daemon_core_stress PROPERTIES LABELS tsan TIMEOUT 300)
