@@ -48,7 +48,7 @@ def parse_ours(path):
         f = line.split()
         name = " ".join(f[:-11]); isa, batch, thr = f[-11], int(f[-10]), int(f[-9])
         med, mn, cpu, _, mflop, gfl, bound, xb = f[-8:]
-        rows[(name, batch, thr)] = dict(med=float(med), min=float(mn), mflop=float(mflop),
+        rows[(name, batch, thr)] = dict(med=float(med), min=float(mn), cpu=float(cpu), mflop=float(mflop),
                                         bound=bound, xb=xb, gfl=float(gfl))
     return rows
 def parse_torch(path):
@@ -70,10 +70,11 @@ for i in isas:
 hdr = f"{'case':<30}{'batch':>6}{'thr':>4}"
 for i in isas:
     hdr += f"{i + ' min_us':>16}{'med_us':>11}"
-hdr += f"{'torch min_us':>14}{'med_us':>11}{'speedup':>9}{'MFLOP':>10}{'bound_us':>10}{'x_bound':>8}"
+hdr += f"{'cpu_us':>11}{'torch min_us':>14}{'med_us':>11}{'speedup':>9}{'MFLOP':>10}{'bound_us':>10}{'x_bound':>8}"
 print()
-print("Side by side (min and median wall time per call; speed-up = torch min / ours min, first"
-      " backend; bound = FLOP at 230 GFLOP/s x threads, x_bound = ours min / bound)")
+print("Side by side (min and median wall time per call; cpu_us = median CPU time of the calling"
+      " thread, first backend; speed-up = torch min / ours min, first backend; bound = FLOP at the"
+      " first backend's peak x threads, x_bound = ours min / bound)")
 print(hdr)
 for k in keys:
     name, batch, thr = k
@@ -86,6 +87,7 @@ for k in keys:
             continue
         first = first or r
         line += f"{r['min']:>16.1f}{r['med']:>11.1f}"
+    line += f"{first['cpu']:>11.1f}" if first else f"{'-':>11}"
     t = torch.get((name, batch)) if thr == 1 or name.startswith("mppi_cycle") else None
     if t:
         sp = t['min'] / first['min'] if first else float('nan')

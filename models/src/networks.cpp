@@ -411,8 +411,13 @@ float* Workspace::take(std::size_t n) {
 
 namespace {
 // NaN or infinity in an input is refused before any arithmetic, naming the input and element.
-void check_finite(const float* x, std::size_t rows, std::size_t cols, const char* fn,
-                  const char* input) {
+void check_finite(const Kernels& k, const float* x, std::size_t rows, std::size_t cols,
+                  const char* fn, const char* input) {
+  // Fast path: Σx and Σx² are finite unless some element is NaN/∞ (or the sums overflow, in
+  // which case the exact scan below decides).
+  float s = 0.0f, q = 0.0f;
+  k.row_sums(x, 0, 1, static_cast<int>(rows * cols), &s, &q);
+  if (std::isfinite(s) && std::isfinite(q)) return;
   for (std::size_t i = 0; i < rows * cols; ++i) {
     if (!std::isfinite(x[i])) {
       throw std::invalid_argument(std::string("models::") + fn + ": " + input + " row " +
@@ -460,10 +465,16 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
   const std::size_t p64 = map_plane(64, 64);
   for (int c = 0; c < 3; ++c) {
     float* plane = x + zu(c) * p64;
-    std::memset(plane, 0, p64 * sizeof(float));
     for (int r = 0; r < 64; ++r) {
       std::memcpy(plane + zu(r + 1) * 66 + 1, patch + (zu(c) * 64 + zu(r)) * 64,
                   64 * sizeof(float));
+    }
+    // Only the border must be zero; the slack after the plane is scratch (kernels.hpp).
+    std::memset(plane, 0, 66 * sizeof(float));
+    std::memset(plane + 65 * 66, 0, 66 * sizeof(float));
+    for (int r = 1; r <= 64; ++r) {
+      plane[zu(r) * 66] = 0.0f;
+      plane[zu(r) * 66 + 65] = 0.0f;
     }
   }
   auto conv = [&](int i, const float* in, int h, float* out, const float* residual) {
@@ -537,7 +548,7 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
 
 void Model::vision(const float* patches, int n, float* out, Workspace& ws, float* trunk_out) const {
   check_batch(ws, n, "vision");
-  check_finite(patches, zu(n), kPatchFloats, "vision", "patch");
+  check_finite(*k_, patches, zu(n), kPatchFloats, "vision", "patch");
   ws.reset();
   float* t0 = ws.take(zu(n) * 256);
   float* t1 = ws.take(zu(n) * 256);
@@ -573,7 +584,7 @@ void Model::vision(const float* patches, int n, float* out, Workspace& ws, float
 
 void Model::speed(const float* speed, int n, float* out, Workspace& ws) const {
   check_batch(ws, n, "speed");
-  check_finite(speed, zu(n), 2, "speed", "speed");
+  check_finite(*k_, speed, zu(n), 2, "speed", "speed");
   ws.reset();
   float* h = ws.take(zu(n) * 128);
   linear(speed_fc1_, speed, 2, n, h, 128, Act::mish);
@@ -583,8 +594,8 @@ void Model::speed(const float* speed, int n, float* out, Workspace& ws) const {
 void Model::vs_from_vision(const float* vision, const float* speed_in, int n, float* out,
                            Workspace& ws) const {
   check_batch(ws, n, "vs");
-  check_finite(vision, zu(n), kRep, "vs", "vision representation");
-  check_finite(speed_in, zu(n), 2, "vs", "speed");
+  check_finite(*k_, vision, zu(n), kRep, "vs", "vision representation");
+  check_finite(*k_, speed_in, zu(n), 2, "vs", "speed");
   ws.reset();
   vs_impl(vision, speed_in, n, out, ws);
 }
@@ -609,7 +620,7 @@ void Model::vs_impl(const float* vision, const float* speed_in, int n, float* ou
 void Model::vs(const float* patches, const float* speed_in, int n, float* out,
                Workspace& ws) const {
   check_batch(ws, n, "vs");
-  check_finite(speed_in, zu(n), 2, "vs", "speed");
+  check_finite(*k_, speed_in, zu(n), 2, "vs", "speed");
   // ψV goes into `out` first (same size), then the fusion overwrites it.
   vision(patches, n, out, ws);
   ws.reset();
@@ -643,7 +654,7 @@ void prepare_windows(const float* w, int n, const float* mean, const float* sd, 
 
 void Model::psd(const float* window, int n, float* out, Workspace& ws) const {
   check_batch(ws, n, "psd");
-  check_finite(window, zu(n), 3 * kImuWindow, "psd", "window");
+  check_finite(*k_, window, zu(n), 3 * kImuWindow, "psd", "window");
   ws.reset();
   float* rows = ws.take(zu(n) * 3 * kImuWindow);
   float* spec = ws.take(zu(n) * 3 * 402);
@@ -675,8 +686,8 @@ void Model::psd(const float* window, int n, float* out, Workspace& ws) const {
 void Model::inertia(const float* accel, const float* gyro, int n, float* out, Workspace& ws,
                     float* psd_accel, float* psd_gyro) const {
   check_batch(ws, n, "inertia");
-  check_finite(accel, zu(n), 3 * kImuWindow, "inertia", "accel window");
-  check_finite(gyro, zu(n), 3 * kImuWindow, "inertia", "gyro window");
+  check_finite(*k_, accel, zu(n), 3 * kImuWindow, "inertia", "accel window");
+  check_finite(*k_, gyro, zu(n), 3 * kImuWindow, "inertia", "gyro window");
   ws.reset();
   float* rows = ws.take(zu(n) * 3 * kImuWindow);
   float* spec = ws.take(zu(n) * 3 * 402);
@@ -721,7 +732,7 @@ void Model::inertia(const float* accel, const float* gyro, int n, float* out, Wo
 
 void Model::projector(const float* x, int n, float* out, Workspace& ws) const {
   check_batch(ws, n, "projector");
-  check_finite(x, zu(n), kRep, "projector", "input");
+  check_finite(*k_, x, zu(n), kRep, "projector", "input");
   ws.reset();
   float* h = ws.take(zu(n) * 1024);
   GemmArgs g;
@@ -748,8 +759,8 @@ void Model::heads(HeadSet set, const float* rep, const float* cmd, int n, float*
                   float* out_z) const {
   check_batch(ws, n, "heads");
   const HeadBlock& hb = heads_[static_cast<int>(set)];
-  check_finite(rep, zu(n), zu(hb.rep), "heads", "representation");
-  check_finite(cmd, zu(n), 2, "heads", "command");
+  check_finite(*k_, rep, zu(n), zu(hb.rep), "heads", "representation");
+  check_finite(*k_, cmd, zu(n), 2, "heads", "command");
   ws.reset();
   const int r = hb.rep, d = r + 2;
   float* x = ws.take(zu(n) * zu(d));

@@ -51,7 +51,7 @@ QueryWorkspace::QueryWorkspace(int chunk)
       scale_(zu(chunk) * 2),
       rows_(zu(chunk)) {}
 
-FixedRep::FixedRep() : a_psi(kH) {}
+FixedRep::FixedRep() : a_psi(kH), basis(packed_b_size(4, kH)) {}
 
 void QueryEngine::cache_from_vision(const float* vision, int n, int first,
                                     PatchCache& cache) const {
@@ -238,6 +238,10 @@ QueryStatus QueryEngine::prepare_fixed(HeadSet set, const float* rep, FixedRep& 
   g.c = fixed.a_psi.data();
   g.ldc = kH;
   m_->kernels().gemm(g);
+  float rows[4 * kH];
+  std::memcpy(rows, fixed.a_psi.data(), kH * sizeof(float));
+  std::memcpy(rows + kH, hb.fvec.data(), 3 * kH * sizeof(float));
+  pack_b(rows, kH, false, 4, kH, fixed.basis.data());
   float s = 0.0f, sq = 0.0f;
   m_->kernels().row_sums(rep, zu(hb.rep), 1, hb.rep, &s, &sq);
   fixed.sum = s;
@@ -248,8 +252,7 @@ QueryStatus QueryEngine::prepare_fixed(HeadSet set, const float* rep, FixedRep& 
 void QueryEngine::fixed_chunk(const FixedRep& fixed, const float* cmd, int n, float* out,
                               QueryWorkspace& ws) const {
   const Model::HeadBlock& hb = m_->head_block(fixed.set);
-  float* coef = ws.coef_.data();
-  float* rscale = ws.scale_.data();
+  float* coef = ws.coef_.data();  // [n][4] = [1/σ, c₀/σ, c₁/σ, −μ/σ]
   const double d = hb.rep + 2;
   for (int i = 0; i < n; ++i) {
     const double c0 = (static_cast<double>(cmd[2 * i]) - static_cast<double>(hb.cmd_mean[0])) *
@@ -258,28 +261,21 @@ void QueryEngine::fixed_chunk(const FixedRep& fixed, const float* cmd, int n, fl
                       static_cast<double>(hb.cmd_inv_std[1]);
     const double mu = (fixed.sum + c0 + c1) / d;
     const double var = std::max((fixed.sumsq + c0 * c0 + c1 * c1) / d - mu * mu, 0.0);
-    coef[4 * i] = static_cast<float>(c0);
-    coef[4 * i + 1] = static_cast<float>(c1);
-    coef[4 * i + 2] = static_cast<float>(-mu);
-    rscale[i] = static_cast<float>(1.0 / std::sqrt(var + kLnEps));
+    const double rs = 1.0 / std::sqrt(var + kLnEps);
+    coef[4 * i] = static_cast<float>(rs);
+    coef[4 * i + 1] = static_cast<float>(rs * c0);
+    coef[4 * i + 2] = static_cast<float>(rs * c1);
+    coef[4 * i + 3] = static_cast<float>(-rs * mu);
   }
   GemmArgs h;
   h.m = n;
   h.n = kH;
-  h.k = 0;  // A·ψ is the same row for every candidate: it enters as the epilogue's add
+  h.k = 4;
   h.a = coef;
-  h.lda = 0;
-  h.b = hb.fa.data();
+  h.lda = 4;
+  h.b = fixed.basis.data();
   h.c = ws.h_.data();
   h.ldc = kH;
-  h.ep.rank = 3;
-  h.ep.coef = coef;
-  h.ep.ld_coef = 4;
-  h.ep.vecs = hb.fvec.data();
-  h.ep.ld_vecs = kH;
-  h.ep.add = fixed.a_psi.data();
-  h.ep.ld_add = 0;
-  h.ep.row_scale = rscale;
   h.ep.bias = hb.fe.data();
   h.ep.act = Act::leaky_relu;
   h.ep.slope = 0.01f;

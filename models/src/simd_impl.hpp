@@ -98,33 +98,50 @@ constexpr int kNC = 256;
 constexpr int kKC = 256;
 
 // One row of a tile, out of line: inlining it into every tile shape multiplies compile time
-// (and code size) for no measurable gain.
-template <int NR>
-__attribute__((noinline)) void epilogue_row(const GemmArgs& g, int m, int n0, R* acc) {
-  const Epilogue& e = g.ep;
+// (and code size) for no measurable gain. The Epilogue is copied to locals and the row-invariant
+// factors are broadcast once, so the column loop is loads, FMAs and one store per register.
+// acc == nullptr: the product is zero (K = 0); the epilogue alone fills the row span.
+__attribute__((noinline)) void epilogue_span(const GemmArgs& g, int m, int n0, int nregs, R* acc) {
+  const Epilogue e = g.ep;
   const std::size_t mi = zu(m);
-#pragma GCC unroll 8
-  for (int j = 0; j < NR; ++j) {
-    const int n = n0 + j * W;
-    const int nv = g.n - n;
+  const int rank = e.rank < kMaxRank ? e.rank : kMaxRank;
+  R coef[kMaxRank];
+  const float* vec[kMaxRank];
+  for (int r = 0; r < rank; ++r) {
+    coef[r] = V::set1(e.coef[mi * e.ld_coef + zu(r)]);
+    vec[r] = e.vecs + zu(r) * e.ld_vecs + zu(n0);
+  }
+  const float* add =
+      e.add != nullptr ? e.add + (e.add_row != nullptr ? zu(e.add_row[m]) : mi) * e.ld_add + zu(n0)
+                       : nullptr;
+  const bool has_rs = e.row_scale != nullptr;
+  const R rs = has_rs ? V::set1(e.row_scale[m]) : V::set1(1.0f);
+  const float* bias = e.bias != nullptr ? e.bias + n0 : nullptr;
+  const float* prelu = e.prelu != nullptr ? e.prelu + n0 : nullptr;
+  const float* ps = e.post_scale != nullptr ? e.post_scale + n0 : nullptr;
+  const float* pt = e.post_shift != nullptr ? e.post_shift + n0 : nullptr;
+  const float* res = e.residual != nullptr ? e.residual + mi * e.ld_residual + zu(n0) : nullptr;
+  const int valid = g.n - n0;
+  float* crow = g.c + mi * g.ldc + zu(n0);
+  for (int j = 0; j < nregs; ++j) {
+    const int o = j * W;
+    const int nv = valid - o;
     if (nv <= 0) break;
-    const std::size_t nj = zu(n);
-    R v = acc[j];
-    for (int r = 0; r < e.rank; ++r) {
-      v = V::fma(V::set1(e.coef[mi * e.ld_coef + zu(r)]),
-                 load_n(e.vecs + zu(r) * e.ld_vecs + nj, nv), v);
+    R v = acc != nullptr ? acc[j] : V::zero();
+    for (int r = 0; r < rank; ++r)
+      v = V::fma(coef[r], load_n(vec[r] + o, nv), v);
+    if (add != nullptr) v = V::add(v, load_n(add + o, nv));
+    if (has_rs) v = V::mul(v, rs);
+    if (bias != nullptr) v = V::add(v, load_n(bias + o, nv));
+    v = vact(v, e.act, e.slope, prelu != nullptr ? load_n(prelu + o, nv) : V::zero());
+    if (ps != nullptr) v = V::mul(v, load_n(ps + o, nv));
+    if (pt != nullptr) v = V::add(v, load_n(pt + o, nv));
+    if (res != nullptr) v = V::add(v, load_n(res + o, nv));
+    if (acc != nullptr) {
+      acc[j] = v;
+    } else {
+      store_n(crow + o, v, nv);
     }
-    if (e.add != nullptr) {
-      const std::size_t row = e.add_row != nullptr ? zu(e.add_row[m]) : mi;
-      v = V::add(v, load_n(e.add + row * e.ld_add + nj, nv));
-    }
-    if (e.row_scale != nullptr) v = V::mul(v, V::set1(e.row_scale[m]));
-    if (e.bias != nullptr) v = V::add(v, load_n(e.bias + nj, nv));
-    v = vact(v, e.act, e.slope, e.prelu != nullptr ? load_n(e.prelu + nj, nv) : V::zero());
-    if (e.post_scale != nullptr) v = V::mul(v, load_n(e.post_scale + nj, nv));
-    if (e.post_shift != nullptr) v = V::add(v, load_n(e.post_shift + nj, nv));
-    if (e.residual != nullptr) v = V::add(v, load_n(e.residual + mi * e.ld_residual + nj, nv));
-    acc[j] = v;
   }
 }
 
@@ -168,7 +185,7 @@ void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bo
         if (nv > 0) acc[i][j] = V::add(acc[i][j], load_n(c + zu(n0 + j * W), nv));
       }
     }
-    if (last) epilogue_row<NR>(g, m0 + i, n0, acc[i]);
+    if (last) epilogue_span(g, m0 + i, n0, NR, acc[i]);
 #pragma GCC unroll 16
     for (int j = 0; j < NR; ++j) {
       const int nv = g.n - (n0 + j * W);
@@ -207,6 +224,14 @@ constexpr int kMC = 96;
 
 void gemm(const GemmArgs& g) {
   if (g.m <= 0 || g.n <= 0) return;
+  if (g.k == 0) {
+    // Epilogue only (e.g. the shared-control heads, whose A·ψ is one precomputed row): run it
+    // over whole rows instead of per tile, so the per-row setup is paid once.
+    const int nregs = (g.n + W - 1) / W;
+    for (int m = 0; m < g.m; ++m)
+      epilogue_span(g, m, 0, nregs, nullptr);
+    return;
+  }
   for (int mb = 0; mb < g.m; mb += kMC) {
     const int me = imin(g.m, mb + kMC);
     for (int nb = 0; nb < g.n; nb += kNC) {

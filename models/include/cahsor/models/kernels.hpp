@@ -40,9 +40,11 @@ enum class Act : std::uint8_t { none, mish, leaky_relu, prelu };
 // The low-rank term and the gathered add are what the factorised query path needs (LayerNorm
 // folded through Σ and Σ², per-patch precomputed rows); post_scale/shift is a folded BatchNorm
 // that follows the activation (the CAHSOR order Conv → Mish → BN).
+inline constexpr int kMaxRank = 4;
+
 struct Epilogue {
   const float* bias = nullptr;
-  int rank = 0;
+  int rank = 0;                 // ≤ kMaxRank
   const float* coef = nullptr;  // [M][ld_coef], first `rank` used
   std::size_t ld_coef = 0;
   const float* vecs = nullptr;  // [rank][ld_vecs]
