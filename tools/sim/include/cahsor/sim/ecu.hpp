@@ -75,7 +75,7 @@ class VehicleEcu {
   double last_cmd_t_ = -1e9;
   double next_20_ = 0, next_100_ = 0, next_500_ = 0, next_rc_ = 0, rc_period_;
   std::uint8_t count_211_ = 0, count_241_ = 0;
-  double last_t_ = 0, odo_pulses_l_ = 0, odo_pulses_r_ = 0;
+  double last_t_ = 0;
 };
 
 }  // namespace cahsor::sim

@@ -50,7 +50,7 @@ class Recorder {
   std::unique_ptr<lcm::LogFile> log_;
   std::unique_ptr<lcm::LCM> lcm_;
   std::uint64_t events_ = 0, bytes_ = 0;
-  std::int64_t gps_seq_ = 0, imu_off_ = 0, gps_off_ = 0, cmd_seq_ = 0;
+  std::int64_t imu_off_ = 0, gps_off_ = 0, cmd_seq_ = 0;
   std::vector<std::uint8_t> buf_;
 };
 
