@@ -14,13 +14,14 @@ TEST_CASE("SpscRing: fills to capacity, refuses and counts the next push, drains
     REQUIRE(r.try_push(i));
   CHECK_FALSE(r.try_push(99));
   CHECK(r.counters().dropped == 1);
-  CHECK(r.counters().high_water == 4);
+  CHECK(r.counters().high_water == 0);  // kept by the consumer: nothing popped yet
   CHECK(r.size_approx() == 4);
   for (int i = 0; i < 4; ++i) {
     int v = -1;
     REQUIRE(r.try_pop(v));
     CHECK(v == i);
   }
+  CHECK(r.counters().high_water == 4);
   int v = -1;
   CHECK_FALSE(r.try_pop(v));
   CHECK(v == -1);
@@ -32,6 +33,11 @@ TEST_CASE("SpscRing: fills to capacity, refuses and counts the next push, drains
   }
   CHECK(r.counters().pushed == 41);
   CHECK(r.counters().dropped == 1);
+  CHECK(r.counters().high_water == 4);  // one in, one out never raised it
+  REQUIRE(r.try_push(1));
+  REQUIRE(r.try_push(2));
+  REQUIRE(r.try_pop(v));
+  CHECK(r.counters().high_water == 4);
 }
 
 TEST_CASE("Mailbox: version 0 until written, then the latest value and its version") {

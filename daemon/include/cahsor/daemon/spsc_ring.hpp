@@ -43,10 +43,6 @@ class SpscRing {
     }
     slots_[tail & (N - 1)] = v;
     tail_.store(tail + 1, std::memory_order_release);
-    const std::uint64_t used = tail + 1 - head_cache_;
-    if (used > high_water_.load(std::memory_order_relaxed)) {
-      high_water_.store(used, std::memory_order_relaxed);
-    }
     return true;
   }
 
@@ -59,6 +55,14 @@ class SpscRing {
     }
     out = slots_[head & (N - 1)];
     head_.store(head + 1, std::memory_order_release);
+    // High-water mark, kept by the consumer from what it already knows (no extra shared read):
+    // the elements it found waiting. tail_cache_ is refreshed whenever the ring looked empty, so
+    // this is exact at the start of every drain and a lower bound in between.
+    const std::uint64_t waiting = tail_cache_ - head;
+    if (waiting > high_water_local_) {
+      high_water_local_ = waiting;
+      high_water_.store(waiting, std::memory_order_relaxed);
+    }
     return true;
   }
 
@@ -69,7 +73,7 @@ class SpscRing {
     return static_cast<std::size_t>(t - h);
   }
 
-  // Any thread (relaxed reads of producer-written statistics).
+  // Any thread (relaxed reads; high_water = the most elements the consumer found waiting).
   QueueCounters counters() const noexcept {
     return {N, static_cast<std::size_t>(high_water_.load(std::memory_order_relaxed)),
             tail_.load(std::memory_order_relaxed), dropped_.load(std::memory_order_relaxed)};
@@ -78,10 +82,11 @@ class SpscRing {
  private:
   alignas(kCacheLine) std::atomic<std::uint64_t> tail_{0};  // written by the producer
   std::uint64_t head_cache_ = 0;                            // producer's copy of head_
-  std::atomic<std::uint64_t> high_water_{0};
   std::atomic<std::uint64_t> dropped_{0};
   alignas(kCacheLine) std::atomic<std::uint64_t> head_{0};  // written by the consumer
   std::uint64_t tail_cache_ = 0;                            // consumer's copy of tail_
+  std::uint64_t high_water_local_ = 0;
+  std::atomic<std::uint64_t> high_water_{0};  // written by the consumer
   alignas(kCacheLine) std::array<T, N> slots_{};
 };
 
