@@ -29,6 +29,18 @@ reason_t to_lcm(const Reason& r) {
   o.text = std::string(r.view());
   return o;
 }
+// gps_fix_t.FIX_* from the receiver's fix type and solution status.
+std::int8_t lcm_fix_type(const bridge::gps::GnssFix& f) {
+  using bridge::gps::FixStatus;
+  using bridge::gps::FixType;
+  if (!f.position_valid) return gps_fix_t::FIX_NONE;
+  if (f.status == FixStatus::kRtkFixed) return gps_fix_t::FIX_RTK_FIXED;
+  if (f.status == FixStatus::kRtkFloat) return gps_fix_t::FIX_RTK_FLOAT;
+  if (f.fix_type == FixType::k2D) return gps_fix_t::FIX_2D;
+  if (f.fix_type == FixType::k3D || f.fix_type == FixType::kGnssDeadReckoning)
+    return gps_fix_t::FIX_3D;
+  return gps_fix_t::FIX_NONE;
+}
 }  // namespace
 
 void to_lcm(const TickRecord& r, const std::string& filter_name, filtered_command_t& o) {
@@ -224,7 +236,7 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
   while (m.ch.gps_ring.try_pop(fx)) {
     gf.t_ns = ns_or_zero(fx.rx_time);
     gf.gps_time_ns = 0;
-    gf.fix_type = static_cast<std::int8_t>(fx.fix_type);
+    gf.fix_type = lcm_fix_type(fx);
     gf.num_sv = static_cast<std::int16_t>(fx.num_sv);
     gf.latitude_deg = fx.lat_deg;
     gf.longitude_deg = fx.lon_deg;
