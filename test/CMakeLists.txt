@@ -31,8 +31,14 @@ function(cahsor_catch_test name dir)
   if("tsan" IN_LIST ARG_LABELS)
     add_dependencies(cahsor_tsan_tests ${name})
   endif()
-  catch_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}"
-    SKIP_REGULAR_EXPRESSION "CAHSOR-SKIPPED:")
+  catch_discover_tests(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "CAHSOR-SKIPPED:")
+  # Labels are set by a second CTest include file over the discovered names (${name}_TESTS):
+  # catch_discover_tests' PROPERTIES flattens a list value, so "integration;tsan" would be lost.
+  set(_labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  file(WRITE ${_labels_file} "if(${name}_TESTS)\n"
+    "  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${ARG_LABELS}\")\n"
+    "endif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_labels_file})
 endfunction()
 
 set(_areas can sensors models daemon sim integration systemd demo)
