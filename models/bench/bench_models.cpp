@@ -282,7 +282,7 @@ int main(int argc, char** argv) {
       }
       row("mppi_queries(4400 q)", nq, 1, nq * mf(kQueryMacs),
           time_it([&] { e.query_vs(cache, q.data(), nq, out.data(), qws); }, o));
-      QueryPool pool(e, 2, 128);
+      QueryPool pool(e, 2, 128, {0, 1});  // this thread is pinned to CPU 0, the worker to 1
       row("mppi_queries(4400 q)", nq, 2, nq * mf(kQueryMacs),
           time_it([&] { pool.query_vs(cache, q.data(), nq, out.data()); }, o));
       // Whole cycle: the 51 new patches of the frame into the grid's ring rows, then the

@@ -1,5 +1,8 @@
 #include "cahsor/models/query.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -301,13 +304,23 @@ QueryStatus QueryEngine::query_fixed(HeadSet set, const float* rep, const float*
 // ------------------------------------------------------------------------------------------
 // QueryPool
 // ------------------------------------------------------------------------------------------
-QueryPool::QueryPool(const QueryEngine& engine, int threads, int chunk) : e_(&engine) {
+QueryPool::QueryPool(const QueryEngine& engine, int threads, int chunk,
+                     const std::vector<int>& cpus)
+    : e_(&engine) {
   if (threads < 1) threads = 1;
   ws_.reserve(zu(threads));
   for (int i = 0; i < threads; ++i)
     ws_.emplace_back(chunk);
-  for (int i = 1; i < threads; ++i)
+  for (int i = 1; i < threads; ++i) {
     workers_.emplace_back([this, i] { worker_main(i); });
+    if (zu(i) < cpus.size()) {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(cpus[zu(i)], &set);
+      // Best effort: a CPU outside this process's set leaves the worker where it is.
+      (void)pthread_setaffinity_np(workers_.back().native_handle(), sizeof(set), &set);
+    }
+  }
 }
 
 QueryPool::~QueryPool() {

@@ -119,7 +119,11 @@ class QueryEngine {
 // batch at a time (the owning control or planner thread).
 class QueryPool {
  public:
-  QueryPool(const QueryEngine& engine, int threads, int chunk = 128);
+  // cpus (optional): worker i (1 ≤ i < threads) is pinned to cpus[i] when given; workers
+  // otherwise inherit the creating thread's affinity (so a caller pinned to one CPU must pass
+  // them, or both threads share that CPU).
+  QueryPool(const QueryEngine& engine, int threads, int chunk = 128,
+            const std::vector<int>& cpus = {});
   ~QueryPool();
   QueryPool(const QueryPool&) = delete;
   QueryPool& operator=(const QueryPool&) = delete;
