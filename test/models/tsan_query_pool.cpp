@@ -1,0 +1,48 @@
+// QueryPool under ThreadSanitizer (label tsan): repeated batches through two threads, both
+// query kinds interleaved, results identical to the single-thread engine every time.
+#include <catch2/catch.hpp>
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "cahsor/models/networks.hpp"
+#include "cahsor/models/query.hpp"
+
+using namespace cahsor::models;
+
+TEST_CASE("QueryPool: concurrent chunks equal the single-thread engine, repeatedly", "[tsan]") {
+  const Model m = Model::load(std::string(CAHSOR_MODELS_GOLDEN_DIR) + "/weights_seed7.cahw");
+  const QueryEngine e(m);
+  const int np = 4, nq = 200;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<float> patches(static_cast<std::size_t>(np) * kPatchFloats);
+  for (auto& x : patches)
+    x = u(rng);
+  Workspace ws(m, np);
+  PatchCache cache(np);
+  e.encode_patches(patches.data(), np, 0, cache, ws);
+  std::vector<Query> q(nq);
+  std::vector<float> cmd(2 * nq), rep(1024);
+  for (int i = 0; i < nq; ++i) {
+    q[static_cast<std::size_t>(i)] =
+        Query{i % np, 4.0f * u(rng), u(rng) - 0.5f, 4.0f * u(rng), 0.0f};
+    cmd[2 * i] = q[static_cast<std::size_t>(i)].v;
+    cmd[2 * i + 1] = q[static_cast<std::size_t>(i)].steer;
+  }
+  for (auto& x : rep)
+    x = 0.05f * (u(rng) - 0.5f);
+  QueryWorkspace qws(16);
+  FixedRep fixed;
+  std::vector<float> ref_vs(3 * nq), ref_fx(3 * nq), out(3 * nq);
+  REQUIRE(e.query_vs(cache, q.data(), nq, ref_vs.data(), qws).ok());
+  REQUIRE(e.query_fixed(HeadSet::vsi, rep.data(), cmd.data(), nq, ref_fx.data(), qws, fixed).ok());
+  QueryPool pool(e, 2, 16);
+  for (int round = 0; round < 20; ++round) {
+    REQUIRE(pool.query_vs(cache, q.data(), nq, out.data()).ok());
+    REQUIRE(out == ref_vs);
+    REQUIRE(pool.query_fixed(HeadSet::vsi, rep.data(), cmd.data(), nq, out.data()).ok());
+    REQUIRE(out == ref_fx);
+  }
+}
