@@ -27,6 +27,10 @@ imu:
   device: /dev/ttyUSB0         # WitMotion, 200 Hz
   baud: 115200
   timeout_ms: 50               # 10 samples
+  mounting:                    # sensor axes in the vehicle frame (x forward, y left, z up)
+    roll_rad: 0.0
+    pitch_rad: 0.0
+    yaw_rad: 0.0
 
 gps:
   enabled: true

@@ -233,7 +233,9 @@ struct Daemon::Impl {
   // composed here so the raw bytes go to CAHSOR_IMU_RAW as well).
   struct ImuOut final : bridge::imu::SampleListener {
     Channels* ch;
-    void on_sample(const bridge::imu::ImuSample& s) override {
+    bridge::imu::Mounting mounting;  // sensor axes -> vehicle frame
+    void on_sample(const bridge::imu::ImuSample& sensor_frame) override {
+      const bridge::imu::ImuSample s = mounting.to_vehicle(sensor_frame);
       ch->imu_ring.try_push(s);
       ch->imu_t_ns.store(to_ns(s.rx_time), std::memory_order_release);
     }
@@ -268,6 +270,8 @@ struct Daemon::Impl {
     bridge::serial::SerialLink link(sc, clock);
     ImuOut out;
     out.ch = ch.get();
+    out.mounting = bridge::imu::Mounting(bridge::imu::MountingConfig{
+        cfg.imu_mounting.roll_rad, cfg.imu_mounting.pitch_rad, cfg.imu_mounting.yaw_rad});
     bridge::imu::witmotion::WitMotionParser parser;
     bridge::imu::ImuAssembler assembler(out);
     std::uint64_t offset = 0;

@@ -216,7 +216,7 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     h.finish();
   }
   auto sensor = [&](const char* name, SerialSensorConfig& out, SensorWatch& w, int def_timeout,
-                    bool def_required) {
+                    bool def_required, auto&& sensor_specific) {
     Section x = top.sub(name);
     out.enabled = x.boolean("enabled", true);
     out.device = x.text("device", "", out.enabled);
@@ -224,10 +224,18 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     w.enabled = out.enabled;
     w.required = x.boolean("required", def_required);
     w.timeout = x.millis("timeout_ms", milliseconds{def_timeout}, 5, 10000);
+    sensor_specific(x);
     x.finish();
   };
-  sensor("imu", c.imu, s.imu, 50, true);
-  sensor("gps", c.gps, s.gps, 500, false);
+  sensor("imu", c.imu, s.imu, 50, true, [&](Section& x) {
+    Section m = x.sub("mounting");
+    constexpr double kPi = 3.14159265358979323846;
+    c.imu_mounting.roll_rad = m.number<double>("roll_rad", 0.0, -kPi, kPi);
+    c.imu_mounting.pitch_rad = m.number<double>("pitch_rad", 0.0, -kPi, kPi);
+    c.imu_mounting.yaw_rad = m.number<double>("yaw_rad", 0.0, -kPi, kPi);
+    m.finish();
+  });
+  sensor("gps", c.gps, s.gps, 500, false, [](Section&) {});
   {
     Section cam = top.sub("camera");
     c.camera.enabled = cam.boolean("enabled", false);

@@ -143,3 +143,18 @@ TEST_CASE("Config: hexadecimal masks") {
   const DaemonConfig c = parse_config(kMinimal + "vehicle:\n  fault_mask: 0x00FF\n", "test.yaml");
   CHECK(c.supervisor.fault_mask == 0x00FF);
 }
+
+TEST_CASE("Config: the IMU mounting rotation is read, defaults to identity, and is range-checked") {
+  CHECK(parse_config(kMinimal, "test.yaml", {}).imu_mounting.yaw_rad == 0.0);
+  const std::string mounted = replace(kMinimal, "  device: /tmp/imu\n",
+                                      "  device: /tmp/imu\n  mounting:\n    roll_rad: 3.14159\n"
+                                      "    yaw_rad: -1.5707963\n");
+  const DaemonConfig c = parse_config(mounted, "test.yaml", {});
+  CHECK(c.imu_mounting.roll_rad == Approx(3.14159));
+  CHECK(c.imu_mounting.pitch_rad == 0.0);
+  CHECK(c.imu_mounting.yaw_rad == Approx(-1.5707963));
+  CHECK_THAT(error_of(replace(mounted, "yaw_rad: -1.5707963", "yaw_rad: 4")),
+             Contains("imu.mounting.yaw_rad"));
+  CHECK_THAT(error_of(replace(mounted, "yaw_rad: -1.5707963", "yawrad: 0")),
+             Contains("imu.mounting.yawrad"));
+}

@@ -53,6 +53,14 @@ struct SerialSensorConfig {
   int baud = 115200;
 };
 
+// How the IMU is mounted: roll/pitch/yaw (rad) of the sensor axes in the vehicle frame
+// (x forward, y left, z up). Samples are rotated into the vehicle frame before anyone sees them.
+struct ImuMountingConfig {
+  double roll_rad = 0.0;
+  double pitch_rad = 0.0;
+  double yaw_rad = 0.0;
+};
+
 struct CameraConfig {
   bool enabled = false;
   std::string source = "lcm";  // lcm (images on an LCM channel) | video (V4L2 device / file)
@@ -80,6 +88,7 @@ struct DaemonConfig {
   ControlConfig control;
   HumanConfig human;
   SerialSensorConfig imu;
+  ImuMountingConfig imu_mounting;
   SerialSensorConfig gps;
   CameraConfig camera;
   TelemetryConfig telemetry;
