@@ -27,7 +27,7 @@ imu:
   required: true
   device: /tmp/cahsor-sim/imu   # pty (link) made by hunter-sim
   baud: 115200
-  timeout_ms: 50               # 10 samples
+  timeout_ms: 100              # 20 samples: the simulator shares a loaded CI machine
 
 gps:
   enabled: true
