@@ -128,7 +128,7 @@ TEST_CASE("gamepad fifo: evdev events with the configured ranges") {
   }
   REQUIRE(last);
   CHECK(last->enabled);
-  CHECK(last->steer_rad == Approx(0.576));
+  CHECK(last->steer_rad == Approx(0.4));
   CHECK(src.counters().events == 3);
   ::close(w);
   ::unlink(path.c_str());

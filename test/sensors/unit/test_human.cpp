@@ -40,8 +40,8 @@ TEST_CASE("human: RC 0x241 reference frame maps to speed, steering and deadman")
   CHECK(c.source == HumanSource::kRc);
   CHECK(c.stamp == t);
   CHECK(c.speed_mps == Approx(4.8));  // full forward, SWC down = 4.8 m/s range
-  CHECK(c.steer_rad == Approx(-(0.16 - 0.05) / 0.95 * 0.576));  // right = negative angle
-  CHECK_FALSE(c.enabled);                                       // SWA up: deadman not engaged
+  CHECK(c.steer_rad == Approx(-(0.16 - 0.05) / 0.95 * 0.4));  // right = negative angle
+  CHECK_FALSE(c.enabled);                                     // SWA up: deadman not engaged
   // SWA down engages; SWC up selects the 1.5 m/s range.
   rc.swa = hunter::SwitchPos::Down;
   rc.swc = hunter::SwitchPos::Up;
@@ -72,7 +72,7 @@ TEST_CASE("human: RC 0x241 reference frame maps to speed, steering and deadman")
   auto a = map_rc(rc2, t, 5, alt);
   CHECK(a.enabled);
   CHECK(a.speed_mps == Approx(-(0.16 - 0.05) / 0.95 * 2.0));
-  CHECK(a.steer_rad == Approx(-0.576));
+  CHECK(a.steer_rad == Approx(-0.4));
   RcSource src;
   CHECK(src.on_rc_state(rc2, t).seq == 1);
   CHECK(src.on_rc_state(rc2, t).seq == 2);
@@ -95,7 +95,7 @@ TEST_CASE("human: joystick API events map axes and deadman") {
   auto c = m.command(MonoTime{}, 1);
   CHECK(c.source == HumanSource::kGamepad);
   CHECK(c.speed_mps == Approx(1.5));
-  CHECK(c.steer_rad == Approx(-((16384.0 / 32767.0) - 0.08) / 0.92 * 0.576).margin(1e-4));
+  CHECK(c.steer_rad == Approx(-((16384.0 / 32767.0) - 0.08) / 0.92 * 0.4).margin(1e-4));
   CHECK_FALSE(c.enabled);
   CHECK(m.on_event(ev(JS_EVENT_BUTTON, 4, 1)));
   CHECK(m.command(MonoTime{}, 2).enabled);
@@ -127,7 +127,7 @@ TEST_CASE("human: evdev events with a device-specific axis range") {
   CHECK_FALSE(m.on_event(ev(EV_SYN, SYN_REPORT, 0)));
   auto c = m.command(MonoTime{}, 1);
   CHECK(c.speed_mps == Approx(1.5));
-  CHECK(c.steer_rad == Approx(-0.576));
+  CHECK(c.steer_rad == Approx(-0.4));
   CHECK(c.enabled);
   m.set_axis_range(ABS_Y, -100, 100);
   CHECK(m.on_event(ev(EV_ABS, ABS_Y, 50)));

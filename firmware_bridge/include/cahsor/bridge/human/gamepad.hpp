@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 
+#include "cahsor/bridge/can/hunter_codec.hpp"
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/bridge/human/human_command.hpp"
 
@@ -39,7 +40,7 @@ struct GamepadConfig {
   AxisMapping steer_axis{3, -1.0};
   double deadband = 0.08;
   double max_speed_mps = 1.5;
-  double max_steer_rad = 0.576;
+  double max_steer_rad = hunter::kMaxSteerRad;  // Hunter SE inner-wheel limit
   // Joystick API: button number. Evdev: EV_KEY code (BTN_TL = 0x136, ...).
   int deadman_button = 4;
   Duration reopen_min = std::chrono::milliseconds{200};

@@ -24,7 +24,7 @@ struct RcMapping {
   // Maximum speed chosen by a 3-way switch (SWC: 1.5 / 3 / 4.8 m/s like the stock RC mode).
   RcSwitch speed_range_switch = RcSwitch::kSwc;
   std::array<double, 3> max_speed_mps{1.5, 3.0, 4.8};  // Up, Middle, Down
-  double max_steer_rad = 0.576;                        // Hunter SE inner-wheel limit (about 33 deg)
+  double max_steer_rad = hunter::kMaxSteerRad;  // Hunter SE inner-wheel limit (0.4 rad, 22.9 deg)
   // The deadman: enabled while this switch is in this position (kNone: always enabled).
   RcSwitch enable_switch = RcSwitch::kSwa;
   hunter::SwitchPos enable_position = hunter::SwitchPos::Down;

@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "cahsor/bridge/can/hunter_codec.hpp"
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/bridge/human/human_command.hpp"
 
@@ -20,8 +21,8 @@ struct TeleopConfig {
   bool enabled = false;  // off by default (unauthenticated)
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   std::string channel = "CAHSOR_TELEOP";
-  double max_speed_mps = 1.5;  // received values are clamped to these
-  double max_steer_rad = 0.576;
+  double max_speed_mps = 1.5;                   // received values are clamped to these
+  double max_steer_rad = hunter::kMaxSteerRad;  // Hunter SE inner-wheel limit
 };
 
 struct TeleopCounters {
