@@ -1,5 +1,7 @@
 #include "port_state.hpp"
 
+#include <poll.h>
+
 #include <cerrno>
 #include <cstring>
 #include <string>
@@ -112,6 +114,17 @@ std::optional<BusStateEvent> PortState::pop_event() {
   head_ = (head_ + 1) % kEventCapacity;
   --size_;
   return e;
+}
+
+bool wait_readable_until(int fd, std::chrono::steady_clock::time_point deadline) {
+  const auto now = std::chrono::steady_clock::now();
+  if (now >= deadline) return false;
+  const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now);
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(left.count() / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(left.count() % 1'000'000'000);
+  pollfd p{fd, POLLIN, 0};
+  return ::ppoll(&p, 1, &ts, nullptr) != 0;
 }
 
 std::string errno_text(int err) {

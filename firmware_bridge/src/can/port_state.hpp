@@ -4,6 +4,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -53,5 +54,9 @@ SendResult send_failure(int err);
 
 // strerror() is not thread-safe; this is.
 std::string errno_text(int err);
+
+// Waits until fd is readable or the deadline passes (false then). A signal returns true early, so
+// the caller simply tries its non-blocking read again.
+bool wait_readable_until(int fd, std::chrono::steady_clock::time_point deadline);
 
 }  // namespace cahsor::bridge::detail

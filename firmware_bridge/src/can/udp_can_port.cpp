@@ -192,14 +192,7 @@ std::optional<ReceivedFrame> UdpCanPort::receive(Duration timeout) {
       m.st.last_rx_error.store(err, std::memory_order_relaxed);
       return std::nullopt;
     }
-    const auto now = std::chrono::steady_clock::now();
-    if (now >= deadline) return std::nullopt;
-    const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now);
-    timespec ts{};
-    ts.tv_sec = static_cast<time_t>(left.count() / 1'000'000'000);
-    ts.tv_nsec = static_cast<long>(left.count() % 1'000'000'000);
-    pollfd p{fd_, POLLIN, 0};
-    if (::ppoll(&p, 1, &ts, nullptr) == 0) return std::nullopt;  // timed out
+    if (!detail::wait_readable_until(fd_, deadline)) return std::nullopt;  // timed out
   }
 }
 
