@@ -17,19 +17,16 @@
 #include "cahsor/bridge/camera/frame_source.hpp"
 #include "cahsor/bridge/can/can_port.hpp"
 #include "cahsor/bridge/can/hunter_codec.hpp"
-#include "cahsor/bridge/gps/gnss_fix.hpp"
 #include "cahsor/bridge/human/gamepad.hpp"
 #include "cahsor/bridge/human/rc_mapping.hpp"
 #include "cahsor/bridge/human/teleop_lcm.hpp"
-#include "cahsor/bridge/imu/imu_sample.hpp"
-#include "cahsor/bridge/imu/witmotion.hpp"
-#include "cahsor/bridge/serial/serial_port.hpp"
 #include "cahsor/daemon/alloc_counter.hpp"
 #include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/control_core.hpp"
 #include "cahsor/daemon/log.hpp"
 #include "cahsor/daemon/schedule.hpp"
 #include "cahsor/daemon/sd_notify.hpp"
+#include "cahsor/daemon/serial_sensors.hpp"
 #include "cahsor/daemon/telemetry.hpp"
 
 namespace cahsor::daemon {
@@ -229,95 +226,20 @@ struct Daemon::Impl {
     }
   }
 
-  // IMU: SerialLink -> WitMotionParser -> ImuAssembler -> sample ring (the parts of ImuDriver,
-  // composed here so the raw bytes go to CAHSOR_IMU_RAW as well).
-  struct ImuOut final : bridge::imu::SampleListener {
-    Channels* ch;
-    bridge::imu::Mounting mounting;  // sensor axes -> vehicle frame
-    void on_sample(const bridge::imu::ImuSample& sensor_frame) override {
-      const bridge::imu::ImuSample s = mounting.to_vehicle(sensor_frame);
-      ch->imu_ring.try_push(s);
-      ch->imu_t_ns.store(to_ns(s.rx_time), std::memory_order_release);
-    }
-  };
-  struct GpsOut final : bridge::gps::FixListener {
-    Channels* ch;
-    void on_fix(const bridge::gps::GnssFix& f) override {
-      ch->gps_ring.try_push(f);
-      if (f.position_valid) ch->gps_t_ns.store(to_ns(f.rx_time), std::memory_order_release);
-    }
-  };
-
-  template <typename Ring>
-  static void push_raw(Ring& ring, std::span<const std::uint8_t> bytes, MonoTime t,
-                       std::uint64_t& offset) {
-    while (!bytes.empty()) {
-      SerialChunk c;
-      c.t = t;
-      c.offset = offset;
-      c.size = static_cast<std::uint16_t>(std::min(bytes.size(), SerialChunk::kMax));
-      std::memcpy(c.bytes, bytes.data(), c.size);
-      ring.try_push(c);
-      offset += c.size;
-      bytes = bytes.subspan(c.size);
-    }
-  }
-
-  void imu_thread(ThreadSlot* slot) {
-    bridge::serial::SerialConfig sc;
-    sc.path = cfg.imu.device;
-    sc.baud = cfg.imu.baud;
-    bridge::serial::SerialLink link(sc, clock);
-    ImuOut out;
-    out.ch = ch.get();
-    out.mounting = bridge::imu::Mounting(bridge::imu::MountingConfig{
-        cfg.imu_mounting.roll_rad, cfg.imu_mounting.pitch_rad, cfg.imu_mounting.yaw_rad});
-    bridge::imu::witmotion::WitMotionParser parser;
-    bridge::imu::ImuAssembler assembler(out);
-    std::uint64_t offset = 0;
+  // IMU and GPS: SerialLink -> parser -> sample ring (serial_sensors.hpp); the raw bytes go to
+  // CAHSOR_IMU_RAW / CAHSOR_GPS_RAW as well. Allocations are counted from the end of the
+  // reader's construction: the first open, every reopen and every lost device are "after start".
+  template <typename Reader>
+  void serial_sensor_thread(ThreadSlot* slot, const char* name) {
+    Reader reader(cfg, *ch, clock);
     const std::uint64_t base = thread_allocations();
     while (running.load(std::memory_order_relaxed)) {
-      bridge::serial::SerialLink::Chunk chunk;
-      link.poll(50, chunk);
-      if (link.take_reopened()) {
-        parser.reset();
-        assembler.reset();
-      }
-      if (!chunk.bytes.empty()) {
-        push_raw(ch->imu_raw, chunk.bytes, chunk.rx_time, offset);
-        parser.feed(chunk.bytes, chunk.rx_time, assembler);
-      }
+      reader.step(50);
       const MonoTime now = clock.now();
       slot->progress(now);
       slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
                               std::memory_order_relaxed);
-      maybe_stall("imu", now);
-    }
-  }
-
-  void gps_thread(ThreadSlot* slot) {
-    bridge::serial::SerialConfig sc;
-    sc.path = cfg.gps.device;
-    sc.baud = cfg.gps.baud;
-    bridge::serial::SerialLink link(sc, clock);
-    GpsOut out;
-    out.ch = ch.get();
-    bridge::gps::GnssDecoder decoder(out);
-    std::uint64_t offset = 0;
-    const std::uint64_t base = thread_allocations();
-    while (running.load(std::memory_order_relaxed)) {
-      bridge::serial::SerialLink::Chunk chunk;
-      link.poll(50, chunk);
-      if (link.take_reopened()) decoder.reset();
-      if (!chunk.bytes.empty()) {
-        push_raw(ch->gps_raw, chunk.bytes, chunk.rx_time, offset);
-        decoder.feed(chunk.bytes, chunk.rx_time);
-      }
-      const MonoTime now = clock.now();
-      slot->progress(now);
-      slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
-                              std::memory_order_relaxed);
-      maybe_stall("gps", now);
+      maybe_stall(name, now);
     }
   }
 
@@ -512,8 +434,14 @@ struct Daemon::Impl {
 
     constexpr std::size_t kHotStack = 256 * 1024, kBigStack = 2 * 1024 * 1024;
     spawn("cahsor-can-rx", kHotStack, [this, s_can] { can_rx_thread(s_can); });
-    if (s_imu) spawn("cahsor-imu", kHotStack, [this, s_imu] { imu_thread(s_imu); });
-    if (s_gps) spawn("cahsor-gps", kHotStack, [this, s_gps] { gps_thread(s_gps); });
+    if (s_imu) {
+      spawn("cahsor-imu", kHotStack,
+            [this, s_imu] { serial_sensor_thread<ImuReader>(s_imu, "imu"); });
+    }
+    if (s_gps) {
+      spawn("cahsor-gps", kHotStack,
+            [this, s_gps] { serial_sensor_thread<GpsReader>(s_gps, "gps"); });
+    }
     if (s_human) spawn("cahsor-human", kBigStack, [this, s_human] { human_thread(s_human); });
     if (s_camera) spawn("cahsor-camera", kBigStack, [this, s_camera] { camera_thread(s_camera); });
     spawn("cahsor-control", kHotStack, [this, s_control] { control_thread(s_control); });

@@ -17,3 +17,7 @@ add_dependencies(cahsor_tsan_tests daemon_core_stress_tests)
 add_test(NAME daemon_core_stress COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
          $<TARGET_FILE:daemon_core_stress_tests>)
 set_tests_properties(daemon_core_stress PROPERTIES LABELS tsan TIMEOUT 300)
+
+# The IMU/GPS thread bodies against absent, appearing and vanishing pty devices (ManualClock).
+cahsor_catch_test(daemon_sensor_tests ${CMAKE_CURRENT_SOURCE_DIR}/sensors
+  LIBS cahsor_daemon util LABELS unit)

@@ -18,7 +18,8 @@ set(_cases
   "cahsord telemetry recorded by lcm-logger decodes and hot threads never allocate"
   "cahsord stops under control and withholds WATCHDOG when the IMU thread stalls"
   "cahsord with a hung control thread stops 0x111 and WATCHDOG"
-  "cahsord refuses a bad configuration naming file line and key")
+  "cahsord refuses a bad configuration naming file line and key"
+  "cahsord waits for absent serial devices without busy looping or allocating")
 foreach(_c IN LISTS _cases)
   add_test(NAME "${_c}" COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
            $<TARGET_FILE:daemon_integration_tests> "${_c}")

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cahsor/filtered_command_t.hpp>
@@ -35,10 +36,16 @@ struct Rig {
   std::unique_ptr<Process> daemon;
   MonoTime started{};
 
+  // late_sensors: the IMU and GPS devices are symlinks in the work directory that appear only
+  // when plug_sensors() is called (a USB device plugged in after start).
   explicit Rig(const std::string& name, const std::vector<std::string>& env = {},
-               bool feedback = true) {
+               bool feedback = true, const std::string& extra_config = "",
+               bool late_sensors = false) {
     dir = make_workdir(name);
-    const std::string cfg = write_config(dir, imu.path(), gps.path(), kDaemonPort, kPeerPort);
+    const std::string imu_dev = late_sensors ? dir + "/imu" : imu.path();
+    const std::string gps_dev = late_sensors ? dir + "/gps" : gps.path();
+    const std::string cfg =
+        write_config(dir, imu_dev, gps_dev, kDaemonPort, kPeerPort, extra_config);
     peer.feedback_on = feedback;
     peer.rc_engage = false;
     peer.start();
@@ -55,6 +62,24 @@ struct Rig {
   ~Rig() {
     if (daemon) daemon->stop(SIGKILL);
     if (logger) logger->stop(SIGINT);
+  }
+  void plug_sensors() {
+    REQUIRE(::symlink(imu.path().c_str(), (dir + "/imu").c_str()) == 0);
+    REQUIRE(::symlink(gps.path().c_str(), (dir + "/gps").c_str()) == 0);
+  }
+  bool logged(const std::string& text) const {
+    return daemon->log().find(text) != std::string::npos;
+  }
+  std::vector<cahsor::thread_health_t> health() const {
+    std::vector<cahsor::thread_health_t> out;
+    for (const auto& e : read_log(dir + "/telemetry.lcmlog")) {
+      if (e.channel != "CAHSOR_HEALTH") continue;
+      cahsor::thread_health_t m;
+      const int n = static_cast<int>(e.data.size());
+      REQUIRE(m.decode(e.data.data(), 0, n) == n);
+      out.push_back(m);
+    }
+    return out;
   }
   bool got(const std::string& msg) {
     for (const auto& m : notify.messages())
@@ -100,6 +125,12 @@ struct Rig {
     return out;
   }
 };
+
+const cahsor::thread_stat_t* thread(const cahsor::thread_health_t& h, const std::string& name) {
+  for (const auto& t : h.threads)
+    if (t.name == name) return &t;
+  return nullptr;
+}
 
 bool has_transition(const std::vector<cahsor::supervisor_state_t>& ts, int to, int reason) {
   return std::any_of(ts.begin(), ts.end(),
@@ -337,4 +368,56 @@ TEST_CASE("cahsord refuses a bad configuration naming file line and key") {
   CHECK(p.wait() == 2);
   INFO(p.log());
   CHECK(p.log().find(cfg + ":33:3: telemetry.health_period: unknown key") != std::string::npos);
+}
+
+TEST_CASE("cahsord waits for absent serial devices without busy looping or allocating") {
+  Rig r("late-sensors", {}, true, "", /*late_sensors=*/true);
+  REQUIRE(eventually([&] { return r.logged("imu: " + r.dir + "/imu lost"); }));
+  REQUIRE(eventually([&] { return r.logged("gps: " + r.dir + "/gps lost"); }));
+  // Two health reports (1 Hz) while the devices are absent.
+  std::this_thread::sleep_for(2500ms);
+  CHECK(r.peer.count(hunter::kIdControlMode) == 0);  // the IMU is required: not ready without it
+  const MonoTime plugged = SteadyClock::instance().now();
+  r.plug_sensors();
+  REQUIRE(eventually([&] { return r.logged("imu: " + r.dir + "/imu open"); }));
+  REQUIRE(eventually([&] { return r.logged("gps: " + r.dir + "/gps open"); }));
+  REQUIRE(eventually([&] { return r.peer.count(hunter::kIdControlMode) == 1; }));
+  std::this_thread::sleep_for(2500ms);  // two more health reports with the devices present
+  CHECK(r.finish() == 0);
+  const std::string log = r.daemon->log();
+  INFO(log);
+  // Each loss is logged once, not once per reopen attempt.
+  for (const std::string dev : {"imu", "gps"}) {
+    std::size_t n = 0;
+    for (std::size_t p = log.find(dev + ": " + r.dir + "/" + dev + " lost"); p != std::string::npos;
+         p = log.find(dev + ": " + r.dir + "/" + dev + " lost", p + 1))
+      ++n;
+    CHECK(n == 1);
+  }
+  const auto hs = r.health();
+  int absent_reports = 0, present_reports = 0;
+  for (const auto& h : hs) {
+    const auto* control = thread(h, "control");
+    const auto* imu = thread(h, "imu");
+    const auto* gps = thread(h, "gps");
+    REQUIRE(control != nullptr);
+    REQUIRE(imu != nullptr);
+    REQUIRE(gps != nullptr);
+    if (control->loops == 0) continue;  // the first report, before the threads looped
+    INFO("control " << control->loops << " imu " << imu->loops << " gps " << gps->loops);
+    if (from_ns(h.t_ns) < plugged) {
+      ++absent_reports;
+      // Absent device: one iteration per 50 ms wait slice, i.e. fewer than the 50 Hz control
+      // thread's (the busy loop ran ~100x more).
+      CHECK(imu->loops <= control->loops);
+      CHECK(gps->loops <= control->loops);
+    } else {
+      ++present_reports;
+    }
+    // Neither the reopen attempts nor the first open nor the data path allocate.
+    CHECK(imu->allocations == 0);
+    CHECK(gps->allocations == 0);
+  }
+  CHECK(absent_reports >= 1);
+  CHECK(present_reports >= 1);
 }

@@ -6,8 +6,12 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <time.h>
+
 #include <algorithm>
 #include <cerrno>
+#include <cstdarg>
+#include <cstdio>
 #include <cstring>
 #include <utility>
 
@@ -15,8 +19,21 @@ namespace cahsor::bridge::serial {
 
 namespace {
 
-std::string describe(const std::string& what, const std::string& path, int err) {
-  return what + " " + path + ": " + errno_text(err);
+// Capacity reserved for error texts: assigning a shorter text never allocates.
+constexpr std::size_t kErrorCapacity = 256;
+
+// GNU strerror_r: returns the text (in buf or a static string); thread-safe, no allocation.
+const char* errno_cstr(int err, char* buf, std::size_t n) {
+  return ::strerror_r(err, buf, n);
+}
+
+void describe(std::string* out, const char* what, const std::string& path, int err) {
+  if (out == nullptr) return;
+  char ebuf[128];
+  char text[kErrorCapacity];
+  std::snprintf(text, sizeof text, "%s %s: %s", what, path.c_str(),
+                errno_cstr(err, ebuf, sizeof ebuf));
+  out->assign(text);
 }
 
 bool is_hangup_errno(int err) {
@@ -27,7 +44,19 @@ bool is_hangup_errno(int err) {
 
 std::string errno_text(int err) {
   char buf[128];
-  return ::strerror_r(err, buf, sizeof buf);  // GNU: returns the text (buf or a static string)
+  return errno_cstr(err, buf, sizeof buf);
+}
+
+void SteadySleeper::sleep_for(Duration d) {
+  if (d <= Duration::zero()) return;
+  const std::int64_t ns = d.count();
+  const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+  ::clock_nanosleep(CLOCK_MONOTONIC, 0, &ts, nullptr);  // EINTR: the caller's loop comes back
+}
+
+SteadySleeper& SteadySleeper::instance() {
+  static SteadySleeper s;
+  return s;
 }
 
 bool baud_to_speed(int baud, unsigned int& speed) {
@@ -72,7 +101,10 @@ bool SerialPort::open(const SerialConfig& config, std::string* error) {
   unsigned int speed = 0;
   if (!baud_to_speed(config.baud, speed)) {
     if (error) {
-      *error = "unsupported baud rate " + std::to_string(config.baud) + " for " + config.path;
+      char text[kErrorCapacity];
+      std::snprintf(text, sizeof text, "unsupported baud rate %d for %s", config.baud,
+                    config.path.c_str());
+      error->assign(text);
     }
     last_errno_ = EINVAL;
     return false;
@@ -80,13 +112,13 @@ bool SerialPort::open(const SerialConfig& config, std::string* error) {
   int fd = ::open(config.path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) {
     last_errno_ = errno;
-    if (error) *error = describe("cannot open", config.path, last_errno_);
+    describe(error, "cannot open", config.path, last_errno_);
     return false;
   }
   termios tio{};
   if (::tcgetattr(fd, &tio) != 0) {
     last_errno_ = errno;
-    if (error) *error = describe("not a terminal (tcgetattr)", config.path, last_errno_);
+    describe(error, "not a terminal (tcgetattr)", config.path, last_errno_);
     ::close(fd);
     return false;
   }
@@ -101,15 +133,13 @@ bool SerialPort::open(const SerialConfig& config, std::string* error) {
   ::cfsetospeed(&tio, speed);
   if (::tcsetattr(fd, TCSANOW, &tio) != 0) {
     last_errno_ = errno;
-    if (error) *error = describe("cannot configure (tcsetattr)", config.path, last_errno_);
+    describe(error, "cannot configure (tcsetattr)", config.path, last_errno_);
     ::close(fd);
     return false;
   }
   if (config.exclusive && ::ioctl(fd, TIOCEXCL) != 0) {
     last_errno_ = errno;
-    if (error) {
-      *error = describe("cannot get exclusive access (TIOCEXCL)", config.path, last_errno_);
-    }
+    describe(error, "cannot get exclusive access (TIOCEXCL)", config.path, last_errno_);
     ::close(fd);
     return false;
   }
@@ -201,17 +231,26 @@ const char* to_string(LinkState s) {
   return "?";
 }
 
-SerialLink::SerialLink(SerialConfig config, const Clock& clock)
-    : config_(std::move(config)), clock_(&clock), backoff_(config_.reopen_min) {
+SerialLink::SerialLink(SerialConfig config, const Clock& clock, Sleeper& sleeper)
+    : config_(std::move(config)), clock_(&clock), sleeper_(&sleeper), backoff_(config_.reopen_min) {
+  last_error_.reserve(kErrorCapacity);
   state_since_ = clock_->now();
   next_attempt_ = state_since_;
 }
 
+void SerialLink::set_error(const char* fmt, ...) {
+  char text[kErrorCapacity];
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(text, sizeof text, fmt, ap);
+  va_end(ap);
+  last_error_.assign(text);
+}
+
 void SerialLink::try_open() {
   ++counters_.open_attempts;
-  std::string err;
-  MonoTime now = clock_->now();
-  if (port_.open(config_, &err)) {
+  const MonoTime now = clock_->now();
+  if (port_.open(config_, &last_error_)) {
     ++counters_.opens;
     state_ = LinkState::kOpen;
     state_since_ = now;
@@ -220,7 +259,6 @@ void SerialLink::try_open() {
     return;
   }
   ++counters_.open_failures;
-  last_error_ = err;
   if (state_ == LinkState::kClosed) {
     // The device was never there: report it lost so the consumer sees why there is no data.
     state_ = LinkState::kLost;
@@ -230,10 +268,9 @@ void SerialLink::try_open() {
   backoff_ = std::min<Duration>(backoff_ * 2, config_.reopen_max);
 }
 
-void SerialLink::mark_lost(const std::string& why) {
+void SerialLink::mark_lost() {
   port_.close();
   ++counters_.hangups;
-  last_error_ = why;
   state_ = LinkState::kLost;
   state_since_ = clock_->now();
   // The first retry waits reopen_min: a replugged USB device needs a moment to settle.
@@ -245,19 +282,25 @@ LinkState SerialLink::poll(int timeout_ms, Chunk& chunk) {
   chunk.bytes = {};
   if (state_ != LinkState::kOpen) {
     MonoTime now = clock_->now();
-    if (now >= next_attempt_) try_open();
+    if (now >= next_attempt_) {
+      try_open();
+      now = clock_->now();
+    }
     if (state_ != LinkState::kOpen) {
-      // Wait a little (bounded by the timeout and the next attempt) so a caller's loop does not
-      // spin; the wait uses poll() with no fds, which a ManualClock test keeps at 0 ms.
-      auto until = std::chrono::duration_cast<std::chrono::milliseconds>(next_attempt_ - now);
-      int wait = static_cast<int>(std::clamp<std::int64_t>(until.count(), 0, timeout_ms));
-      if (wait > 0) ::poll(nullptr, 0, wait);
+      // Block until the next attempt (at most the timeout): the caller's loop runs about once
+      // per timeout while the device is absent. Exact nanoseconds, never rounded down to a
+      // zero wait (a millisecond poll() timeout truncated the last fraction into a busy loop).
+      const Duration wait =
+          std::min<Duration>(next_attempt_ - now, std::chrono::milliseconds{timeout_ms});
+      if (wait > Duration::zero()) sleeper_->sleep_for(wait);
       return state_;
     }
   }
   std::size_t n = 0;
   MonoTime t{};
   ReadStatus st = port_.read(std::span<std::uint8_t>(buf_, sizeof buf_), timeout_ms, n, t, *clock_);
+  char ebuf[128];
+  const int err = port_.last_errno();
   switch (st) {
     case ReadStatus::kData:
       chunk.bytes = std::span<const std::uint8_t>(buf_, n);
@@ -269,15 +312,18 @@ LinkState SerialLink::poll(int timeout_ms, Chunk& chunk) {
     case ReadStatus::kTimeout:
       break;
     case ReadStatus::kHangUp:
-      mark_lost("hang-up on " + config_.path +
-                (port_.last_errno() ? std::string(": ") + errno_text(port_.last_errno()) : ""));
+      set_error("hang-up on %s%s%s", config_.path.c_str(), err ? ": " : "",
+                err ? errno_cstr(err, ebuf, sizeof ebuf) : "");
+      mark_lost();
       break;
     case ReadStatus::kError:
       ++counters_.read_errors;
-      mark_lost("read error on " + config_.path + ": " + errno_text(port_.last_errno()));
+      set_error("read error on %s: %s", config_.path.c_str(), errno_cstr(err, ebuf, sizeof ebuf));
+      mark_lost();
       break;
     case ReadStatus::kNotOpen:
-      mark_lost("not open: " + config_.path);
+      set_error("not open: %s", config_.path.c_str());
+      mark_lost();
       break;
   }
   return state_;

@@ -5,7 +5,10 @@
 //
 // SerialPort is one open file descriptor. SerialLink wraps it with the policy-free recovery every
 // sensor needs: hang-up detection (POLLHUP/POLLERR, read() == 0, EIO), a "lost" state, and reopen
-// with exponential back-off driven by an injected Clock.
+// with exponential back-off driven by an injected Clock. While the device is absent poll() blocks
+// (through an injected Sleeper) until the next attempt or its timeout, whichever comes first, so a
+// caller's loop runs a few times per back-off period, never spins. After construction the link
+// does not allocate: error texts are formatted into a buffer reserved up front.
 
 #include <cstddef>
 #include <cstdint>
@@ -42,6 +45,20 @@ struct SerialCounters {
 // strerror() is not thread-safe and every sensor has its own thread: this uses strerror_r.
 std::string errno_text(int err);
 
+// How SerialLink waits while its device is absent. The default sleeps on CLOCK_MONOTONIC; a test
+// injects one that advances its ManualClock, so back-off schedules are checked exactly.
+class Sleeper {
+ public:
+  virtual ~Sleeper() = default;
+  virtual void sleep_for(Duration d) = 0;
+};
+
+class SteadySleeper final : public Sleeper {
+ public:
+  void sleep_for(Duration d) override;
+  static SteadySleeper& instance();
+};
+
 // Maps an integer baud rate to the termios speed constant; returns false for a non-standard rate.
 bool baud_to_speed(int baud, unsigned int& speed);
 
@@ -63,7 +80,9 @@ class SerialPort {
   SerialPort& operator=(SerialPort&& other) noexcept;
 
   // open(O_RDWR|O_NOCTTY|O_NONBLOCK), cfmakeraw, 8N1, no flow control, VMIN=0/VTIME=0, the
-  // configured baud, TIOCEXCL if asked. On failure returns false and fills error (path + errno).
+  // configured baud, TIOCEXCL if asked. On failure returns false and fills error (path + errno);
+  // the text is assigned from a stack buffer, so an error string with capacity reserved (256)
+  // does not allocate.
   bool open(const SerialConfig& config, std::string* error = nullptr);
   void close() noexcept;
   bool is_open() const { return fd_ >= 0; }
@@ -93,7 +112,8 @@ const char* to_string(LinkState s);
 // the timeout, never throws, and reopens the device on its own after a loss.
 class SerialLink {
  public:
-  explicit SerialLink(SerialConfig config, const Clock& clock = SteadyClock::instance());
+  explicit SerialLink(SerialConfig config, const Clock& clock = SteadyClock::instance(),
+                      Sleeper& sleeper = SteadySleeper::instance());
 
   struct Chunk {
     std::span<const std::uint8_t> bytes;  // valid until the next poll()
@@ -101,9 +121,10 @@ class SerialLink {
     std::uint64_t stream_offset;          // bytes received on this link before this chunk
   };
 
-  // One step: if open, wait up to timeout_ms for data; if lost/closed and the back-off has
-  // elapsed, try to open (then sleeps nothing; returns kTimeout-like result). Returns the state
-  // after the step and fills chunk when bytes arrived (chunk.bytes empty otherwise).
+  // One step: if open, wait up to timeout_ms for data. If lost/closed: try to open when the
+  // back-off has elapsed; if it is still not open, sleep until the next attempt but at most
+  // timeout_ms. Returns the state after the step and fills chunk when bytes arrived (chunk.bytes
+  // empty otherwise).
   LinkState poll(int timeout_ms, Chunk& chunk);
 
   bool write(std::span<const std::uint8_t> bytes);  // false when not open or on error
@@ -126,10 +147,13 @@ class SerialLink {
 
  private:
   void try_open();
-  void mark_lost(const std::string& why);
+  // printf-style text into last_error_ (capacity reserved: no allocation).
+  void set_error(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
+  void mark_lost();
 
   SerialConfig config_;
   const Clock* clock_;
+  Sleeper* sleeper_;
   SerialPort port_;
   LinkState state_ = LinkState::kClosed;
   SerialCounters counters_;
