@@ -54,7 +54,7 @@ QueryWorkspace::QueryWorkspace(int chunk)
       scale_(zu(chunk) * 2),
       rows_(zu(chunk)) {}
 
-FixedRep::FixedRep() : a_psi(kH), basis(packed_b_size(4, kH)) {}
+FixedRep::FixedRep() : basis(4 * kH) {}
 
 void QueryEngine::cache_from_vision(const float* vision, int n, int first,
                                     PatchCache& cache) const {
@@ -238,17 +238,14 @@ QueryStatus QueryEngine::prepare_fixed(HeadSet set, const float* rep, FixedRep& 
   g.a = rep;
   g.lda = zu(hb.rep);
   g.b = hb.fa.data();
-  g.c = fixed.a_psi.data();
+  g.c = fixed.basis.data();  // row 0: A·ψ
   g.ldc = kH;
   m_->kernels().gemm(g);
-  float rows[4 * kH];
-  std::memcpy(rows, fixed.a_psi.data(), kH * sizeof(float));
-  std::memcpy(rows + kH, hb.fvec.data(), 3 * kH * sizeof(float));
-  pack_b(rows, kH, false, 4, kH, fixed.basis.data());
+  std::memcpy(fixed.basis.data() + kH, hb.fvec.data(), 3 * kH * sizeof(float));
   float s = 0.0f, sq = 0.0f;
   m_->kernels().row_sums(rep, zu(hb.rep), 1, hb.rep, &s, &sq);
-  fixed.sum = s;
-  fixed.sumsq = sq;
+  fixed.sum = static_cast<double>(s);
+  fixed.sumsq = static_cast<double>(sq);
   return {};
 }
 
@@ -270,15 +267,17 @@ void QueryEngine::fixed_chunk(const FixedRep& fixed, const float* cmd, int n, fl
     coef[4 * i + 2] = static_cast<float>(rs * c1);
     coef[4 * i + 3] = static_cast<float>(-rs * mu);
   }
+  // No product: the first layers are the rank-4 term of the epilogue alone.
   GemmArgs h;
   h.m = n;
   h.n = kH;
-  h.k = 4;
-  h.a = coef;
-  h.lda = 4;
-  h.b = fixed.basis.data();
   h.c = ws.h_.data();
   h.ldc = kH;
+  h.ep.rank = 4;
+  h.ep.coef = coef;
+  h.ep.ld_coef = 4;
+  h.ep.vecs = fixed.basis.data();
+  h.ep.ld_vecs = kH;
   h.ep.bias = hb.fe.data();
   h.ep.act = Act::leaky_relu;
   h.ep.slope = 0.01f;

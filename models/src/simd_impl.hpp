@@ -90,10 +90,12 @@ inline R vact(R v, Act act, float slope, R prelu) {
 // ------------------------------------------------------------------------------------------
 // GEMM: C = epilogue(A · B), B packed in 16-column panels. Blocked over N (256 columns) and K
 // (256) so a K-block of the B panels stays in L2 and one tile's B stays in L1; A is read in
-// place (rows broadcast lane by lane). Tiles are MR rows × NP panels.
+// place (rows broadcast lane by lane). Tiles are MR rows × NP panels, sized per backend so the
+// accumulators, one B row of the tile and a broadcast fit the register file.
 // ------------------------------------------------------------------------------------------
 constexpr int kRP = kPanel / W;  // registers per panel
 constexpr int kMR = V::kMR;
+constexpr int kNP = V::kNP;  // panels per tile: kMR × kNP·kRP accumulators
 constexpr int kNC = 256;
 constexpr int kKC = 256;
 
@@ -194,15 +196,25 @@ void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bo
   }
 }
 
+// The last tile of a row block may span fewer than kNP panels: pick the tile that fits.
+template <int MR, int NP>
+void gemm_tail(const GemmArgs& g, int panels, int m0, int n0, int k0, int kc, bool first,
+               bool last) {
+  if constexpr (NP > 1) {
+    if (panels < NP) {
+      gemm_tail<MR, NP - 1>(g, panels, m0, n0, k0, kc, first, last);
+      return;
+    }
+  }
+  gemm_tile<MR, NP>(g, m0, n0, k0, kc, first, last);
+}
+
 template <int MR>
 void gemm_rows(const GemmArgs& g, int m0, int n_begin, int n_end, int k0, int kc, bool first,
                bool last) {
-  for (int n0 = n_begin; n0 < n_end; n0 += 2 * kPanel) {
-    if (n_end - n0 > kPanel) {
-      gemm_tile<MR, 2>(g, m0, n0, k0, kc, first, last);
-    } else {
-      gemm_tile<MR, 1>(g, m0, n0, k0, kc, first, last);
-    }
+  for (int n0 = n_begin; n0 < n_end; n0 += kNP * kPanel) {
+    const int panels = (n_end - n0 + kPanel - 1) / kPanel;
+    gemm_tail<MR, kNP>(g, panels < kNP ? panels : kNP, m0, n0, k0, kc, first, last);
   }
 }
 
@@ -222,11 +234,74 @@ void gemm_dispatch(const GemmArgs& g, int mr, int m0, int nb, int ne, int k0, in
 // while the B block streams through; large M is otherwise bound by re-reading C and A.
 constexpr int kMC = 96;
 
+// K = 0 with only a low-rank term, a bias and LeakyReLU (or no activation): the shared-control
+// heads' first layers, 768 columns per candidate as a rank-4 product. The general epilogue
+// tests every optional term per register and spills the row through memory; here the rank and
+// the activation are compile-time, the row's coefficients stay in registers and each output
+// register is RANK FMAs, two activation ops and a store.
+template <int RANK, bool LEAKY>
+R rank_row_reg(const R* coef, const float* const* vec, const float* bias, int j, int nv, R slope) {
+  R v = bias != nullptr ? load_n(bias + j, nv) : V::zero();
+#pragma GCC unroll 4
+  for (int r = 0; r < RANK; ++r)
+    v = V::fma(coef[r], load_n(vec[r] + j, nv), v);
+  // max(v, s·v) is LeakyReLU for 0 ≤ s ≤ 1 (checked by the caller).
+  if constexpr (LEAKY) v = V::max(v, V::mul(v, slope));
+  return v;
+}
+
+template <int RANK, bool LEAKY>
+void rank_rows(const GemmArgs& g) {
+  const Epilogue& e = g.ep;
+  const R slope = V::set1(e.slope);
+  const int n = g.n, nfull = g.n - g.n % W;
+  const float* bias = e.bias;
+  const float* vec[RANK > 0 ? RANK : 1] = {};
+  for (int r = 0; r < RANK; ++r)
+    vec[r] = e.vecs + zu(r) * e.ld_vecs;
+  for (int m = 0; m < g.m; ++m) {
+    R coef[RANK > 0 ? RANK : 1];
+#pragma GCC unroll 4
+    for (int r = 0; r < RANK; ++r)
+      coef[r] = V::set1(e.coef[zu(m) * e.ld_coef + zu(r)]);
+    float* crow = g.c + zu(m) * g.ldc;
+    for (int j = 0; j < nfull; j += W)
+      V::storeu(crow + j, rank_row_reg<RANK, LEAKY>(coef, vec, bias, j, W, slope));
+    if (nfull < n) {
+      store_n(crow + nfull, rank_row_reg<RANK, LEAKY>(coef, vec, bias, nfull, n - nfull, slope),
+              n - nfull);
+    }
+  }
+}
+
+template <int RANK>
+bool rank_rows_dispatch(const GemmArgs& g) {
+  const Epilogue& e = g.ep;
+  if (e.rank != RANK) {
+    if constexpr (RANK > 0) return rank_rows_dispatch<RANK - 1>(g);
+    return false;
+  }
+  if (e.add != nullptr || e.row_scale != nullptr || e.prelu != nullptr || e.post_scale != nullptr ||
+      e.post_shift != nullptr || e.residual != nullptr) {
+    return false;
+  }
+  if (e.act == Act::none) {
+    rank_rows<RANK, false>(g);
+    return true;
+  }
+  if (e.act == Act::leaky_relu && e.slope >= 0.0f && e.slope <= 1.0f) {
+    rank_rows<RANK, true>(g);
+    return true;
+  }
+  return false;
+}
+
 void gemm(const GemmArgs& g) {
   if (g.m <= 0 || g.n <= 0) return;
   if (g.k == 0) {
-    // Epilogue only (e.g. the shared-control heads, whose A·ψ is one precomputed row): run it
-    // over whole rows instead of per tile, so the per-row setup is paid once.
+    if (rank_rows_dispatch<kMaxRank>(g)) return;
+    // Any other epilogue without a product: run it over whole rows instead of per tile, so the
+    // per-row setup is paid once.
     const int nregs = (g.n + W - 1) / W;
     for (int m = 0; m < g.m; ++m)
       epilogue_span(g, m, 0, nregs, nullptr);

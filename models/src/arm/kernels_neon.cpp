@@ -9,6 +9,7 @@ struct V {
   using R = float32x4_t;
   static constexpr int W = 4;
   static constexpr int kMR = 6;
+  static constexpr int kNP = 1;
   static constexpr int kConvCB = 8;
   static constexpr int kConvVB = 2;
   static constexpr Isa kIsa = Isa::neon;

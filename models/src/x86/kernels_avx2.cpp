@@ -9,6 +9,7 @@ struct V {
   using R = __m256;
   static constexpr int W = 8;
   static constexpr int kMR = 6;
+  static constexpr int kNP = 1;
   static constexpr int kConvCB = 4;
   static constexpr int kConvVB = 2;
   static constexpr Isa kIsa = Isa::avx2;

@@ -11,7 +11,8 @@ namespace {
 struct V {
   using R = __m512;
   static constexpr int W = 16;
-  static constexpr int kMR = 8;
+  static constexpr int kMR = 6;
+  static constexpr int kNP = 4;
   static constexpr int kConvCB = 8;
   static constexpr int kConvVB = 2;
   static constexpr Isa kIsa = Isa::avx512;

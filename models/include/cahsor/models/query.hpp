@@ -75,8 +75,7 @@ class QueryWorkspace {
 struct FixedRep {
   FixedRep();
   HeadSet set = HeadSet::vsi;
-  AlignedFloats a_psi;  // [768]
-  // pack_b of the 4 × 768 matrix [A·ψ; B₀; B₁; U]: per candidate the first layers are the
+  // The 4 × 768 matrix [A·ψ; B₀; B₁; U], row-major: per candidate the first layers are the
   // rank-4 product [1/σ, c₀/σ, c₁/σ, −μ/σ] · this, plus E.
   AlignedFloats basis;
   double sum = 0.0, sumsq = 0.0;
