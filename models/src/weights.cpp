@@ -129,8 +129,12 @@ WeightFile WeightFile::parse(std::span<const std::byte> bytes, const std::string
   if (table_offset != kHeader || table_size != kEntry * count) {
     fail(label, "table_offset/table_size at bytes 16/24 do not match tensor_count");
   }
-  if (prov_offset != kHeader + table_size || prov_size < 2 || prov_offset + prov_size > size) {
-    fail(label, "provenance_offset/provenance_size at bytes 32/40 out of range");
+  // Compared by subtraction: a provenance_size near 2^64 would wrap prov_offset + prov_size and
+  // pass a sum check (then the provenance copy throws std::length_error, not WeightFileError).
+  if (prov_offset != kHeader + table_size || prov_size < 2 || prov_offset > size - kTrailer ||
+      prov_size > size - kTrailer - prov_offset) {
+    fail(label, "provenance_offset " + std::to_string(prov_offset) + " / provenance_size " +
+                    std::to_string(prov_size) + " at bytes 32/40 out of range");
   }
   if (data_offset != (prov_offset + prov_size + 63) / 64 * 64 || data_offset > size - kTrailer) {
     fail(label, "data_offset " + std::to_string(data_offset) + " at byte 48 is wrong");
