@@ -1,5 +1,5 @@
 add_executable(cahsor-gps main.cpp)
-target_link_libraries(cahsor-gps PRIVATE cahsor_bridge_gps)
+target_link_libraries(cahsor-gps PRIVATE cahsor_bridge_gps cahsor_tools_common)
 cahsor_target_warnings(cahsor-gps)
 install(TARGETS cahsor-gps RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

@@ -7,9 +7,7 @@
 // (listen). A summary object goes to stderr at the end.
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -23,16 +21,13 @@
 #include "cahsor/bridge/gps/gnss_fix.hpp"
 #include "cahsor/bridge/gps/gps_driver.hpp"
 #include "cahsor/bridge/gps/local_frame.hpp"
+#include "listen.hpp"
 
 namespace {
 
 using namespace cahsor::bridge;
 using namespace cahsor::bridge::gps;
-
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) {
-  g_stop = 1;
-}
+namespace tools = cahsor::tools;
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
@@ -173,18 +168,6 @@ std::size_t gpsd_header_length(const std::vector<std::uint8_t>& d) {
   return i;
 }
 
-// Strict number parsing for options: the whole argument must be a number.
-template <typename T>
-bool parse_option(const std::string& name, const char* text, T& out) {
-  const std::string_view s(text);
-  auto r = std::from_chars(s.data(), s.data() + s.size(), out);
-  if (r.ec != std::errc{} || r.ptr != s.data() + s.size()) {
-    std::fprintf(stderr, "invalid value '%s' for %s\n", text, name.c_str());
-    return false;
-  }
-  return true;
-}
-
 int usage() {
   std::fprintf(stderr,
                "usage: cahsor-gps decode [--gpsd-log] [--all] [FILE|-]\n"
@@ -236,66 +219,20 @@ int decode(int argc, char** argv) {
 
 int listen(int argc, char** argv) {
   GpsConfig cfg;
-  long count = -1;
-  double seconds = -1;
-  for (int i = 0; i < argc; ++i) {
-    std::string a = argv[i];
-    auto next = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
-    if (a == "--baud") {
-      const char* v = next();
-      if (!v) return usage();
-      if (!parse_option(a, v, cfg.port.baud)) return 2;
-    } else if (a == "--count") {
-      const char* v = next();
-      if (!v) return usage();
-      if (!parse_option(a, v, count)) return 2;
-    } else if (a == "--seconds") {
-      const char* v = next();
-      if (!v) return usage();
-      if (!parse_option(a, v, seconds)) return 2;
-    } else if (a == "--all") {
-      cfg.decoder.prefer_ubx = false;
-    } else if (!a.empty() && a[0] == '-') {
-      return usage();
-    } else {
-      cfg.port.path = a;
-    }
-  }
-  if (cfg.port.path.empty()) return usage();
-  unsigned speed = 0;
-  if (!serial::baud_to_speed(cfg.port.baud, speed)) {
-    std::fprintf(stderr, "cahsor-gps: unsupported baud rate %d\n", cfg.port.baud);
-    return 2;
-  }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  tools::ListenOptions options;
+  const auto parsed = tools::parse_listen_args("cahsor-gps", argc, argv, cfg.port, options,
+                                               [&](std::string_view a) {
+                                                 if (a != "--all") return false;
+                                                 cfg.decoder.prefer_ubx = false;
+                                                 return true;
+                                               });
+  if (parsed == tools::ParseResult::kUsage) return usage();
+  if (parsed == tools::ParseResult::kBadValue) return 2;
   JsonOut out;
   GpsDriver driver(cfg, out);
-  serial::LinkState last = serial::LinkState::kClosed;
-  const auto t0 = std::chrono::steady_clock::now();
-  while (!g_stop) {
-    serial::LinkState st = driver.poll(100);
-    if (st != last) {
-      std::printf("{\"type\":\"link\",\"state\":\"%s\",\"port\":\"%s\",\"error\":\"%s\"}\n",
-                  serial::to_string(st), cfg.port.path.c_str(),
-                  st == serial::LinkState::kOpen ? "" : driver.link().last_error().c_str());
-      last = st;
-    }
-    std::fflush(stdout);
-    if (count >= 0 && static_cast<long>(out.fixes) >= count) break;
-    if (seconds >= 0 &&
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= seconds) {
-      break;
-    }
-  }
-  const auto& c = driver.link().counters();
-  std::fprintf(stderr,
-               "{\"type\":\"link_summary\",\"bytes_rx\":%llu,\"packets\":%llu,"
-               "\"packet_errors\":%llu,\"hangups\":%llu,\"opens\":%llu,\"fixes\":%llu}\n",
-               (unsigned long long)c.bytes_rx, (unsigned long long)c.packets,
-               (unsigned long long)c.packet_errors, (unsigned long long)c.hangups,
-               (unsigned long long)c.opens, (unsigned long long)out.fixes);
-  return 0;
+  return tools::listen({[&](int timeout_ms) { return driver.poll(timeout_ms); }, &driver.link(),
+                        [&] { return out.fixes; }, "fixes"},
+                       cfg.port.path, options);
 }
 
 }  // namespace

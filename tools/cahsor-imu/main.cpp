@@ -5,31 +5,24 @@
 // names), {"type":"bad_bytes","offset":N,"length":L,"error":"..."} for skipped bytes,
 // {"type":"link",...} for port state changes (listen). A summary goes to stderr at the end.
 
-#include <charconv>
-#include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iostream>
 #include <iterator>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "cahsor/bridge/imu/imu_driver.hpp"
 #include "cahsor/bridge/imu/imu_sample.hpp"
 #include "cahsor/bridge/imu/witmotion.hpp"
+#include "listen.hpp"
 
 namespace {
 
 using namespace cahsor::bridge;
 using namespace cahsor::bridge::imu;
-
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) {
-  g_stop = 1;
-}
+namespace tools = cahsor::tools;
 
 std::string num(double v, int d) {
   char b[64];
@@ -109,18 +102,6 @@ class Tap final : public witmotion::PacketListener {
   std::uint64_t period_start_ = 0;
 };
 
-// Strict number parsing for options: the whole argument must be a number.
-template <typename T>
-bool parse_option(const std::string& name, const char* text, T& out) {
-  const std::string_view s(text);
-  auto r = std::from_chars(s.data(), s.data() + s.size(), out);
-  if (r.ec != std::errc{} || r.ptr != s.data() + s.size()) {
-    std::fprintf(stderr, "invalid value '%s' for %s\n", text, name.c_str());
-    return false;
-  }
-  return true;
-}
-
 int usage() {
   std::fprintf(stderr,
                "usage: cahsor-imu decode [--accel-range-g G] [--gyro-range-dps D] [FILE|-]\n"
@@ -135,7 +116,7 @@ int decode(int argc, char** argv) {
     std::string a = argv[i];
     if ((a == "--accel-range-g" || a == "--gyro-range-dps") && i + 1 < argc) {
       double v = 0;
-      if (!parse_option(a, argv[++i], v) || v <= 0) return usage();
+      if (!tools::parse_option(a, argv[++i], v) || v <= 0) return usage();
       (a == "--accel-range-g" ? cfg.scale.accel_range_g : cfg.scale.gyro_range_dps) = v;
     } else if (a.size() > 1 && a[0] == '-') {
       return usage();
@@ -176,59 +157,15 @@ int decode(int argc, char** argv) {
 
 int listen(int argc, char** argv) {
   ImuConfig cfg;
-  long count = -1;
-  double seconds = -1;
-  for (int i = 0; i < argc; ++i) {
-    std::string a = argv[i];
-    auto next = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
-    if (a == "--baud" || a == "--count" || a == "--seconds") {
-      const char* v = next();
-      if (!v) return usage();
-      const bool ok = a == "--baud"    ? parse_option(a, v, cfg.port.baud)
-                      : a == "--count" ? parse_option(a, v, count)
-                                       : parse_option(a, v, seconds);
-      if (!ok) return 2;
-    } else if (!a.empty() && a[0] == '-') {
-      return usage();
-    } else {
-      cfg.port.path = a;
-    }
-  }
-  if (cfg.port.path.empty()) return usage();
-  unsigned speed = 0;
-  if (!serial::baud_to_speed(cfg.port.baud, speed)) {
-    std::fprintf(stderr, "cahsor-imu: unsupported baud rate %d\n", cfg.port.baud);
-    return 2;
-  }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  tools::ListenOptions options;
+  const auto parsed = tools::parse_listen_args("cahsor-imu", argc, argv, cfg.port, options);
+  if (parsed == tools::ParseResult::kUsage) return usage();
+  if (parsed == tools::ParseResult::kBadValue) return 2;
   JsonSamples json;
   ImuDriver driver(cfg, json);
-  serial::LinkState last = serial::LinkState::kClosed;
-  const auto t0 = std::chrono::steady_clock::now();
-  while (!g_stop) {
-    serial::LinkState st = driver.poll(100);
-    if (st != last) {
-      std::printf("{\"type\":\"link\",\"state\":\"%s\",\"port\":\"%s\",\"error\":\"%s\"}\n",
-                  serial::to_string(st), cfg.port.path.c_str(),
-                  st == serial::LinkState::kOpen ? "" : driver.link().last_error().c_str());
-      last = st;
-    }
-    std::fflush(stdout);
-    if (count >= 0 && static_cast<long>(json.samples) >= count) break;
-    if (seconds >= 0 &&
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= seconds) {
-      break;
-    }
-  }
-  const auto& c = driver.link().counters();
-  std::fprintf(stderr,
-               "{\"type\":\"link_summary\",\"bytes_rx\":%llu,\"packets\":%llu,"
-               "\"packet_errors\":%llu,\"hangups\":%llu,\"opens\":%llu,\"samples\":%llu}\n",
-               (unsigned long long)c.bytes_rx, (unsigned long long)c.packets,
-               (unsigned long long)c.packet_errors, (unsigned long long)c.hangups,
-               (unsigned long long)c.opens, (unsigned long long)json.samples);
-  return 0;
+  return tools::listen({[&](int timeout_ms) { return driver.poll(timeout_ms); }, &driver.link(),
+                        [&] { return json.samples; }, "samples"},
+                       cfg.port.path, options);
 }
 
 }  // namespace
