@@ -1,8 +1,10 @@
 # Tests, one folder per area, each with its own CMakeLists.txt:
 #   can/ sensors/ models/ daemon/ sim/ integration/ fuzz/ systemd/
 # Helpers for the areas:
-#   cahsor_catch_test(<name> <dir> LIBS ...): a Catch2 binary from <dir>/*.cpp, one CTest test per
-#   TEST_CASE. Labels: unit (fast), contract, integration (spawns processes), tsan, netns.
+#   cahsor_catch_test(<name> <dir> LIBS ... [LABELS ...] [PREFIX <p>] [NETNS]): a Catch2 binary
+#   from <dir>/*.cpp, one CTest test per TEST_CASE, named <p><test case>. NETNS: the binary is
+#   listed and run inside tools/netns-run (it opens sockets). Labels: unit (fast), contract,
+#   integration (spawns processes), tsan, netns.
 set(CAHSOR_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(CAHSOR_TEST_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support)
 get_filename_component(CAHSOR_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
@@ -16,7 +18,7 @@ endif()
 add_custom_target(cahsor_tsan_tests)
 
 function(cahsor_catch_test name dir)
-  cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "NETNS" "PREFIX" "LIBS;LABELS" ${ARGN})
   file(GLOB _srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
   add_executable(${name} ${_srcs})
   target_link_libraries(${name} PRIVATE cahsor_catch_main ${ARG_LIBS})
@@ -31,7 +33,13 @@ function(cahsor_catch_test name dir)
   if("tsan" IN_LIST ARG_LABELS)
     add_dependencies(cahsor_tsan_tests ${name})
   endif()
-  catch_discover_tests(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "CAHSOR-SKIPPED:")
+  if(ARG_NETNS)
+    # catch_discover_tests runs the binary through CROSSCOMPILING_EMULATOR, to list and to run.
+    set_target_properties(${name} PROPERTIES
+      CROSSCOMPILING_EMULATOR ${CMAKE_SOURCE_DIR}/tools/netns-run)
+  endif()
+  catch_discover_tests(${name} TEST_PREFIX "${ARG_PREFIX}"
+    PROPERTIES SKIP_REGULAR_EXPRESSION "CAHSOR-SKIPPED:")
   # Labels are set by a second CTest include file over the discovered names (${name}_TESTS):
   # catch_discover_tests' PROPERTIES flattens a list value, so "integration;tsan" would be lost.
   set(_labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
