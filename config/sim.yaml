@@ -37,12 +37,33 @@ gps:
   timeout_ms: 500
 
 camera:
-  enabled: false               # the perception thread lands with the CAHSOR filter
+  enabled: false               # true: camera + perception threads (patches for the CAHSOR filter)
   required: false
   source: lcm                  # hunter-sim renders image_t on CAHSOR_CAMERA
   device: ""
   channel: CAHSOR_CAMERA
   timeout_ms: 300
+  calibration:                 # hunter-sim's pinhole (config/sim/sensors.yaml camera:)
+    width: 160
+    height: 120
+    fx: 80.0                   # (width / 2) / tan(hfov 90 deg / 2)
+    fy: 80.0
+    cx: 79.5                   # pixel centres at (u + 0.5): the optical axis between 79 and 80
+    cy: 59.5
+    x_m: 0.625                 # mount x 0.35 ahead of the wheelbase middle + 0.275 to the rear axle
+    y_m: 0.0
+    z_m: 0.58                  # mount z 0.45 above the wheel centre + 0.13 wheel radius
+    pitch_deg: 30.0
+
+perception:                    # ground patches cut from each frame (daemon/.../perception.hpp)
+  grid_rows: 15                # MPPI grid: 15 x 51 footprints ahead
+  grid_cols: 51
+  grid_near_m: 1.5             # nearest row centre ahead of the rear axle
+  grid_row_step_m: 0.25
+  grid_col_step_m: 0.1         # 51 columns: -2.5 .. +2.5 m (the original CAHSOR's lateral strip)
+  patch_length_m: 1.0          # the original CAHSOR footprint, 1.00 m x 0.66 m
+  patch_width_m: 0.66
+  vehicle_patch_ahead_m: 1.5   # shared control: the footprint the vehicle reaches next
 
 vehicle:
   motion_feedback_timeout_ms: 100   # 0x221 every 20 ms

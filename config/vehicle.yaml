@@ -40,8 +40,8 @@ gps:
   timeout_ms: 500
 
 camera:
-  enabled: false               # the perception thread lands with the CAHSOR filter
-  required: false
+  enabled: false               # true needs camera.calibration (see config/sim.yaml): perception
+  required: false              # cuts its ground patches through it
   source: video
   device: /dev/video0
   channel: CAHSOR_CAMERA

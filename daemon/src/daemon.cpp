@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
+
 #include "cahsor/bridge/camera/frame_source.hpp"
 #include "cahsor/bridge/can/can_port.hpp"
 #include "cahsor/bridge/can/hunter_codec.hpp"
@@ -24,10 +26,12 @@
 #include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/control_core.hpp"
 #include "cahsor/daemon/log.hpp"
+#include "cahsor/daemon/perception.hpp"
 #include "cahsor/daemon/schedule.hpp"
 #include "cahsor/daemon/sd_notify.hpp"
 #include "cahsor/daemon/serial_sensors.hpp"
 #include "cahsor/daemon/telemetry.hpp"
+#include "cahsor/daemon/triple_buffer.hpp"
 
 namespace cahsor::daemon {
 
@@ -116,11 +120,23 @@ struct Daemon::Impl {
     std::function<void()> body;
   };
   std::vector<std::unique_ptr<Thread>> thread_args;
+  // Camera -> perception -> (the learned filter): present only with a camera.
+  struct Vision {
+    PatchExtractor extractor;
+    TripleBuffer<CameraImage> frames;
+    TripleBuffer<PatchSet> patches;
+    explicit Vision(const DaemonConfig& c) : extractor(c.camera.calibration, c.perception) {
+      frames.init([&](CameraImage& f) { f.bgr.create(extractor.image_size(), CV_8UC3); });
+      patches.init([&](PatchSet& p) { extractor.init(p); });
+    }
+  };
+  std::unique_ptr<Vision> vision;
 
   explicit Impl(DaemonConfig c) : cfg(std::move(c)) {
     bridge::CanPortOptions opt;
     port = bridge::open_can_port(cfg.can_uri, opt);
     core = std::make_unique<ControlCore>(cfg.supervisor, *port, *ch);
+    if (cfg.camera.enabled) vision = std::make_unique<Vision>(cfg);
   }
 
   // A thread that should stall now (test hook) sleeps without progress until stop.
@@ -278,6 +294,8 @@ struct Daemon::Impl {
     }
   }
 
+  // Camera: the newest frame, converted to BGR at the calibration's size, into the frame cell.
+  // Not a hot thread: the JPEG decoder allocates per frame (reported, not asserted).
   void camera_thread(ThreadSlot* slot) {
     bridge::camera::CameraConfig cc;
     std::unique_ptr<bridge::camera::FrameSource> src;
@@ -293,13 +311,87 @@ struct Daemon::Impl {
       src = std::make_unique<bridge::camera::LcmImageSource>(cc, clock);
     }
     bridge::camera::CameraFrame frame;
+    cv::Mat color(vision->extractor.image_size(), CV_8UC3);
+    const std::uint64_t base = thread_allocations();
     while (running.load(std::memory_order_relaxed)) {
-      if (src->grab(frame, 100) == bridge::camera::GrabStatus::kFrame) {
+      if (src->grab(frame, 100) == bridge::camera::GrabStatus::kFrame && !frame.image.empty()) {
+        CameraImage& img = vision->frames.back();
+        const cv::Mat* in = &frame.image;
+        if (in->type() == CV_8UC1) {
+          cv::cvtColor(*in, color, cv::COLOR_GRAY2BGR);
+          in = &color;
+        }
+        if (in->size() == img.bgr.size())
+          in->copyTo(img.bgr);
+        else
+          cv::resize(*in, img.bgr, img.bgr.size(), 0, 0, cv::INTER_AREA);
+        img.stamp = frame.stamp;
+        img.sender_t_ns = frame.sender_t_ns;
+        img.seq = frame.seq;
+        vision->frames.publish();
         ch->camera_t_ns.store(to_ns(frame.stamp), std::memory_order_release);
       }
       const MonoTime now = clock.now();
       slot->progress(now);
+      slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
+                              std::memory_order_relaxed);
       maybe_stall("camera", now);
+    }
+  }
+
+  // Perception: the newest camera frame -> every ground patch (PatchExtractor) -> the patch cell
+  // for the learned filter, and a summary to telemetry. One loop count per patch set, so its rate
+  // is the patch-set rate; overruns are frames replaced before perception could take them.
+  void perception_thread(ThreadSlot* slot) {
+    PatchExtractor& ex = vision->extractor;
+    std::uint64_t seq = 0;
+    const std::uint64_t base = thread_allocations();
+    while (running.load(std::memory_order_relaxed)) {
+      if (!vision->frames.take()) {
+        sleep_until(clock.now() + 5ms);
+        continue;
+      }
+      const CameraImage& img = vision->frames.front();
+      PatchSet& out = vision->patches.back();
+      const MonoTime t0 = clock.now();
+      ex.extract(img.bgr, out);
+      out.seq = ++seq;
+      out.frame_seq = img.seq;
+      out.frame_stamp = img.stamp;
+      out.sender_t_ns = img.sender_t_ns;
+      vision->patches.publish();
+      const MonoTime t1 = clock.now();
+
+      PerceptionRecord r;
+      r.t = t1;
+      r.seq = out.seq;
+      r.frame_seq = out.frame_seq;
+      r.frame_stamp = out.frame_stamp;
+      r.sender_t_ns = out.sender_t_ns;
+      r.frames_skipped = vision->frames.overwritten();
+      r.extract_us = static_cast<std::int32_t>(
+          std::chrono::duration_cast<std::chrono::microseconds>(t1 - t0).count());
+      r.rows = static_cast<std::int16_t>(out.rows);
+      r.cols = static_cast<std::int16_t>(out.cols);
+      float vis = 0.0f;
+      for (float v : out.grid_visible)
+        vis += v;
+      r.grid_visible_mean = vis / static_cast<float>(out.grid_visible.size());
+      r.vehicle_visible = out.vehicle_visible;
+      constexpr int kPlane = kPatchSide * kPatchSide;
+      for (int c = 0; c < 3; ++c) {
+        float sum = 0.0f;
+        for (int i = 0; i < kPlane; ++i)
+          sum += out.vehicle[static_cast<std::size_t>(c * kPlane + i)];
+        r.vehicle_mean_rgb[c] = sum / kPlane;
+      }
+      ch->perception_ring.try_push(r);
+
+      slot->overruns.store(r.frames_skipped, std::memory_order_relaxed);
+      slot->progress(t1);
+      slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
+                              std::memory_order_relaxed);
+      maybe_stall("perception", t1);
     }
   }
 
@@ -418,6 +510,9 @@ struct Daemon::Impl {
                  std::strerror(errno));
     }
     if (!sd.error().empty()) log_warn("sd_notify: %s", sd.error().c_str());
+    // OpenCV (camera conversions) runs in the caller's thread: no pool spreading work over the
+    // control thread's core.
+    cv::setNumThreads(0);
     Telemetry tel(cfg, *ch);
     if (!tel.good()) log_error("telemetry: %s; continuing without telemetry", tel.error().c_str());
 
@@ -429,6 +524,8 @@ struct Daemon::Impl {
     ThreadSlot* s_gps = cfg.gps.enabled ? reg.add("gps", true) : nullptr;
     ThreadSlot* s_human = cfg.human.source != HumanSource::Rc ? reg.add("human", true) : nullptr;
     ThreadSlot* s_camera = cfg.camera.enabled ? reg.add("camera", false) : nullptr;
+    // Registered either way so health says whether it runs (it needs the camera).
+    ThreadSlot* s_perception = reg.add("perception", false, cfg.camera.enabled);
     ThreadSlot* s_sup = reg.add("supervisor", false);
     ThreadSlot* s_tel = reg.add("telemetry", false);
 
@@ -444,6 +541,11 @@ struct Daemon::Impl {
     }
     if (s_human) spawn("cahsor-human", kBigStack, [this, s_human] { human_thread(s_human); });
     if (s_camera) spawn("cahsor-camera", kBigStack, [this, s_camera] { camera_thread(s_camera); });
+    if (cfg.camera.enabled) {
+      spawn("cahsor-percept", kBigStack, [this, s_perception] { perception_thread(s_perception); });
+    } else {
+      log_info("perception: not started (camera.enabled = false)");
+    }
     spawn("cahsor-control", kHotStack, [this, s_control] { control_thread(s_control); });
     spawn("cahsor-super", kHotStack, [this, s_sup] { supervisor_thread(s_sup); });
     spawn("cahsor-telem", kBigStack, [this, s_tel, &tel] { telemetry_thread(s_tel, &tel); });

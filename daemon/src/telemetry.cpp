@@ -7,6 +7,7 @@
 #include <cahsor/gps_fix_t.hpp>
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/imu_sample_t.hpp>
+#include <cahsor/perception_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
@@ -271,6 +272,24 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
       if (m.cfg.telemetry.raw_serial) pub(channel, sc);
     }
   };
+  PerceptionRecord pr;
+  perception_t pe;
+  while (m.ch.perception_ring.try_pop(pr)) {
+    pe.t_ns = to_ns(pr.t);
+    pe.seq = static_cast<std::int64_t>(pr.seq);
+    pe.frame_seq = static_cast<std::int64_t>(pr.frame_seq);
+    pe.frame_t_ns = ns_or_zero(pr.frame_stamp);
+    pe.sender_t_ns = pr.sender_t_ns;
+    pe.frames_skipped = static_cast<std::int64_t>(pr.frames_skipped);
+    pe.extract_us = pr.extract_us;
+    pe.rows = pr.rows;
+    pe.cols = pr.cols;
+    pe.grid_visible_mean = pr.grid_visible_mean;
+    pe.vehicle_visible = pr.vehicle_visible;
+    for (int i = 0; i < 3; ++i)
+      pe.vehicle_mean_rgb[i] = pr.vehicle_mean_rgb[i];
+    pub("CAHSOR_PERCEPTION", pe);
+  }
   drain_raw(m.ch.imu_raw, m.cfg.imu.device, "CAHSOR_IMU_RAW");
   drain_raw(m.ch.gps_raw, m.cfg.gps.device, "CAHSOR_GPS_RAW");
 
@@ -289,6 +308,7 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
       thread_stat_t t;
       t.name = std::string(slot.view());
       t.critical = slot.critical;
+      t.started = slot.started;
       t.realtime = slot.realtime.load(std::memory_order_relaxed);
       const std::uint64_t loops = slot.loops.load(std::memory_order_relaxed);
       t.loops = static_cast<std::int64_t>(loops);
@@ -302,10 +322,15 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
     }
     th.num_threads = static_cast<std::int16_t>(th.threads.size());
     const QueueInfo queues[] = {
-        {"ticks", m.ch.ticks_ring.counters()}, {"can_tx", m.ch.can_tx.counters()},
-        {"can_rx", m.ch.can_rx.counters()},    {"human", m.ch.human_ring.counters()},
-        {"imu", m.ch.imu_ring.counters()},     {"imu_raw", m.ch.imu_raw.counters()},
-        {"gps", m.ch.gps_ring.counters()},     {"gps_raw", m.ch.gps_raw.counters()},
+        {"ticks", m.ch.ticks_ring.counters()},
+        {"can_tx", m.ch.can_tx.counters()},
+        {"can_rx", m.ch.can_rx.counters()},
+        {"human", m.ch.human_ring.counters()},
+        {"imu", m.ch.imu_ring.counters()},
+        {"imu_raw", m.ch.imu_raw.counters()},
+        {"gps", m.ch.gps_ring.counters()},
+        {"gps_raw", m.ch.gps_raw.counters()},
+        {"perception", m.ch.perception_ring.counters()},
     };
     for (const QueueInfo& q : queues) {
       queue_stat_t qs;

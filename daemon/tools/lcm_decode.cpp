@@ -13,6 +13,7 @@
 #include <cahsor/image_t.hpp>
 #include <cahsor/imu_sample_t.hpp>
 #include <cahsor/model_prediction_t.hpp>
+#include <cahsor/perception_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/teleop_cmd_t.hpp>
@@ -121,16 +122,34 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
         for (const auto& t : m.threads) {
           char b[200];
           std::snprintf(
-              b, sizeof b, " | %s%s rate=%.1f loops=%lld overruns=%lld late_max=%lldus allocs=%lld",
+              b, sizeof b,
+              " | %s%s rate=%.1f loops=%lld overruns=%lld late_max=%lldus allocs=%lld started=%d",
               t.name.c_str(), t.critical ? "*" : "", t.rate_hz, static_cast<long long>(t.loops),
               static_cast<long long>(t.overruns), static_cast<long long>(t.max_late_ns / 1000),
-              static_cast<long long>(t.allocations));
+              static_cast<long long>(t.allocations), t.started ? 1 : 0);
           o += b;
         }
         for (const auto& q : m.queues) {
           o += " | q:" + q.name + " hw=" + std::to_string(q.high_water) + "/" +
                std::to_string(q.capacity) + " drop=" + std::to_string(q.dropped);
         }
+        return true;
+      }};
+  p["CAHSOR_PERCEPTION"] = {
+      "perception_t", [](const void* d, int n, std::string& o) {
+        char b[320];
+        cahsor::perception_t m;
+        if (!decode(d, n, m)) return false;
+        std::snprintf(
+            b, sizeof b,
+            "seq=%lld frame_seq=%lld frame_t_ns=%lld skipped=%lld extract_us=%d "
+            "grid=%dx%d visible=%.2f vehicle_visible=%.2f vehicle_rgb=%.3f,%.3f,%.3f",
+            static_cast<long long>(m.seq), static_cast<long long>(m.frame_seq),
+            static_cast<long long>(m.frame_t_ns), static_cast<long long>(m.frames_skipped),
+            m.extract_us, m.rows, m.cols, static_cast<double>(m.grid_visible_mean),
+            static_cast<double>(m.vehicle_visible), static_cast<double>(m.vehicle_mean_rgb[0]),
+            static_cast<double>(m.vehicle_mean_rgb[1]), static_cast<double>(m.vehicle_mean_rgb[2]));
+        o = b;
         return true;
       }};
   auto frames = [](const void* d, int n, std::string& o) {

@@ -21,3 +21,7 @@ set_tests_properties(daemon_core_stress PROPERTIES LABELS tsan TIMEOUT 300)
 # The IMU/GPS thread bodies against absent, appearing and vanishing pty devices (ManualClock).
 cahsor_catch_test(daemon_sensor_tests ${CMAKE_CURRENT_SOURCE_DIR}/sensors
   LIBS cahsor_daemon util LABELS unit)
+
+# Perception's deterministic part (patch extraction through the camera calibration).
+cahsor_catch_test(daemon_perception_tests ${CMAKE_CURRENT_SOURCE_DIR}/perception
+  LIBS cahsor_daemon LABELS unit)

@@ -245,7 +245,41 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     s.camera.enabled = c.camera.enabled;
     s.camera.required = cam.boolean("required", false);
     s.camera.timeout = cam.millis("timeout_ms", milliseconds{300}, 5, 10000);
+    // The calibration is required with the camera: perception cuts its patches through it.
+    Section k = cam.sub("calibration");
+    CameraCalibrationConfig& cc = c.camera.calibration;
+    const bool need = c.camera.enabled;
+    cc.width = k.number<int>("width", 0, need ? 16 : 0, 8192, need);
+    cc.height = k.number<int>("height", 0, need ? 16 : 0, 8192, need);
+    cc.fx = k.number<double>("fx", 0, need ? 1.0 : 0.0, 1e5, need);
+    cc.fy = k.number<double>("fy", 0, need ? 1.0 : 0.0, 1e5, need);
+    cc.cx = k.number<double>("cx", 0, 0.0, 8192.0, need);
+    cc.cy = k.number<double>("cy", 0, 0.0, 8192.0, need);
+    cc.k1 = k.number<double>("k1", 0, -10.0, 10.0);
+    cc.k2 = k.number<double>("k2", 0, -10.0, 10.0);
+    cc.p1 = k.number<double>("p1", 0, -1.0, 1.0);
+    cc.p2 = k.number<double>("p2", 0, -1.0, 1.0);
+    cc.k3 = k.number<double>("k3", 0, -10.0, 10.0);
+    cc.x_m = k.number<double>("x_m", 0, -2.0, 2.0, need);
+    cc.y_m = k.number<double>("y_m", 0, -1.0, 1.0);
+    cc.z_m = k.number<double>("z_m", 0, need ? 0.05 : 0.0, 3.0, need);
+    cc.pitch_deg = k.number<double>("pitch_deg", 0, -10.0, 89.0, need);
+    cc.yaw_deg = k.number<double>("yaw_deg", 0, -180.0, 180.0);
+    k.finish();
     cam.finish();
+  }
+  {
+    Section p = top.sub("perception");
+    PerceptionConfig& pc = c.perception;
+    pc.grid_rows = p.number<int>("grid_rows", 15, 1, 64);
+    pc.grid_cols = p.number<int>("grid_cols", 51, 1, 128);
+    pc.grid_near_m = p.number<double>("grid_near_m", 1.5, 0.0, 20.0);
+    pc.grid_row_step_m = p.number<double>("grid_row_step_m", 0.25, 0.01, 5.0);
+    pc.grid_col_step_m = p.number<double>("grid_col_step_m", 0.1, 0.01, 5.0);
+    pc.patch_length_m = p.number<double>("patch_length_m", 1.0, 0.05, 5.0);
+    pc.patch_width_m = p.number<double>("patch_width_m", 0.66, 0.05, 5.0);
+    pc.vehicle_patch_ahead_m = p.number<double>("vehicle_patch_ahead_m", 1.5, 0.0, 20.0);
+    p.finish();
   }
   {
     Section v = top.sub("vehicle");

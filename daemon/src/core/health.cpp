@@ -4,13 +4,14 @@
 
 namespace cahsor::daemon {
 
-ThreadSlot* HealthRegistry::add(std::string_view name, bool critical) {
+ThreadSlot* HealthRegistry::add(std::string_view name, bool critical, bool started) {
   if (size_ == kMaxThreads) return nullptr;
   ThreadSlot& s = slots_[size_++];
   const std::size_t n = std::min(name.size(), s.name.size() - 1);
   std::copy_n(name.data(), n, s.name.data());
   s.name[n] = '\0';
-  s.critical = critical;
+  s.critical = critical && started;
+  s.started = started;
   return &s;
 }
 

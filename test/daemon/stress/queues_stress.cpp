@@ -9,9 +9,11 @@
 
 #include "cahsor/daemon/mailbox.hpp"
 #include "cahsor/daemon/spsc_ring.hpp"
+#include "cahsor/daemon/triple_buffer.hpp"
 
 using cahsor::daemon::Mailbox;
 using cahsor::daemon::SpscRing;
+using cahsor::daemon::TripleBuffer;
 
 namespace {
 struct Item {
@@ -91,4 +93,41 @@ TEST_CASE("Mailbox: readers never see a torn or older value") {
   CHECK(monotonic);
   CHECK(reads > 0);
   CHECK(last_version == kWrites);
+}
+
+TEST_CASE("TripleBuffer: the reader sees whole values, never older ones, and the last one") {
+  // Large non-atomic payloads written in place (camera frames, patch sets): a slot shared by
+  // both sides at once is a data race ThreadSanitizer reports, and a torn value fails the checks.
+  static TripleBuffer<Wide> tb;
+  constexpr std::uint64_t kWrites = 200000;
+  std::atomic<bool> done{false};
+  std::thread writer([&] {
+    for (std::uint64_t i = 1; i <= kWrites; ++i) {
+      for (auto& x : tb.back().a)
+        x = i;
+      tb.publish();
+    }
+    done.store(true);
+  });
+  bool consistent = true, monotonic = true;
+  std::uint64_t last = 0, takes = 0;
+  auto take_some = [&] {
+    if (!tb.take()) return;
+    ++takes;
+    const Wide& w = tb.front();
+    for (auto x : w.a)
+      consistent = consistent && x == w.a[0];
+    monotonic = monotonic && w.a[0] > last;
+    last = w.a[0];
+  };
+  while (!done.load())
+    take_some();
+  take_some();
+  writer.join();
+  CHECK(consistent);
+  CHECK(monotonic);
+  CHECK(takes > 0);
+  CHECK(last == kWrites);
+  CHECK(tb.published() == kWrites);
+  CHECK(tb.overwritten() + takes == kWrites);  // every value was either taken or replaced
 }

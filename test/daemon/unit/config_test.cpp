@@ -158,3 +158,24 @@ TEST_CASE("Config: the IMU mounting rotation is read, defaults to identity, and 
   CHECK_THAT(error_of(replace(mounted, "yaw_rad: -1.5707963", "yawrad: 0")),
              Contains("imu.mounting.yawrad"));
 }
+
+TEST_CASE("Config: an enabled camera needs its calibration; perception grid is validated") {
+  const std::string cam = kMinimal + "camera:\n  enabled: true\n";
+  CHECK_THAT(error_of(cam), Contains("camera.calibration.width: missing (required)"));
+  const std::string calibrated = cam +
+                                 "  calibration:\n    width: 160\n    height: 120\n"
+                                 "    fx: 80\n    fy: 80\n    cx: 79.5\n    cy: 59.5\n"
+                                 "    x_m: 0.6\n    z_m: 0.58\n    pitch_deg: 30\n";
+  const DaemonConfig c = parse_config(calibrated, "test.yaml");
+  CHECK(c.camera.enabled);
+  CHECK(c.camera.calibration.width == 160);
+  CHECK(c.camera.calibration.pitch_deg == 30.0);
+  CHECK(c.perception.grid_rows == 15);  // defaults: the 15 x 51 MPPI grid
+  CHECK(c.perception.grid_cols == 51);
+  CHECK_THAT(error_of(calibrated + "perception:\n  grid_cols: 0\n"),
+             Contains("test.yaml:31:14: perception.grid_cols: 0 is out of range [1, 128]"));
+  CHECK_THAT(error_of(calibrated, {"camera.calibration.lens=3"}),
+             Contains("camera.calibration.lens: unknown key"));
+  // Off: the calibration may be left out.
+  CHECK_FALSE(parse_config(kMinimal, "test.yaml").camera.enabled);
+}

@@ -46,6 +46,21 @@ struct SerialChunk {
   std::uint8_t bytes[kMax] = {};
 };
 
+// One patch set the perception thread published (perception_t).
+struct PerceptionRecord {
+  MonoTime t{};
+  std::uint64_t seq = 0;
+  std::uint64_t frame_seq = 0;
+  MonoTime frame_stamp{};
+  std::int64_t sender_t_ns = 0;
+  std::uint64_t frames_skipped = 0;
+  std::int32_t extract_us = 0;
+  std::int16_t rows = 0, cols = 0;
+  float grid_visible_mean = 0.0f;
+  float vehicle_visible = 0.0f;
+  float vehicle_mean_rgb[3] = {};
+};
+
 struct Channels {
   // ---- into the control thread ----
   Mailbox<HumanInput> human;                 // writer: the human source's thread (CAN rx for RC)
@@ -69,6 +84,7 @@ struct Channels {
   SpscRing<SerialChunk, 256> imu_raw;              // writer: IMU
   SpscRing<bridge::gps::GnssFix, 64> gps_ring;     // writer: GPS
   SpscRing<SerialChunk, 128> gps_raw;              // writer: GPS
+  SpscRing<PerceptionRecord, 64> perception_ring;  // writer: perception
 
   HealthRegistry health;
 };

@@ -61,11 +61,41 @@ struct ImuMountingConfig {
   double yaw_rad = 0.0;
 };
 
+// The camera's pinhole calibration and mounting (camera.calibration). The pose is given the way
+// it is measured on the vehicle: the optical centre in the vehicle frame (x forward, y left, z up,
+// origin on the ground under the rear axle centre) and the downward tilt of the optical axis.
+struct CameraCalibrationConfig {
+  int width = 0, height = 0;  // the image size the intrinsics belong to; frames are resized to it
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  double k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;  // OpenCV plumb-bob distortion
+  double x_m = 0, y_m = 0, z_m = 0;
+  double pitch_deg = 0;  // + = looking down
+  double yaw_deg = 0;    // + = looking left
+};
+
 struct CameraConfig {
   bool enabled = false;
   std::string source = "lcm";  // lcm (images on an LCM channel) | video (V4L2 device / file)
   std::string device;          // video: /dev/video0 or a file
   std::string channel = "CAHSOR_CAMERA";
+  CameraCalibrationConfig calibration;
+};
+
+// The perception thread's deterministic part: ground patches cut from each camera frame through
+// the calibration (perception.hpp). The grid is rows x cols patch centres on the ground ahead:
+// row r at x = grid_near_m + r * grid_row_step_m, column c at
+// y = ((cols - 1) / 2 - c) * grid_col_step_m (column 0 is the leftmost); each patch covers
+// patch_length_m (along x) x patch_width_m (along y). The shared-control patch is the footprint
+// centred vehicle_patch_ahead_m ahead of the rear axle on the centre line.
+struct PerceptionConfig {
+  int grid_rows = 15;
+  int grid_cols = 51;
+  double grid_near_m = 1.5;
+  double grid_row_step_m = 0.25;
+  double grid_col_step_m = 0.1;
+  double patch_length_m = 1.0;  // the original CAHSOR footprint: 1.00 m x 0.66 m
+  double patch_width_m = 0.66;
+  double vehicle_patch_ahead_m = 1.5;
 };
 
 struct TelemetryConfig {
@@ -91,6 +121,7 @@ struct DaemonConfig {
   ImuMountingConfig imu_mounting;
   SerialSensorConfig gps;
   CameraConfig camera;
+  PerceptionConfig perception;
   TelemetryConfig telemetry;
   WatchdogConfig watchdog;
   SupervisorConfig supervisor;  // limits, timeouts, degradations (sections limits/vehicle/...)

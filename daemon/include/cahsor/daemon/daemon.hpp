@@ -3,12 +3,14 @@
 //   can_rx     CAN receive: Hunter feedback -> vehicle mailbox; RC 0x241 -> human mailbox (rc)
 //   imu, gps   serial sensors -> sample rings + last-reception times
 //   human      gamepad or LCM teleop -> human mailbox (absent for the RC source)
-//   camera     frames -> last-reception time (when a camera is configured)
+//   camera     newest frame -> frame cell (TripleBuffer) + last-reception time (camera enabled)
+//   perception frame cell -> ground patches (PatchExtractor) -> patch cell for the learned filter
+//              + CAHSOR_PERCEPTION (started only with a camera; health reports it off otherwise)
 //   control    SCHED_FIFO, 50 Hz absolute-time: supervisor + envelope -> 0x421/0x111
 //   supervisor stall detection, systemd notify (READY, STATUS, WATCHDOG gated on progress)
 //   telemetry  rings -> LCM
-// The perception slot (the CAHSOR filter's feature pipeline) is a CommandFilter plus a thread
-// that lands with the models; nothing runs there today.
+// The learned CAHSOR filter (a CommandFilter reading the patch cell) lands with the models; no
+// model runs in the perception thread today.
 //
 // Test-only fault hook: CAHSOR_TEST_STALL=<thread>:<ms> makes that thread stop making progress
 // <ms> after start (it keeps sleeping, so the watchdog path is exercised exactly as a hang).

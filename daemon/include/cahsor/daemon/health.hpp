@@ -15,6 +15,7 @@ namespace cahsor::daemon {
 struct ThreadSlot {
   std::array<char, 24> name{};
   bool critical = false;  // gates the systemd watchdog and raises THREAD_STALL when it stops
+  bool started = true;    // false: registered so health reports it, but configured off
   std::atomic<bool> realtime{false};
   std::atomic<std::uint64_t> loops{0};
   std::atomic<std::uint64_t> overruns{0};
@@ -37,8 +38,9 @@ struct ThreadSlot {
 class HealthRegistry {
  public:
   static constexpr std::size_t kMaxThreads = 16;
-  // Start-up only (before the threads run). Returns nullptr when full.
-  ThreadSlot* add(std::string_view name, bool critical);
+  // Start-up only (before the threads run). Returns nullptr when full. A slot added with
+  // started = false is reported (health says it is off) but never watched for progress.
+  ThreadSlot* add(std::string_view name, bool critical, bool started = true);
   std::size_t size() const { return size_; }
   ThreadSlot& operator[](std::size_t i) { return slots_[i]; }
   const ThreadSlot& operator[](std::size_t i) const { return slots_[i]; }

@@ -1,0 +1,88 @@
+#pragma once
+// Perception, the deterministic part (DESIGN.md data flow: camera -> frame cell -> perception ->
+// representation mailbox). Every camera frame becomes the ground patches the learned model
+// consumes (models/networks.hpp: [3][64][64] CHW, RGB in [0,1]):
+//   - the grid for MPPI: perception.grid_rows x grid_cols footprints on the ground ahead,
+//   - the shared-control patch: the footprint on the centre line vehicle_patch_ahead_m ahead.
+// Each patch is a bird's-eye view of its footprint through the camera calibration (pinhole +
+// distortion + mounting, flat ground): patch row 0 is the far edge, column 0 the left edge.
+// The bilinear taps of every patch pixel are computed once at start; per frame each patch pixel
+// is four taps of the frame written straight into preallocated float buffers, no allocation
+// (cv::remap allocates scratch per call, so the sampling is done here).
+//
+// What is not here yet, on purpose: attitude-aware homography (the IMU's roll/pitch), the
+// original's rolling time history of grid rows and the under-vehicle patch from past frames (both
+// need odometry poses), and any model inference (the CAHSOR filter consumes PatchSet later).
+
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "cahsor/bridge/camera/camera_config.hpp"
+#include "cahsor/bridge/clock.hpp"
+#include "cahsor/daemon/config.hpp"
+
+namespace cahsor::daemon {
+
+inline constexpr int kPatchSide = 64;
+inline constexpr int kPatchFloats = 3 * kPatchSide * kPatchSide;
+
+// The camera thread's output: the newest frame, resized to the calibration's image size, BGR.
+struct CameraImage {
+  MonoTime stamp{};              // reception on this host
+  std::int64_t sender_t_ns = 0;  // the sender's capture time (LCM source)
+  std::uint64_t seq = 0;         // frames delivered by the source
+  cv::Mat bgr;                   // CV_8UC3, calibration width x height (preallocated)
+};
+
+// Perception's output for the learned filter and the planner.
+struct PatchSet {
+  std::uint64_t seq = 0;        // patch sets produced
+  std::uint64_t frame_seq = 0;  // the CameraImage they were cut from
+  MonoTime frame_stamp{};
+  std::int64_t sender_t_ns = 0;
+  int rows = 0, cols = 0;
+  std::vector<float> grid;          // [rows * cols][3][64][64], row-major over (row, col)
+  std::vector<float> grid_visible;  // [rows * cols] fraction of each footprint inside the image
+  std::vector<float> vehicle;       // [3][64][64]
+  float vehicle_visible = 0.0f;
+};
+
+bridge::camera::CameraCalibration to_calibration(const CameraCalibrationConfig& c);
+
+class PatchExtractor {
+ public:
+  // Computes every patch's pixel map (start-up; allocates).
+  PatchExtractor(const CameraCalibrationConfig& calibration, const PerceptionConfig& perception);
+
+  int rows() const { return cfg_.grid_rows; }
+  int cols() const { return cfg_.grid_cols; }
+  int patches() const { return cfg_.grid_rows * cfg_.grid_cols + 1; }  // grid + vehicle patch
+  cv::Size image_size() const { return size_; }
+  // Ground centre (vehicle frame, m) of grid patch (r, c).
+  double centre_x(int r) const;
+  double centre_y(int c) const;
+
+  // Shapes `out` (start-up).
+  void init(PatchSet& out) const;
+  // Cuts every patch of `bgr` (image_size(), CV_8UC3, continuous) into `out` (shaped by
+  // init()). Real-time part: no allocation.
+  void extract(const cv::Mat& bgr, PatchSet& out) const;
+
+ private:
+  // One patch pixel: the frame's pixel (x0, y0) as a byte offset (-1: not visible, black) and
+  // the bilinear weights towards (x0 + 1, y0 + 1).
+  struct Tap {
+    std::int32_t offset = -1;
+    float ax = 0.0f, ay = 0.0f;
+  };
+  void cut(const cv::Mat& bgr, int patch, float* out) const;
+
+  PerceptionConfig cfg_;
+  cv::Size size_;
+  std::vector<Tap> taps_;       // [patches][64][64]
+  std::vector<float> visible_;  // per patch
+};
+
+}  // namespace cahsor::daemon
