@@ -4,7 +4,7 @@
 file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(daemon_integration_tests ${_srcs})
 target_link_libraries(daemon_integration_tests PRIVATE cahsor_catch_main cahsor_bridge_can
-  cahsor_bridge_imu cahsor_bridge_gps cahsor_daemon_lcmtypes util)
+  cahsor_bridge_imu cahsor_bridge_gps cahsor_bridge_camera cahsor_daemon_lcmtypes util)
 target_include_directories(daemon_integration_tests PRIVATE ${CAHSOR_TEST_SUPPORT})
 target_compile_definitions(daemon_integration_tests PRIVATE CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}")
 cahsor_target_warnings(daemon_integration_tests)
@@ -19,7 +19,8 @@ set(_cases
   "cahsord stops under control and withholds WATCHDOG when the IMU thread stalls"
   "cahsord with a hung control thread stops 0x111 and WATCHDOG"
   "cahsord refuses a bad configuration naming file line and key"
-  "cahsord waits for absent serial devices without busy looping or allocating")
+  "cahsord waits for absent serial devices without busy looping or allocating"
+  "cahsord camera and perception follow LCM JPEG frames and degrade on camera loss")
 foreach(_c IN LISTS _cases)
   add_test(NAME "${_c}" COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
            $<TARGET_FILE:daemon_integration_tests> "${_c}")

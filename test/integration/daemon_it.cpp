@@ -7,12 +7,14 @@
 
 #include <algorithm>
 #include <cahsor/filtered_command_t.hpp>
+#include <cahsor/perception_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
 #include <cstdio>
 #include <map>
 #include <set>
 
+#include "cahsor/bridge/camera/frame_source.hpp"
 #include "cahsor/bridge/can/hunter_codec.hpp"
 #include "harness.hpp"
 
@@ -296,6 +298,12 @@ TEST_CASE("cahsord telemetry recorded by lcm-logger decodes and hot threads neve
     }
   }
   CHECK(hot.size() == 4);
+  // No camera configured: the perception slot is reported, not started.
+  const auto* per = thread(last_health, "perception");
+  REQUIRE(per != nullptr);
+  CHECK_FALSE(per->started);
+  CHECK(per->loops == 0);
+  CHECK_FALSE(per->critical);
   for (const auto& q : last_health.queues) {
     INFO(q.name);
     CHECK(q.dropped == 0);
@@ -420,4 +428,149 @@ TEST_CASE("cahsord waits for absent serial devices without busy looping or alloc
   }
   CHECK(absent_reports >= 1);
   CHECK(present_reports >= 1);
+}
+
+namespace {
+
+// hunter-sim's camera (config/sim.yaml), on the LCM JPEG source.
+const std::string kCameraConfig =
+    "camera:\n  enabled: true\n  source: lcm\n  channel: CAHSOR_CAMERA\n  timeout_ms: 300\n"
+    "  calibration:\n    width: 160\n    height: 120\n    fx: 80.0\n    fy: 80.0\n"
+    "    cx: 79.5\n    cy: 59.5\n    x_m: 0.625\n    z_m: 0.58\n    pitch_deg: 30.0\n";
+
+// Publishes solid-colour JPEG frames as image_t (the simulator's camera stands in); each frame's
+// colour encodes its index, so a patch cut from it says which frame it came from.
+class CameraPeer {
+ public:
+  struct Sent {
+    std::int64_t t_ns;
+    cv::Vec3d rgb;  // [0, 1]
+  };
+  CameraPeer() : pub_("udpm://239.255.76.67:7667?ttl=0", "CAHSOR_CAMERA") {
+    REQUIRE(pub_.good());
+    thread_ = std::thread([this] { loop(); });
+  }
+  ~CameraPeer() {
+    running_ = false;
+    thread_.join();
+  }
+  std::atomic<bool> streaming{true};
+  std::vector<Sent> sent() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return sent_;
+  }
+
+ private:
+  void loop() {
+    MonoTime next = SteadyClock::instance().now();
+    int k = 0;
+    while (running_) {
+      if (streaming) {
+        // Distinct, JPEG-friendly solid colours (chroma subsampling keeps a flat field flat).
+        const int r = 40 + (k * 37) % 180, g = 40 + (k * 71) % 180, b = 40 + (k * 13) % 180;
+        const cv::Mat img(120, 160, CV_8UC3, cv::Scalar(b, g, r));
+        const MonoTime t = SteadyClock::instance().now();
+        if (pub_.publish(img, t)) {
+          std::lock_guard<std::mutex> l(mu_);
+          sent_.push_back({to_ns(t), cv::Vec3d(r / 255.0, g / 255.0, b / 255.0)});
+        }
+        ++k;
+      }
+      next += 100ms;  // 10 Hz, hunter-sim's camera rate
+      std::this_thread::sleep_until(next);
+    }
+  }
+  bridge::camera::LcmImagePublisher pub_;
+  std::atomic<bool> running_{true};
+  mutable std::mutex mu_;
+  std::vector<Sent> sent_;
+  std::thread thread_;
+};
+
+std::vector<cahsor::perception_t> perception_records(const std::string& dir) {
+  std::vector<cahsor::perception_t> out;
+  for (const auto& e : read_log(dir + "/telemetry.lcmlog")) {
+    if (e.channel != "CAHSOR_PERCEPTION") continue;
+    cahsor::perception_t m;
+    const int n = static_cast<int>(e.data.size());
+    REQUIRE(m.decode(e.data.data(), 0, n) == n);
+    out.push_back(m);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on camera loss") {
+  CameraPeer camera;
+  Rig r("camera", {}, true, kCameraConfig);
+  r.engage_and_drive(60);
+  // Frames fresh: ACTIVE (not degraded). Then the camera stops, and comes back.
+  std::this_thread::sleep_for(1500ms);
+  const std::size_t sent_before_gap = camera.sent().size();
+  camera.streaming = false;
+  std::this_thread::sleep_for(1000ms);  // > camera.timeout_ms 300
+  camera.streaming = true;
+  std::this_thread::sleep_for(1500ms);
+  camera.streaming = false;
+  std::this_thread::sleep_for(1200ms);  // perception takes the last frame; a health report
+  CHECK(r.finish() == 0);
+  const auto sent = camera.sent();
+  REQUIRE(sent.size() > sent_before_gap);
+
+  // Perception: one record per patch set, each cut from a published frame, in order; the
+  // shared-control patch has that frame's colour; the last frame published is the last cut.
+  const auto recs = perception_records(r.dir);
+  REQUIRE(recs.size() >= 3);
+  std::map<std::int64_t, cv::Vec3d> colour;
+  for (const auto& s : sent)
+    colour[s.t_ns] = s.rgb;
+  std::int64_t prev_sender = 0, prev_seq = 0;
+  for (const auto& p : recs) {
+    INFO("perception seq " << p.seq << " sender_t_ns " << p.sender_t_ns);
+    REQUIRE(colour.count(p.sender_t_ns) == 1);
+    CHECK(p.sender_t_ns > prev_sender);
+    CHECK(p.seq == prev_seq + 1);
+    CHECK(p.frame_t_ns >= p.sender_t_ns);  // received after it was captured (same clock)
+    CHECK(p.rows == 15);
+    CHECK(p.cols == 51);
+    CHECK(p.vehicle_visible == 1.0f);
+    const cv::Vec3d& c = colour[p.sender_t_ns];
+    for (int i = 0; i < 3; ++i)
+      CHECK(p.vehicle_mean_rgb[i] == Approx(c[i]).margin(0.03));
+    prev_sender = p.sender_t_ns;
+    prev_seq = p.seq;
+  }
+  CHECK(recs.back().sender_t_ns == sent.back().t_ns);
+
+  // Health: camera and perception ran; perception allocates nothing after start.
+  const auto hs = r.health();
+  REQUIRE(!hs.empty());
+  const auto* cam = thread(hs.back(), "camera");
+  const auto* per = thread(hs.back(), "perception");
+  REQUIRE(cam != nullptr);
+  REQUIRE(per != nullptr);
+  CHECK(cam->started);
+  CHECK(per->started);
+  CHECK(cam->loops > 0);
+  CHECK(per->loops == static_cast<std::int64_t>(recs.size()));  // one loop per patch set
+  CHECK(per->allocations == 0);
+  CHECK(per->overruns == recs.back().frames_skipped);
+
+  // Camera loss while driving: ACTIVE -> DEGRADED (camera frame stale, representation VSI -> I,
+  // speed capped), and back to ACTIVE when frames return, each with its reason.
+  const auto ts = r.transitions();
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_ACTIVE, 42));
+  bool degraded = false, recovered = false;
+  for (const auto& t : ts) {
+    if (t.state == cahsor::supervisor_state_t::STATE_DEGRADED && t.reason.code == 23) {
+      degraded = true;
+      CHECK(t.representation == cahsor::supervisor_state_t::REPR_I);
+      CHECK(t.reason.text.find("camera frame stale") != std::string::npos);
+    }
+    if (degraded && t.state == cahsor::supervisor_state_t::STATE_ACTIVE && t.reason.code == 45)
+      recovered = true;
+  }
+  CHECK(degraded);
+  CHECK(recovered);
 }
