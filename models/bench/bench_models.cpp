@@ -5,9 +5,15 @@
 //
 //   bench_models --weights FILE [--isa avx512|avx2|scalar|neon] [--repeats N] [--quick]
 //
-// Peak per core (performance_anchors.md §1.2, measured on this Zen 5 VM): 64 FLOP/cycle with
-// 512-bit FMAs × 3.59 GHz ≈ 230 GFLOP/s; AVX2 (256-bit) half of that. The scalar backend is
-// reported against the AVX-512 peak too (it is the reference, not a contender).
+// The bound uses the peak measured at the start of the same run (independent FMAs in registers,
+// best of several tries), not a nominal figure: on this shared VM the clock and the neighbours
+// change from run to run, and a bound taken at a different moment would flatter or blame the
+// kernels. The nominal peak (performance_anchors.md §1.2: 64 FLOP/cycle with 512-bit FMAs ×
+// 3.59 GHz ≈ 230 GFLOP/s, AVX2 half) is printed beside it. The scalar backend is reported against
+// the AVX-512 peak (it is the reference, not a contender).
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 #include <pthread.h>
 #include <sched.h>
 #include <time.h>
@@ -38,15 +44,87 @@ struct Opts {
   bool quick = false;
 };
 
-double peak_gflops(Isa isa) {
+#if defined(__x86_64__)
+// 12 independent accumulators cover the FMA latency × throughput of current x86 cores.
+template <typename Body>
+double peak_of(Body body, double flop_per_iter) {
+  double best = 0.0;
+  for (int t = 0; t < 7; ++t) {
+    const long iters = 4000000;
+    const auto a = std::chrono::steady_clock::now();
+    body(iters);
+    const auto b = std::chrono::steady_clock::now();
+    best = std::max(best, flop_per_iter * static_cast<double>(iters) /
+                              std::chrono::duration<double>(b - a).count() / 1e9);
+  }
+  return best;
+}
+
+__attribute__((target("avx512f"))) void fma_loop_512(long iters) {
+  __m512 acc[12];
+  for (int i = 0; i < 12; ++i)
+    acc[i] = _mm512_set1_ps(1.0f + 1e-3f * static_cast<float>(i));
+  const __m512 m = _mm512_set1_ps(0.999999f), c = _mm512_set1_ps(1e-7f);
+  for (long k = 0; k < iters; ++k) {
+#pragma GCC unroll 12
+    for (int i = 0; i < 12; ++i)
+      acc[i] = _mm512_fmadd_ps(acc[i], m, c);
+  }
+  __m512 s = acc[0];
+  for (int i = 1; i < 12; ++i)
+    s = _mm512_add_ps(s, acc[i]);
+  alignas(64) float lanes[16];
+  _mm512_store_ps(lanes, s);
+  volatile float sink = lanes[0];
+  (void)sink;
+}
+
+__attribute__((target("avx2,fma"))) void fma_loop_256(long iters) {
+  __m256 acc[12];
+  for (int i = 0; i < 12; ++i)
+    acc[i] = _mm256_set1_ps(1.0f + 1e-3f * static_cast<float>(i));
+  const __m256 m = _mm256_set1_ps(0.999999f), c = _mm256_set1_ps(1e-7f);
+  for (long k = 0; k < iters; ++k) {
+#pragma GCC unroll 12
+    for (int i = 0; i < 12; ++i)
+      acc[i] = _mm256_fmadd_ps(acc[i], m, c);
+  }
+  __m256 s = acc[0];
+  for (int i = 1; i < 12; ++i)
+    s = _mm256_add_ps(s, acc[i]);
+  alignas(32) float lanes[8];
+  _mm256_store_ps(lanes, s);
+  volatile float sink = lanes[0];
+  (void)sink;
+}
+#endif
+
+// Measured once per run (see the header comment); 0 where this machine cannot measure it.
+double measured_peak(Isa isa) {
+#if defined(__x86_64__)
+  if (isa == Isa::avx2) return peak_of(fma_loop_256, 12.0 * 8 * 2);
+  if (isa_supported(Isa::avx512)) return peak_of(fma_loop_512, 12.0 * 16 * 2);
+#else
+  (void)isa;
+#endif
+  return 0.0;
+}
+
+double nominal_peak(Isa isa) {
   switch (isa) {
     case Isa::avx2:
       return 115.0;
     case Isa::neon:
-      return 0.0;  // not this machine's figure; printed as "-"
+      return 0.0;
     default:
       return 230.0;
   }
+}
+
+double g_peak = 0.0;  // GFLOP/s of one core for the backend under test, measured in this run
+
+double peak_gflops(Isa) {
+  return g_peak;
 }
 
 struct Timing {
@@ -103,7 +181,9 @@ constexpr double kConvMacs = 8.0 * 27 * 4096 + 2 * 8.0 * 72 * 1024 + 16.0 * 72 *
                              2 * 16.0 * 144 * 256 + 32.0 * 144 * 256 + 2 * 32.0 * 288 * 64;
 constexpr double kVisionMacs = kConvMacs + 4.0 * 800 * 64 + 2 * 256.0 * 256 + 256.0 * 512;
 constexpr double kSpeedMacs = 2.0 * 128 + 128.0 * 512;
-constexpr double kFusionMacs = 1024.0 * 512 + 512.0 * 512;
+// VS fc1 factorised (W_x·ψV + (W_v·W_S2)·h): the speed encoder's first layer, 128 + 512 inputs,
+// fc2.
+constexpr double kFusionMacs = 2.0 * 128 + 128.0 * 512 + 512.0 * 512 + 512.0 * 512;
 constexpr double kPsdMacs = 3.0 * 400 * 402;
 constexpr double kInertiaMacs = 2 * (kPsdMacs + 603.0 * 128 + 128.0 * 256) + 512.0 * 512 * 2;
 double plain_heads_macs(int r) {
@@ -111,7 +191,7 @@ double plain_heads_macs(int r) {
 }
 constexpr double kQueryMacs =
     2.0 * 128 + 128.0 * 512 + 512.0 * 512 + 512.0 * 768 + 3 * 256.0 * 64 + 192.0 * 3 + 3.0 * 768;
-constexpr double kCandidateMacs = 3.0 * 768 + 3 * 256.0 * 64 + 192.0 * 3;
+constexpr double kCandidateMacs = 4.0 * 768 + 3 * 256.0 * 64 + 192.0 * 3;
 double mf(double macs) {
   return 2.0 * macs / 1e6;
 }
@@ -189,8 +269,11 @@ int main(int argc, char** argv) {
 
     std::printf("# cahsor models bench, backend %s, weights %s\n", isa_name(g_isa),
                 o.weights.c_str());
-    std::printf("# bound = FLOP / (threads x %.0f GFLOP/s peak of this backend on this machine)\n",
-                peak_gflops(g_isa));
+    g_peak = measured_peak(g_isa);
+    std::printf(
+        "# bound = FLOP / (threads x %.1f GFLOP/s: peak of this backend on this core, "
+        "measured now; nominal %.0f)\n",
+        peak_gflops(g_isa), nominal_peak(g_isa));
     std::printf("%-30s %-7s %6s %3s %12s %12s %12s %12s %10s %9s %10s %7s\n", "case", "isa",
                 "batch", "thr", "median_us", "min_us", "cpu_med_us", "min_per_item", "MFLOP",
                 "GFLOP/s", "bound_us", "x_bound");
@@ -202,7 +285,7 @@ int main(int argc, char** argv) {
     }
     for (int b : {1, 51, 765}) {
       if (b > max_patches) continue;
-      row("vs_encoder(patch,speed)", b, 1, b * mf(kVisionMacs + kSpeedMacs + kFusionMacs),
+      row("vs_encoder(patch,speed)", b, 1, b * mf(kVisionMacs + kFusionMacs),
           time_it([&] { m.vs(patches.data(), speeds.data(), b, out.data(), ws); }, o));
     }
     for (int b : {1, 100, 1000, 4400}) {
@@ -212,7 +295,7 @@ int main(int argc, char** argv) {
     }
     for (int b : {1, 100, 1000, 4400}) {
       if (b > max_q) continue;
-      row("vs_fusion(psiV,psiS)", b, 1, b * mf(kSpeedMacs + kFusionMacs),
+      row("vs_fusion(psiV,psiS)", b, 1, b * mf(kFusionMacs),
           time_it([&] { m.vs_from_vision(reps.data(), speeds.data(), b, out.data(), ws); }, o));
     }
     row("psd(400x3)", 1, 1, mf(kPsdMacs),
@@ -245,8 +328,7 @@ int main(int argc, char** argv) {
     // encoder, then ≥1000 candidates through the factorised VSI heads.
     std::vector<float> rep(1024);
     const double tick_cnn_mflop =
-        mf(kVisionMacs + kSpeedMacs + kFusionMacs + kInertiaMacs + 1024.0 * 768) +
-        1000 * mf(kCandidateMacs);
+        mf(kVisionMacs + kFusionMacs + kInertiaMacs + 1024.0 * 768) + 1000 * mf(kCandidateMacs);
     row("shared_tick(VSI, 1000 cand)", 1000, 1, tick_cnn_mflop,
         time_it(
             [&] {
@@ -259,7 +341,7 @@ int main(int argc, char** argv) {
     std::vector<float> psi_v(512);
     m.vision(patches.data(), 1, psi_v.data(), ws);
     const double tick_mflop =
-        mf(kSpeedMacs + kFusionMacs + kInertiaMacs + 1024.0 * 768) + 1000 * mf(kCandidateMacs);
+        mf(kFusionMacs + kInertiaMacs + 1024.0 * 768) + 1000 * mf(kCandidateMacs);
     row("shared_tick_cached_psiV", 1000, 1, tick_mflop,
         time_it(
             [&] {

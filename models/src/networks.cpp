@@ -254,7 +254,8 @@ Model Model::from(const WeightFile& f, const Kernels& kernels) {
     m.speed_fc1_ = pack_matrix(wf, bf, 2, 128);
   }
   m.speed_fc2_ = pack_linear(f, "vs.speed.fc2", 128, 512);
-  m.vs_fc1_ = pack_linear(f, "vs.fc1", 1024, 512);
+  f.get("vs.fc1.weight", U{512, 1024});  // shapes checked here, used through the fold below
+  f.get("vs.fc1.bias", U{512});
   m.vs_fc2_ = pack_linear(f, "vs.fc2", 512, 512);
   {
     const TensorView& w1 = *f.find("vs.fc1.weight");  // [512][1024]
@@ -388,8 +389,8 @@ constexpr std::size_t kMapBuf = 8 * map_plane(64, 64);  // largest map (8×64×6
 std::size_t Model::workspace_floats(int max_batch) const {
   const std::size_t n = zu(max_batch);
   const std::size_t vision = 3 * kMapBuf + 4 * 800 + 4 * 64 + n * 256 * 3 + 64;
-  const std::size_t vs = n * (512 + 1024 + 512) + 64;
-  const std::size_t inertia = n * (3 * 400 + 3 * 402 + 603 * 2 + 128 + 512 * 3) + 64;
+  const std::size_t vs = n * (512 * 4 + 128) + 64;
+  const std::size_t inertia = n * (6 * 400 + 6 * 402 + 603 + 128 + 512 * 3) + 64;
   const std::size_t heads = n * (1026 * 2 + 768 + 192 + 3) + 64;
   const std::size_t proj = n * 1024 + 64;
   std::size_t m = vision;
@@ -602,19 +603,30 @@ void Model::vs_from_vision(const float* vision, const float* speed_in, int n, fl
 
 void Model::vs_impl(const float* vision, const float* speed_in, int n, float* out,
                     Workspace& ws) const {
-  float* cat = ws.take(zu(n) * 1024);
+  // fc1 on [ψV ‖ ψS] with ψS = W_S2·h + b_S2 (no activation between) is exactly
+  // W_x·ψV + (W_v·W_S2)·h + (b₁ + W_v·b_S2): 512 + 128 inputs instead of 1024 + the speed
+  // encoder's 128 → 512 layer, the same fold the query path uses.
+  float* px = ws.take(zu(n) * 512);
   float* h = ws.take(zu(n) * 512);
-  float* s = ws.take(zu(n) * 512);
+  float* y = ws.take(zu(n) * 512);
   float* sh = ws.take(zu(n) * 128);
   linear(speed_fc1_, speed_in, 2, n, sh, 128, Act::mish);
-  linear(speed_fc2_, sh, 128, n, s, 512, Act::none);
-  for (int i = 0; i < n; ++i) {
-    std::memcpy(cat + zu(i) * 1024, vision + zu(i) * 512, 512 * sizeof(float));
-    std::memcpy(cat + zu(i) * 1024 + 512, s + zu(i) * 512, 512 * sizeof(float));
-  }
-  linear(vs_fc1_, cat, 1024, n, h, 512, Act::mish);
-  linear(vs_fc2_, h, 512, n, s, 512, Act::none);
-  k_->l2_normalize(s, 512, n, 512, 1e-12f, out, 512);
+  linear(vs_wx_, vision, 512, n, px, 512, Act::none);
+  GemmArgs g;
+  g.m = n;
+  g.n = 512;
+  g.k = 128;
+  g.a = sh;
+  g.lda = 128;
+  g.b = vs_wvw2_.w.data();
+  g.c = h;
+  g.ldc = 512;
+  g.ep.add = px;
+  g.ep.ld_add = 512;
+  g.ep.act = Act::mish;
+  k_->gemm(g);
+  linear(vs_fc2_, h, 512, n, y, 512, Act::none);
+  k_->l2_normalize(y, 512, n, 512, 1e-12f, out, 512);
 }
 
 void Model::vs(const float* patches, const float* speed_in, int n, float* out,
@@ -689,30 +701,33 @@ void Model::inertia(const float* accel, const float* gyro, int n, float* out, Wo
   check_finite(*k_, accel, zu(n), 3 * kImuWindow, "inertia", "accel window");
   check_finite(*k_, gyro, zu(n), 3 * kImuWindow, "inertia", "gyro window");
   ws.reset();
-  float* rows = ws.take(zu(n) * 3 * kImuWindow);
-  float* spec = ws.take(zu(n) * 3 * 402);
+  // Both sensors' windows go through one DFT product: the 643 KB cos/sin matrix is streamed
+  // once per call instead of once per sensor (at n = 1 the product is bound by that stream).
+  float* rows = ws.take(zu(n) * 6 * kImuWindow);
+  float* spec = ws.take(zu(n) * 6 * 402);
   float* feat = ws.take(zu(n) * 603);
   float* h = ws.take(zu(n) * 128);
   float* cat = ws.take(zu(n) * 512);
   float* f1 = ws.take(zu(n) * 512);
   float* f2 = ws.take(zu(n) * 512);
   const float scale = 1.0f / (kImuRateHz * kImuWindow);
+  prepare_windows(accel, n, accel_mean_, accel_std_, rows);
+  prepare_windows(gyro, n, gyro_mean_, gyro_std_, rows + zu(n) * 3 * kImuWindow);
+  GemmArgs g;
+  g.m = 6 * n;
+  g.n = 402;
+  g.k = kImuWindow;
+  g.a = rows;
+  g.lda = kImuWindow;
+  g.b = dft_.data();
+  g.c = spec;
+  g.ldc = 402;
+  k_->gemm(g);
   for (int s = 0; s < 2; ++s) {
-    prepare_windows(s == 0 ? accel : gyro, n, s == 0 ? accel_mean_ : gyro_mean_,
-                    s == 0 ? accel_std_ : gyro_std_, rows);
-    GemmArgs g;
-    g.m = 3 * n;
-    g.n = 402;
-    g.k = kImuWindow;
-    g.a = rows;
-    g.lda = kImuWindow;
-    g.b = dft_.data();
-    g.c = spec;
-    g.ldc = 402;
-    k_->gemm(g);
+    const float* sensor = spec + zu(s) * zu(n) * 3 * 402;
     for (int i = 0; i < n; ++i) {
       for (int a = 0; a < 3; ++a) {
-        const float* sp = spec + (zu(i) * 3 + zu(a)) * 402;
+        const float* sp = sensor + (zu(i) * 3 + zu(a)) * 402;
         for (int kk = 0; kk < kPsdBins; ++kk) {
           const float re = sp[kk], im = sp[201 + kk];
           const float fct = (kk == 0 || kk == kPsdBins - 1) ? scale : 2.0f * scale;

@@ -46,19 +46,19 @@ inline void store_n(float* p, R v, int n) {
     p[i] = tmp[i];
 }
 
-// e^x for x already clamped to [-87, 20]: range reduction x = n·ln2 + r, |r| ≤ ln2/2, degree-6
-// Taylor polynomial (relative error below 2e-7), then p·2^n (V::ldexp).
+// e^x for x already clamped to [-87, 20]: x = n·ln2 + r, |r| ≤ ln2/2, then a degree-5 minimax
+// polynomial for e^r (relative error 2.1e-7 evaluated in float, below the 2.4e-7 of the
+// degree-6 Taylor form it replaces) and p·2^n (V::ldexp). One reduction constant is enough
+// here: float(ln2) is off by 1.9e-9, so |n| ≤ 126 moves r by at most 2.4e-7.
 inline R vexp_clamped(R x) {
   const R n = V::round(V::mul(x, V::set1(1.44269504088896341f)));
-  R r = V::fma(n, V::set1(-0.693145751953125f), x);
-  r = V::fma(n, V::set1(-1.428606765330187e-06f), r);
-  R p = V::set1(1.0f / 720.0f);
-  p = V::fma(p, r, V::set1(1.0f / 120.0f));
-  p = V::fma(p, r, V::set1(1.0f / 24.0f));
-  p = V::fma(p, r, V::set1(1.0f / 6.0f));
-  p = V::fma(p, r, V::set1(0.5f));
-  p = V::fma(p, r, V::set1(1.0f));
-  p = V::fma(p, r, V::set1(1.0f));
+  const R r = V::fma(n, V::set1(-0.693147182464599609375f), x);
+  R p = V::set1(0.008297654800117016f);
+  p = V::fma(p, r, V::set1(0.04191538318991661f));
+  p = V::fma(p, r, V::set1(0.16667574644088745f));
+  p = V::fma(p, r, V::set1(0.49998894333839417f));
+  p = V::fma(p, r, V::set1(0.9999997019767761f));
+  p = V::fma(p, r, V::set1(1.0000001192092896f));
   return V::ldexp(p, n);
 }
 
@@ -329,16 +329,66 @@ void gemm(const GemmArgs& g) {
 // 3×3 convolution on padded planar maps. In the flattened padded plane a 3×3 tap is a constant
 // offset, so the convolution is nine shifted multiply-adds over one contiguous range that covers
 // every interior pixel (plus the border columns in between, which get garbage and are re-zeroed).
-// Register tile: kCB output channels × kConvVB vectors of positions.
+// Register tile: kCB output channels × kVB vectors of positions; the range's last piece takes
+// single vectors so small maps (8×8: 80 positions) compute no whole block past their end.
 // ------------------------------------------------------------------------------------------
 constexpr int kCB = V::kConvCB;
 constexpr int kVB = V::kConvVB;
 
+struct ConvGeom {
+  std::size_t plane;
+  std::ptrdiff_t wp;
+  std::ptrdiff_t off[9];
+};
+
+template <int CB, int VB>
+void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co0,
+               std::ptrdiff_t pos) {
+  R acc[CB][VB];
+#pragma GCC unroll 16
+  for (int c = 0; c < CB; ++c) {
+#pragma GCC unroll 16
+    for (int v = 0; v < VB; ++v)
+      acc[c][v] = V::zero();
+  }
+  for (int ci = 0; ci < a.cin; ++ci) {
+    const float* ip = a.in + zu(ci) * gm.plane + pos;
+    const float* wt = wl + ci * 9 * CB;
+#pragma GCC unroll 16
+    for (int t = 0; t < 9; ++t) {
+      R x[VB];
+#pragma GCC unroll 16
+      for (int v = 0; v < VB; ++v)
+        x[v] = V::loadu(ip + gm.off[t] + v * W);
+#pragma GCC unroll 16
+      for (int c = 0; c < CB; ++c) {
+        const R wv = V::set1(wt[t * CB + c]);
+#pragma GCC unroll 16
+        for (int v = 0; v < VB; ++v)
+          acc[c][v] = V::fma(wv, x[v], acc[c][v]);
+      }
+    }
+  }
+#pragma GCC unroll 16
+  for (int c = 0; c < CB; ++c) {
+    const int co = co0 + c;
+    const R s = a.post_scale != nullptr ? V::set1(a.post_scale[co]) : V::set1(1.0f);
+    const R t = a.post_shift != nullptr ? V::set1(a.post_shift[co]) : V::zero();
+    float* op = a.out + zu(co) * gm.plane + pos;
+    const float* rp = a.residual != nullptr ? a.residual + zu(co) * gm.plane + pos : nullptr;
+#pragma GCC unroll 16
+    for (int v = 0; v < VB; ++v) {
+      R y = V::fma(vact(acc[c][v], a.act, 0.0f, V::zero()), s, t);
+      if (rp != nullptr) y = V::add(y, V::loadu(rp + v * W));
+      V::storeu(op + v * W, y);
+    }
+  }
+}
+
 template <int CB>
-void conv_block(const Conv3x3Args& a, int co0, std::size_t plane, std::ptrdiff_t wp) {
-  const std::ptrdiff_t start = wp + 1;
-  const std::ptrdiff_t end = static_cast<std::ptrdiff_t>(a.h) * wp + a.w + 1;
-  const std::ptrdiff_t off[9] = {-wp - 1, -wp, -wp + 1, -1, 0, 1, wp - 1, wp, wp + 1};
+void conv_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
+  const std::ptrdiff_t start = gm.wp + 1;
+  const std::ptrdiff_t end = static_cast<std::ptrdiff_t>(a.h) * gm.wp + a.w + 1;
   // This block's weights interleaved [ci][tap][c]: every broadcast comes off one pointer.
   alignas(64) float wl[kConvMaxCin * 9 * CB];
   for (int ci = 0; ci < a.cin; ++ci) {
@@ -348,59 +398,28 @@ void conv_block(const Conv3x3Args& a, int co0, std::size_t plane, std::ptrdiff_t
       }
     }
   }
-  for (std::ptrdiff_t pos = start; pos < end; pos += kVB * W) {
-    R acc[CB][kVB];
-#pragma GCC unroll 16
-    for (int c = 0; c < CB; ++c) {
-#pragma GCC unroll 16
-      for (int v = 0; v < kVB; ++v)
-        acc[c][v] = V::zero();
-    }
-    for (int ci = 0; ci < a.cin; ++ci) {
-      const float* ip = a.in + zu(ci) * plane + pos;
-      const float* wt = wl + ci * 9 * CB;
-#pragma GCC unroll 16
-      for (int t = 0; t < 9; ++t) {
-        R x[kVB];
-#pragma GCC unroll 16
-        for (int v = 0; v < kVB; ++v)
-          x[v] = V::loadu(ip + off[t] + v * W);
-#pragma GCC unroll 16
-        for (int c = 0; c < CB; ++c) {
-          const R wv = V::set1(wt[t * CB + c]);
-#pragma GCC unroll 16
-          for (int v = 0; v < kVB; ++v)
-            acc[c][v] = V::fma(wv, x[v], acc[c][v]);
-        }
-      }
-    }
-#pragma GCC unroll 16
-    for (int c = 0; c < CB; ++c) {
-      const int co = co0 + c;
-      const R s = a.post_scale != nullptr ? V::set1(a.post_scale[co]) : V::set1(1.0f);
-      const R t = a.post_shift != nullptr ? V::set1(a.post_shift[co]) : V::zero();
-      float* op = a.out + zu(co) * plane + pos;
-      const float* rp = a.residual != nullptr ? a.residual + zu(co) * plane + pos : nullptr;
-#pragma GCC unroll 16
-      for (int v = 0; v < kVB; ++v) {
-        R y = V::fma(vact(acc[c][v], a.act, 0.0f, V::zero()), s, t);
-        if (rp != nullptr) y = V::add(y, V::loadu(rp + v * W));
-        V::storeu(op + v * W, y);
-      }
-    }
-  }
+  std::ptrdiff_t pos = start;
+  for (; end - pos > (kVB - 1) * W; pos += kVB * W)
+    conv_tile<CB, kVB>(a, gm, wl, co0, pos);
+  for (; pos < end; pos += W)
+    conv_tile<CB, 1>(a, gm, wl, co0, pos);
 }
 
 void conv3x3(const Conv3x3Args& a) {
-  const std::size_t plane = map_plane(a.h, a.w);
-  const std::ptrdiff_t wp = a.w + 2;
+  ConvGeom gm;
+  gm.plane = map_plane(a.h, a.w);
+  gm.wp = a.w + 2;
+  const std::ptrdiff_t wp = gm.wp;
+  const std::ptrdiff_t off[9] = {-wp - 1, -wp, -wp + 1, -1, 0, 1, wp - 1, wp, wp + 1};
+  for (int t = 0; t < 9; ++t)
+    gm.off[t] = off[t];
   int co = 0;
   for (; co + kCB <= a.cout; co += kCB)
-    conv_block<kCB>(a, co, plane, wp);
+    conv_block<kCB>(a, gm, co);
   for (; co < a.cout; ++co)
-    conv_block<1>(a, co, plane, wp);
+    conv_block<1>(a, gm, co);
   for (int c = 0; c < a.cout; ++c)
-    internal::zero_border(a.out + zu(c) * plane, a.h, a.w);
+    internal::zero_border(a.out + zu(c) * gm.plane, a.h, a.w);
 }
 
 void pool2x2(const Pool2x2Args& a) {
@@ -416,24 +435,15 @@ void pool2x2(const Pool2x2Args& a) {
       const float* r0 = in + zu(2 * y + 1) * wpi + 1;
       const float* r1 = r0 + wpi;
       float* o = out + zu(y + 1) * wpo + 1;
-      int x = 0;
-      for (; x + W <= wo; x += W) {
+      // Rows narrower than a vector (8 wide under AVX-512) still go through the vector path:
+      // the loads run on into the next rows and the slack, and only the row's pixels are stored.
+      for (int x = 0; x < wo; x += W) {
         R e0, o0, e1, o1;
         V::deinterleave(r0 + 2 * x, e0, o0);
         V::deinterleave(r1 + 2 * x, e1, o1);
         const R v = is_max ? V::max(V::max(e0, o0), V::max(e1, o1))
                            : V::mul(V::add(V::add(e0, o0), V::add(e1, o1)), V::set1(0.25f));
-        V::storeu(o + x, v);
-      }
-      for (; x < wo; ++x) {
-        const float v00 = r0[2 * x], v01 = r0[2 * x + 1], v10 = r1[2 * x], v11 = r1[2 * x + 1];
-        if (is_max) {
-          const float m0 = v00 > v01 ? v00 : v01;
-          const float m1 = v10 > v11 ? v10 : v11;
-          o[x] = m0 > m1 ? m0 : m1;
-        } else {
-          o[x] = ((v00 + v01) + (v10 + v11)) * 0.25f;
-        }
+        store_n(o + x, v, wo - x);
       }
     }
     internal::zero_border(out, ho, wo);

@@ -134,8 +134,8 @@ class Model {
   AlignedFloats skip4_scale_[2], skip4_shift_[2];
   PackedLinear vis_fc_;
   PackedLinear speed_fc1_, speed_fc2_;  // input normalisation folded into fc1
-  PackedLinear vs_fc1_, vs_fc2_;
-  // Factorised VS fc1: patch half with folded biases, speed half through the speed encoder's fc2.
+  PackedLinear vs_fc2_;
+  // VS fc1, factorised: patch half with folded biases, speed half through the speed encoder's fc2.
   PackedLinear vs_wx_;    // 512 → 512, bias b₁ + W_v·b_S2
   PackedLinear vs_wvw2_;  // 128 → 512, W_v·W_S2, no bias
   float accel_mean_[3] = {}, accel_std_[3] = {}, gyro_mean_[3] = {}, gyro_std_[3] = {};
