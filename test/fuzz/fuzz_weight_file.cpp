@@ -32,7 +32,7 @@ void check(bool ok) {
   if (!ok) std::abort();
 }
 
-// get() with the view's own shape must return the view; with one dim changed it must refuse.
+// get() with the view's own shape must return the view; with another shape it must refuse.
 void check_get(const models::WeightFile& wf, const models::TensorView& t) {
   const std::uint32_t* s = t.shape;
   const models::TensorView* got = nullptr;
@@ -75,9 +75,9 @@ void walk(const models::WeightFile& wf, const std::uint8_t* data, std::size_t si
   std::set<std::string> names;
   const std::byte* base = nullptr;  // where the loader's copy of byte 0 is, from tensor 0
   for (std::size_t i = 0; i < wf.tensors().size(); ++i) {
+    check(64 + 128 * (i + 1) <= size);
     const models::TensorView& t = wf.tensors()[i];
     const std::uint8_t* entry = data + 64 + 128 * i;
-    check(128 * (i + 1) + 64 <= size);
 
     check(!t.name.empty() && t.name.size() <= 79 && names.insert(t.name).second);
     check(std::memcmp(entry, t.name.data(), t.name.size()) == 0 && entry[t.name.size()] == 0);
@@ -89,7 +89,7 @@ void walk(const models::WeightFile& wf, const std::uint8_t* data, std::size_t si
 
     check(t.ndim >= 1 && t.ndim <= 4);
     std::uint64_t elems = 1;
-    for (std::uint32_t d = 0; d < 4; ++d) {
+    for (std::size_t d = 0; d < 4; ++d) {
       check(t.shape[d] == raw<std::uint32_t>(entry + 88 + 4 * d));
       if (d < t.ndim) {
         check(t.shape[d] >= 1);
@@ -149,6 +149,7 @@ std::vector<std::uint8_t> with_crcs_fixed(const std::uint8_t* data, std::size_t 
 }
 }  // namespace
 
+// NOLINTNEXTLINE(readability-identifier-naming): the name libFuzzer calls
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   parse_and_walk(data, size);
   if (size < 64 + 8) return 0;  // no header
