@@ -61,6 +61,7 @@ MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
       written = clock.now();
       motion_sent = true;
       ++counters_.motion_frames;
+      if (counters_.first_motion_tick == 0) counters_.first_motion_tick = tick_ + 1;
     }
   }
   ++counters_.ticks;

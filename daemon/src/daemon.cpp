@@ -109,6 +109,7 @@ struct Daemon::Impl {
   SdNotifier sd = SdNotifier::from_environment();       // supervisor thread: WATCHDOG, STATUS
   SdNotifier sd_main = SdNotifier::from_environment();  // main thread: READY, STOPPING
   std::atomic<bool> running{true};
+  std::atomic<bool> control_stopped{false};
   std::atomic<bool> watchdog_ok{false};
   std::atomic<std::uint64_t> watchdog_pings{0};
   MonoTime start{};
@@ -437,6 +438,7 @@ struct Daemon::Impl {
                               std::memory_order_relaxed);
       maybe_stall("control", done);
     }
+    control_stopped.store(true, std::memory_order_release);
   }
 
   void supervisor_thread(ThreadSlot* slot) {
@@ -491,7 +493,11 @@ struct Daemon::Impl {
       tel->step(now, watchdog_ok.load(), watchdog_pings.load());
       slot->progress(now);
     }
-    tel->step(clock.now(), false, watchdog_pings.load());  // last records
+    // Last records, once the control thread has made its last tick (every 0x111 it wrote is in
+    // the log).
+    while (!control_stopped.load(std::memory_order_acquire))
+      sleep_until(clock.now() + 1ms);
+    tel->step(clock.now(), false, watchdog_pings.load());
   }
 
   int run() {
@@ -584,11 +590,15 @@ struct Daemon::Impl {
     for (pthread_t t : threads)
       pthread_join(t, nullptr);
     const ControlCounters& cc = core->counters();
-    log_info("stopped: %llu ticks, %llu motion frames, %llu enable frames, %llu send failures",
-             static_cast<unsigned long long>(cc.ticks),
-             static_cast<unsigned long long>(cc.motion_frames),
-             static_cast<unsigned long long>(cc.enable_frames),
-             static_cast<unsigned long long>(cc.send_failed));
+    log_info(
+        "stopped: %llu ticks, %llu motion frames, %llu enable frames, %llu send failures, "
+        "first motion frame at tick %llu, %llu overruns",
+        static_cast<unsigned long long>(cc.ticks),
+        static_cast<unsigned long long>(cc.motion_frames),
+        static_cast<unsigned long long>(cc.enable_frames),
+        static_cast<unsigned long long>(cc.send_failed),
+        static_cast<unsigned long long>(cc.first_motion_tick),
+        static_cast<unsigned long long>(ch->health[0].overruns.load()));
     return 0;
   }
 };

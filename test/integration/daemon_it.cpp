@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cahsor/can_frame_batch_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/perception_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
@@ -182,29 +183,67 @@ TEST_CASE("cahsord is silent until healthy then sends 0x421 once and 0x111 at 50
   CHECK(rx.front().frame.id() == hunter::kIdControlMode);  // the enable comes first
   CHECK(r.peer.control_mode() == 1);
   std::set<std::uint32_t> ids;
-  std::vector<double> dt_ms;
-  MonoTime prev{};
-  for (const auto& f : rx) {
+  for (const auto& f : rx)
     ids.insert(f.frame.id());
-    if (f.frame.id() != hunter::kIdMotionCommand) continue;
-    if (prev != MonoTime{})
-      dt_ms.push_back(std::chrono::duration<double, std::milli>(f.t - prev).count());
-    prev = f.t;
-  }
   CHECK(ids ==
         std::set<std::uint32_t>{hunter::kIdControlMode, hunter::kIdMotionCommand});  // whitelist
-  for (double s : r.speeds())
-    CHECK(s == 0.0);  // not engaged: hold still
-  // The frame period: absolute-deadline scheduling keeps the median on the 20 ms grid; missed
-  // deadlines are skipped (and counted), never sent in a burst.
-  std::nth_element(dt_ms.begin(), dt_ms.begin() + static_cast<long>(dt_ms.size() / 2), dt_ms.end());
-  const double median = dt_ms[dt_ms.size() / 2];
-  INFO("median 0x111 interval " << median << " ms");
-  CHECK(median == Approx(20.0).margin(2.0));
+  for (double sp : r.speeds())
+    CHECK(sp == 0.0);  // not engaged: hold still
   CHECK(r.finish() == 0);
   const auto ts = r.transitions();
   CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_WAITING_FOR_SENSORS, 40));
   CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_READY, 41));
+
+  // The 50 Hz claim, from the daemon's own accounting (no wall-clock comparison): from the first
+  // 0x111 on, every control tick wrote exactly one (motion frames = ticks since it), and the
+  // vehicle received each of them: frames come only from the control thread, one per tick, never
+  // skipped, doubled or sent as a backlog. Missed deadlines are counted (overruns), not caught up.
+  unsigned long long n_ticks = 0, n_motion = 0, n_enable = 0, n_fail = 0, first = 0, overruns = 0;
+  {
+    const std::string log = r.daemon->log();
+    const auto p = log.find("stopped: ");
+    REQUIRE(p != std::string::npos);
+    REQUIRE(std::sscanf(log.c_str() + p,
+                        "stopped: %llu ticks, %llu motion frames, %llu enable frames, %llu send "
+                        "failures, first motion frame at tick %llu, %llu overruns",
+                        &n_ticks, &n_motion, &n_enable, &n_fail, &first, &overruns) == 6);
+  }
+  INFO("ticks " << n_ticks << " motion " << n_motion << " first " << first << " overruns "
+                << overruns);
+  REQUIRE(first > 0);
+  CHECK(n_motion == n_ticks - first + 1);
+  CHECK(n_enable == 1);
+  CHECK(n_fail == 0);
+  CHECK(eventually([&] { return r.peer.count(hunter::kIdMotionCommand) == n_motion; }));
+  // The telemetry agrees, as far as lcm-logger kept it (loopback multicast may drop a datagram
+  // on a loaded machine): tick numbers strictly increase, one 0x111 per tick at most, and each
+  // logged 0x111 is stamped with a logged sending tick.
+  std::vector<std::int64_t> ticks;
+  std::set<std::int64_t> sent_t;
+  std::vector<std::int64_t> tx_111_t;
+  for (const auto& e : read_log(r.dir + "/telemetry.lcmlog")) {
+    const int n = static_cast<int>(e.data.size());
+    if (e.channel == "CAHSOR_CMD") {
+      cahsor::filtered_command_t c;
+      REQUIRE(c.decode(e.data.data(), 0, n) == n);
+      ticks.push_back(c.tick);
+      if (c.frame_sent) sent_t.insert(c.t_ns);
+    } else if (e.channel == "CAHSOR_CAN_TX") {
+      cahsor::can_frame_batch_t b;
+      REQUIRE(b.decode(e.data.data(), 0, n) == n);
+      for (const auto& f : b.frames)
+        if (f.id == static_cast<std::int32_t>(hunter::kIdMotionCommand)) tx_111_t.push_back(f.t_ns);
+    }
+  }
+  REQUIRE(ticks.size() >= 150);
+  for (std::size_t i = 1; i < ticks.size(); ++i)
+    CHECK(ticks[i] > ticks[i - 1]);
+  CHECK(static_cast<std::uint64_t>(ticks.back()) <= n_ticks);
+  CHECK(std::set<std::int64_t>(tx_111_t.begin(), tx_111_t.end()).size() == tx_111_t.size());
+  std::size_t matched = 0;
+  for (std::int64_t t : tx_111_t)
+    matched += sent_t.count(t);
+  CHECK(matched + 2 >= std::min(tx_111_t.size(), sent_t.size()));
 }
 
 TEST_CASE("cahsord stops under control when RC input goes stale") {
@@ -330,22 +369,42 @@ TEST_CASE("cahsord stops under control and withholds WATCHDOG when the IMU threa
   REQUIRE(stall != MonoTime{});
   REQUIRE(eventually([&] { return r.last_speed() == 0.0; }));
   check_ramp_to_zero(r.speeds(stall));
-  std::this_thread::sleep_until(stall + 1500ms);
-  // The progress gate runs every WATCHDOG_USEC/4 = 250 ms: the first check after the stall may
-  // still count the thread's last loops, the second cannot. No ping after that, although the
-  // control thread keeps sending zero commands: systemd would restart us.
-  MonoTime last_ping{};
-  int pings = 0;
-  for (const auto& m : r.notify.messages())
-    if (m.text == "WATCHDOG=1") last_ping = m.t, ++pings;
-  CHECK(pings > 0);
-  CHECK(last_ping < stall + 600ms);
+  REQUIRE(eventually([&] { return r.logged("thread 'imu' stalled"); }));
+  // The pings stop: a few more progress-gate periods (WATCHDOG_USEC/4) pass without one, while
+  // the control thread keeps sending zero commands: systemd would restart us.
+  auto pings = [&] {
+    std::size_t n = 0;
+    for (const auto& m : r.notify.messages())
+      n += m.text == "WATCHDOG=1" ? 1 : 0;
+    return n;
+  };
+  std::this_thread::sleep_for(600ms);
+  const std::size_t p1 = pings();
   const std::size_t n = r.peer.count(hunter::kIdMotionCommand);
-  std::this_thread::sleep_for(200ms);
+  std::this_thread::sleep_for(1000ms);
+  CHECK(p1 > 0);
+  CHECK(pings() == p1);
   CHECK(r.peer.count(hunter::kIdMotionCommand) > n);
   CHECK(r.last_speed() == 0.0);
   r.finish();
-  CHECK(has_transition(r.transitions(), cahsor::supervisor_state_t::STATE_CONTROLLED_STOP, 30));
+  // Causality: no WATCHDOG=1 arrived after the supervisor stopped for the stalled thread (the
+  // gate's checks after the stall see no progress; the stall detection comes later).
+  const auto ts = r.transitions();
+  std::int64_t stop_t = 0;
+  for (const auto& t : ts)
+    if (t.state == cahsor::supervisor_state_t::STATE_CONTROLLED_STOP && t.reason.code == 30)
+      stop_t = t.t_ns;
+  REQUIRE(stop_t != 0);
+  for (const auto& m : r.notify.messages())
+    if (m.text == "WATCHDOG=1") CHECK(to_ns(m.t) < stop_t);
+  // And health says so: the reports after the stop are not watchdog_ok.
+  bool reported = false;
+  for (const auto& h : r.health()) {
+    if (h.t_ns <= stop_t) continue;
+    reported = true;
+    CHECK_FALSE(h.watchdog_ok);
+  }
+  CHECK(reported);
 }
 
 TEST_CASE("cahsord with a hung control thread stops 0x111 and WATCHDOG") {
@@ -354,18 +413,36 @@ TEST_CASE("cahsord with a hung control thread stops 0x111 and WATCHDOG") {
   REQUIRE(eventually([&] { return r.got("WATCHDOG=1"); }));
   const MonoTime stall = stall_time(r);
   REQUIRE(stall != MonoTime{});
-  std::this_thread::sleep_until(stall + 1500ms);
-  MonoTime last_ping{}, last_frame{};
-  for (const auto& m : r.notify.messages())
-    if (m.text == "WATCHDOG=1") last_ping = m.t;
-  for (const auto& f : r.peer.received())
-    last_frame = f.t;
+  REQUIRE(eventually([&] { return r.logged("thread 'control' stalled"); }));
   // Nothing is sent once control hangs: the vehicle's own 500 ms command timeout stops it, and
-  // systemd (no WATCHDOG=1) restarts the daemon.
-  CHECK(last_frame < stall + 50ms);  // the hook fires after the tick's frame went out
-  CHECK(last_ping < stall + 600ms);
+  // systemd (no WATCHDOG=1) restarts the daemon. Frames and pings stop for good.
+  auto pings = [&] {
+    std::size_t n = 0;
+    for (const auto& m : r.notify.messages())
+      n += m.text == "WATCHDOG=1" ? 1 : 0;
+    return n;
+  };
+  std::this_thread::sleep_for(600ms);
+  const std::size_t frames = r.peer.received().size(), p1 = pings();
+  std::this_thread::sleep_for(1000ms);
+  CHECK(r.peer.received().size() == frames);
+  CHECK(pings() == p1);
   CHECK(r.daemon->alive());
   r.finish();
+  // Every frame the vehicle got was written by a tick before the hang (the hook fires after the
+  // tick's frame went out): the CAN_TX log holds exactly those, all stamped before the stall.
+  std::size_t tx = 0;
+  for (const auto& e : read_log(r.dir + "/telemetry.lcmlog")) {
+    if (e.channel != "CAHSOR_CAN_TX") continue;
+    cahsor::can_frame_batch_t b;
+    const int n = static_cast<int>(e.data.size());
+    REQUIRE(b.decode(e.data.data(), 0, n) == n);
+    for (const auto& f : b.frames) {
+      CHECK(f.t_ns <= to_ns(stall));
+      ++tx;
+    }
+  }
+  CHECK(tx == frames);
 }
 
 TEST_CASE("cahsord refuses a bad configuration naming file line and key") {

@@ -18,6 +18,7 @@ struct ControlCounters {
   std::uint64_t send_would_block = 0;
   std::uint64_t send_failed = 0;
   std::uint64_t records_dropped = 0;
+  std::uint64_t first_motion_tick = 0;  // the tick (1-based) that wrote the first 0x111; 0 = none
 };
 
 class ControlCore {
