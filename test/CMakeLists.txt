@@ -1,10 +1,12 @@
 # Tests, one folder per area, each with its own CMakeLists.txt:
 #   can/ sensors/ models/ daemon/ sim/ integration/ fuzz/ systemd/
 # Helpers for the areas:
-#   cahsor_catch_test(<name> <dir> LIBS ... [LABELS ...] [PREFIX <p>] [NETNS]): a Catch2 binary
-#   from <dir>/*.cpp, one CTest test per TEST_CASE, named <p><test case>. NETNS: the binary is
-#   listed and run inside tools/netns-run (it opens sockets). Labels: unit (fast), contract,
-#   integration (spawns processes), tsan, netns.
+#   cahsor_catch_test(<name> <dir> LIBS ... [LABELS ...] [PREFIX <p>] [NETNS] [GLOB <pattern>]
+#                     [DEFINES ...] [PROPERTIES ...]): a Catch2 binary from <dir>/<pattern>
+#   (default *.cpp), one CTest test per TEST_CASE, named <p><test case>. NETNS: the binary is
+#   listed and run inside tools/netns-run (it opens sockets). DEFINES: extra compile definitions;
+#   PROPERTIES: extra test properties (e.g. FIXTURES_REQUIRED <fixture>). Labels: unit (fast),
+#   contract, integration (spawns processes), tsan, netns.
 set(CAHSOR_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(CAHSOR_TEST_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support)
 get_filename_component(CAHSOR_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
@@ -18,14 +20,17 @@ endif()
 add_custom_target(cahsor_tsan_tests)
 
 function(cahsor_catch_test name dir)
-  cmake_parse_arguments(ARG "NETNS" "PREFIX" "LIBS;LABELS" ${ARGN})
-  file(GLOB _srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+  cmake_parse_arguments(ARG "NETNS" "PREFIX;GLOB" "LIBS;LABELS;DEFINES;PROPERTIES" ${ARGN})
+  if(NOT ARG_GLOB)
+    set(ARG_GLOB "*.cpp")
+  endif()
+  file(GLOB _srcs CONFIGURE_DEPENDS ${dir}/${ARG_GLOB})
   add_executable(${name} ${_srcs})
   target_link_libraries(${name} PRIVATE cahsor_catch_main ${ARG_LIBS})
   target_include_directories(${name} PRIVATE ${CAHSOR_TEST_SUPPORT})
   target_compile_definitions(${name} PRIVATE
     CAHSOR_TEST_DATA="${CAHSOR_TEST_DATA}" CAHSOR_SHARED_DIR="${CAHSOR_SHARED_DIR}"
-    CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}")
+    CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}" ${ARG_DEFINES})
   cahsor_target_warnings(${name})
   if(NOT ARG_LABELS)
     set(ARG_LABELS unit)
@@ -39,7 +44,7 @@ function(cahsor_catch_test name dir)
       CROSSCOMPILING_EMULATOR ${CMAKE_SOURCE_DIR}/tools/netns-run)
   endif()
   catch_discover_tests(${name} TEST_PREFIX "${ARG_PREFIX}"
-    PROPERTIES SKIP_REGULAR_EXPRESSION "CAHSOR-SKIPPED:")
+    PROPERTIES SKIP_REGULAR_EXPRESSION "CAHSOR-SKIPPED:" ${ARG_PROPERTIES})
   # Labels are set by a second CTest include file over the discovered names (${name}_TESTS):
   # catch_discover_tests' PROPERTIES flattens a list value, so "integration;tsan" would be lost.
   set(_labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
