@@ -9,11 +9,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   set(_avx2 ${CMAKE_CURRENT_SOURCE_DIR}/src/x86/kernels_avx2.cpp)
   set(_avx512 ${CMAKE_CURRENT_SOURCE_DIR}/src/x86/kernels_avx512.cpp)
   set_source_files_properties(${_avx2} PROPERTIES COMPILE_OPTIONS "-O3;-mavx2;-mfma")
-  set(_avx512_flags -O3 -mavx512f -mavx512dq -mavx512bw -mavx512vl -mfma -mavx2
-    -mprefer-vector-width=512
-    # The unit silences a GCC-only warning group by pragma, which clang (fuzz build) does not know.
-    $<$<CXX_COMPILER_ID:Clang>:-Wno-unknown-warning-option>)
-  set_source_files_properties(${_avx512} PROPERTIES COMPILE_OPTIONS "${_avx512_flags}")
+  set_source_files_properties(${_avx512} PROPERTIES COMPILE_OPTIONS
+    "-O3;-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl;-mfma;-mavx2;-mprefer-vector-width=512")
   list(APPEND _isa_srcs ${_avx2} ${_avx512})
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
   set(_neon ${CMAKE_CURRENT_SOURCE_DIR}/src/arm/kernels_neon.cpp)

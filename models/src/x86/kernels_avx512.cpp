@@ -1,7 +1,9 @@
 // AVX-512F/DQ/BW/VL backend (compiled with those flags only; chosen at run time from CPUID).
 // GCC 12 warns inside its own avx512fintrin.h (_mm512_undefined_* self-initialisation, GCC bug
 // 105593) when the sanitizers are on; the warning is about the header, not this code.
+#if !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <immintrin.h>
 
 #include "../kernels_internal.hpp"
