@@ -97,5 +97,12 @@ telemetry:
   raw_can: true
   raw_serial: true
 
+fault_clear:                   # operator fault clear: one 0x441 (daemon/.../supervisor.hpp)
+  lcm_channel: CAHSOR_FAULT_CLEAR   # fault_clear_request_t; "" = not accepted on LCM
+  rc_switch: none                   # none | swb | swc | swd (not the engage switch): the gesture
+  rc_position: up                   # ... is moving that switch into this position
+  retry_ms: 1000                    # no second 0x441 before the vehicle answered or this passed
+  code: 0x00                        # 0x441 B0: SE "clear all non-critical faults"
+
 watchdog:
   stall_timeout_ms: 200

@@ -45,6 +45,16 @@ MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
   in.tx_down = tx_down_;
   in.stalled_threads = ch_.stalled.load(std::memory_order_acquire);
   in.shutdown = ch_.shutdown.load(std::memory_order_acquire);
+  // A new version of a request mailbox is a new operator request (one per tick is enough).
+  const std::uint64_t lcm_v = ch_.fault_clear_lcm.version();
+  const std::uint64_t rc_v = ch_.fault_clear_rc.version();
+  if (lcm_v != fault_clear_lcm_seen_) {
+    in.fault_clear_request = FaultClearSource::Lcm;
+  } else if (rc_v != fault_clear_rc_seen_) {
+    in.fault_clear_request = FaultClearSource::Rc;
+  }
+  fault_clear_lcm_seen_ = lcm_v;
+  fault_clear_rc_seen_ = rc_v;
 
   const State before = sup_.state();
   const TickResult r = sup_.tick(in);
@@ -52,6 +62,10 @@ MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
   if (r.send_enable) {
     const auto e = hunter::HunterCodec::encode(hunter::ControlModeCommand{hunter::kControlModeCan});
     if (send(e.frame, now).ok()) ++counters_.enable_frames;
+  }
+  if (r.send_fault_clear) {
+    const auto e = hunter::HunterCodec::encode(hunter::FaultClearCommand{r.fault_clear_code});
+    if (send(e.frame, now).ok()) ++counters_.fault_clear_frames;
   }
   bool motion_sent = false;
   if (r.send_motion) {

@@ -175,6 +175,15 @@ struct Daemon::Impl {
     VehicleFeedback fb;
     human::RcSource rc(rc_mapping(cfg.human.rc));
     const bool rc_is_human = cfg.human.source == HumanSource::Rc;
+    // The operator's fault-clear gesture: the configured switch moved into the configured position.
+    const std::string& fc_sw = cfg.fault_clear.rc_switch;
+    const hunter::SwitchPos fc_target = cfg.fault_clear.rc_position == "up" ? hunter::SwitchPos::Up
+                                        : cfg.fault_clear.rc_position == "middle"
+                                            ? hunter::SwitchPos::Middle
+                                            : hunter::SwitchPos::Down;
+    bool fc_seen = false;
+    hunter::SwitchPos fc_prev = fc_target;
+    std::int64_t fc_count = 0;
     const std::uint64_t base = thread_allocations();
     while (running.load(std::memory_order_relaxed)) {
       const auto rx = port->receive(20ms);
@@ -214,6 +223,17 @@ struct Daemon::Impl {
                   fb.bms_soc_pct = m.soc_pct;
                 } else if constexpr (std::is_same_v<T, hunter::RcState>) {
                   state_changed = false;
+                  if (fc_sw != "none") {
+                    const hunter::SwitchPos p = fc_sw == "swa"   ? m.swa
+                                                : fc_sw == "swb" ? m.swb
+                                                : fc_sw == "swc" ? m.swc
+                                                                 : m.swd;
+                    if (fc_seen && p == fc_target && fc_prev != fc_target) {
+                      ch->fault_clear_rc.write(FaultClearRequest{rx->rx_time, ++fc_count});
+                    }
+                    fc_prev = p;
+                    fc_seen = true;
+                  }
                   if (rc_is_human) {
                     const HumanInput h = to_input(rc.on_rc_state(m, rx->rx_time));
                     ch->human.write(h);
@@ -592,13 +612,14 @@ struct Daemon::Impl {
     const ControlCounters& cc = core->counters();
     log_info(
         "stopped: %llu ticks, %llu motion frames, %llu enable frames, %llu send failures, "
-        "first motion frame at tick %llu, %llu overruns",
+        "first motion frame at tick %llu, %llu overruns, %llu fault clear frames",
         static_cast<unsigned long long>(cc.ticks),
         static_cast<unsigned long long>(cc.motion_frames),
         static_cast<unsigned long long>(cc.enable_frames),
         static_cast<unsigned long long>(cc.send_failed),
         static_cast<unsigned long long>(cc.first_motion_tick),
-        static_cast<unsigned long long>(ch->health[0].overruns.load()));
+        static_cast<unsigned long long>(ch->health[0].overruns.load()),
+        static_cast<unsigned long long>(cc.fault_clear_frames));
     return 0;
   }
 };

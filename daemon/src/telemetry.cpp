@@ -3,6 +3,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cahsor/can_frame_batch_t.hpp>
+#include <cahsor/fault_clear_request_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/gps_fix_t.hpp>
 #include <cahsor/human_command_t.hpp>
@@ -149,8 +150,32 @@ struct Telemetry::Impl {
   bool have_tick = false;
   std::uint64_t rx_dropped_seen = 0;
 
-  Impl(const DaemonConfig& c, Channels& channels)
-      : cfg(c), ch(channels), lcm(c.telemetry.lcm_url) {}
+  lcm_subscription_t* fault_clear_sub = nullptr;
+  std::int64_t fault_clear_count = 0;
+
+  Impl(const DaemonConfig& c, Channels& channels) : cfg(c), ch(channels), lcm(c.telemetry.lcm_url) {
+    // The C API directly: lcm-cpp's member-function subscription trips UBSan's vptr check.
+    if (lcm.good() && !cfg.fault_clear.lcm_channel.empty()) {
+      fault_clear_sub = lcm_subscribe(lcm.getUnderlyingLCM(), cfg.fault_clear.lcm_channel.c_str(),
+                                      &Impl::on_fault_clear, this);
+    }
+  }
+  ~Impl() {
+    if (fault_clear_sub) lcm_unsubscribe(lcm.getUnderlyingLCM(), fault_clear_sub);
+  }
+  static void on_fault_clear(const lcm_recv_buf_t* rbuf, const char*, void* self) {
+    auto* m = static_cast<Impl*>(self);
+    fault_clear_request_t req;
+    if (req.decode(rbuf->data, 0, rbuf->data_size) < 0) {
+      log_warn("%s: undecodable fault_clear_request_t (%u bytes) ignored",
+               m->cfg.fault_clear.lcm_channel.c_str(), rbuf->data_size);
+      return;
+    }
+    log_info("%s: fault clear requested by '%s' (seq %lld)", m->cfg.fault_clear.lcm_channel.c_str(),
+             req.requester.c_str(), static_cast<long long>(req.seq));
+    m->ch.fault_clear_lcm.write(
+        FaultClearRequest{SteadyClock::instance().now(), ++m->fault_clear_count});
+  }
 };
 
 Telemetry::Telemetry(const DaemonConfig& cfg, Channels& ch)
@@ -174,8 +199,12 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
       ++failed_;
   };
 
+  // Operator requests (fault clear) waiting on the socket.
+  while (m.lcm.handleTimeout(0) > 0) {
+  }
+
   // Control ticks: every tick a filtered command and a vehicle state; a supervisor state on every
-  // change and at the configured period.
+  // change and at the configured period, and one per fault-clear event (its reason).
   filtered_command_t fc;
   supervisor_state_t ss;
   vehicle_state_t vs;
@@ -195,6 +224,12 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
         log_info("state %s -> %s: %s", to_string(r.previous_state), to_string(r.result.state),
                  r.result.transition.text.data());
       }
+    }
+    if (r.result.fault_clear.code != ReasonCode::None) {
+      to_lcm(r, ss);
+      ss.reason = to_lcm(r.result.fault_clear);
+      pub("CAHSOR_SUPERVISOR", ss);
+      log_info("%s", r.result.fault_clear.text.data());
     }
   }
 

@@ -20,7 +20,8 @@ set(_cases
   "cahsord with a hung control thread stops 0x111 and WATCHDOG"
   "cahsord refuses a bad configuration naming file line and key"
   "cahsord waits for absent serial devices without busy looping or allocating"
-  "cahsord camera and perception follow LCM JPEG frames and degrade on camera loss")
+  "cahsord camera and perception follow LCM JPEG frames and degrade on camera loss"
+  "cahsord clears a latched vehicle fault with 0x441 on a safe operator request")
 foreach(_c IN LISTS _cases)
   add_test(NAME "${_c}" COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
            $<TARGET_FILE:daemon_integration_tests> "${_c}")

@@ -5,8 +5,11 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <lcm/lcm-cpp.hpp>
+
 #include <algorithm>
 #include <cahsor/can_frame_batch_t.hpp>
+#include <cahsor/fault_clear_request_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/perception_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
@@ -650,4 +653,105 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
   }
   CHECK(degraded);
   CHECK(recovered);
+}
+
+namespace {
+void request_fault_clear(std::int64_t seq) {
+  lcm::LCM lcm("udpm://239.255.76.67:7667?ttl=0");
+  REQUIRE(lcm.good());
+  cahsor::fault_clear_request_t m;
+  m.t_ns = to_ns(SteadyClock::instance().now());
+  m.seq = seq;
+  m.requester = "daemon_it";
+  REQUIRE(lcm.publish("CAHSOR_FAULT_CLEAR", &m) == 0);
+}
+std::size_t reason_index(const std::vector<cahsor::supervisor_state_t>& ts, int code,
+                         std::size_t from = 0) {
+  for (std::size_t i = from; i < ts.size(); ++i)
+    if (ts[i].reason.code == code) return i;
+  return ts.size();
+}
+}  // namespace
+
+TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator request") {
+  Rig r("fault-clear", {}, true,
+        "fault_clear:\n  lcm_channel: CAHSOR_FAULT_CLEAR\n  rc_switch: swd\n"
+        "  rc_position: down\n");
+  r.peer.latch_faults = true;
+  r.engage_and_drive(60);
+  // Driving: refused, and nothing is sent.
+  request_fault_clear(1);
+  REQUIRE(eventually([&] { return r.logged("fault clear (LCM) refused: state active"); }));
+  // A fault while driving: stop. Its cause goes away, but the vehicle keeps it latched: FAULT.
+  r.peer.error_code = hunter::kSeErrSteerDriverComm;
+  REQUIRE(eventually([&] { return r.last_speed() == 0.0 && r.peer.speed() < 0.01; }));
+  r.peer.error_code = 0;
+  std::this_thread::sleep_for(1500ms);  // > fault_clear_hold 500 ms: a latch does not clear alone
+  CHECK(r.last_speed() == 0.0);
+  CHECK(r.peer.count(hunter::kIdFaultClear) == 0);
+  // The operator asks, at standstill: one 0x441 (SE code 0x00, DLC 8), the latch clears, READY.
+  request_fault_clear(2);
+  REQUIRE(eventually([&] { return r.peer.count(hunter::kIdFaultClear) == 1; }));
+  REQUIRE(eventually([&] { return r.logged("after the fault clear"); }));
+  r.peer.rc_engage = false;  // a new engage edge drives again
+  std::this_thread::sleep_for(100ms);
+  r.peer.rc_engage = true;
+  REQUIRE(eventually([&] { return r.last_speed() > 0.2; }));
+
+  // Again with the RC gesture (SWD down), with the cause still present at the first try.
+  r.peer.error_code = hunter::kSeErrSteerDriverComm;
+  REQUIRE(eventually([&] { return r.last_speed() == 0.0 && r.peer.speed() < 0.01; }));
+  r.peer.rc_swd_down = true;  // cause present: the vehicle keeps the bit, the daemon says so
+  REQUIRE(eventually([&] { return r.peer.count(hunter::kIdFaultClear) == 2; }));
+  REQUIRE(eventually([&] { return r.logged("vehicle still reports state 0, error code 0x0008"); }));
+  r.peer.rc_swd_down = false;
+  r.peer.error_code = 0;
+  std::this_thread::sleep_for(200ms);
+  r.peer.rc_swd_down = true;  // second gesture, cause gone
+  REQUIRE(eventually([&] { return r.peer.count(hunter::kIdFaultClear) == 3; }));
+  REQUIRE(eventually([&] {  // the vehicle's answer (its next 0x211) to the third one
+    const std::string log = r.daemon->log();
+    const std::string done = "vehicle reports state 0, error code 0x0000 after the fault clear";
+    const auto first = log.find(done);
+    return first != std::string::npos && log.find(done, first + 1) != std::string::npos;
+  }));
+  CHECK(r.finish() == 0);
+
+  // Every 0x441 went out at standstill, after zero commands (never while a motion command was
+  // non-zero), with the codec's layout.
+  const auto rx = r.peer.received();
+  double last_cmd = -1.0;
+  int clears = 0;
+  for (const auto& f : rx) {
+    if (f.frame.id() == hunter::kIdMotionCommand) {
+      last_cmd =
+          std::get<hunter::MotionCommand>(*hunter::HunterCodec::decode_frame(f.frame).message)
+              .speed_mps;
+    } else if (f.frame.id() == hunter::kIdFaultClear) {
+      ++clears;
+      CHECK(last_cmd == 0.0);
+      CHECK(f.frame == hunter::HunterCodec::encode(hunter::FaultClearCommand{0x00}).frame);
+    }
+  }
+  CHECK(clears == 3);
+  // The published story, in order: refused (driving) -> FAULT -> sent -> done -> WAITING
+  // (recovered) -> READY; then sent (RC) -> failed -> sent -> done.
+  const auto ts = r.transitions();
+  const std::size_t refused = reason_index(ts, 48);
+  const std::size_t fault = reason_index(ts, 25, refused);
+  const std::size_t sent = reason_index(ts, 47, fault);
+  const std::size_t done = reason_index(ts, 50, sent);
+  const std::size_t waiting = reason_index(ts, 45, done);
+  const std::size_t ready = reason_index(ts, 41, waiting);
+  CHECK(ready < ts.size());
+  CHECK(ts[sent].reason.text.find("fault clear (LCM)") != std::string::npos);
+  CHECK(ts[sent].state == cahsor::supervisor_state_t::STATE_FAULT);
+  CHECK(ts[waiting].state == cahsor::supervisor_state_t::STATE_WAITING_FOR_SENSORS);
+  const std::size_t sent_rc = reason_index(ts, 47, ready);
+  const std::size_t failed = reason_index(ts, 49, sent_rc);
+  const std::size_t sent_rc2 = reason_index(ts, 47, failed);
+  const std::size_t done2 = reason_index(ts, 50, sent_rc2);
+  CHECK(done2 < ts.size());
+  if (sent_rc < ts.size())
+    CHECK(ts[sent_rc].reason.text.find("fault clear (RC)") != std::string::npos);
 }

@@ -68,6 +68,8 @@ void HunterPeer::loop() {
       const auto d = hunter::HunterCodec::decode_frame(rx->frame);
       if (d.ok()) {
         if (const auto* m = std::get_if<hunter::ControlModeCommand>(&*d.message)) mode_ = m->mode;
+        if (std::get_if<hunter::FaultClearCommand>(&*d.message) != nullptr)
+          latched_ = latched_ & error_code;  // what is still present stays
         if (const auto* m = std::get_if<hunter::MotionCommand>(&*d.message)) {
           if (mode_ == 1) cmd_ = m->speed_mps;  // standby ignores 0x111
         }
@@ -91,7 +93,8 @@ void HunterPeer::loop() {
       s.control_mode_raw = static_cast<std::uint8_t>(mode_.load());
       s.control_mode = mode_ == 1 ? hunter::ControlMode::Can : hunter::ControlMode::Standby;
       s.battery_voltage_v = 25.5;
-      s.error_code = static_cast<std::uint16_t>(error_code.load());
+      if (latch_faults) latched_ = latched_ | error_code;
+      s.error_code = static_cast<std::uint16_t>(error_code.load() | latched_.load());
       s.count = count211++;
       port_->send(hunter::HunterCodec::encode(s).frame);
     }
@@ -100,7 +103,7 @@ void HunterPeer::loop() {
       rc.swa = rc_engage ? hunter::SwitchPos::Down : hunter::SwitchPos::Up;
       rc.swb = hunter::SwitchPos::Up;
       rc.swc = hunter::SwitchPos::Up;
-      rc.swd = hunter::SwitchPos::Up;
+      rc.swd = rc_swd_down ? hunter::SwitchPos::Down : hunter::SwitchPos::Up;
       rc.left_v = static_cast<std::int8_t>(rc_speed_stick.load());
       rc.count = count241++;
       port_->send(hunter::HunterCodec::encode(rc).frame);

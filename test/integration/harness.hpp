@@ -44,8 +44,12 @@ class HunterPeer {
   std::atomic<bool> rc_on{true};
   std::atomic<bool> rc_engage{true};   // SWA down
   std::atomic<int> rc_speed_stick{0};  // left stick V, -100..100
-  std::atomic<int> error_code{0};
+  std::atomic<int> error_code{0};      // the fault present now
   std::atomic<int> vehicle_state{0};
+  // Like the real firmware (and hunter-sim): a fault stays reported in 0x211 after its cause is
+  // gone, until a 0x441 clears what is no longer present.
+  std::atomic<bool> latch_faults{false};
+  std::atomic<bool> rc_swd_down{false};  // SWD position (the fault-clear gesture switch in tests)
   void inject_bus_off();
 
   std::vector<RxFrame> received() const;  // every frame the daemon sent, with reception time
@@ -62,6 +66,7 @@ class HunterPeer {
   std::atomic<double> cmd_{0.0};
   std::atomic<int> mode_{0};
   std::atomic<bool> bus_off_{false};
+  std::atomic<int> latched_{0};
   mutable std::mutex mu_;
   std::vector<RxFrame> rx_;
 };

@@ -325,6 +325,20 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     t.finish();
   }
   {
+    Section f = top.sub("fault_clear");
+    c.fault_clear.lcm_channel = f.text("lcm_channel", c.fault_clear.lcm_channel);
+    c.fault_clear.rc_switch =
+        f.text("rc_switch", "none", false, {"none", "swa", "swb", "swc", "swd"});
+    c.fault_clear.rc_position = f.text("rc_position", "up", false, {"up", "middle", "down"});
+    if (c.fault_clear.rc_switch != "none" && c.fault_clear.rc_switch == c.human.rc.enable_switch) {
+      f.fail(YAML::Mark::null_mark(), "rc_switch",
+             "'" + c.fault_clear.rc_switch + "' is the engage switch (human.rc.enable_switch)");
+    }
+    s.fault_clear_retry = f.millis("retry_ms", milliseconds{1000}, 100, 60000);
+    s.fault_clear_code = static_cast<std::uint8_t>(f.number<int>("code", 0x00, 0, 0xFF));
+    f.finish();
+  }
+  {
     Section w = top.sub("watchdog");
     c.watchdog.stall_timeout = w.millis("stall_timeout_ms", milliseconds{200}, 40, 10000);
     w.finish();

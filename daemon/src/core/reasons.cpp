@@ -73,6 +73,14 @@ const char* to_string(ReasonCode c) {
       return "recovered";
     case ReasonCode::Shutdown:
       return "shutdown";
+    case ReasonCode::FaultClearSent:
+      return "fault_clear_sent";
+    case ReasonCode::FaultClearRefused:
+      return "fault_clear_refused";
+    case ReasonCode::FaultClearFailed:
+      return "fault_clear_failed";
+    case ReasonCode::FaultClearDone:
+      return "fault_clear_done";
   }
   return "?";
 }

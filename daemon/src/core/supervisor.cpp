@@ -67,6 +67,18 @@ const char* to_string(Action a) {
   return "?";
 }
 
+const char* to_string(FaultClearSource s) {
+  switch (s) {
+    case FaultClearSource::None:
+      return "none";
+    case FaultClearSource::Lcm:
+      return "LCM";
+    case FaultClearSource::Rc:
+      return "RC";
+  }
+  return "?";
+}
+
 Supervisor::Supervisor(const SupervisorConfig& config) : cfg_(config), envelope_(config.limits) {}
 
 Action Supervisor::action_for(Flag f, const SupervisorConfig& cfg) {
@@ -312,6 +324,7 @@ TickResult Supervisor::tick(const SupervisorInputs& in) {
       break;
   }
   r.state = state_;
+  operator_fault_clear(in, d, standstill, r);
 
   // --- CAN output ---
   // Re-enable CAN mode (the vehicle dropped to standby, e.g. after RC use) in every state but
@@ -352,6 +365,76 @@ TickResult Supervisor::tick(const SupervisorInputs& in) {
   r.motion = cmd;
   r.send_motion = true;
   return r;
+}
+
+void Supervisor::operator_fault_clear(const SupervisorInputs& in, const Detection& d,
+                                      bool standstill, TickResult& r) {
+  const MonoTime now = in.now;
+  const VehicleFeedback& v = in.vehicle;
+  const bool vehicle_fault = (d.flags & flag_bit(Flag::VehicleFault)) != 0;
+  // The answer to a 0x441: the first 0x211 received after it.
+  if (clear_pending_ && v.system_t > clear_sent_) {
+    clear_pending_ = false;
+    r.fault_clear = vehicle_fault ? Reason::make(ReasonCode::FaultClearFailed,
+                                                 "vehicle still reports state %u, error code "
+                                                 "0x%04x after the fault clear",
+                                                 unsigned{v.vehicle_state}, unsigned{v.error_code})
+                                  : Reason::make(ReasonCode::FaultClearDone,
+                                                 "vehicle reports state %u, error code 0x%04x "
+                                                 "after the fault clear",
+                                                 unsigned{v.vehicle_state}, unsigned{v.error_code});
+  }
+  if (in.fault_clear_request == FaultClearSource::None) return;
+  const char* src = to_string(in.fault_clear_request);
+  auto refuse = [&](const Reason& why) {
+    r.fault_clear = Reason::make(ReasonCode::FaultClearRefused, "fault clear (%s) refused: %s", src,
+                                 why.text.data());
+  };
+  // Causes the daemon sees itself: a 0x441 cannot help, and the vehicle's answer could not be
+  // trusted (or not be heard).
+  constexpr std::uint64_t kBlocking = flag_bit(Flag::FeedbackLost) | flag_bit(Flag::VehicleEstop) |
+                                      flag_bit(Flag::BusOff) | flag_bit(Flag::BusErrorPassive) |
+                                      flag_bit(Flag::CanTxDown) | flag_bit(Flag::ThreadStall);
+  const bool feedback_fresh =
+      !never(v.system_t) && now - v.system_t <= cfg_.system_feedback_timeout &&
+      !never(v.motion_t) && now - v.motion_t <= cfg_.motion_feedback_timeout;
+  if (state_ != State::Fault && state_ != State::ControlledStop) {
+    refuse(Reason::make(ReasonCode::FaultClearRefused,
+                        "state %s (only in fault or controlled stop)", to_string(state_)));
+  } else if (clear_pending_ && now - clear_sent_ < cfg_.fault_clear_retry) {
+    refuse(Reason::make(ReasonCode::FaultClearRefused,
+                        "the previous fault clear (%.0f ms ago) has no answer yet",
+                        ms(now - clear_sent_)));
+  } else if (!feedback_fresh) {
+    refuse(Reason::make(ReasonCode::FaultClearRefused, "vehicle feedback is not fresh"));
+  } else if (!standstill) {
+    refuse(Reason::make(ReasonCode::FaultClearRefused,
+                        "vehicle moving (%.3f m/s, command %.3f m/s)", v.linear_velocity_mps,
+                        envelope_.last().speed_mps));
+  } else if (d.flags & kBlocking) {
+    Reason cause;
+    std::size_t idx = 0;
+    for (std::size_t f = 0; f < kFlagCount; ++f) {
+      if ((d.flags & flag_bit(static_cast<Flag>(f))) == 0) continue;
+      if ((kBlocking & flag_bit(static_cast<Flag>(f))) != 0 && cause.code == ReasonCode::None)
+        cause = d.reasons[idx];
+      ++idx;
+    }
+    refuse(Reason::make(ReasonCode::FaultClearRefused, "fault cause still present: %s",
+                        cause.text.data()));
+  } else if (v.error_code == 0 && v.vehicle_state == 0) {
+    refuse(Reason::make(ReasonCode::FaultClearRefused, "vehicle reports no fault to clear"));
+  } else {
+    r.send_fault_clear = true;
+    r.fault_clear_code = cfg_.fault_clear_code;
+    clear_pending_ = true;
+    clear_sent_ = now;
+    r.fault_clear = Reason::make(ReasonCode::FaultClearSent,
+                                 "fault clear (%s): 0x441 code 0x%02x at standstill, vehicle state "
+                                 "%u, error code 0x%04x",
+                                 src, unsigned{cfg_.fault_clear_code}, unsigned{v.vehicle_state},
+                                 unsigned{v.error_code});
+  }
 }
 
 }  // namespace cahsor::daemon

@@ -179,3 +179,19 @@ TEST_CASE("Config: an enabled camera needs its calibration; perception grid is v
   // Off: the calibration may be left out.
   CHECK_FALSE(parse_config(kMinimal, "test.yaml").camera.enabled);
 }
+
+TEST_CASE("Config: fault clear sources") {
+  const DaemonConfig d = parse_config(kMinimal, "test.yaml");
+  CHECK(d.fault_clear.lcm_channel == "CAHSOR_FAULT_CLEAR");
+  CHECK(d.fault_clear.rc_switch == "none");
+  CHECK(d.supervisor.fault_clear_code == 0x00);
+  const DaemonConfig c = parse_config(
+      kMinimal + "fault_clear:\n  rc_switch: swd\n  rc_position: down\n  code: 0xFF\n", "t.yaml");
+  CHECK(c.fault_clear.rc_switch == "swd");
+  CHECK(c.supervisor.fault_clear_code == 0xFF);
+  // The engage (deadman) switch cannot double as the gesture.
+  CHECK_THAT(error_of(kMinimal + "fault_clear:\n  rc_switch: swa\n"),
+             Contains("fault_clear.rc_switch: 'swa' is the engage switch"));
+  CHECK_THAT(error_of(kMinimal + "fault_clear:\n  rc_position: sideways\n"),
+             Contains("fault_clear.rc_position: 'sideways' is not one of: up, middle, down"));
+}

@@ -463,3 +463,146 @@ TEST_CASE("Supervisor: a feedback frame not seen yet keeps it waiting, it is not
   CHECK(r.sup.state() == State::WaitingForSensors);
   CHECK((r.last.flags & flag_bit(Flag::FeedbackLost)) == 0);
 }
+
+// ---- operator fault clear (0x441) ----
+namespace {
+// ACTIVE at 1 m/s, then the vehicle latches error 0x0008: FAULT, ramping down.
+void latch_fault(Rig& r) {
+  r.to_active();
+  r.drive(1.0);
+  r.in.vehicle.error_code = 0x0008;
+  r.step();
+  REQUIRE(r.sup.state() == State::Fault);
+}
+TickResult request(Rig& r, FaultClearSource src = FaultClearSource::Lcm) {
+  r.in.fault_clear_request = src;
+  const TickResult t = r.step();
+  r.in.fault_clear_request = FaultClearSource::None;
+  return t;
+}
+}  // namespace
+
+TEST_CASE("Supervisor fault clear: refused while the vehicle is still moving") {
+  Rig r;
+  latch_fault(r);
+  const TickResult t = request(r);
+  CHECK_FALSE(t.send_fault_clear);
+  CHECK(t.fault_clear.code == ReasonCode::FaultClearRefused);
+  CHECK_THAT(std::string(t.fault_clear.view()),
+             Catch::Matchers::StartsWith("fault clear (LCM) refused: vehicle moving"));
+  CHECK(r.sup.state() == State::Fault);
+}
+
+TEST_CASE("Supervisor fault clear: at standstill in FAULT one 0x441, then the answer") {
+  Rig r;
+  latch_fault(r);
+  r.steps(60);  // ramped down to standstill; the vehicle keeps reporting 0x0008 (latched)
+  REQUIRE(r.in.vehicle.linear_velocity_mps == 0.0);
+  REQUIRE(r.sup.state() == State::Fault);
+  r.vehicle_live = false;  // hold the feedback: the answer is the next 0x211
+  TickResult t = request(r, FaultClearSource::Rc);
+  CHECK(t.send_fault_clear);
+  CHECK(t.fault_clear_code == 0x00);
+  CHECK(t.fault_clear.code == ReasonCode::FaultClearSent);
+  CHECK(t.fault_clear.view() ==
+        "fault clear (RC): 0x441 code 0x00 at standstill, vehicle state 0, error code 0x0008");
+  CHECK(t.send_motion);  // zero commands continue
+  CHECK(t.motion.speed_mps == 0.0);
+  // A second request before the vehicle answered: refused, nothing sent.
+  t = request(r);
+  CHECK_FALSE(t.send_fault_clear);
+  CHECK(t.fault_clear.code == ReasonCode::FaultClearRefused);
+  CHECK_THAT(std::string(t.fault_clear.view()), Catch::Matchers::Contains("no answer yet"));
+  // The vehicle clears its latch: the next 0x211 says so, and FAULT clears after the hold.
+  r.vehicle_live = true;
+  r.in.vehicle.error_code = 0;
+  t = r.step();
+  CHECK(t.fault_clear.code == ReasonCode::FaultClearDone);
+  CHECK_FALSE(t.send_fault_clear);
+  r.steps(50);
+  CHECK(r.sup.state() == State::WaitingForSensors);
+  r.step();
+  CHECK(r.sup.state() == State::Ready);
+  // Engaged again only on a new edge (the human still holds engage).
+  r.steps(5);
+  CHECK(r.sup.state() == State::Ready);
+}
+
+TEST_CASE("Supervisor fault clear: the vehicle still reporting the fault afterwards is reported") {
+  Rig r;
+  latch_fault(r);
+  r.steps(60);
+  r.vehicle_live = false;
+  REQUIRE(request(r).send_fault_clear);
+  r.vehicle_live = true;  // answers, bits still set: the cause is still there
+  const TickResult t = r.step();
+  CHECK(t.fault_clear.code == ReasonCode::FaultClearFailed);
+  CHECK(t.fault_clear.view() ==
+        "vehicle still reports state 0, error code 0x0008 after the fault clear");
+  r.steps(60);
+  CHECK(r.sup.state() == State::Fault);
+  // Answered: a new request may go out (no retry wait needed).
+  CHECK(request(r).send_fault_clear);
+  // Otherwise a retry waits fault_clear_retry (1 s) without an answer.
+  r.vehicle_live = false;
+  r.steps(40);
+  CHECK_FALSE(request(r).send_fault_clear);
+  r.steps(10);
+  CHECK_FALSE(r.last.send_fault_clear);
+}
+
+TEST_CASE("Supervisor fault clear: refused outside FAULT / CONTROLLED_STOP") {
+  Rig r;
+  r.to_ready();
+  r.in.vehicle.error_code = 0x0004;  // RC signal loss: outside the fault mask, latched
+  TickResult t = request(r);
+  CHECK_FALSE(t.send_fault_clear);
+  CHECK(t.fault_clear.view() ==
+        "fault clear (LCM) refused: state ready (only in fault or controlled stop)");
+  r.to_active();
+  t = request(r);
+  CHECK_FALSE(t.send_fault_clear);
+  CHECK_THAT(std::string(t.fault_clear.view()), Catch::Matchers::Contains("state active"));
+}
+
+TEST_CASE("Supervisor fault clear: refused while a cause the daemon sees is present") {
+  Rig r;
+  latch_fault(r);
+  r.steps(60);
+  r.in.bus_state = 3;  // bus-off
+  TickResult t = request(r);
+  CHECK_FALSE(t.send_fault_clear);
+  CHECK(t.fault_clear.view() ==
+        "fault clear (LCM) refused: fault cause still present: CAN bus-off");
+  r.in.bus_state = 0;
+  r.in.vehicle.vehicle_state = 1;  // e-stop pressed: released by hand, never by a frame
+  t = request(r);
+  CHECK_FALSE(t.send_fault_clear);
+  CHECK(t.fault_clear.view() ==
+        "fault clear (LCM) refused: fault cause still present: vehicle reports e-stop");
+  r.in.vehicle.vehicle_state = 0;
+  r.vehicle_live = false;
+  r.steps(30);  // 0x221/0x211 stale
+  t = request(r);
+  CHECK_FALSE(t.send_fault_clear);
+  CHECK(t.fault_clear.view() == "fault clear (LCM) refused: vehicle feedback is not fresh");
+}
+
+TEST_CASE("Supervisor fault clear: judged in controlled stop too; nothing to clear is refused") {
+  Rig r;
+  r.to_active();
+  r.drive(1.0);
+  r.human_live = false;  // -> controlled stop, ramping down
+  r.steps(10);
+  REQUIRE(r.sup.state() == State::ControlledStop);
+  TickResult t = request(r);  // a valid state for it, but still moving
+  CHECK_THAT(std::string(t.fault_clear.view()), Catch::Matchers::Contains("vehicle moving"));
+  // In FAULT at standstill, but the vehicle no longer reports anything latched.
+  Rig q;
+  latch_fault(q);
+  q.steps(60);
+  q.in.vehicle.error_code = 0;  // cleared by itself: nothing latched any more
+  t = request(q);
+  CHECK_FALSE(t.send_fault_clear);
+  CHECK(t.fault_clear.view() == "fault clear (LCM) refused: vehicle reports no fault to clear");
+}

@@ -61,15 +61,24 @@ struct PerceptionRecord {
   float vehicle_mean_rgb[3] = {};
 };
 
+// An operator's fault-clear request (CAHSOR_FAULT_CLEAR on LCM, or the RC gesture); each write
+// is one request (the mailbox version counts them).
+struct FaultClearRequest {
+  MonoTime t{};
+  std::int64_t seq = 0;
+};
+
 struct Channels {
   // ---- into the control thread ----
-  Mailbox<HumanInput> human;                 // writer: the human source's thread (CAN rx for RC)
-  Mailbox<VehicleFeedback> vehicle;          // writer: CAN rx
-  std::atomic<std::int64_t> imu_t_ns{0};     // writer: IMU thread (last sample reception)
-  std::atomic<std::int64_t> gps_t_ns{0};     // writer: GPS thread
-  std::atomic<std::int64_t> camera_t_ns{0};  // writer: camera thread
-  std::atomic<std::uint32_t> stalled{0};     // writer: supervisor thread
-  std::atomic<bool> shutdown{false};         // writer: main
+  Mailbox<HumanInput> human;                   // writer: the human source's thread (CAN rx for RC)
+  Mailbox<VehicleFeedback> vehicle;            // writer: CAN rx
+  std::atomic<std::int64_t> imu_t_ns{0};       // writer: IMU thread (last sample reception)
+  std::atomic<std::int64_t> gps_t_ns{0};       // writer: GPS thread
+  std::atomic<std::int64_t> camera_t_ns{0};    // writer: camera thread
+  std::atomic<std::uint32_t> stalled{0};       // writer: supervisor thread
+  std::atomic<bool> shutdown{false};           // writer: main
+  Mailbox<FaultClearRequest> fault_clear_lcm;  // writer: telemetry (LCM CAHSOR_FAULT_CLEAR)
+  Mailbox<FaultClearRequest> fault_clear_rc;   // writer: CAN rx (RC switch gesture)
 
   // ---- published by the control thread for the supervisor thread (STATUS=) ----
   std::atomic<std::int8_t> state{0};

@@ -106,6 +106,13 @@ struct TelemetryConfig {
   bool raw_serial = true;
 };
 
+// Operator fault clear (0x441, supervisor.hpp): how an operator asks for it.
+struct FaultClearConfig {
+  std::string lcm_channel = "CAHSOR_FAULT_CLEAR";  // fault_clear_request_t; "" = not on LCM
+  std::string rc_switch = "none";                  // none | swa | swb | swc | swd
+  std::string rc_position = "up";                  // the gesture: the switch moved into this
+};
+
 struct WatchdogConfig {
   // A critical thread with no progress for this long is stalled: controlled stop, and the
   // systemd watchdog is no longer fed.
@@ -123,6 +130,7 @@ struct DaemonConfig {
   CameraConfig camera;
   PerceptionConfig perception;
   TelemetryConfig telemetry;
+  FaultClearConfig fault_clear;
   WatchdogConfig watchdog;
   SupervisorConfig supervisor;  // limits, timeouts, degradations (sections limits/vehicle/...)
 };

@@ -14,6 +14,7 @@ namespace cahsor::daemon {
 struct ControlCounters {
   std::uint64_t ticks = 0;
   std::uint64_t enable_frames = 0;
+  std::uint64_t fault_clear_frames = 0;  // 0x441
   std::uint64_t motion_frames = 0;
   std::uint64_t send_would_block = 0;
   std::uint64_t send_failed = 0;
@@ -39,6 +40,7 @@ class ControlCore {
   ControlCounters counters_;
   bool tx_down_ = false;
   std::uint64_t tick_ = 0;
+  std::uint64_t fault_clear_lcm_seen_ = 0, fault_clear_rc_seen_ = 0;  // request mailbox versions
   TickRecord rec_{};  // reused: a TickRecord is large
 };
 

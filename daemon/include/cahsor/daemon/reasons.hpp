@@ -38,6 +38,10 @@ enum class ReasonCode : std::int16_t {
   StopComplete = 44,
   Recovered = 45,
   Shutdown = 46,
+  FaultClearSent = 47,     // operator request accepted: 0x441 written
+  FaultClearRefused = 48,  // operator request refused (moving, wrong state, cause present, ...)
+  FaultClearFailed = 49,   // the vehicle still reports the fault after the 0x441
+  FaultClearDone = 50,     // the vehicle reports no fault after the 0x441
 };
 
 const char* to_string(ReasonCode c);

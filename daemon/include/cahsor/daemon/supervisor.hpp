@@ -12,6 +12,16 @@
 //   ACTIVE/DEGRADED -(stop action | release)-> CONTROLLED_STOP -(standstill)-> READY/WAITING
 //   any -(fault action)-> FAULT -(flags clear for fault_clear_hold, standstill)-> WAITING
 //
+// Operator fault clear (0x441): a vehicle that latches its fault bits (the Hunter does; so does
+// hunter-sim) keeps reporting them after the cause is gone, so FAULT would never clear. An
+// explicit operator request (LCM channel or RC gesture, SupervisorInputs::fault_clear_request)
+// makes the control thread write one 0x441, and only when it is safe: in FAULT or
+// CONTROLLED_STOP, at standstill, with fresh vehicle feedback, with no fault cause the daemon can
+// see itself (lost feedback, bus-off, e-stop, CAN transmit down, stalled thread) and with a fault
+// reported by the vehicle to clear; one at a time (a retry waits fault_clear_retry or the
+// vehicle's answer). Every request gets a reason (sent/refused), and the next 0x211 after a
+// 0x441 says whether it worked (done/failed). Leaving FAULT is the normal path afterwards.
+//
 // Silent until healthy: nothing is sent before the first READY. From then on a 0x111 goes out
 // every tick (zero unless ACTIVE/DEGRADED or ramping down), so the vehicle's own 500 ms command
 // timeout stays the last line only if this daemon stops ticking.
@@ -98,7 +108,13 @@ struct SupervisorConfig {
       std::chrono::seconds{1}};  // 0x421 resend while not in CAN mode (not in FAULT)
   Duration mode_grace{std::chrono::seconds{1}};  // time for the vehicle to enter CAN mode
   Duration fault_clear_hold{std::chrono::seconds{1}};
+  Duration fault_clear_retry{std::chrono::seconds{1}};  // no second 0x441 sooner (no answer yet)
+  std::uint8_t fault_clear_code = 0x00;                 // 0x441 B0: SE "all non-critical faults"
 };
+
+// Who asked for a fault clear this tick.
+enum class FaultClearSource : std::uint8_t { None = 0, Lcm = 1, Rc = 2 };
+const char* to_string(FaultClearSource s);
 
 struct SupervisorInputs {
   MonoTime now{};
@@ -109,6 +125,7 @@ struct SupervisorInputs {
   bool tx_down = false;               // the last send failed with InterfaceDown/Error
   std::uint32_t stalled_threads = 0;  // bit per critical thread that stopped progressing
   bool shutdown = false;              // the daemon is stopping: stop under control, never engage
+  FaultClearSource fault_clear_request = FaultClearSource::None;  // a new operator request
 };
 
 using FlagReasons = ReasonList<kFlagCount>;
@@ -124,11 +141,14 @@ struct Detection {
 struct TickResult {
   State state = State::Boot;
   bool state_changed = false;
-  Reason transition;         // reason of the change (code None when unchanged)
-  bool send_enable = false;  // write 0x421 (CAN command mode) this tick
-  bool send_motion = false;  // write one 0x111 this tick
-  Command motion{};          // what the 0x111 carries
-  Command filtered{};        // CommandFilter stage output (before state overrides)
+  Reason transition;              // reason of the change (code None when unchanged)
+  bool send_enable = false;       // write 0x421 (CAN command mode) this tick
+  bool send_motion = false;       // write one 0x111 this tick
+  bool send_fault_clear = false;  // write one 0x441 (code fault_clear_code) this tick
+  std::uint8_t fault_clear_code = 0;
+  Reason fault_clear;  // this tick's fault-clear event (request outcome or result), or None
+  Command motion{};    // what the 0x111 carries
+  Command filtered{};  // CommandFilter stage output (before state overrides)
   double speed_cap_mps = 0.0;
   Representation representation = Representation::Vsi;
   Action action = Action::None;
@@ -177,6 +197,11 @@ class Supervisor {
   bool engage_armed_ = false;  // engage seen released since the last disengagement
   MonoTime fault_clear_since_{};
   bool fault_clearing_ = false;
+  // Operator fault clear (0x441).
+  void operator_fault_clear(const SupervisorInputs& in, const Detection& d, bool standstill,
+                            TickResult& r);
+  bool clear_pending_ = false;
+  MonoTime clear_sent_{};
 };
 
 }  // namespace cahsor::daemon
