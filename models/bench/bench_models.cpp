@@ -102,8 +102,8 @@ __attribute__((target("avx2,fma"))) void fma_loop_256(long iters) {
 // Measured once per run (see the header comment); 0 where this machine cannot measure it.
 double measured_peak(Isa isa) {
 #if defined(__x86_64__)
-  if (isa == Isa::avx2) return peak_of(fma_loop_256, 12.0 * 8 * 2);
-  if (isa_supported(Isa::avx512)) return peak_of(fma_loop_512, 12.0 * 16 * 2);
+  if (isa == Isa::kAvx2) return peak_of(fma_loop_256, 12.0 * 8 * 2);
+  if (isa_supported(Isa::kAvx512)) return peak_of(fma_loop_512, 12.0 * 16 * 2);
 #else
   (void)isa;
 #endif
@@ -112,9 +112,9 @@ double measured_peak(Isa isa) {
 
 double nominal_peak(Isa isa) {
   switch (isa) {
-    case Isa::avx2:
+    case Isa::kAvx2:
       return 115.0;
-    case Isa::neon:
+    case Isa::kNeon:
       return 0.0;
     default:
       return 230.0;
@@ -156,7 +156,7 @@ Timing time_it(const std::function<void()>& fn, const Opts& o) {
   return {t[t.size() / 2], t.front(), c[c.size() / 2]};
 }
 
-Isa g_isa = Isa::scalar;
+Isa g_isa = Isa::kScalar;
 
 void row(const char* name, int batch, int threads, double mflop, const Timing& t) {
   // Rates from the minimum: on this shared VM the median mostly measures other tenants.
@@ -235,7 +235,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    g_isa = o.isa.empty() ? default_isa() : parse_isa(o.isa).value_or(Isa::scalar);
+    g_isa = o.isa.empty() ? default_isa() : parse_isa(o.isa).value_or(Isa::kScalar);
     if (!o.isa.empty() && (!parse_isa(o.isa) || !isa_supported(*parse_isa(o.isa)))) {
       std::fprintf(stderr, "bench_models: backend %s not available here\n", o.isa.c_str());
       return 2;
@@ -302,7 +302,7 @@ int main(int argc, char** argv) {
         time_it([&] { m.psd(imu.data(), 1, out.data(), ws); }, o));
     row("inertia_encoder", 1, 1, mf(kInertiaMacs),
         time_it([&] { m.inertia(imu.data(), imu.data() + 1200, 1, out.data(), ws); }, o));
-    const HeadSet sets[3] = {HeadSet::vs, HeadSet::i, HeadSet::vsi};
+    const HeadSet sets[3] = {HeadSet::kVs, HeadSet::kI, HeadSet::kVsi};
     const char* names[3] = {"heads_vs(3 heads)", "heads_i(3 heads)", "heads_vsi(3 heads)"};
     for (int s = 0; s < 3; ++s) {
       for (int b : {1, 100, 1000, 4400}) {
@@ -319,7 +319,7 @@ int main(int argc, char** argv) {
       row("heads_vsi_fixed_rep(factored)", b, 1, mf(1024.0 * 768) + b * mf(kCandidateMacs),
           time_it(
               [&] {
-                e.query_fixed(HeadSet::vsi, reps.data(), cmds.data(), b, out.data(), qws, fixed);
+                e.query_fixed(HeadSet::kVsi, reps.data(), cmds.data(), b, out.data(), qws, fixed);
               },
               o));
     }
@@ -334,7 +334,7 @@ int main(int argc, char** argv) {
             [&] {
               m.vs(patches.data(), speeds.data(), 1, rep.data(), ws);
               m.inertia(imu.data(), imu.data() + 1200, 1, rep.data() + 512, ws);
-              e.query_fixed(HeadSet::vsi, rep.data(), cmds.data(), 1000, out.data(), qws, fixed);
+              e.query_fixed(HeadSet::kVsi, rep.data(), cmds.data(), 1000, out.data(), qws, fixed);
             },
             o));
     // The same tick when perception already holds ψV for the patch (the daemon's split).
@@ -347,7 +347,7 @@ int main(int argc, char** argv) {
             [&] {
               m.vs_from_vision(psi_v.data(), speeds.data(), 1, rep.data(), ws);
               m.inertia(imu.data(), imu.data() + 1200, 1, rep.data() + 512, ws);
-              e.query_fixed(HeadSet::vsi, rep.data(), cmds.data(), 1000, out.data(), qws, fixed);
+              e.query_fixed(HeadSet::kVsi, rep.data(), cmds.data(), 1000, out.data(), qws, fixed);
             },
             o));
 

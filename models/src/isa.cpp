@@ -11,20 +11,20 @@ namespace cahsor::models {
 
 const char* isa_name(Isa isa) {
   switch (isa) {
-    case Isa::scalar:
+    case Isa::kScalar:
       return "scalar";
-    case Isa::avx2:
+    case Isa::kAvx2:
       return "avx2";
-    case Isa::avx512:
+    case Isa::kAvx512:
       return "avx512";
-    case Isa::neon:
+    case Isa::kNeon:
       return "neon";
   }
   return "?";
 }
 
 std::optional<Isa> parse_isa(std::string_view name) {
-  for (Isa i : {Isa::scalar, Isa::avx2, Isa::avx512, Isa::neon}) {
+  for (Isa i : {Isa::kScalar, Isa::kAvx2, Isa::kAvx512, Isa::kNeon}) {
     if (name == isa_name(i)) return i;
   }
   return std::nullopt;
@@ -32,21 +32,21 @@ std::optional<Isa> parse_isa(std::string_view name) {
 
 bool isa_supported(Isa isa) {
   switch (isa) {
-    case Isa::scalar:
+    case Isa::kScalar:
       return true;
 #if defined(__x86_64__)
-    case Isa::avx2:
+    case Isa::kAvx2:
       return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-    case Isa::avx512:
+    case Isa::kAvx512:
       return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
              __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
              __builtin_cpu_supports("fma");
 #else
-    case Isa::avx2:
-    case Isa::avx512:
+    case Isa::kAvx2:
+    case Isa::kAvx512:
       return false;
 #endif
-    case Isa::neon:
+    case Isa::kNeon:
 #if defined(__aarch64__)
       return true;  // Advanced SIMD is mandatory in ARMv8-A.
 #else
@@ -58,7 +58,7 @@ bool isa_supported(Isa isa) {
 
 std::vector<Isa> supported_isas() {
   std::vector<Isa> out;
-  for (Isa i : {Isa::scalar, Isa::avx2, Isa::avx512, Isa::neon}) {
+  for (Isa i : {Isa::kScalar, Isa::kAvx2, Isa::kAvx512, Isa::kNeon}) {
     if (isa_supported(i)) out.push_back(i);
   }
   return out;
@@ -77,10 +77,10 @@ Isa default_isa() {
     }
     return *isa;
   }
-  if (isa_supported(Isa::avx512)) return Isa::avx512;
-  if (isa_supported(Isa::avx2)) return Isa::avx2;
-  if (isa_supported(Isa::neon)) return Isa::neon;
-  return Isa::scalar;
+  if (isa_supported(Isa::kAvx512)) return Isa::kAvx512;
+  if (isa_supported(Isa::kAvx2)) return Isa::kAvx2;
+  if (isa_supported(Isa::kNeon)) return Isa::kNeon;
+  return Isa::kScalar;
 }
 
 const Kernels& kernels_for(Isa isa) {
@@ -90,13 +90,13 @@ const Kernels& kernels_for(Isa isa) {
   }
   switch (isa) {
 #if defined(__x86_64__)
-    case Isa::avx2:
+    case Isa::kAvx2:
       return avx2::kTable;
-    case Isa::avx512:
+    case Isa::kAvx512:
       return avx512::kTable;
 #endif
 #if defined(__aarch64__)
-    case Isa::neon:
+    case Isa::kNeon:
       return neon::kTable;
 #endif
     default:

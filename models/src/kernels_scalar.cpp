@@ -43,13 +43,13 @@ namespace {
 
 float act1(float v, Act act, float slope, float prelu) {
   switch (act) {
-    case Act::none:
+    case Act::kNone:
       return v;
-    case Act::mish:
+    case Act::kMish:
       return mish_accurate(v);
-    case Act::leaky_relu:
+    case Act::kLeakyRelu:
       return v >= 0.0f ? v : v * slope;
-    case Act::prelu:
+    case Act::kPrelu:
       return v >= 0.0f ? v : v * prelu;
   }
   return v;
@@ -136,8 +136,8 @@ void pool2x2(const Pool2x2Args& a) {
         const float* p = in + static_cast<std::size_t>(2 * y + 1) * wpi + 2 * x + 1;
         const float v00 = p[0], v01 = p[1], v10 = p[wpi], v11 = p[wpi + 1];
         out[static_cast<std::size_t>(y + 1) * wpo + x + 1] =
-            a.kind == Pool::max ? std::max(std::max(v00, v01), std::max(v10, v11))
-                                : ((v00 + v01) + (v10 + v11)) * 0.25f;
+            a.kind == Pool::kMax ? std::max(std::max(v00, v01), std::max(v10, v11))
+                                 : ((v00 + v01) + (v10 + v11)) * 0.25f;
       }
     }
     internal::zero_border(out, ho, wo);
@@ -199,8 +199,8 @@ void row_sums(const float* x, std::size_t ldx, int rows, int n, float* sums, flo
 
 }  // namespace
 
-const Kernels kTable{Isa::scalar, gemm,      conv3x3,      pool2x2,
-                     activate,    layernorm, l2_normalize, row_sums};
+const Kernels kTable{Isa::kScalar, gemm,      conv3x3,      pool2x2,
+                     activate,     layernorm, l2_normalize, row_sums};
 
 }  // namespace scalar
 }  // namespace cahsor::models

@@ -113,7 +113,7 @@ std::vector<std::pair<std::string, std::vector<std::uint32_t>>> expected_tensors
   lin("projector.fc1", 512, 1024);
   add("projector.prelu.weight", {1});
   lin("projector.fc2", 1024, 1024);
-  for (HeadSet hs : {HeadSet::vs, HeadSet::i, HeadSet::vsi}) {
+  for (HeadSet hs : {HeadSet::kVs, HeadSet::kI, HeadSet::kVsi}) {
     const std::string p = std::string("heads_") + head_set_name(hs) + ".";
     const auto d = static_cast<std::uint32_t>(head_rep_size(hs) + 2);
     add(p + "cmd_mean", {2});
@@ -135,11 +135,11 @@ std::vector<std::pair<std::string, std::vector<std::uint32_t>>> expected_tensors
 
 const char* head_set_name(HeadSet h) {
   switch (h) {
-    case HeadSet::vs:
+    case HeadSet::kVs:
       return "vs";
-    case HeadSet::i:
+    case HeadSet::kI:
       return "i";
-    case HeadSet::vsi:
+    case HeadSet::kVsi:
       return "vsi";
   }
   return "?";
@@ -317,7 +317,7 @@ Model Model::from(const WeightFile& f, const Kernels& kernels) {
   m.proj_fc2_ = pack_linear(f, "projector.fc2", 1024, 1024);
   m.prelu_ = f.find("projector.prelu.weight")->data[0];
 
-  for (HeadSet hs : {HeadSet::vs, HeadSet::i, HeadSet::vsi}) {
+  for (HeadSet hs : {HeadSet::kVs, HeadSet::kI, HeadSet::kVsi}) {
     HeadBlock& hb = m.heads_[static_cast<int>(hs)];
     const std::string p = std::string("heads_") + head_set_name(hs) + ".";
     const int r = head_rep_size(hs);
@@ -486,7 +486,7 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
     a.w = h;
     a.weight = conv_[i].w.data();
     a.cout = conv_[i].cout;
-    a.act = Act::mish;
+    a.act = Act::kMish;
     a.post_scale = conv_[i].scale.data();
     a.post_shift = conv_[i].shift.data();
     a.residual = residual;
@@ -503,16 +503,16 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
     a.out = out;
     k_->pool2x2(a);
   };
-  conv(0, x, 64, y, nullptr);    // 8×64×64
-  pool(y, 8, 64, Pool::max, x);  // 8×32×32
+  conv(0, x, 64, y, nullptr);     // 8×64×64
+  pool(y, 8, 64, Pool::kMax, x);  // 8×32×32
   conv(1, x, 32, y, nullptr);
-  conv(2, y, 32, z, x);           // skip1
-  conv(3, z, 32, x, nullptr);     // 16×32×32
-  pool(x, 16, 32, Pool::max, y);  // 16×16×16
+  conv(2, y, 32, z, x);            // skip1
+  conv(3, z, 32, x, nullptr);      // 16×32×32
+  pool(x, 16, 32, Pool::kMax, y);  // 16×16×16
   conv(4, y, 16, z, nullptr);
-  conv(5, z, 16, x, y);           // skip2
-  conv(6, x, 16, y, nullptr);     // 32×16×16
-  pool(y, 32, 16, Pool::avg, z);  // 32×8×8
+  conv(5, z, 16, x, y);            // skip2
+  conv(6, x, 16, y, nullptr);      // 32×16×16
+  pool(y, 32, 16, Pool::kAvg, z);  // 32×8×8
   conv(7, z, 8, x, nullptr);
   conv(8, x, 8, y, z);  // skip3 → y
   // block4: 5×5 stride 3 pad 1 on 8×8 → 2×2, as im2col [4 pixels][32·25] × W.
@@ -537,7 +537,7 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
   g.b = block4_.w.data();
   g.c = b4;
   g.ldc = 64;
-  g.ep.act = Act::mish;
+  g.ep.act = Act::kMish;
   g.ep.post_scale = block4_scale_.data();
   g.ep.post_shift = block4_shift_.data();
   k_->gemm(g);
@@ -570,7 +570,7 @@ void Model::vision(const float* patches, int n, float* out, Workspace& ws, float
     g.b = skip4_[j].w.data();
     g.c = j == 0 ? t1 : t2;
     g.ldc = 256;
-    g.ep.act = Act::mish;
+    g.ep.act = Act::kMish;
     g.ep.post_scale = skip4_scale_[j].data();
     g.ep.post_shift = skip4_shift_[j].data();
     if (j == 1) {
@@ -580,7 +580,7 @@ void Model::vision(const float* patches, int n, float* out, Workspace& ws, float
     k_->gemm(g);
   }
   if (trunk_out != nullptr) std::memcpy(trunk_out, t2, zu(n) * 256 * sizeof(float));
-  linear(vis_fc_, t2, 256, n, out, 512, Act::none);
+  linear(vis_fc_, t2, 256, n, out, 512, Act::kNone);
 }
 
 void Model::speed(const float* speed, int n, float* out, Workspace& ws) const {
@@ -588,8 +588,8 @@ void Model::speed(const float* speed, int n, float* out, Workspace& ws) const {
   check_finite(*k_, speed, zu(n), 2, "speed", "speed");
   ws.reset();
   float* h = ws.take(zu(n) * 128);
-  linear(speed_fc1_, speed, 2, n, h, 128, Act::mish);
-  linear(speed_fc2_, h, 128, n, out, 512, Act::none);
+  linear(speed_fc1_, speed, 2, n, h, 128, Act::kMish);
+  linear(speed_fc2_, h, 128, n, out, 512, Act::kNone);
 }
 
 void Model::vs_from_vision(const float* vision, const float* speed_in, int n, float* out,
@@ -610,8 +610,8 @@ void Model::vs_impl(const float* vision, const float* speed_in, int n, float* ou
   float* h = ws.take(zu(n) * 512);
   float* y = ws.take(zu(n) * 512);
   float* sh = ws.take(zu(n) * 128);
-  linear(speed_fc1_, speed_in, 2, n, sh, 128, Act::mish);
-  linear(vs_wx_, vision, 512, n, px, 512, Act::none);
+  linear(speed_fc1_, speed_in, 2, n, sh, 128, Act::kMish);
+  linear(vs_wx_, vision, 512, n, px, 512, Act::kNone);
   GemmArgs g;
   g.m = n;
   g.n = 512;
@@ -623,9 +623,9 @@ void Model::vs_impl(const float* vision, const float* speed_in, int n, float* ou
   g.ldc = 512;
   g.ep.add = px;
   g.ep.ld_add = 512;
-  g.ep.act = Act::mish;
+  g.ep.act = Act::kMish;
   k_->gemm(g);
-  linear(vs_fc2_, h, 512, n, y, 512, Act::none);
+  linear(vs_fc2_, h, 512, n, y, 512, Act::kNone);
   k_->l2_normalize(y, 512, n, 512, 1e-12f, out, 512);
 }
 
@@ -737,11 +737,11 @@ void Model::inertia(const float* accel, const float* gyro, int n, float* out, Wo
     }
     float* keep = s == 0 ? psd_accel : psd_gyro;
     if (keep != nullptr) std::memcpy(keep, feat, zu(n) * 603 * sizeof(float));
-    linear(imu_fc1_[s], feat, 603, n, h, 128, Act::mish);
-    linear(imu_fc2_[s], h, 128, n, cat + zu(s) * 256, 512, Act::none);
+    linear(imu_fc1_[s], feat, 603, n, h, 128, Act::kMish);
+    linear(imu_fc2_[s], h, 128, n, cat + zu(s) * 256, 512, Act::kNone);
   }
-  linear(imu_fuse1_, cat, 512, n, f1, 512, Act::mish);
-  linear(imu_fuse2_, f1, 512, n, f2, 512, Act::none);
+  linear(imu_fuse1_, cat, 512, n, f1, 512, Act::kMish);
+  linear(imu_fuse2_, f1, 512, n, f2, 512, Act::kNone);
   k_->l2_normalize(f2, 512, n, 512, 1e-12f, out, 512);
 }
 
@@ -761,10 +761,10 @@ void Model::projector(const float* x, int n, float* out, Workspace& ws) const {
   g.ldc = 1024;
   g.ep.bias = proj_fc1_.b.data();
   // One shared PReLU slope (num_parameters = 1): LeakyReLU with that slope is the same function.
-  g.ep.act = Act::leaky_relu;
+  g.ep.act = Act::kLeakyRelu;
   g.ep.slope = prelu_;
   k_->gemm(g);
-  linear(proj_fc2_, h, 1024, n, out, 1024, Act::none);
+  linear(proj_fc2_, h, 1024, n, out, 1024, Act::kNone);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -802,7 +802,7 @@ void Model::heads(HeadSet set, const float* rep, const float* cmd, int n, float*
     g.c = h1 + h * 256;
     g.ldc = 768;
     g.ep.bias = hd.fc1.b.data();
-    g.ep.act = Act::leaky_relu;
+    g.ep.act = Act::kLeakyRelu;
     g.ep.slope = 0.01f;
     k_->gemm(g);
     g.n = 64;

@@ -21,13 +21,13 @@ constexpr double kLnEps = 1e-5;
 
 const char* QueryStatus::what() const {
   switch (error) {
-    case QueryError::none:
+    case QueryError::kNone:
       return "ok";
-    case QueryError::bad_patch_index:
+    case QueryError::kBadPatchIndex:
       return "patch index outside the patch cache";
-    case QueryError::non_finite_input:
+    case QueryError::kNonFiniteInput:
       return "non-finite input (NaN or infinity)";
-    case QueryError::bad_count:
+    case QueryError::kBadCount:
       return "negative query count";
   }
   return "?";
@@ -93,12 +93,12 @@ void QueryEngine::encode_patches(const float* patches, int n, int first, PatchCa
 }
 
 QueryStatus QueryEngine::validate(const PatchCache& cache, const Query* q, int n) const {
-  if (n < 0) return {QueryError::bad_count, n};
+  if (n < 0) return {QueryError::kBadCount, n};
   for (int i = 0; i < n; ++i) {
-    if (q[i].patch < 0 || q[i].patch >= cache.size()) return {QueryError::bad_patch_index, i};
+    if (q[i].patch < 0 || q[i].patch >= cache.size()) return {QueryError::kBadPatchIndex, i};
     if (!std::isfinite(q[i].v) || !std::isfinite(q[i].steer) || !std::isfinite(q[i].speed_vx) ||
         !std::isfinite(q[i].speed_vy)) {
-      return {QueryError::non_finite_input, i};
+      return {QueryError::kNonFiniteInput, i};
     }
   }
   return {};
@@ -120,7 +120,7 @@ void QueryEngine::heads_tail(const Model::HeadBlock& hb, int n, float* out,
     g.c = ws.h2_.data() + h * kHeadHidden2;
     g.ldc = kH2;
     g.ep.bias = hb.head[h].fc2.b.data();
-    g.ep.act = Act::leaky_relu;
+    g.ep.act = Act::kLeakyRelu;
     g.ep.slope = 0.01f;
     k.gemm(g);
   }
@@ -142,7 +142,7 @@ void QueryEngine::heads_tail(const Model::HeadBlock& hb, int n, float* out,
 void QueryEngine::vs_chunk(const PatchCache& cache, const Query* q, int n, float* out,
                            QueryWorkspace& ws) const {
   const Kernels& k = m_->kernels();
-  const Model::HeadBlock& hb = m_->head_block(HeadSet::vs);
+  const Model::HeadBlock& hb = m_->head_block(HeadSet::kVs);
   float* speed = ws.coef_.data();  // [n][2] physical speeds (reused for the coefficients below)
   for (int i = 0; i < n; ++i) {
     speed[2 * i] = q[i].speed_vx;
@@ -150,7 +150,7 @@ void QueryEngine::vs_chunk(const PatchCache& cache, const Query* q, int n, float
     ws.rows_[zu(i)] = q[i].patch;
   }
   // Speed encoder layer 1 (normalisation folded), mish.
-  m_->linear(m_->speed_fc1_, speed, 2, n, ws.h1_.data(), 128, Act::mish);
+  m_->linear(m_->speed_fc1_, speed, 2, n, ws.h1_.data(), 128, Act::kMish);
   // VS fc1 = cached patch row + (W_v·W_S2)·h, mish.
   GemmArgs g;
   g.m = n;
@@ -164,10 +164,10 @@ void QueryEngine::vs_chunk(const PatchCache& cache, const Query* q, int n, float
   g.ep.add = cache.row(0);
   g.ep.add_row = ws.rows_.data();
   g.ep.ld_add = kRep;
-  g.ep.act = Act::mish;
+  g.ep.act = Act::kMish;
   k.gemm(g);
   // VS fc2 → y (ψVS = y/‖y‖, folded below).
-  m_->linear(m_->vs_fc2_, ws.m_.data(), kRep, n, ws.y_.data(), kRep, Act::none);
+  m_->linear(m_->vs_fc2_, ws.m_.data(), kRep, n, ws.y_.data(), kRep, Act::kNone);
   float* sums = ws.scale_.data();
   float* sumsq = ws.scale_.data() + n;
   k.row_sums(ws.y_.data(), kRep, n, kRep, sums, sumsq);
@@ -208,7 +208,7 @@ void QueryEngine::vs_chunk(const PatchCache& cache, const Query* q, int n, float
   h.ep.ld_vecs = kH;
   h.ep.row_scale = rscale;
   h.ep.bias = hb.fe.data();
-  h.ep.act = Act::leaky_relu;
+  h.ep.act = Act::kLeakyRelu;
   h.ep.slope = 0.01f;
   k.gemm(h);
   heads_tail(hb, n, out, ws);
@@ -228,7 +228,7 @@ QueryStatus QueryEngine::query_vs(const PatchCache& cache, const Query* q, int n
 QueryStatus QueryEngine::prepare_fixed(HeadSet set, const float* rep, FixedRep& fixed) const {
   const Model::HeadBlock& hb = m_->head_block(set);
   for (int i = 0; i < hb.rep; ++i) {
-    if (!std::isfinite(rep[i])) return {QueryError::non_finite_input, i};
+    if (!std::isfinite(rep[i])) return {QueryError::kNonFiniteInput, i};
   }
   fixed.set = set;
   GemmArgs g;
@@ -279,7 +279,7 @@ void QueryEngine::fixed_chunk(const FixedRep& fixed, const float* cmd, int n, fl
   h.ep.vecs = fixed.basis.data();
   h.ep.ld_vecs = kH;
   h.ep.bias = hb.fe.data();
-  h.ep.act = Act::leaky_relu;
+  h.ep.act = Act::kLeakyRelu;
   h.ep.slope = 0.01f;
   m_->kernels().gemm(h);
   heads_tail(hb, n, out, ws);
@@ -287,9 +287,9 @@ void QueryEngine::fixed_chunk(const FixedRep& fixed, const float* cmd, int n, fl
 
 QueryStatus QueryEngine::query_fixed(HeadSet set, const float* rep, const float* cmd, int n,
                                      float* out, QueryWorkspace& ws, FixedRep& fixed) const {
-  if (n < 0) return {QueryError::bad_count, n};
+  if (n < 0) return {QueryError::kBadCount, n};
   for (int i = 0; i < 2 * n; ++i) {
-    if (!std::isfinite(cmd[i])) return {QueryError::non_finite_input, i / 2};
+    if (!std::isfinite(cmd[i])) return {QueryError::kNonFiniteInput, i / 2};
   }
   const QueryStatus st = prepare_fixed(set, rep, fixed);
   if (!st.ok()) return st;
@@ -388,9 +388,9 @@ QueryStatus QueryPool::query_vs(const PatchCache& cache, const Query* q, int n, 
 
 QueryStatus QueryPool::query_fixed(HeadSet set, const float* rep, const float* cmd, int n,
                                    float* out) {
-  if (n < 0) return {QueryError::bad_count, n};
+  if (n < 0) return {QueryError::kBadCount, n};
   for (int i = 0; i < 2 * n; ++i) {
-    if (!std::isfinite(cmd[i])) return {QueryError::non_finite_input, i / 2};
+    if (!std::isfinite(cmd[i])) return {QueryError::kNonFiniteInput, i / 2};
   }
   const QueryStatus st = e_->prepare_fixed(set, rep, fixed_);
   if (!st.ok()) return st;

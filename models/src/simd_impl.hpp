@@ -75,13 +75,13 @@ inline R vmish(R x) {
 
 inline R vact(R v, Act act, float slope, R prelu) {
   switch (act) {
-    case Act::none:
+    case Act::kNone:
       return v;
-    case Act::mish:
+    case Act::kMish:
       return vmish(v);
-    case Act::leaky_relu:
+    case Act::kLeakyRelu:
       return V::gt_select(V::zero(), v, V::mul(v, V::set1(slope)), v);
-    case Act::prelu:
+    case Act::kPrelu:
       return V::gt_select(V::zero(), v, V::mul(v, prelu), v);
   }
   return v;
@@ -285,11 +285,11 @@ bool rank_rows_dispatch(const GemmArgs& g) {
       e.post_shift != nullptr || e.residual != nullptr) {
     return false;
   }
-  if (e.act == Act::none) {
+  if (e.act == Act::kNone) {
     rank_rows<RANK, false>(g);
     return true;
   }
-  if (e.act == Act::leaky_relu && e.slope >= 0.0f && e.slope <= 1.0f) {
+  if (e.act == Act::kLeakyRelu && e.slope >= 0.0f && e.slope <= 1.0f) {
     rank_rows<RANK, true>(g);
     return true;
   }
@@ -427,7 +427,7 @@ void pool2x2(const Pool2x2Args& a) {
   const int ho = a.h / 2, wo = a.w / 2;
   const std::size_t wpo = zu(wo) + 2;
   const std::size_t pi = map_plane(a.h, a.w), po = map_plane(ho, wo);
-  const bool is_max = a.kind == Pool::max;
+  const bool is_max = a.kind == Pool::kMax;
   for (int c = 0; c < a.c; ++c) {
     const float* in = a.in + zu(c) * pi;
     float* out = a.out + zu(c) * po;
@@ -466,7 +466,7 @@ void activate_range(float* x, int n, Act act, float slope, const float* prelu) {
 
 void activate(float* x, std::size_t n, Act act, float slope, const float* prelu,
               std::size_t prelu_n) {
-  if (act == Act::prelu && prelu_n > 1) {
+  if (act == Act::kPrelu && prelu_n > 1) {
     // Slopes repeat every prelu_n elements: walk the array in segments of that length.
     for (std::size_t s = 0; s < n; s += prelu_n) {
       const std::size_t len = n - s < prelu_n ? n - s : prelu_n;
@@ -474,8 +474,8 @@ void activate(float* x, std::size_t n, Act act, float slope, const float* prelu,
     }
     return;
   }
-  const float one_slope = (act == Act::prelu && prelu != nullptr) ? prelu[0] : slope;
-  const Act a = act == Act::prelu ? Act::leaky_relu : act;
+  const float one_slope = (act == Act::kPrelu && prelu != nullptr) ? prelu[0] : slope;
+  const Act a = act == Act::kPrelu ? Act::kLeakyRelu : act;
   constexpr std::size_t kChunk = 1u << 20;
   for (std::size_t s = 0; s < n; s += kChunk) {
     const std::size_t len = n - s < kChunk ? n - s : kChunk;

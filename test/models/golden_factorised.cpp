@@ -63,7 +63,7 @@ TEST_CASE("factorised VS query path equals encoder + concat + plain heads", "[fa
     }
     std::vector<float> psi(static_cast<std::size_t>(nq) * 512), plain(nq * 3);
     m.vs_from_vision(vq.data(), sq.data(), nq, psi.data(), ws);
-    m.heads(HeadSet::vs, psi.data(), cq.data(), nq, plain.data(), ws);
+    m.heads(HeadSet::kVs, psi.data(), cq.data(), nq, plain.data(), ws);
     // Factorised, from the same ψV (isolates the algebra) and from the patches.
     PatchCache cache(np), cache2(np);
     e.cache_from_vision(vis.data(), np, 0, cache);
@@ -98,7 +98,7 @@ TEST_CASE("factorised fixed-representation heads equal plain heads (VS, I, VSI)"
     const Model m = Model::from(weights(), kernels_for(isa));
     const QueryEngine e(m);
     Workspace ws(m, n);
-    for (HeadSet hs : {HeadSet::vs, HeadSet::i, HeadSet::vsi}) {
+    for (HeadSet hs : {HeadSet::kVs, HeadSet::kI, HeadSet::kVsi}) {
       const int r = head_rep_size(hs);
       // Not unit-norm on purpose: the fold must not assume Σψ² = 1.
       const auto rep = random_vec(static_cast<std::size_t>(r), rng, -0.2f, 0.3f);

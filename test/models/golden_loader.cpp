@@ -55,7 +55,7 @@ std::string parse_error(const std::vector<std::byte>& b) {
 
 std::string model_error(const std::string& path) {
   try {
-    (void)Model::load(path, kernels_for(Isa::scalar));
+    (void)Model::load(path, kernels_for(Isa::kScalar));
   } catch (const WeightFileError& e) {
     return e.what();
   }
@@ -69,7 +69,7 @@ TEST_CASE("loader: the exported file loads, every tensor checked", "[loader]") {
   REQUIRE(f.kind() == "cahsor-weights");
   REQUIRE(f.find("heads_vsi.bumpiness.fc1.weight") != nullptr);
   REQUIRE(reinterpret_cast<std::uintptr_t>(f.tensors()[0].data) % 64 == 0);
-  REQUIRE_NOTHROW(Model::from(f, kernels_for(Isa::scalar)));
+  REQUIRE_NOTHROW(Model::from(f, kernels_for(Isa::kScalar)));
   REQUIRE_THROWS_WITH(f.get("vs.fc1.bias", {511}), Contains("vs.fc1.bias") && Contains("[512]"));
 }
 
@@ -142,7 +142,7 @@ TEST_CASE("loader: container-valid files with wrong contents are refused by the 
 }
 
 TEST_CASE("networks: NaN inputs and oversize batches give clear errors", "[loader]") {
-  const Model m = Model::load(kWeights, kernels_for(Isa::scalar));
+  const Model m = Model::load(kWeights, kernels_for(Isa::kScalar));
   Workspace ws(m, 2);
   std::vector<float> patch(2 * kPatchFloats, 0.5f), out(2 * 512);
   patch[kPatchFloats + 77] = std::numeric_limits<float>::quiet_NaN();
@@ -151,7 +151,7 @@ TEST_CASE("networks: NaN inputs and oversize batches give clear errors", "[loade
   REQUIRE_THROWS_AS(m.vision(patch.data(), 3, out.data(), ws), std::length_error);
   std::vector<float> rep(512, 0.01f), cmd = {1.0f, std::numeric_limits<float>::infinity()};
   std::vector<float> h(3);
-  REQUIRE_THROWS_WITH(m.heads(HeadSet::vs, rep.data(), cmd.data(), 1, h.data(), ws),
+  REQUIRE_THROWS_WITH(m.heads(HeadSet::kVs, rep.data(), cmd.data(), 1, h.data(), ws),
                       Contains("command"));
   std::vector<float> imu(400 * 3, 0.1f);
   imu[5] = std::numeric_limits<float>::quiet_NaN();
@@ -166,18 +166,18 @@ TEST_CASE("networks: NaN inputs and oversize batches give clear errors", "[loade
   std::vector<float> qo(9);
   q[2].patch = 2;
   auto st = e.query_vs(cache, q.data(), 3, qo.data(), qws);
-  REQUIRE(st.error == QueryError::bad_patch_index);
+  REQUIRE(st.error == QueryError::kBadPatchIndex);
   REQUIRE(st.index == 2);
   q[2].patch = 0;
   q[1].speed_vy = std::numeric_limits<float>::quiet_NaN();
   st = e.query_vs(cache, q.data(), 3, qo.data(), qws);
-  REQUIRE(st.error == QueryError::non_finite_input);
+  REQUIRE(st.error == QueryError::kNonFiniteInput);
   REQUIRE(st.index == 1);
   REQUIRE(std::string(st.what()).find("non-finite") != std::string::npos);
   FixedRep fixed;
   rep[100] = std::numeric_limits<float>::quiet_NaN();
   std::vector<float> c2 = {1.0f, 0.0f};
-  st = e.query_fixed(HeadSet::vs, rep.data(), c2.data(), 1, qo.data(), qws, fixed);
-  REQUIRE(st.error == QueryError::non_finite_input);
+  st = e.query_fixed(HeadSet::kVs, rep.data(), c2.data(), 1, qo.data(), qws, fixed);
+  REQUIRE(st.error == QueryError::kNonFiniteInput);
   REQUIRE(st.index == 100);
 }

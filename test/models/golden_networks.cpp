@@ -122,7 +122,7 @@ TEST_CASE("golden: heads VS, I, VSI (plain path)", "[golden]") {
   for (Isa isa : supported_isas()) {
     const Model m = Model::from(weights(), kernels_for(isa));
     Workspace ws(m, 64);
-    for (HeadSet hs : {HeadSet::vs, HeadSet::i, HeadSet::vsi}) {
+    for (HeadSet hs : {HeadSet::kVs, HeadSet::kI, HeadSet::kVsi}) {
       const std::string c = std::string("heads_") + head_set_name(hs);
       std::vector<float> out(64 * 3), z(64 * 3);
       m.heads(hs, g(c + ".in_rep").data, g(c + ".in_cmd").data, 64, out.data(), ws, z.data());
@@ -172,7 +172,7 @@ TEST_CASE("golden: shared-control tick (VSI representation, fixed-rep heads)", "
     std::vector<float> out(300);
     QueryWorkspace qws(32);
     FixedRep fixed;
-    REQUIRE(e.query_fixed(HeadSet::vsi, rep.data(), cmd.data, 100, out.data(), qws, fixed).ok());
+    REQUIRE(e.query_fixed(HeadSet::kVsi, rep.data(), cmd.data, 100, out.data(), qws, fixed).ok());
     check("shared", isa, out.data(), g("shared.out"));
   }
 }

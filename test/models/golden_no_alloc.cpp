@@ -70,13 +70,13 @@ TEST_CASE("no allocation after start-up: networks, patch cache, query paths", "[
   m.vision(patches.data(), np, out.data(), ws);
   m.vs(patches.data(), speed.data(), np, out.data(), ws);
   m.inertia(imu.data(), imu.data() + 1200, 1, out.data(), ws);
-  m.heads(HeadSet::vsi, rep.data(), cmd.data(), 1, out.data(), ws);
+  m.heads(HeadSet::kVsi, rep.data(), cmd.data(), 1, out.data(), ws);
   e.encode_patches(patches.data(), np, 0, cache, ws);
   // Catch's assertions may allocate: collect the results and assert after counting.
   bool ok = e.query_vs(cache, q.data(), nq, res.data(), qws).ok();
-  ok = ok && e.query_fixed(HeadSet::vsi, rep.data(), cmd.data(), nq, res.data(), qws, fixed).ok();
+  ok = ok && e.query_fixed(HeadSet::kVsi, rep.data(), cmd.data(), nq, res.data(), qws, fixed).ok();
   ok = ok && pool.query_vs(cache, q.data(), nq, res.data()).ok();
-  ok = ok && pool.query_fixed(HeadSet::vs, rep.data(), cmd.data(), nq, res.data()).ok();
+  ok = ok && pool.query_fixed(HeadSet::kVs, rep.data(), cmd.data(), nq, res.data()).ok();
   const long after = g_news.load();
   REQUIRE(ok);
   REQUIRE(after - before == 0);

@@ -63,7 +63,7 @@ TEST_CASE("kernel vectors: activations", "[kernels][golden]") {
     for (const char* c : {"mish", "leaky_relu", "prelu"}) {
       const auto& in = t(std::string(c) + ".in");
       std::vector<float> x(in.data, in.data + in.count);
-      const Act act = c[0] == 'm' ? Act::mish : c[0] == 'l' ? Act::leaky_relu : Act::prelu;
+      const Act act = c[0] == 'm' ? Act::kMish : c[0] == 'l' ? Act::kLeakyRelu : Act::kPrelu;
       const float* slope = c[0] == 'p' ? t("prelu.weight").data : nullptr;
       k.activate(x.data(), x.size(), act, 0.01f, slope, 1);
       INFO(c);
@@ -94,7 +94,7 @@ TEST_CASE("kernel vectors: conv3x3, conv→mish→BN, max and average pooling", 
         a.w = w;
         a.weight = t(n + ".weight").data;
         a.cout = co;
-        a.act = n == "cbm" ? Act::mish : Act::none;
+        a.act = n == "cbm" ? Act::kMish : Act::kNone;
         a.post_scale = n == "cbm" ? t("cbm.scale").data : nullptr;
         a.post_shift = n == "cbm" ? t("cbm.shift").data : nullptr;
         a.out = o.data();
@@ -118,7 +118,7 @@ TEST_CASE("kernel vectors: conv3x3, conv→mish→BN, max and average pooling", 
         a.c = ch;
         a.h = h;
         a.w = w;
-        a.kind = n == "maxpool" ? Pool::max : Pool::avg;
+        a.kind = n == "maxpool" ? Pool::kMax : Pool::kAvg;
         a.out = o.data();
         k.pool2x2(a);
         from_maps(o, ch, h / 2, w / 2,

@@ -60,7 +60,7 @@ GemmArgs gemm_args(const GemmCase& c, GemmData& d, int variant, float* out) {
       break;
     case 1:
       e.bias = d.bias.data();
-      e.act = Act::mish;
+      e.act = Act::kMish;
       e.post_scale = d.ps.data();
       e.post_shift = d.pt.data();
       e.residual = d.res.data();
@@ -77,12 +77,12 @@ GemmArgs gemm_args(const GemmCase& c, GemmData& d, int variant, float* out) {
       e.add_row = d.rows.data();
       e.ld_add = static_cast<std::size_t>(c.n);
       e.row_scale = d.row_scale.data();
-      e.act = Act::leaky_relu;
+      e.act = Act::kLeakyRelu;
       e.slope = 0.01f;
       break;
     default:
       e.bias = d.bias.data();
-      e.act = Act::prelu;
+      e.act = Act::kPrelu;
       e.prelu = d.prelu.data();
       break;
   }
@@ -106,7 +106,7 @@ TEST_CASE("pack_b + scalar gemm equal the plain triple loop", "[kernels]") {
   GemmData d = make_gemm(c, rng);
   std::vector<float> out(static_cast<std::size_t>(c.m) * c.n);
   GemmArgs g = gemm_args(c, d, 0, out.data());
-  kernels_for(Isa::scalar).gemm(g);
+  kernels_for(Isa::kScalar).gemm(g);
   for (int i = 0; i < c.m; ++i) {
     for (int j = 0; j < c.n; ++j) {
       double ref = 0.0;
@@ -131,7 +131,7 @@ TEST_CASE("gemm: every backend matches scalar (shapes, tails, every epilogue)", 
         std::vector<float> ref(static_cast<std::size_t>(c.m) * c.n, -7.0f), got = ref;
         GemmArgs gr = gemm_args(c, d, variant, ref.data());
         GemmArgs gv = gemm_args(c, d, variant, got.data());
-        kernels_for(Isa::scalar).gemm(gr);
+        kernels_for(Isa::kScalar).gemm(gr);
         kv.gemm(gv);
         INFO(isa_name(isa) << " m=" << c.m << " n=" << c.n << " k=" << c.k << " variant "
                            << variant);
@@ -230,9 +230,9 @@ TEST_CASE("conv3x3: scalar equals the textbook loop with zero padding", "[kernel
   a.w = w;
   a.weight = wt.data();
   a.cout = cout;
-  a.act = Act::none;
+  a.act = Act::kNone;
   a.out = out.data();
-  kernels_for(Isa::scalar).conv3x3(a);
+  kernels_for(Isa::kScalar).conv3x3(a);
   const std::size_t wp = w + 2, plane = map_plane(h, w);
   auto at = [&](int ch, int y, int x) -> float {
     if (y < 0 || x < 0 || y >= h || x >= w) return 0.0f;
@@ -283,12 +283,12 @@ TEST_CASE("conv3x3: every backend matches scalar (CNN shapes, residual, BN epilo
         a.w = c.w;
         a.weight = wt.data();
         a.cout = c.cout;
-        a.act = Act::mish;
+        a.act = Act::kMish;
         a.post_scale = s.data();
         a.post_shift = t.data();
         a.residual = with_res != 0 ? res.data() : nullptr;
         a.out = ref.data();
-        kernels_for(Isa::scalar).conv3x3(a);
+        kernels_for(Isa::kScalar).conv3x3(a);
         a.out = got.data();
         kernels_for(isa).conv3x3(a);
         INFO(isa_name(isa) << " " << c.cin << "->" << c.cout << " " << c.h << "x" << c.w);
@@ -301,7 +301,7 @@ TEST_CASE("conv3x3: every backend matches scalar (CNN shapes, residual, BN epilo
 TEST_CASE("pool2x2: max and average, every backend matches scalar", "[kernels]") {
   std::mt19937 rng(6);
   const int shapes[][3] = {{8, 64, 64}, {16, 32, 32}, {32, 16, 16}, {3, 6, 10}};
-  for (Pool kind : {Pool::max, Pool::avg}) {
+  for (Pool kind : {Pool::kMax, Pool::kAvg}) {
     for (const auto& s : shapes) {
       const int c = s[0], h = s[1], w = s[2];
       auto in = random_map(c, h, w, rng);
@@ -313,13 +313,13 @@ TEST_CASE("pool2x2: max and average, every backend matches scalar", "[kernels]")
       a.w = w;
       a.kind = kind;
       a.out = ref.data();
-      kernels_for(Isa::scalar).pool2x2(a);
+      kernels_for(Isa::kScalar).pool2x2(a);
       // Scalar against the definition at one pixel per plane.
       const std::size_t wpi = w + 2, wpo = w / 2 + 2;
       for (int ch = 0; ch < c; ++ch) {
         const float* p = &in[ch * map_plane(h, w) + 3 * wpi + 3];
         const float v = ref[ch * map_plane(h / 2, w / 2) + 2 * wpo + 2];
-        if (kind == Pool::max) {
+        if (kind == Pool::kMax) {
           REQUIRE(v == std::max({p[0], p[1], p[wpi], p[wpi + 1]}));
         } else {
           REQUIRE(v == Approx((p[0] + p[1] + p[wpi] + p[wpi + 1]) / 4));
@@ -337,13 +337,13 @@ TEST_CASE("pool2x2: max and average, every backend matches scalar", "[kernels]")
 
 TEST_CASE("activations, LayerNorm, L2 norm, row sums: every backend matches scalar", "[kernels]") {
   std::mt19937 rng(7);
-  const Kernels& ks = kernels_for(Isa::scalar);
+  const Kernels& ks = kernels_for(Isa::kScalar);
   for (Isa isa : vector_isas()) {
     const Kernels& kv = kernels_for(isa);
     for (int n : {1, 5, 16, 37, 514, 1026}) {
       auto x = random_vec(static_cast<std::size_t>(n) * 3, rng, -25.0f, 25.0f);
       auto slopes = random_vec(static_cast<std::size_t>(n), rng, 0.0f, 0.3f);
-      for (Act act : {Act::none, Act::mish, Act::leaky_relu, Act::prelu}) {
+      for (Act act : {Act::kNone, Act::kMish, Act::kLeakyRelu, Act::kPrelu}) {
         for (std::size_t pn : {std::size_t{1}, static_cast<std::size_t>(n)}) {
           auto r = x, g = x;
           ks.activate(r.data(), r.size(), act, 0.02f, slopes.data(), pn);
@@ -371,12 +371,12 @@ TEST_CASE("activations, LayerNorm, L2 norm, row sums: every backend matches scal
 }
 
 TEST_CASE("isa: names round-trip and the override is validated", "[kernels]") {
-  for (Isa i : {Isa::scalar, Isa::avx2, Isa::avx512, Isa::neon}) {
+  for (Isa i : {Isa::kScalar, Isa::kAvx2, Isa::kAvx512, Isa::kNeon}) {
     REQUIRE(parse_isa(isa_name(i)) == i);
   }
   REQUIRE_FALSE(parse_isa("sse9"));
-  REQUIRE(isa_supported(Isa::scalar));
-  REQUIRE(kernels_for(Isa::scalar).isa == Isa::scalar);
+  REQUIRE(isa_supported(Isa::kScalar));
+  REQUIRE(kernels_for(Isa::kScalar).isa == Isa::kScalar);
   for (Isa i : supported_isas())
     REQUIRE(kernels_for(i).isa == i);
 }

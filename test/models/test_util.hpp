@@ -37,7 +37,7 @@ inline double max_rel_err(const float* a, const float* b, std::size_t n, double 
 inline std::vector<Isa> vector_isas() {
   std::vector<Isa> out;
   for (Isa i : supported_isas()) {
-    if (i != Isa::scalar) out.push_back(i);
+    if (i != Isa::kScalar) out.push_back(i);
   }
   return out;
 }

@@ -37,12 +37,12 @@ TEST_CASE("QueryPool: concurrent chunks equal the single-thread engine, repeated
   FixedRep fixed;
   std::vector<float> ref_vs(3 * nq), ref_fx(3 * nq), out(3 * nq);
   REQUIRE(e.query_vs(cache, q.data(), nq, ref_vs.data(), qws).ok());
-  REQUIRE(e.query_fixed(HeadSet::vsi, rep.data(), cmd.data(), nq, ref_fx.data(), qws, fixed).ok());
+  REQUIRE(e.query_fixed(HeadSet::kVsi, rep.data(), cmd.data(), nq, ref_fx.data(), qws, fixed).ok());
   QueryPool pool(e, 2, 16);
   for (int round = 0; round < 20; ++round) {
     REQUIRE(pool.query_vs(cache, q.data(), nq, out.data()).ok());
     REQUIRE(out == ref_vs);
-    REQUIRE(pool.query_fixed(HeadSet::vsi, rep.data(), cmd.data(), nq, out.data()).ok());
+    REQUIRE(pool.query_fixed(HeadSet::kVsi, rep.data(), cmd.data(), nq, out.data()).ok());
     REQUIRE(out == ref_fx);
   }
 }

@@ -12,7 +12,7 @@ struct V {
   static constexpr int kNP = 1;
   static constexpr int kConvCB = 8;
   static constexpr int kConvVB = 2;
-  static constexpr Isa kIsa = Isa::neon;
+  static constexpr Isa kIsa = Isa::kNeon;
   static R zero() { return vdupq_n_f32(0.0f); }
   static R set1(float v) { return vdupq_n_f32(v); }
   static R loadu(const float* p) { return vld1q_f32(p); }

@@ -12,7 +12,7 @@ struct V {
   static constexpr int kNP = 1;
   static constexpr int kConvCB = 4;
   static constexpr int kConvVB = 2;
-  static constexpr Isa kIsa = Isa::avx2;
+  static constexpr Isa kIsa = Isa::kAvx2;
   static R zero() { return _mm256_setzero_ps(); }
   static R set1(float v) { return _mm256_set1_ps(v); }
   static R loadu(const float* p) { return _mm256_loadu_ps(p); }

@@ -17,7 +17,7 @@ struct V {
   static constexpr int kNP = 4;
   static constexpr int kConvCB = 8;
   static constexpr int kConvVB = 2;
-  static constexpr Isa kIsa = Isa::avx512;
+  static constexpr Isa kIsa = Isa::kAvx512;
   static R zero() { return _mm512_setzero_ps(); }
   static R set1(float v) { return _mm512_set1_ps(v); }
   static R loadu(const float* p) { return _mm512_loadu_ps(p); }

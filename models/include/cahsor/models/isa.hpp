@@ -8,7 +8,7 @@
 
 namespace cahsor::models {
 
-enum class Isa { scalar, avx2, avx512, neon };
+enum class Isa { kScalar, kAvx2, kAvx512, kNeon };
 
 const char* isa_name(Isa isa);
 std::optional<Isa> parse_isa(std::string_view name);

@@ -32,7 +32,7 @@ inline constexpr std::size_t packed_b_size(int k, int n) {
   return static_cast<std::size_t>(k) * round_up(static_cast<std::size_t>(n), kPanel);
 }
 
-enum class Act : std::uint8_t { none, mish, leaky_relu, prelu };
+enum class Act : std::uint8_t { kNone, kMish, kLeakyRelu, kPrelu };
 
 // out[m][n] = act((acc + Σ_r coef[m][r]·vecs[r][n] + add[row(m)][n]) · row_scale[m] + bias[n])
 //             · post_scale[n] + post_shift[n] + residual[m][n]
@@ -53,7 +53,7 @@ struct Epilogue {
   const std::int32_t* add_row = nullptr;
   std::size_t ld_add = 0;
   const float* row_scale = nullptr;  // [M]
-  Act act = Act::none;
+  Act act = Act::kNone;
   float slope = 0.01f;           // LeakyReLU negative slope
   const float* prelu = nullptr;  // [N] PReLU slopes
   const float* post_scale = nullptr;
@@ -82,20 +82,20 @@ struct Conv3x3Args {
   int cin = 0, h = 0, w = 0;
   const float* weight = nullptr;  // [cout][cin][3][3] (PyTorch OIHW)
   int cout = 0;
-  Act act = Act::mish;
+  Act act = Act::kMish;
   const float* post_scale = nullptr;
   const float* post_shift = nullptr;
   const float* residual = nullptr;
   float* out = nullptr;
 };
 
-enum class Pool : std::uint8_t { max, avg };
+enum class Pool : std::uint8_t { kMax, kAvg };
 
 // 2×2 stride-2 pooling of padded planar maps (h, w even) into padded maps of (h/2, w/2).
 struct Pool2x2Args {
   const float* in = nullptr;
   int c = 0, h = 0, w = 0;
-  Pool kind = Pool::max;
+  Pool kind = Pool::kMax;
   float* out = nullptr;
 };
 

@@ -28,10 +28,10 @@ inline constexpr int kHeadHidden1 = 256;
 inline constexpr int kHeadHidden2 = 64;
 inline constexpr int kHeadCount = 3;  // sliding, roll, bumpiness (output order)
 
-enum class HeadSet { vs, i, vsi };
+enum class HeadSet { kVs, kI, kVsi };
 const char* head_set_name(HeadSet h);
 inline constexpr int head_rep_size(HeadSet h) {
-  return h == HeadSet::vsi ? 2 * kRep : kRep;
+  return h == HeadSet::kVsi ? 2 * kRep : kRep;
 }
 
 class Model;

@@ -33,13 +33,13 @@ struct Query {
   float speed_vx = 0.0f, speed_vy = 0.0f;
 };
 
-enum class QueryError : std::uint8_t { none, bad_patch_index, non_finite_input, bad_count };
+enum class QueryError : std::uint8_t { kNone, kBadPatchIndex, kNonFiniteInput, kBadCount };
 
 // Result of a query call; no allocation, index names the offending query / row.
 struct QueryStatus {
-  QueryError error = QueryError::none;
+  QueryError error = QueryError::kNone;
   int index = -1;
-  bool ok() const { return error == QueryError::none; }
+  bool ok() const { return error == QueryError::kNone; }
   const char* what() const;
 };
 
@@ -74,7 +74,7 @@ class QueryWorkspace {
 // Precomputed once per representation (e.g. per shared-control tick): A·ψ, Σψ, Σψ².
 struct FixedRep {
   FixedRep();
-  HeadSet set = HeadSet::vsi;
+  HeadSet set = HeadSet::kVsi;
   // The 4 × 768 matrix [A·ψ; B₀; B₁; U], row-major: per candidate the first layers are the
   // rank-4 product [1/σ, c₀/σ, c₁/σ, −μ/σ] · this, plus E.
   AlignedFloats basis;
