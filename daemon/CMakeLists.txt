@@ -32,10 +32,14 @@ if(CAHSOR_JAVAC AND CAHSOR_JAR AND CAHSOR_LCM_JAVA_JAR)
   get_property(_gen_targets GLOBAL PROPERTY CAHSOR_LCM_GEN_TARGETS)
   set(_jar ${CMAKE_BINARY_DIR}/cahsor-lcmtypes.jar)
   set(_classes ${CMAKE_CURRENT_BINARY_DIR}/lcm_java_classes)
+  # The .lcm files themselves, so a new or changed type rebuilds the jar (a target in DEPENDS
+  # only orders the build, it does not make the jar out of date).
+  file(GLOB _lcm_files CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/firmware_bridge/lcmtypes/*.lcm
+       ${CMAKE_CURRENT_SOURCE_DIR}/lcmtypes/*.lcm)
   add_custom_command(OUTPUT ${_jar}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/build-lcm-jar.sh ${CAHSOR_JAVAC} ${CAHSOR_JAR}
             ${CAHSOR_LCM_JAVA_JAR} ${_jar} ${_classes} ${_java_dirs}
-    DEPENDS ${_gen_targets} ${CMAKE_CURRENT_SOURCE_DIR}/tools/build-lcm-jar.sh
+    DEPENDS ${_gen_targets} ${_lcm_files} ${CMAKE_CURRENT_SOURCE_DIR}/tools/build-lcm-jar.sh
     COMMENT "javac + jar: cahsor-lcmtypes.jar (every LCM type, for lcm-spy)")
   add_custom_target(cahsor_lcm_jar ALL DEPENDS ${_jar})
   add_dependencies(cahsor_lcm_jar ${_gen_targets})
