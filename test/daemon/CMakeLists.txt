@@ -24,4 +24,4 @@ cahsor_catch_test(daemon_sensor_tests ${CMAKE_CURRENT_SOURCE_DIR}/sensors
 
 # Perception's deterministic part (patch extraction through the camera calibration).
 cahsor_catch_test(daemon_perception_tests ${CMAKE_CURRENT_SOURCE_DIR}/perception
-  LIBS cahsor_daemon LABELS unit)
+  LIBS cahsor_daemon LABELS "unit;tsan")
