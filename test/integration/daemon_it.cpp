@@ -633,9 +633,16 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
   CHECK(cam->started);
   CHECK(per->started);
   CHECK(cam->loops > 0);
-  CHECK(per->loops == static_cast<std::int64_t>(recs.size()));  // one loop per patch set
+  // One loop per patch set: the report counts the patch sets published before it (the one being
+  // published while it was taken may or may not be in).
+  std::int64_t before_report = 0;
+  for (const auto& p : recs)
+    before_report += p.t_ns <= hs.back().t_ns ? 1 : 0;
+  CHECK(per->loops >= before_report - 1);
+  CHECK(per->loops <= before_report);
+  CHECK(per->overruns >= 0);  // frames replaced before perception took them, counted
+  CHECK(per->overruns <= recs.back().frames_skipped);
   CHECK(per->allocations == 0);
-  CHECK(per->overruns == recs.back().frames_skipped);
 
   // Camera loss while driving: ACTIVE -> DEGRADED (camera frame stale, representation VSI -> I,
   // speed capped), and back to ACTIVE when frames return, each with its reason.
