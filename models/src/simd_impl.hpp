@@ -73,16 +73,29 @@ inline R vmish(R x) {
   return V::mul(V::mul(x, n), V::recip(V::add(n, V::set1(2.0f))));
 }
 
+// The activation as a template argument where a kernel applies it to a whole register tile:
+// decided per register at run time, each one costs a branch chain and a reload of the Mish
+// constants, and the compiler cannot interleave the tile's independent evaluations.
+template <Act ACT>
+inline R vact_t(R v, R slope, R prelu) {
+  if constexpr (ACT == Act::kMish) return vmish(v);
+  if constexpr (ACT == Act::kLeakyRelu) return V::gt_select(V::zero(), v, V::mul(v, slope), v);
+  if constexpr (ACT == Act::kPrelu) return V::gt_select(V::zero(), v, V::mul(v, prelu), v);
+  (void)slope;
+  (void)prelu;
+  return v;
+}
+
 inline R vact(R v, Act act, float slope, R prelu) {
   switch (act) {
     case Act::kNone:
       return v;
     case Act::kMish:
-      return vmish(v);
+      return vact_t<Act::kMish>(v, V::zero(), prelu);
     case Act::kLeakyRelu:
-      return V::gt_select(V::zero(), v, V::mul(v, V::set1(slope)), v);
+      return vact_t<Act::kLeakyRelu>(v, V::set1(slope), prelu);
     case Act::kPrelu:
-      return V::gt_select(V::zero(), v, V::mul(v, prelu), v);
+      return vact_t<Act::kPrelu>(v, V::zero(), prelu);
   }
   return v;
 }
@@ -99,12 +112,15 @@ constexpr int kNP = V::kNP;  // panels per tile: kMR × kNP·kRP accumulators
 constexpr int kNC = 256;
 constexpr int kKC = 256;
 
-// One row of a tile, out of line: inlining it into every tile shape multiplies compile time
+// One row of a tile, out of line (epilogue_span picks the activation's instance once per row):
+// inlining it into every tile shape multiplies compile time
 // (and code size) for no measurable gain. The Epilogue is copied to locals and the row-invariant
 // factors are broadcast once, so the column loop is loads, FMAs and one store per register.
 // acc == nullptr: the product is zero (K = 0); the epilogue alone fills the row span.
-__attribute__((noinline)) void epilogue_span(const GemmArgs& g, int m, int n0, int nregs, R* acc) {
+template <Act ACT>
+void epilogue_span_t(const GemmArgs& g, int m, int n0, int nregs, R* acc) {
   const Epilogue e = g.ep;
+  const R slope = V::set1(e.slope);
   const std::size_t mi = zu(m);
   const int rank = e.rank < kMaxRank ? e.rank : kMaxRank;
   R coef[kMaxRank];
@@ -135,7 +151,7 @@ __attribute__((noinline)) void epilogue_span(const GemmArgs& g, int m, int n0, i
     if (add != nullptr) v = V::add(v, load_n(add + o, nv));
     if (has_rs) v = V::mul(v, rs);
     if (bias != nullptr) v = V::add(v, load_n(bias + o, nv));
-    v = vact(v, e.act, e.slope, prelu != nullptr ? load_n(prelu + o, nv) : V::zero());
+    v = vact_t<ACT>(v, slope, prelu != nullptr ? load_n(prelu + o, nv) : V::zero());
     if (ps != nullptr) v = V::mul(v, load_n(ps + o, nv));
     if (pt != nullptr) v = V::add(v, load_n(pt + o, nv));
     if (res != nullptr) v = V::add(v, load_n(res + o, nv));
@@ -144,6 +160,23 @@ __attribute__((noinline)) void epilogue_span(const GemmArgs& g, int m, int n0, i
     } else {
       store_n(crow + o, v, nv);
     }
+  }
+}
+
+__attribute__((noinline)) void epilogue_span(const GemmArgs& g, int m, int n0, int nregs, R* acc) {
+  switch (g.ep.act) {
+    case Act::kNone:
+      epilogue_span_t<Act::kNone>(g, m, n0, nregs, acc);
+      return;
+    case Act::kMish:
+      epilogue_span_t<Act::kMish>(g, m, n0, nregs, acc);
+      return;
+    case Act::kLeakyRelu:
+      epilogue_span_t<Act::kLeakyRelu>(g, m, n0, nregs, acc);
+      return;
+    case Act::kPrelu:
+      epilogue_span_t<Act::kPrelu>(g, m, n0, nregs, acc);
+      return;
   }
 }
 
@@ -341,7 +374,7 @@ struct ConvGeom {
   std::ptrdiff_t off[9];
 };
 
-template <int CB, int VB>
+template <int CB, int VB, bool MISH>
 void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co0,
                std::ptrdiff_t pos) {
   R acc[CB][VB];
@@ -378,14 +411,17 @@ void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co
     const float* rp = a.residual != nullptr ? a.residual + zu(co) * gm.plane + pos : nullptr;
 #pragma GCC unroll 16
     for (int v = 0; v < VB; ++v) {
-      R y = V::fma(vact(acc[c][v], a.act, 0.0f, V::zero()), s, t);
+      const R act = MISH ? vact_t<Act::kMish>(acc[c][v], V::zero(), V::zero())
+                         : vact(acc[c][v], a.act, 0.0f, V::zero());
+      R y = V::fma(act, s, t);
       if (rp != nullptr) y = V::add(y, V::loadu(rp + v * W));
       V::storeu(op + v * W, y);
     }
   }
 }
 
-template <int CB>
+// Mish (the CNN's activation) gets its own instances; anything else is decided per register.
+template <int CB, bool MISH>
 void conv_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
   const std::ptrdiff_t start = gm.wp + 1;
   const std::ptrdiff_t end = static_cast<std::ptrdiff_t>(a.h) * gm.wp + a.w + 1;
@@ -400,9 +436,9 @@ void conv_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
   }
   std::ptrdiff_t pos = start;
   for (; end - pos > (kVB - 1) * W; pos += kVB * W)
-    conv_tile<CB, kVB>(a, gm, wl, co0, pos);
+    conv_tile<CB, kVB, MISH>(a, gm, wl, co0, pos);
   for (; pos < end; pos += W)
-    conv_tile<CB, 1>(a, gm, wl, co0, pos);
+    conv_tile<CB, 1, MISH>(a, gm, wl, co0, pos);
 }
 
 void conv3x3(const Conv3x3Args& a) {
@@ -413,11 +449,12 @@ void conv3x3(const Conv3x3Args& a) {
   const std::ptrdiff_t off[9] = {-wp - 1, -wp, -wp + 1, -1, 0, 1, wp - 1, wp, wp + 1};
   for (int t = 0; t < 9; ++t)
     gm.off[t] = off[t];
+  const bool mish = a.act == Act::kMish;
   int co = 0;
   for (; co + kCB <= a.cout; co += kCB)
-    conv_block<kCB>(a, gm, co);
+    mish ? conv_block<kCB, true>(a, gm, co) : conv_block<kCB, false>(a, gm, co);
   for (; co < a.cout; ++co)
-    conv_block<1>(a, gm, co);
+    mish ? conv_block<1, true>(a, gm, co) : conv_block<1, false>(a, gm, co);
   for (int c = 0; c < a.cout; ++c)
     internal::zero_border(a.out + zu(c) * gm.plane, a.h, a.w);
 }
