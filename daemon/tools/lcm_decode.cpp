@@ -46,7 +46,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
   p["CAHSOR_CMD"] = {
       "filtered_command_t", [](const void* d, int n, std::string& o) {
         char b[512];
-        cahsor::filtered_command_t m;
+        cahsor::filtered_command_t m{};
         if (!decode(d, n, m)) return false;
         std::snprintf(
             b, sizeof b, "tick=%lld state=%d human=%.3f/%.3f out=%.3f/%.3f sent=%d cap=%.2f",
@@ -58,7 +58,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
   p["CAHSOR_SUPERVISOR"] = {
       "supervisor_state_t", [](const void* d, int n, std::string& o) {
         char b[512];
-        cahsor::supervisor_state_t m;
+        cahsor::supervisor_state_t m{};
         if (!decode(d, n, m)) return false;
         std::snprintf(b, sizeof b,
                       "state=%d prev=%d transitions=%lld flags=0x%llx action=%d repr=%d cap=%.2f "
@@ -72,7 +72,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
   p["CAHSOR_VEHICLE_STATE"] = {
       "vehicle_state_t", [](const void* d, int n, std::string& o) {
         char b[512];
-        cahsor::vehicle_state_t m;
+        cahsor::vehicle_state_t m{};
         if (!decode(d, n, m)) return false;
         std::snprintf(b, sizeof b, "v=%.3f steer=%.3f state=%d mode=%d error=0x%04x bus=%d",
                       m.linear_velocity_mps, m.steering_angle_rad, m.vehicle_state, m.control_mode,
@@ -82,7 +82,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
       }};
   p["CAHSOR_HUMAN_CMD"] = {"human_command_t", [](const void* d, int n, std::string& o) {
                              char b[512];
-                             cahsor::human_command_t m;
+                             cahsor::human_command_t m{};
                              if (!decode(d, n, m)) return false;
                              std::snprintf(b, sizeof b,
                                            "seq=%lld source=%d speed=%.3f steer=%.3f engage=%d",
@@ -93,7 +93,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
                            }};
   p["CAHSOR_IMU"] = {"imu_sample_t", [](const void* d, int n, std::string& o) {
                        char b[512];
-                       cahsor::imu_sample_t m;
+                       cahsor::imu_sample_t m{};
                        if (!decode(d, n, m)) return false;
                        std::snprintf(b, sizeof b, "seq=%lld acc=%.3f,%.3f,%.3f gyro=%.4f,%.4f,%.4f",
                                      static_cast<long long>(m.seq), m.accel_mps2[0],
@@ -104,7 +104,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
                      }};
   p["CAHSOR_GPS"] = {"gps_fix_t", [](const void* d, int n, std::string& o) {
                        char b[512];
-                       cahsor::gps_fix_t m;
+                       cahsor::gps_fix_t m{};
                        if (!decode(d, n, m)) return false;
                        std::snprintf(b, sizeof b,
                                      "fix=%d sv=%d lat=%.7f lon=%.7f enu=%.3f,%.3f,%.3f",
@@ -115,7 +115,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
                      }};
   p["CAHSOR_HEALTH"] = {
       "thread_health_t", [](const void* d, int n, std::string& o) {
-        cahsor::thread_health_t m;
+        cahsor::thread_health_t m{};
         if (!decode(d, n, m)) return false;
         o = "watchdog_ok=" + std::to_string(m.watchdog_ok) +
             " pings=" + std::to_string(m.watchdog_pings);
@@ -138,7 +138,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
   p["CAHSOR_PERCEPTION"] = {
       "perception_t", [](const void* d, int n, std::string& o) {
         char b[320];
-        cahsor::perception_t m;
+        cahsor::perception_t m{};
         if (!decode(d, n, m)) return false;
         std::snprintf(
             b, sizeof b,
@@ -153,7 +153,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
         return true;
       }};
   auto frames = [](const void* d, int n, std::string& o) {
-    cahsor::can_frame_batch_t m;
+    cahsor::can_frame_batch_t m{};
     if (!decode(d, n, m)) return false;
     o = "dir=" + std::to_string(m.direction) + " n=" + std::to_string(m.num_frames);
     for (const auto& f : m.frames) {
@@ -171,7 +171,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
   p["CAHSOR_CAN_RX"] = {"can_frame_batch_t", frames};
   p["CAHSOR_CAN_TX"] = {"can_frame_batch_t", frames};
   auto raw = [](const void* d, int n, std::string& o) {
-    cahsor::serial_chunk_t m;
+    cahsor::serial_chunk_t m{};
     if (!decode(d, n, m)) return false;
     o = m.device + " offset=" + std::to_string(m.offset) + " bytes=" + std::to_string(m.num_bytes);
     return true;
@@ -179,13 +179,13 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
   p["CAHSOR_IMU_RAW"] = {"serial_chunk_t", raw};
   p["CAHSOR_GPS_RAW"] = {"serial_chunk_t", raw};
   p["CAHSOR_CAMERA"] = {"image_t", [](const void* d, int n, std::string& o) {
-                          cahsor::image_t m;
+                          cahsor::image_t m{};
                           if (!decode(d, n, m)) return false;
                           o = std::to_string(m.width) + "x" + std::to_string(m.height);
                           return true;
                         }};
   p["CAHSOR_TELEOP"] = {"teleop_cmd_t", [](const void* d, int n, std::string& o) {
-                          cahsor::teleop_cmd_t m;
+                          cahsor::teleop_cmd_t m{};
                           if (!decode(d, n, m)) return false;
                           o = m.sender + " speed=" + std::to_string(m.speed_mps) +
                               " steer=" + std::to_string(m.steering_rad) +
@@ -193,7 +193,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
                           return true;
                         }};
   p["CAHSOR_PREDICTION"] = {"model_prediction_t", [](const void* d, int n, std::string& o) {
-                              cahsor::model_prediction_t m;
+                              cahsor::model_prediction_t m{};
                               if (!decode(d, n, m)) return false;
                               o = m.model_id;
                               return true;
