@@ -215,6 +215,7 @@ def main():
             e["overruns"] = int(st["overruns"] - e["_overruns0"])
             e["max_late_ms"] = round(max(e["max_late_ms"], st["late_max"] / 1000.0), 2)
             e["allocations"] = int(max(e["allocations"], st["allocs"]))
+            e["started"] = bool(st.get("started", 1))  # a slot the profile leaves off
     wd = [h["watchdog_ok"] for h in drive_health]
     for e in threads.values():
         del e["_overruns0"]
@@ -323,6 +324,9 @@ def main():
     L.append("watchdog: %d of %d health reports during the drive ok (WATCHDOG=1 sent for the "
              "period)" % (w["ok_reports"], w["health_reports"]))
     for name, e in w["threads"].items():
+        if not e.get("started", True):
+            L.append("  %-10s not started (its input is off in this profile)" % name)
+            continue
         L.append("  %-10s rate %.1f..%.1f Hz, overruns %d, worst lateness %.2f ms, allocations "
                  "after start %s" % (name, e["min_rate_hz"], e["max_rate_hz"], e["overruns"],
                                      e["max_late_ms"],
