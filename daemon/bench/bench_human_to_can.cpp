@@ -80,7 +80,7 @@ struct Rig {
     HumanInput h;
     h.t = now;
     h.seq = seq;
-    h.source = HumanSource::Rc;
+    h.source = HumanSource::kRc;
     h.speed_mps = speed;
     h.engage = engage;
     ch->human.write(h);
@@ -92,7 +92,7 @@ struct Rig {
       core.tick(clock.now(), clock);
     }
     drain();
-    if (core.supervisor().state() != State::Active) {
+    if (core.supervisor().state() != State::kActive) {
       std::fprintf(stderr, "supervisor not active: %s\n", to_string(core.supervisor().state()));
       std::exit(1);
     }

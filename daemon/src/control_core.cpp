@@ -12,16 +12,16 @@ ControlCore::ControlCore(const SupervisorConfig& cfg, bridge::CanPort& port, Cha
 bridge::SendResult ControlCore::send(const bridge::CanFrame& f, MonoTime t) {
   const bridge::SendResult r = port_.send(f);
   switch (r.status) {
-    case bridge::SendStatus::Ok:
+    case bridge::SendStatus::kOk:
       tx_down_ = false;
       ch_.can_tx.try_push(StampedFrame{t, f});
       break;
-    case bridge::SendStatus::WouldBlock:
+    case bridge::SendStatus::kWouldBlock:
       // Queue full: this frame is lost, the next period sends a fresh one (never a backlog).
       ++counters_.send_would_block;
       break;
-    case bridge::SendStatus::InterfaceDown:
-    case bridge::SendStatus::Error:
+    case bridge::SendStatus::kInterfaceDown:
+    case bridge::SendStatus::kError:
       ++counters_.send_failed;
       tx_down_ = true;
       break;
@@ -49,9 +49,9 @@ MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
   const std::uint64_t lcm_v = ch_.fault_clear_lcm.version();
   const std::uint64_t rc_v = ch_.fault_clear_rc.version();
   if (lcm_v != fault_clear_lcm_seen_) {
-    in.fault_clear_request = FaultClearSource::Lcm;
+    in.fault_clear_request = FaultClearSource::kLcm;
   } else if (rc_v != fault_clear_rc_seen_) {
-    in.fault_clear_request = FaultClearSource::Rc;
+    in.fault_clear_request = FaultClearSource::kRc;
   }
   fault_clear_lcm_seen_ = lcm_v;
   fault_clear_rc_seen_ = rc_v;

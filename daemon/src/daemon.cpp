@@ -72,9 +72,9 @@ human::RcMapping rc_mapping(const RcConfig& c) {
                     : s == "swd" ? human::RcSwitch::kSwd
                                  : human::RcSwitch::kSwa;
   const std::string& p = c.enable_position;
-  m.enable_position = p == "up"       ? hunter::SwitchPos::Up
-                      : p == "middle" ? hunter::SwitchPos::Middle
-                                      : hunter::SwitchPos::Down;
+  m.enable_position = p == "up"       ? hunter::SwitchPos::kUp
+                      : p == "middle" ? hunter::SwitchPos::kMiddle
+                                      : hunter::SwitchPos::kDown;
   m.deadband = c.deadband;
   m.max_steer_rad = c.max_steer_rad;
   return m;
@@ -174,13 +174,13 @@ struct Daemon::Impl {
   void can_rx_thread(ThreadSlot* slot) {
     VehicleFeedback fb;
     human::RcSource rc(rc_mapping(cfg.human.rc));
-    const bool rc_is_human = cfg.human.source == HumanSource::Rc;
+    const bool rc_is_human = cfg.human.source == HumanSource::kRc;
     // The operator's fault-clear gesture: the configured switch moved into the configured position.
     const std::string& fc_sw = cfg.fault_clear.rc_switch;
-    const hunter::SwitchPos fc_target = cfg.fault_clear.rc_position == "up" ? hunter::SwitchPos::Up
+    const hunter::SwitchPos fc_target = cfg.fault_clear.rc_position == "up" ? hunter::SwitchPos::kUp
                                         : cfg.fault_clear.rc_position == "middle"
-                                            ? hunter::SwitchPos::Middle
-                                            : hunter::SwitchPos::Down;
+                                            ? hunter::SwitchPos::kMiddle
+                                            : hunter::SwitchPos::kDown;
     bool fc_seen = false;
     hunter::SwitchPos fc_prev = fc_target;
     std::int64_t fc_count = 0;
@@ -200,7 +200,7 @@ struct Daemon::Impl {
                   fb.system_t = rx->rx_time;
                   fb.vehicle_state = m.vehicle_state_raw;
                   fb.control_mode =
-                      m.control_mode == hunter::ControlMode::Can ? 1 : m.control_mode_raw;
+                      m.control_mode == hunter::ControlMode::kCan ? 1 : m.control_mode_raw;
                   fb.error_code = m.error_code;
                   fb.battery_voltage_v = m.battery_voltage_v;
                 } else if constexpr (std::is_same_v<T, hunter::MotionState>) {
@@ -283,7 +283,7 @@ struct Daemon::Impl {
   void human_thread(ThreadSlot* slot) {
     std::unique_ptr<human::GamepadSource> pad;
     std::unique_ptr<human::TeleopLcmSource> teleop;
-    if (cfg.human.source == HumanSource::Gamepad) {
+    if (cfg.human.source == HumanSource::kGamepad) {
       human::GamepadConfig g;
       g.path = cfg.human.gamepad_device;
       g.max_speed_mps = cfg.supervisor.limits.max_speed_fwd_mps;
@@ -548,7 +548,7 @@ struct Daemon::Impl {
     ThreadSlot* s_can = reg.add("can_rx", true);
     ThreadSlot* s_imu = cfg.imu.enabled ? reg.add("imu", true) : nullptr;
     ThreadSlot* s_gps = cfg.gps.enabled ? reg.add("gps", true) : nullptr;
-    ThreadSlot* s_human = cfg.human.source != HumanSource::Rc ? reg.add("human", true) : nullptr;
+    ThreadSlot* s_human = cfg.human.source != HumanSource::kRc ? reg.add("human", true) : nullptr;
     ThreadSlot* s_camera = cfg.camera.enabled ? reg.add("camera", false) : nullptr;
     // Registered either way so health says whether it runs (it needs the camera).
     ThreadSlot* s_perception = reg.add("perception", false, cfg.camera.enabled);
@@ -579,9 +579,9 @@ struct Daemon::Impl {
     log_info(
         "running: config %s, CAN %s, human %s, imu %s, gps %s, watchdog %lld ms", cfg.file.c_str(),
         cfg.can_uri.c_str(),
-        cfg.human.source == HumanSource::Rc        ? "rc"
-        : cfg.human.source == HumanSource::Gamepad ? "gamepad"
-                                                   : "lcm",
+        cfg.human.source == HumanSource::kRc        ? "rc"
+        : cfg.human.source == HumanSource::kGamepad ? "gamepad"
+                                                    : "lcm",
         cfg.imu.enabled ? cfg.imu.device.c_str() : "off",
         cfg.gps.enabled ? cfg.gps.device.c_str() : "off",
         static_cast<long long>(
@@ -602,7 +602,7 @@ struct Daemon::Impl {
       VehicleFeedback v;
       ch->vehicle.read(v);
       const bool moving =
-          st == State::Active || st == State::Degraded || st == State::ControlledStop;
+          st == State::kActive || st == State::kDegraded || st == State::kControlledStop;
       if (!moving) break;
       sleep_until(clock.now() + 20ms);
     }

@@ -81,7 +81,7 @@ void to_lcm(const TickRecord& r, supervisor_state_t& o) {
   o.representation = static_cast<std::int8_t>(t.representation);
   o.speed_cap_mps = t.speed_cap_mps;
   o.can_enabled = r.can_enabled;
-  o.engaged = t.state == State::Active || t.state == State::Degraded;
+  o.engaged = t.state == State::kActive || t.state == State::kDegraded;
   o.active.clear();
   for (const Reason& a : t.active)
     o.active.push_back(to_lcm(a));
@@ -225,7 +225,7 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
                  r.result.transition.text.data());
       }
     }
-    if (r.result.fault_clear.code != ReasonCode::None) {
+    if (r.result.fault_clear.code != ReasonCode::kNone) {
       to_lcm(r, ss);
       ss.reason = to_lcm(r.result.fault_clear);
       pub("CAHSOR_SUPERVISOR", ss);

@@ -35,8 +35,8 @@ constexpr std::uint16_t kPeerPort = 21000;
 struct Rig {
   std::string dir;
   HunterPeer peer{kPeerPort, kDaemonPort};
-  PtySensor imu{PtySensor::Kind::Imu};
-  PtySensor gps{PtySensor::Kind::Gps};
+  PtySensor imu{PtySensor::Kind::kImu};
+  PtySensor gps{PtySensor::Kind::kGps};
   FakeNotifySocket notify;
   std::unique_ptr<Process> logger;
   std::unique_ptr<Process> daemon;

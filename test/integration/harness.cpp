@@ -77,7 +77,7 @@ void HunterPeer::loop() {
       std::lock_guard<std::mutex> l(mu_);
       rx_.push_back({rx->rx_time, rx->frame});
     }
-    if (bus_off_.exchange(false)) port_->send(bridge::error_frame_for(bridge::BusEvent::BusOff));
+    if (bus_off_.exchange(false)) port_->send(bridge::error_frame_for(bridge::BusEvent::kBusOff));
     // First-order lag toward the command (tau 100 ms at 10 ms steps).
     speed_ = speed_ + 0.1 * (cmd_ - speed_);
     if (std::fabs(speed_ - cmd_) < 1e-4) speed_ = cmd_.load();
@@ -87,11 +87,11 @@ void HunterPeer::loop() {
     if (feedback_on && k % 10 == 0) {
       hunter::SystemState s;
       s.vehicle_state_raw = static_cast<std::uint8_t>(vehicle_state.load());
-      s.vehicle_state = vehicle_state == 0   ? hunter::VehicleState::Normal
-                        : vehicle_state == 1 ? hunter::VehicleState::EStop
-                                             : hunter::VehicleState::Exception;
+      s.vehicle_state = vehicle_state == 0   ? hunter::VehicleState::kNormal
+                        : vehicle_state == 1 ? hunter::VehicleState::kEStop
+                                             : hunter::VehicleState::kException;
       s.control_mode_raw = static_cast<std::uint8_t>(mode_.load());
-      s.control_mode = mode_ == 1 ? hunter::ControlMode::Can : hunter::ControlMode::Standby;
+      s.control_mode = mode_ == 1 ? hunter::ControlMode::kCan : hunter::ControlMode::kStandby;
       s.battery_voltage_v = 25.5;
       if (latch_faults) latched_ = latched_ | error_code;
       s.error_code = static_cast<std::uint16_t>(error_code.load() | latched_.load());
@@ -100,10 +100,10 @@ void HunterPeer::loop() {
     }
     if (rc_on && k % 2 == 1) {
       hunter::RcState rc;
-      rc.swa = rc_engage ? hunter::SwitchPos::Down : hunter::SwitchPos::Up;
-      rc.swb = hunter::SwitchPos::Up;
-      rc.swc = hunter::SwitchPos::Up;
-      rc.swd = rc_swd_down ? hunter::SwitchPos::Down : hunter::SwitchPos::Up;
+      rc.swa = rc_engage ? hunter::SwitchPos::kDown : hunter::SwitchPos::kUp;
+      rc.swb = hunter::SwitchPos::kUp;
+      rc.swc = hunter::SwitchPos::kUp;
+      rc.swd = rc_swd_down ? hunter::SwitchPos::kDown : hunter::SwitchPos::kUp;
       rc.left_v = static_cast<std::int8_t>(rc_speed_stick.load());
       rc.count = count241++;
       port_->send(hunter::HunterCodec::encode(rc).frame);
@@ -141,7 +141,7 @@ void PtySensor::loop() {
   while (running_) {
     if (streaming) {
       std::vector<std::uint8_t> out;
-      if (kind_ == Kind::Imu) {
+      if (kind_ == Kind::kImu) {
         const auto a = wm::encode_accel({0.0, 0.0, 9.81}, 25.0);
         const auto g = wm::encode_gyro({0.0, 0.0, 0.01});
         const auto an = wm::encode_angle(0.0, 0.0, 0.1);

@@ -74,7 +74,7 @@ class HunterPeer {
 // A pty whose slave path goes into the daemon's config; a thread writes a sensor stream.
 class PtySensor {
  public:
-  enum class Kind { Imu, Gps };
+  enum class Kind { kImu, kGps };
   explicit PtySensor(Kind kind);
   ~PtySensor();
   const std::string& path() const { return path_; }

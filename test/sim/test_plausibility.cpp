@@ -114,32 +114,32 @@ TEST_CASE("sim: 0x111 obeyed only after 0x421, and the vehicle stops after the 5
     sim.tick();
   }
   CHECK(std::abs(sim.world().state().speed) < 0.05);
-  CHECK(ecu.status().mode == hunter::ControlMode::Standby);
+  CHECK(ecu.status().mode == hunter::ControlMode::kStandby);
   // 0x421 then 0x111 at 50 Hz for 2 s: the vehicle drives at the commanded speed.
   REQUIRE(ecu.on_frame(enable, sim.t()));
   for (int i = 0; i < 400; ++i) {
     if (i % 4 == 0) CHECK(ecu.on_frame(move, sim.t()));
     sim.tick();
   }
-  CHECK(ecu.status().mode == hunter::ControlMode::Can);
+  CHECK(ecu.status().mode == hunter::ControlMode::kCan);
   CHECK(sim.world().state().speed == Approx(2.0).margin(0.1));
   const double last = sim.t();
   // Frames stop. Until 500 ms have passed the last command holds ...
   while (sim.t() < last + 0.45)
     sim.tick();
-  CHECK(ecu.status().mode == hunter::ControlMode::Can);
+  CHECK(ecu.status().mode == hunter::ControlMode::kCan);
   CHECK(sim.world().state().speed > 1.8);
   // ... then the firmware stops the vehicle and reports the timeout.
   while (sim.t() < last + 0.5 + 2.0 / sim.config().vehicle.max_decel + 0.5)
     sim.tick();
-  CHECK(ecu.status().mode == hunter::ControlMode::Standby);
+  CHECK(ecu.status().mode == hunter::ControlMode::kStandby);
   CHECK((ecu.status().error_code & kErrHostCommTimeout) != 0);
   CHECK(std::abs(sim.world().state().speed) < 0.05);
   CHECK(std::abs(sim.world().state().vel_body.x) < 0.05);
   // A new 0x111 resumes without another 0x421 (SE-MAN: the error clears itself).
   CHECK(ecu.on_frame(move, sim.t()));
   sim.tick();
-  CHECK(ecu.status().mode == hunter::ControlMode::Can);
+  CHECK(ecu.status().mode == hunter::ControlMode::kCan);
   CHECK(ecu.status().error_code == 0);
 }
 
@@ -166,7 +166,7 @@ TEST_CASE("sim: injected driver fault stops the vehicle and is reported in 0x211
     if (const auto* ss = r.ok() ? std::get_if<hunter::SystemState>(&*r.message) : nullptr) {
       seen = true;
       CHECK((ss->error_code & hunter::kSeErrRearRightDriverComm) != 0);
-      CHECK(ss->vehicle_state == hunter::VehicleState::Exception);
+      CHECK(ss->vehicle_state == hunter::VehicleState::kException);
     }
   }
   CHECK(seen);

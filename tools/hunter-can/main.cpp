@@ -105,10 +105,10 @@ std::uint8_t byte_value(const Options& o, const std::string& key, std::uint8_t f
 }
 
 std::uint8_t light_mode(const std::string& s) {
-  if (s == "off") return static_cast<std::uint8_t>(LightMode::Off);
-  if (s == "on") return static_cast<std::uint8_t>(LightMode::On);
-  if (s == "breath") return static_cast<std::uint8_t>(LightMode::Breath);
-  if (s == "custom") return static_cast<std::uint8_t>(LightMode::Custom);
+  if (s == "off") return static_cast<std::uint8_t>(LightMode::kOff);
+  if (s == "on") return static_cast<std::uint8_t>(LightMode::kOn);
+  if (s == "breath") return static_cast<std::uint8_t>(LightMode::kBreath);
+  if (s == "custom") return static_cast<std::uint8_t>(LightMode::kCustom);
   throw UsageError{"light mode '" + s + "' is not off, on, breath or custom"};
 }
 
@@ -367,7 +367,7 @@ void on_signal(int) {
 
 std::string iface_label(const std::string& uri) {
   const CanUri u = parse_can_uri(uri);
-  return u.kind == CanUri::Kind::SocketCan ? u.socketcan.interface : "udp";
+  return u.kind == CanUri::Kind::kSocketCan ? u.socketcan.interface : "udp";
 }
 
 int cmd_dump(const std::vector<std::string>& args) {

@@ -198,9 +198,9 @@ DaemonConfig build(YAML::Node root, const std::string& file,
   {
     Section h = top.sub("human");
     const std::string src = h.text("source", "rc", true, {"rc", "gamepad", "lcm"});
-    c.human.source = src == "rc"        ? HumanSource::Rc
-                     : src == "gamepad" ? HumanSource::Gamepad
-                                        : HumanSource::Lcm;
+    c.human.source = src == "rc"        ? HumanSource::kRc
+                     : src == "gamepad" ? HumanSource::kGamepad
+                                        : HumanSource::kLcm;
     s.human_timeout = h.millis("timeout_ms", milliseconds{100}, 10, 2000);
     c.human.gamepad_device = h.text("gamepad_device", c.human.gamepad_device);
     c.human.lcm_channel = h.text("lcm_channel", c.human.lcm_channel);

@@ -7,13 +7,13 @@ namespace cahsor::daemon {
 
 const char* to_string(Representation r) {
   switch (r) {
-    case Representation::Vsi:
+    case Representation::kVsi:
       return "VSI";
-    case Representation::Vs:
+    case Representation::kVs:
       return "VS";
-    case Representation::I:
+    case Representation::kI:
       return "I";
-    case Representation::None:
+    case Representation::kNone:
       return "none";
   }
   return "?";
@@ -26,7 +26,7 @@ Command Envelope::filter(const Command& desired, const FilterContext& ctx,
   double s_t = desired.steering_rad;
   if (!std::isfinite(v_t) || !std::isfinite(s_t)) {
     reasons.push(
-        Reason::make(ReasonCode::ClampNotFinite, "non-finite command (%g m/s, %g rad)", v_t, s_t));
+        Reason::make(ReasonCode::kClampNotFinite, "non-finite command (%g m/s, %g rad)", v_t, s_t));
     if (!std::isfinite(v_t)) v_t = 0.0;
     if (!std::isfinite(s_t)) s_t = last_.steering_rad;
   }
@@ -38,15 +38,15 @@ Command Envelope::filter(const Command& desired, const FilterContext& ctx,
   } else {
     const double lim = std::clamp(v_t, -limits_.max_speed_rev_mps, limits_.max_speed_fwd_mps);
     if (lim != v_t) {
-      reasons.push(Reason::make(ReasonCode::ClampSpeed, "speed %.3f m/s outside [-%.3f, %.3f]", v_t,
-                                limits_.max_speed_rev_mps, limits_.max_speed_fwd_mps));
+      reasons.push(Reason::make(ReasonCode::kClampSpeed, "speed %.3f m/s outside [-%.3f, %.3f]",
+                                v_t, limits_.max_speed_rev_mps, limits_.max_speed_fwd_mps));
       v_t = lim;
     }
     const double cap = std::max(0.0, ctx.speed_cap_mps);
     const double capped = std::clamp(v_t, -cap, cap);
     if (capped != v_t) {
       reasons.push(
-          Reason::make(ReasonCode::ClampSpeedCap, "speed %.3f m/s over cap %.3f", v_t, cap));
+          Reason::make(ReasonCode::kClampSpeedCap, "speed %.3f m/s over cap %.3f", v_t, cap));
       v_t = capped;
     }
   }
@@ -62,8 +62,8 @@ Command Envelope::filter(const Command& desired, const FilterContext& ctx,
   const double a_des = (v_t - v0) / dt;
   double a = std::clamp(a_des, a_lo, a_hi);
   if (a != a_des) {
-    reasons.push(Reason::make(ReasonCode::ClampAccel, "accel %.3f m/s2 outside [%.3f, %.3f]", a_des,
-                              a_lo, a_hi));
+    reasons.push(Reason::make(ReasonCode::kClampAccel, "accel %.3f m/s2 outside [%.3f, %.3f]",
+                              a_des, a_lo, a_hi));
   }
   // --- jerk: the onset of acceleration is limited; releasing it never is ---
   const double dj = limits_.max_jerk_mps3 * dt;
@@ -71,7 +71,7 @@ Command Envelope::filter(const Command& desired, const FilterContext& ctx,
   const double j_hi = std::max(last_accel_, 0.0) + dj;
   const double a_j = std::clamp(a, j_lo, j_hi);
   if (a_j != a) {
-    reasons.push(Reason::make(ReasonCode::ClampJerk, "accel step %.3f -> %.3f m/s2 over jerk %.3f",
+    reasons.push(Reason::make(ReasonCode::kClampJerk, "accel step %.3f -> %.3f m/s2 over jerk %.3f",
                               last_accel_, a, limits_.max_jerk_mps3));
     a = a_j;
   }
@@ -82,14 +82,14 @@ Command Envelope::filter(const Command& desired, const FilterContext& ctx,
   // --- steering: absolute limit, then rate ---
   const double s_lim = std::clamp(s_t, -limits_.max_steer_rad, limits_.max_steer_rad);
   if (s_lim != s_t) {
-    reasons.push(Reason::make(ReasonCode::ClampSteer, "steering %.3f rad outside ±%.3f", s_t,
+    reasons.push(Reason::make(ReasonCode::kClampSteer, "steering %.3f rad outside ±%.3f", s_t,
                               limits_.max_steer_rad));
     s_t = s_lim;
   }
   const double ds = limits_.max_steer_rate_radps * dt;
   const double s = std::clamp(s_t, last_.steering_rad - ds, last_.steering_rad + ds);
   if (s != s_t) {
-    reasons.push(Reason::make(ReasonCode::ClampSteerRate,
+    reasons.push(Reason::make(ReasonCode::kClampSteerRate,
                               "steering step %.3f -> %.3f rad over rate %.3f rad/s",
                               last_.steering_rad, s_t, limits_.max_steer_rate_radps));
   }

@@ -17,69 +17,69 @@ Reason Reason::make(ReasonCode c, const char* fmt, ...) {
 
 const char* to_string(ReasonCode c) {
   switch (c) {
-    case ReasonCode::None:
+    case ReasonCode::kNone:
       return "none";
-    case ReasonCode::ClampSpeed:
+    case ReasonCode::kClampSpeed:
       return "clamp_speed";
-    case ReasonCode::ClampSpeedCap:
+    case ReasonCode::kClampSpeedCap:
       return "clamp_speed_cap";
-    case ReasonCode::ClampAccel:
+    case ReasonCode::kClampAccel:
       return "clamp_accel";
-    case ReasonCode::ClampJerk:
+    case ReasonCode::kClampJerk:
       return "clamp_jerk";
-    case ReasonCode::ClampSteer:
+    case ReasonCode::kClampSteer:
       return "clamp_steer";
-    case ReasonCode::ClampSteerRate:
+    case ReasonCode::kClampSteerRate:
       return "clamp_steer_rate";
-    case ReasonCode::ClampNotFinite:
+    case ReasonCode::kClampNotFinite:
       return "clamp_not_finite";
-    case ReasonCode::HumanStale:
+    case ReasonCode::kHumanStale:
       return "human_stale";
-    case ReasonCode::ImuStale:
+    case ReasonCode::kImuStale:
       return "imu_stale";
-    case ReasonCode::GpsStale:
+    case ReasonCode::kGpsStale:
       return "gps_stale";
-    case ReasonCode::CameraStale:
+    case ReasonCode::kCameraStale:
       return "camera_stale";
-    case ReasonCode::FeedbackLost:
+    case ReasonCode::kFeedbackLost:
       return "feedback_lost";
-    case ReasonCode::VehicleFault:
+    case ReasonCode::kVehicleFault:
       return "vehicle_fault";
-    case ReasonCode::VehicleEstop:
+    case ReasonCode::kVehicleEstop:
       return "vehicle_estop";
-    case ReasonCode::BusOff:
+    case ReasonCode::kBusOff:
       return "bus_off";
-    case ReasonCode::BusErrorPassive:
+    case ReasonCode::kBusErrorPassive:
       return "bus_error_passive";
-    case ReasonCode::CanTxDown:
+    case ReasonCode::kCanTxDown:
       return "can_tx_down";
-    case ReasonCode::ThreadStall:
+    case ReasonCode::kThreadStall:
       return "thread_stall";
-    case ReasonCode::VehicleNotCanMode:
+    case ReasonCode::kVehicleNotCanMode:
       return "vehicle_not_can_mode";
-    case ReasonCode::RcOverride:
+    case ReasonCode::kRcOverride:
       return "rc_override";
-    case ReasonCode::Booted:
+    case ReasonCode::kBooted:
       return "booted";
-    case ReasonCode::SensorsOk:
+    case ReasonCode::kSensorsOk:
       return "sensors_ok";
-    case ReasonCode::EngageEdge:
+    case ReasonCode::kEngageEdge:
       return "engage_edge";
-    case ReasonCode::Disengage:
+    case ReasonCode::kDisengage:
       return "disengage";
-    case ReasonCode::StopComplete:
+    case ReasonCode::kStopComplete:
       return "stop_complete";
-    case ReasonCode::Recovered:
+    case ReasonCode::kRecovered:
       return "recovered";
-    case ReasonCode::Shutdown:
+    case ReasonCode::kShutdown:
       return "shutdown";
-    case ReasonCode::FaultClearSent:
+    case ReasonCode::kFaultClearSent:
       return "fault_clear_sent";
-    case ReasonCode::FaultClearRefused:
+    case ReasonCode::kFaultClearRefused:
       return "fault_clear_refused";
-    case ReasonCode::FaultClearFailed:
+    case ReasonCode::kFaultClearFailed:
       return "fault_clear_failed";
-    case ReasonCode::FaultClearDone:
+    case ReasonCode::kFaultClearDone:
       return "fault_clear_done";
   }
   return "?";

@@ -77,13 +77,13 @@ bool operator==(const CanFrame& a, const CanFrame& b) {
 
 const char* to_string(BusState s) {
   switch (s) {
-    case BusState::ErrorActive:
+    case BusState::kErrorActive:
       return "error_active";
-    case BusState::ErrorWarning:
+    case BusState::kErrorWarning:
       return "error_warning";
-    case BusState::ErrorPassive:
+    case BusState::kErrorPassive:
       return "error_passive";
-    case BusState::BusOff:
+    case BusState::kBusOff:
       return "bus_off";
   }
   return "unknown";
@@ -91,15 +91,15 @@ const char* to_string(BusState s) {
 
 const char* to_string(BusEvent e) {
   switch (e) {
-    case BusEvent::ErrorActive:
+    case BusEvent::kErrorActive:
       return "error_active";
-    case BusEvent::ErrorWarning:
+    case BusEvent::kErrorWarning:
       return "error_warning";
-    case BusEvent::ErrorPassive:
+    case BusEvent::kErrorPassive:
       return "error_passive";
-    case BusEvent::BusOff:
+    case BusEvent::kBusOff:
       return "bus_off";
-    case BusEvent::Restarted:
+    case BusEvent::kRestarted:
       return "restarted";
   }
   return "unknown";
@@ -108,13 +108,13 @@ const char* to_string(BusEvent e) {
 std::optional<BusEvent> bus_event_from_error_frame(const CanFrame& f) {
   if (!f.is_error()) return std::nullopt;
   const std::uint32_t cls = f.can_id & kCanErrMask;
-  if ((cls & kCanErrBusOff) != 0) return BusEvent::BusOff;
-  if ((cls & kCanErrRestarted) != 0) return BusEvent::Restarted;
+  if ((cls & kCanErrBusOff) != 0) return BusEvent::kBusOff;
+  if ((cls & kCanErrRestarted) != 0) return BusEvent::kRestarted;
   if ((cls & kCanErrCrtl) != 0 && f.dlc >= 2) {
     const std::uint8_t d1 = f.data[1];
-    if ((d1 & (kCanErrCrtlRxPassive | kCanErrCrtlTxPassive)) != 0) return BusEvent::ErrorPassive;
-    if ((d1 & (kCanErrCrtlRxWarning | kCanErrCrtlTxWarning)) != 0) return BusEvent::ErrorWarning;
-    if ((d1 & kCanErrCrtlActive) != 0) return BusEvent::ErrorActive;
+    if ((d1 & (kCanErrCrtlRxPassive | kCanErrCrtlTxPassive)) != 0) return BusEvent::kErrorPassive;
+    if ((d1 & (kCanErrCrtlRxWarning | kCanErrCrtlTxWarning)) != 0) return BusEvent::kErrorWarning;
+    if ((d1 & kCanErrCrtlActive) != 0) return BusEvent::kErrorActive;
   }
   return std::nullopt;
 }
@@ -122,17 +122,17 @@ std::optional<BusEvent> bus_event_from_error_frame(const CanFrame& f) {
 CanFrame error_frame_for(BusEvent e) {
   std::array<std::uint8_t, 8> d{};
   switch (e) {
-    case BusEvent::BusOff:
+    case BusEvent::kBusOff:
       return CanFrame::error(kCanErrBusOff, d);
-    case BusEvent::Restarted:
+    case BusEvent::kRestarted:
       return CanFrame::error(kCanErrRestarted, d);
-    case BusEvent::ErrorPassive:
+    case BusEvent::kErrorPassive:
       d[1] = kCanErrCrtlRxPassive | kCanErrCrtlTxPassive;
       return CanFrame::error(kCanErrCrtl, d);
-    case BusEvent::ErrorWarning:
+    case BusEvent::kErrorWarning:
       d[1] = kCanErrCrtlRxWarning | kCanErrCrtlTxWarning;
       return CanFrame::error(kCanErrCrtl, d);
-    case BusEvent::ErrorActive:
+    case BusEvent::kErrorActive:
       d[1] = kCanErrCrtlActive;
       return CanFrame::error(kCanErrCrtl, d);
   }
@@ -141,17 +141,17 @@ CanFrame error_frame_for(BusEvent e) {
 
 BusState bus_state_after(BusEvent e) {
   switch (e) {
-    case BusEvent::BusOff:
-      return BusState::BusOff;
-    case BusEvent::ErrorPassive:
-      return BusState::ErrorPassive;
-    case BusEvent::ErrorWarning:
-      return BusState::ErrorWarning;
-    case BusEvent::ErrorActive:
-    case BusEvent::Restarted:
-      return BusState::ErrorActive;
+    case BusEvent::kBusOff:
+      return BusState::kBusOff;
+    case BusEvent::kErrorPassive:
+      return BusState::kErrorPassive;
+    case BusEvent::kErrorWarning:
+      return BusState::kErrorWarning;
+    case BusEvent::kErrorActive:
+    case BusEvent::kRestarted:
+      return BusState::kErrorActive;
   }
-  return BusState::ErrorActive;
+  return BusState::kErrorActive;
 }
 
 }  // namespace cahsor::bridge

@@ -37,7 +37,7 @@ CanUri parse_can_uri(std::string_view uri) {
   const std::string_view rest = uri.substr(colon + 1);
   CanUri out;
   if (scheme == "socketcan") {
-    out.kind = CanUri::Kind::SocketCan;
+    out.kind = CanUri::Kind::kSocketCan;
     if (rest.empty()) fail(uri, "IFACE is empty");
     if (rest.size() > 15) fail(uri, "IFACE '" + std::string(rest) + "' is longer than 15 chars");
     for (const char c : rest) {
@@ -49,7 +49,7 @@ CanUri parse_can_uri(std::string_view uri) {
     return out;
   }
   if (scheme == "udp") {
-    out.kind = CanUri::Kind::Udp;
+    out.kind = CanUri::Kind::kUdp;
     const auto c1 = rest.find(':');
     const auto c2 = c1 == std::string_view::npos ? c1 : rest.find(':', c1 + 1);
     if (c2 == std::string_view::npos || rest.find(':', c2 + 1) != std::string_view::npos) {
@@ -70,7 +70,7 @@ CanUri parse_can_uri(std::string_view uri) {
 
 std::unique_ptr<CanPort> open_can_port(std::string_view uri, const CanPortOptions& options) {
   const CanUri u = parse_can_uri(uri);
-  if (u.kind == CanUri::Kind::SocketCan) {
+  if (u.kind == CanUri::Kind::kSocketCan) {
     return std::make_unique<SocketCanPort>(u.socketcan, options, std::string(uri));
   }
   return std::make_unique<UdpCanPort>(u.udp, options, std::string(uri));

@@ -79,13 +79,13 @@ CanFrame std_frame(std::uint32_t id, std::uint8_t dlc) {
 
 std::uint8_t vehicle_state_byte(VehicleState s, std::uint8_t raw) {
   switch (s) {
-    case VehicleState::Normal:
+    case VehicleState::kNormal:
       return 0x00;
-    case VehicleState::EStop:
+    case VehicleState::kEStop:
       return 0x01;
-    case VehicleState::Exception:
+    case VehicleState::kException:
       return 0x02;
-    case VehicleState::Unknown:
+    case VehicleState::kUnknown:
       return raw;
   }
   return raw;
@@ -93,39 +93,39 @@ std::uint8_t vehicle_state_byte(VehicleState s, std::uint8_t raw) {
 VehicleState vehicle_state_of(std::uint8_t b) {
   switch (b) {
     case 0x00:
-      return VehicleState::Normal;
+      return VehicleState::kNormal;
     case 0x01:
-      return VehicleState::EStop;
+      return VehicleState::kEStop;
     case 0x02:
-      return VehicleState::Exception;
+      return VehicleState::kException;
     default:
-      return VehicleState::Unknown;
+      return VehicleState::kUnknown;
   }
 }
 ControlMode control_mode_of(std::uint8_t b) {
   switch (b) {
     case 0x00:
-      return ControlMode::Standby;
+      return ControlMode::kStandby;
     case 0x01:
-      return ControlMode::Can;
+      return ControlMode::kCan;
     case 0x02:  // H2-XLSX and an SE user report
     case 0x03:  // SE-MAN and the SDK enum
-      return ControlMode::Rc;
+      return ControlMode::kRc;
     default:
-      return ControlMode::Unknown;
+      return ControlMode::kUnknown;
   }
 }
 std::uint8_t control_mode_byte(ControlMode m, std::uint8_t raw) {
   // Keep the raw byte when it means the same (so decode -> encode is byte-exact), else canonical.
   if (control_mode_of(raw) == m) return raw;
   switch (m) {
-    case ControlMode::Standby:
+    case ControlMode::kStandby:
       return 0x00;
-    case ControlMode::Can:
+    case ControlMode::kCan:
       return 0x01;
-    case ControlMode::Rc:
+    case ControlMode::kRc:
       return 0x03;
-    case ControlMode::Unknown:
+    case ControlMode::kUnknown:
       return raw;
   }
   return raw;
@@ -134,13 +134,13 @@ std::uint8_t control_mode_byte(ControlMode m, std::uint8_t raw) {
 SwitchPos switch_of(std::uint8_t bits, bool three_way) {
   switch (bits & 0x3) {
     case 0b10:
-      return SwitchPos::Up;
+      return SwitchPos::kUp;
     case 0b11:
-      return SwitchPos::Down;
+      return SwitchPos::kDown;
     case 0b01:
-      return three_way ? SwitchPos::Middle : SwitchPos::Invalid;
+      return three_way ? SwitchPos::kMiddle : SwitchPos::kInvalid;
     default:
-      return SwitchPos::Invalid;
+      return SwitchPos::kInvalid;
   }
 }
 
@@ -199,52 +199,52 @@ std::string hex_id(std::uint32_t id) {
 // ---- names ----
 const char* to_string(ControlMode m) {
   switch (m) {
-    case ControlMode::Standby:
+    case ControlMode::kStandby:
       return "standby";
-    case ControlMode::Can:
+    case ControlMode::kCan:
       return "can";
-    case ControlMode::Rc:
+    case ControlMode::kRc:
       return "rc";
-    case ControlMode::Unknown:
+    case ControlMode::kUnknown:
       return "unknown";
   }
   return "unknown";
 }
 const char* to_string(VehicleState s) {
   switch (s) {
-    case VehicleState::Normal:
+    case VehicleState::kNormal:
       return "normal";
-    case VehicleState::EStop:
+    case VehicleState::kEStop:
       return "estop";
-    case VehicleState::Exception:
+    case VehicleState::kException:
       return "exception";
-    case VehicleState::Unknown:
+    case VehicleState::kUnknown:
       return "unknown";
   }
   return "unknown";
 }
 const char* to_string(SwitchPos p) {
   switch (p) {
-    case SwitchPos::Up:
+    case SwitchPos::kUp:
       return "up";
-    case SwitchPos::Middle:
+    case SwitchPos::kMiddle:
       return "middle";
-    case SwitchPos::Down:
+    case SwitchPos::kDown:
       return "down";
-    case SwitchPos::Invalid:
+    case SwitchPos::kInvalid:
       return "invalid";
   }
   return "invalid";
 }
 const char* to_string(DecodeStatus s) {
   switch (s) {
-    case DecodeStatus::Ok:
+    case DecodeStatus::kOk:
       return "ok";
-    case DecodeStatus::UnknownId:
+    case DecodeStatus::kUnknownId:
       return "unknown_id";
-    case DecodeStatus::WrongDlc:
+    case DecodeStatus::kWrongDlc:
       return "wrong_dlc";
-    case DecodeStatus::NotHunterFrame:
+    case DecodeStatus::kNotHunterFrame:
       return "not_hunter_frame";
   }
   return "unknown";
@@ -321,13 +321,13 @@ std::vector<std::string> se_error_names(std::uint16_t error_code) {
 
 std::uint8_t rc_switch_bits(SwitchPos p, bool three_way) {
   switch (p) {
-    case SwitchPos::Up:
+    case SwitchPos::kUp:
       return 0b10;
-    case SwitchPos::Down:
+    case SwitchPos::kDown:
       return 0b11;
-    case SwitchPos::Middle:
+    case SwitchPos::kMiddle:
       return three_way ? 0b01 : 0b00;
-    case SwitchPos::Invalid:
+    case SwitchPos::kInvalid:
       return 0b00;
   }
   return 0b00;
@@ -344,14 +344,14 @@ std::string VersionChunk::printable() const {
 std::string DecodeResult::describe() const {
   std::string s = hex_id(id) + " " + frame_name(id) + ": ";
   switch (status) {
-    case DecodeStatus::Ok:
+    case DecodeStatus::kOk:
       return s + "ok";
-    case DecodeStatus::UnknownId:
+    case DecodeStatus::kUnknownId:
       return hex_id(id) + ": unknown id, ignored";
-    case DecodeStatus::WrongDlc:
+    case DecodeStatus::kWrongDlc:
       return s + "wrong DLC " + std::to_string(dlc) + " (expected " +
              dlc_list(HunterCodec::accepted_dlcs(id)) + ")";
-    case DecodeStatus::NotHunterFrame:
+    case DecodeStatus::kNotHunterFrame:
       return hex_id(id) + ": not a Hunter frame (extended, remote or error frame)";
   }
   return s;
@@ -432,7 +432,7 @@ EncodeResult HunterCodec::encode(const RcState& m) {
   r.frame = std_frame(kIdRcState, 8);
   auto bits = [&](SwitchPos p, bool three_way, unsigned shift) -> std::uint8_t {
     std::uint8_t b = rc_switch_bits(p, three_way);
-    if (switch_of(b, three_way) != p || p == SwitchPos::Invalid) {
+    if (switch_of(b, three_way) != p || p == SwitchPos::kInvalid) {
       b = static_cast<std::uint8_t>((m.switches_raw >> shift) & 0x3);  // keep what was received
     }
     return static_cast<std::uint8_t>(b << shift);
@@ -540,19 +540,19 @@ DecodeResult HunterCodec::decode_frame(const CanFrame& f) {
   r.id = f.id();
   r.dlc = f.dlc;
   if (f.is_extended() || f.is_rtr() || f.is_error()) {
-    r.status = DecodeStatus::NotHunterFrame;
+    r.status = DecodeStatus::kNotHunterFrame;
     return r;
   }
   const std::uint16_t mask = accepted_dlcs(r.id);
   if (mask == 0) {
-    r.status = DecodeStatus::UnknownId;
+    r.status = DecodeStatus::kUnknownId;
     return r;
   }
   if (f.dlc > kCanMaxDlc || (mask & dlc_bit(f.dlc)) == 0) {
-    r.status = DecodeStatus::WrongDlc;
+    r.status = DecodeStatus::kWrongDlc;
     return r;
   }
-  r.status = DecodeStatus::Ok;
+  r.status = DecodeStatus::kOk;
   switch (r.id) {
     case kIdMotionCommand:
       r.message = MotionCommand{get_s16(f, 0) / 1000.0, get_s16(f, 6) / 1000.0};
@@ -654,7 +654,7 @@ DecodeResult HunterCodec::decode_frame(const CanFrame& f) {
       r.message = BmsStatus{f.data[0], f.data[1], f.data[2], f.data[3]};
       break;
     default:  // unreachable: accepted_dlcs() knows exactly the ids above
-      r.status = DecodeStatus::UnknownId;
+      r.status = DecodeStatus::kUnknownId;
       break;
   }
   return r;
@@ -663,16 +663,16 @@ DecodeResult HunterCodec::decode_frame(const CanFrame& f) {
 DecodeResult HunterCodec::decode(const CanFrame& frame) {
   DecodeResult r = decode_frame(frame);
   switch (r.status) {
-    case DecodeStatus::Ok:
+    case DecodeStatus::kOk:
       ++counters_.decoded;
       break;
-    case DecodeStatus::UnknownId:
+    case DecodeStatus::kUnknownId:
       ++counters_.unknown_id;
       break;
-    case DecodeStatus::WrongDlc:
+    case DecodeStatus::kWrongDlc:
       ++counters_.wrong_dlc;
       break;
-    case DecodeStatus::NotHunterFrame:
+    case DecodeStatus::kNotHunterFrame:
       ++counters_.not_hunter;
       break;
   }

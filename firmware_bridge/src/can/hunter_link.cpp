@@ -9,11 +9,11 @@ using std::chrono::milliseconds;
 
 const char* to_string(ProtocolVersion v) {
   switch (v) {
-    case ProtocolVersion::Unknown:
+    case ProtocolVersion::kUnknown:
       return "unknown";
-    case ProtocolVersion::V1:
+    case ProtocolVersion::kV1:
       return "v1";
-    case ProtocolVersion::V2:
+    case ProtocolVersion::kV2:
       return "v2";
   }
   return "unknown";
@@ -21,15 +21,15 @@ const char* to_string(ProtocolVersion v) {
 
 const char* to_string(EnableState s) {
   switch (s) {
-    case EnableState::Idle:
+    case EnableState::kIdle:
       return "idle";
-    case EnableState::Requested:
+    case EnableState::kRequested:
       return "requested";
-    case EnableState::CommandMode:
+    case EnableState::kCommandMode:
       return "command_mode";
-    case EnableState::Failed:
+    case EnableState::kFailed:
       return "failed";
-    case EnableState::Lost:
+    case EnableState::kLost:
       return "lost";
   }
   return "unknown";
@@ -37,29 +37,29 @@ const char* to_string(EnableState s) {
 
 const char* to_string(Feedback f) {
   switch (f) {
-    case Feedback::SystemState:
+    case Feedback::kSystemState:
       return "system_state";
-    case Feedback::MotionState:
+    case Feedback::kMotionState:
       return "motion_state";
-    case Feedback::RcState:
+    case Feedback::kRcState:
       return "rc_state";
-    case Feedback::ActuatorHs1:
+    case Feedback::kActuatorHs1:
       return "actuator_hs1";
-    case Feedback::ActuatorHs2:
+    case Feedback::kActuatorHs2:
       return "actuator_hs2";
-    case Feedback::ActuatorHs3:
+    case Feedback::kActuatorHs3:
       return "actuator_hs3";
-    case Feedback::ActuatorLs1:
+    case Feedback::kActuatorLs1:
       return "actuator_ls1";
-    case Feedback::ActuatorLs2:
+    case Feedback::kActuatorLs2:
       return "actuator_ls2";
-    case Feedback::ActuatorLs3:
+    case Feedback::kActuatorLs3:
       return "actuator_ls3";
-    case Feedback::Odometry:
+    case Feedback::kOdometry:
       return "odometry";
-    case Feedback::BmsBasic:
+    case Feedback::kBmsBasic:
       return "bms_basic";
-    case Feedback::BmsStatus:
+    case Feedback::kBmsStatus:
       return "bms_status";
   }
   return "unknown";
@@ -68,29 +68,29 @@ const char* to_string(Feedback f) {
 std::optional<Feedback> feedback_for_id(std::uint32_t id) {
   switch (id) {
     case kIdSystemState:
-      return Feedback::SystemState;
+      return Feedback::kSystemState;
     case kIdMotionState:
-      return Feedback::MotionState;
+      return Feedback::kMotionState;
     case kIdRcState:
-      return Feedback::RcState;
+      return Feedback::kRcState;
     case kIdActuatorHs1:
-      return Feedback::ActuatorHs1;
+      return Feedback::kActuatorHs1;
     case kIdActuatorHs1 + 1:
-      return Feedback::ActuatorHs2;
+      return Feedback::kActuatorHs2;
     case kIdActuatorHs1 + 2:
-      return Feedback::ActuatorHs3;
+      return Feedback::kActuatorHs3;
     case kIdActuatorLs1:
-      return Feedback::ActuatorLs1;
+      return Feedback::kActuatorLs1;
     case kIdActuatorLs1 + 1:
-      return Feedback::ActuatorLs2;
+      return Feedback::kActuatorLs2;
     case kIdActuatorLs1 + 2:
-      return Feedback::ActuatorLs3;
+      return Feedback::kActuatorLs3;
     case kIdOdometry:
-      return Feedback::Odometry;
+      return Feedback::kOdometry;
     case kIdBmsBasic:
-      return Feedback::BmsBasic;
+      return Feedback::kBmsBasic;
     case kIdBmsStatus:
-      return Feedback::BmsStatus;
+      return Feedback::kBmsStatus;
     default:
       return std::nullopt;
   }
@@ -99,18 +99,18 @@ std::optional<Feedback> feedback_for_id(std::uint32_t id) {
 std::array<Duration, kFeedbackCount> HunterLinkConfig::default_timeouts() {
   std::array<Duration, kFeedbackCount> t{};
   auto set = [&](Feedback f, Duration d) { t[static_cast<std::size_t>(f)] = d; };
-  set(Feedback::SystemState, milliseconds(500));  // 100 ms period
-  set(Feedback::MotionState, milliseconds(100));  // 20 ms
-  set(Feedback::RcState, Duration::zero());       // no documented period on a Hunter
-  set(Feedback::ActuatorHs1, milliseconds(100));  // 20 ms
-  set(Feedback::ActuatorHs2, milliseconds(100));
-  set(Feedback::ActuatorHs3, milliseconds(100));
-  set(Feedback::ActuatorLs1, milliseconds(500));  // 100 ms
-  set(Feedback::ActuatorLs2, milliseconds(500));
-  set(Feedback::ActuatorLs3, milliseconds(500));
-  set(Feedback::Odometry, milliseconds(100));   // 20 ms
-  set(Feedback::BmsBasic, milliseconds(2500));  // 500 ms
-  set(Feedback::BmsStatus, Duration::zero());   // DLC/period not confirmed on the SE
+  set(Feedback::kSystemState, milliseconds(500));  // 100 ms period
+  set(Feedback::kMotionState, milliseconds(100));  // 20 ms
+  set(Feedback::kRcState, Duration::zero());       // no documented period on a Hunter
+  set(Feedback::kActuatorHs1, milliseconds(100));  // 20 ms
+  set(Feedback::kActuatorHs2, milliseconds(100));
+  set(Feedback::kActuatorHs3, milliseconds(100));
+  set(Feedback::kActuatorLs1, milliseconds(500));  // 100 ms
+  set(Feedback::kActuatorLs2, milliseconds(500));
+  set(Feedback::kActuatorLs3, milliseconds(500));
+  set(Feedback::kOdometry, milliseconds(100));   // 20 ms
+  set(Feedback::kBmsBasic, milliseconds(2500));  // 500 ms
+  set(Feedback::kBmsStatus, Duration::zero());   // DLC/period not confirmed on the SE
   return t;
 }
 
@@ -122,12 +122,12 @@ void ProtocolDetector::observe(const CanFrame& f) {
 }
 
 ProtocolVersion ProtocolDetector::result() const {
-  if (v1_ == v2_) return ProtocolVersion::Unknown;
-  return v1_ ? ProtocolVersion::V1 : ProtocolVersion::V2;
+  if (v1_ == v2_) return ProtocolVersion::kUnknown;
+  return v1_ ? ProtocolVersion::kV1 : ProtocolVersion::kV2;
 }
 
 bool HunterFaults::any() const {
-  if (vehicle_state != VehicleState::Normal || error_code != 0 || stale_mask != 0) return true;
+  if (vehicle_state != VehicleState::kNormal || error_code != 0 || stale_mask != 0) return true;
   for (const auto d : driver_faults) {
     if (d != 0) return true;
   }
@@ -136,7 +136,7 @@ bool HunterFaults::any() const {
 
 std::vector<std::string> HunterFaults::describe() const {
   std::vector<std::string> out;
-  if (vehicle_state != VehicleState::Normal) {
+  if (vehicle_state != VehicleState::kNormal) {
     out.push_back(std::string("vehicle_state=") + to_string(vehicle_state));
   }
   for (auto& n : se_error_names(error_code)) {
@@ -180,14 +180,15 @@ DecodeResult HunterLink::on_frame(const ReceivedFrame& rx) {
         using T = std::decay_t<decltype(m)>;
         if constexpr (std::is_same_v<T, SystemState>) {
           system_ = Stamped<SystemState>{m, t};
-          const bool can_mode = m.control_mode == ControlMode::Can;
-          const bool waiting = enable_ == EnableState::Requested || enable_ == EnableState::Failed;
+          const bool can_mode = m.control_mode == ControlMode::kCan;
+          const bool waiting =
+              enable_ == EnableState::kRequested || enable_ == EnableState::kFailed;
           if (waiting && can_mode && t >= enable_requested_) {
             // Only a report received after the request counts; a Failed request that is
             // answered late still reaches command mode (the caller reads the state).
-            enable_ = EnableState::CommandMode;
-          } else if (enable_ == EnableState::CommandMode && !can_mode) {
-            enable_ = EnableState::Lost;
+            enable_ = EnableState::kCommandMode;
+          } else if (enable_ == EnableState::kCommandMode && !can_mode) {
+            enable_ = EnableState::kLost;
           }
         } else if constexpr (std::is_same_v<T, MotionState>) {
           motion_ = Stamped<MotionState>{m, t};
@@ -221,7 +222,7 @@ SendResult HunterLink::request_command_mode() {
   const SendResult s = port_.send(e.frame);
   std::lock_guard lock(mu_);
   if (s.ok()) {
-    enable_ = EnableState::Requested;
+    enable_ = EnableState::kRequested;
     enable_requested_ = t0;
   }
   return s;
@@ -231,7 +232,7 @@ SendResult HunterLink::request_standby() {
   const EncodeResult e = HunterCodec::encode(ControlModeCommand{kControlModeStandby});
   const SendResult s = port_.send(e.frame);
   std::lock_guard lock(mu_);
-  if (s.ok()) enable_ = EnableState::Idle;
+  if (s.ok()) enable_ = EnableState::kIdle;
   return s;
 }
 
@@ -274,8 +275,8 @@ void HunterLink::reset_detection() {
 EnableState HunterLink::enable_state() const {
   const MonoTime now = clock_.now();
   std::lock_guard lock(mu_);
-  if (enable_ == EnableState::Requested && now - enable_requested_ > config_.enable_timeout) {
-    enable_ = EnableState::Failed;  // the deadline passing is a fact, not a decision
+  if (enable_ == EnableState::kRequested && now - enable_requested_ > config_.enable_timeout) {
+    enable_ = EnableState::kFailed;  // the deadline passing is a fact, not a decision
   }
   return enable_;
 }

@@ -10,13 +10,13 @@ namespace cahsor::bridge {
 
 const char* to_string(SendStatus s) {
   switch (s) {
-    case SendStatus::Ok:
+    case SendStatus::kOk:
       return "ok";
-    case SendStatus::WouldBlock:
+    case SendStatus::kWouldBlock:
       return "would-block";
-    case SendStatus::InterfaceDown:
+    case SendStatus::kInterfaceDown:
       return "interface-down";
-    case SendStatus::Error:
+    case SendStatus::kError:
       return "error";
   }
   return "unknown";
@@ -65,19 +65,19 @@ void PortState::count_rx(const CanFrame& f, MonoTime t) {
   const auto ev = bus_event_from_error_frame(f);
   if (!ev) return;
   switch (*ev) {
-    case BusEvent::BusOff:
+    case BusEvent::kBusOff:
       bus_off_.fetch_add(1, std::memory_order_relaxed);
       break;
-    case BusEvent::ErrorPassive:
+    case BusEvent::kErrorPassive:
       error_passive_.fetch_add(1, std::memory_order_relaxed);
       break;
-    case BusEvent::ErrorWarning:
+    case BusEvent::kErrorWarning:
       error_warning_.fetch_add(1, std::memory_order_relaxed);
       break;
-    case BusEvent::Restarted:
+    case BusEvent::kRestarted:
       restarted_.fetch_add(1, std::memory_order_relaxed);
       break;
-    case BusEvent::ErrorActive:
+    case BusEvent::kErrorActive:
       break;
   }
   state_.store(bus_state_after(*ev), std::memory_order_release);
@@ -86,14 +86,14 @@ void PortState::count_rx(const CanFrame& f, MonoTime t) {
 
 void PortState::count_send(const SendResult& r) {
   switch (r.status) {
-    case SendStatus::Ok:
+    case SendStatus::kOk:
       tx_frames.fetch_add(1, std::memory_order_relaxed);
       break;
-    case SendStatus::WouldBlock:
+    case SendStatus::kWouldBlock:
       tx_would_block.fetch_add(1, std::memory_order_relaxed);
       break;
-    case SendStatus::InterfaceDown:
-    case SendStatus::Error:
+    case SendStatus::kInterfaceDown:
+    case SendStatus::kError:
       tx_failed.fetch_add(1, std::memory_order_relaxed);
       break;
   }
@@ -140,16 +140,16 @@ SendResult send_failure(int err) {
     case EWOULDBLOCK:
 #endif
     case ENOBUFS:
-      return {SendStatus::WouldBlock, err};
+      return {SendStatus::kWouldBlock, err};
     case ENETDOWN:
     case ENODEV:
     case ENXIO:
     case ENETUNREACH:
     case EHOSTUNREACH:
     case ECONNREFUSED:
-      return {SendStatus::InterfaceDown, err};
+      return {SendStatus::kInterfaceDown, err};
     default:
-      return {SendStatus::Error, err};
+      return {SendStatus::kError, err};
   }
 }
 

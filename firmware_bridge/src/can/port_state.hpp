@@ -38,7 +38,7 @@ class PortState {
  private:
   void push_event(BusEvent e, MonoTime t);
 
-  std::atomic<BusState> state_{BusState::ErrorActive};
+  std::atomic<BusState> state_{BusState::kErrorActive};
   std::atomic<std::uint64_t> bus_off_{0};
   std::atomic<std::uint64_t> error_passive_{0};
   std::atomic<std::uint64_t> error_warning_{0};

@@ -106,7 +106,7 @@ SocketCanPort::~SocketCanPort() {
 SendResult SocketCanPort::send(const CanFrame& frame) {
   SendResult r;
   if (!frame.valid()) {
-    r = {SendStatus::Error, EINVAL};
+    r = {SendStatus::kError, EINVAL};
     impl_->st.count_send(r);
     return r;
   }
@@ -118,7 +118,7 @@ SendResult SocketCanPort::send(const CanFrame& frame) {
   if (n < 0) {
     r = detail::send_failure(errno);
   } else if (n != static_cast<ssize_t>(sizeof cf)) {
-    r = {SendStatus::Error, EMSGSIZE};
+    r = {SendStatus::kError, EMSGSIZE};
   }
   impl_->st.count_send(r);
   return r;

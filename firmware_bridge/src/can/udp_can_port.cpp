@@ -126,7 +126,7 @@ SendResult UdpCanPort::send(const CanFrame& frame) {
   Impl& m = *impl_;
   SendResult r;
   if (!frame.valid()) {
-    r = {SendStatus::Error, EINVAL};
+    r = {SendStatus::kError, EINVAL};
     m.st.count_send(r);
     return r;
   }
@@ -138,7 +138,7 @@ SendResult UdpCanPort::send(const CanFrame& frame) {
   } else if (sent < 0) {
     r = detail::send_failure(errno);
   } else {
-    r = {SendStatus::Error, EMSGSIZE};
+    r = {SendStatus::kError, EMSGSIZE};
   }
   m.st.count_send(r);
   return r;

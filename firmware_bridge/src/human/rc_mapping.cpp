@@ -33,7 +33,7 @@ hunter::SwitchPos sw(const hunter::RcState& rc, RcSwitch s) {
     case RcSwitch::kNone:
       break;
   }
-  return hunter::SwitchPos::Invalid;
+  return hunter::SwitchPos::kInvalid;
 }
 
 }  // namespace
@@ -50,16 +50,16 @@ HumanCommand map_rc(const hunter::RcState& rc, MonoTime stamp, std::uint64_t seq
   double vmax = m.max_speed_mps[0];
   if (m.speed_range_switch != RcSwitch::kNone) {
     switch (sw(rc, m.speed_range_switch)) {
-      case hunter::SwitchPos::Up:
+      case hunter::SwitchPos::kUp:
         vmax = m.max_speed_mps[0];
         break;
-      case hunter::SwitchPos::Middle:
+      case hunter::SwitchPos::kMiddle:
         vmax = m.max_speed_mps[1];
         break;
-      case hunter::SwitchPos::Down:
+      case hunter::SwitchPos::kDown:
         vmax = m.max_speed_mps[2];
         break;
-      case hunter::SwitchPos::Invalid:
+      case hunter::SwitchPos::kInvalid:
         vmax = m.max_speed_mps[0];
         break;  // the lowest range
     }
@@ -70,7 +70,7 @@ HumanCommand map_rc(const hunter::RcState& rc, MonoTime stamp, std::uint64_t seq
     c.enabled = true;
   } else {
     const auto pos = sw(rc, m.enable_switch);
-    c.enabled = pos != hunter::SwitchPos::Invalid && pos == m.enable_position;
+    c.enabled = pos != hunter::SwitchPos::kInvalid && pos == m.enable_position;
   }
   return c;
 }

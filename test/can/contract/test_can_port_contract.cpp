@@ -76,11 +76,11 @@ TEMPLATE_TEST_CASE("error frames become bus-state events", "[contract]", UdpBack
                    SocketCanBackend) {
   CAHSOR_REQUIRE_BACKEND(TestType);
   auto [a, b] = TestType::make_pair();
-  CHECK(b->bus_state() == BusState::ErrorActive);
-  const BusEvent sequence[] = {BusEvent::ErrorWarning, BusEvent::ErrorPassive, BusEvent::BusOff,
-                               BusEvent::Restarted, BusEvent::ErrorActive};
-  const BusState states[] = {BusState::ErrorWarning, BusState::ErrorPassive, BusState::BusOff,
-                             BusState::ErrorActive, BusState::ErrorActive};
+  CHECK(b->bus_state() == BusState::kErrorActive);
+  const BusEvent sequence[] = {BusEvent::kErrorWarning, BusEvent::kErrorPassive, BusEvent::kBusOff,
+                               BusEvent::kRestarted, BusEvent::kErrorActive};
+  const BusState states[] = {BusState::kErrorWarning, BusState::kErrorPassive, BusState::kBusOff,
+                             BusState::kErrorActive, BusState::kErrorActive};
   for (std::size_t i = 0; i < std::size(sequence); ++i) {
     REQUIRE(a->send(error_frame_for(sequence[i])).ok());
     const auto rx = b->receive(kWait);
@@ -108,12 +108,12 @@ TEMPLATE_TEST_CASE("error frames outside the error mask are not delivered", "[co
   CanPortOptions ob;
   ob.error_mask = kCanErrBusOff;  // only bus-off
   auto [a, b] = TestType::make_pair({}, ob);
-  REQUIRE(a->send(error_frame_for(BusEvent::ErrorPassive)).ok());  // CRTL class: filtered
-  REQUIRE(a->send(error_frame_for(BusEvent::BusOff)).ok());
+  REQUIRE(a->send(error_frame_for(BusEvent::kErrorPassive)).ok());  // CRTL class: filtered
+  REQUIRE(a->send(error_frame_for(BusEvent::kBusOff)).ok());
   const auto rx = b->receive(kWait);
   REQUIRE(rx.has_value());
-  CHECK(rx->frame == error_frame_for(BusEvent::BusOff));
-  CHECK(b->bus_state() == BusState::BusOff);
+  CHECK(rx->frame == error_frame_for(BusEvent::kBusOff));
+  CHECK(b->bus_state() == BusState::kBusOff);
   CHECK_FALSE(b->receive(Duration::zero()).has_value());
 }
 
@@ -163,12 +163,12 @@ TEMPLATE_TEST_CASE("an invalid frame is an Error and is never sent", "[contract]
   CanFrame bad;
   bad.can_id = 0x800;  // 12-bit id without EFF
   SendResult r = a->send(bad);
-  CHECK(r.status == SendStatus::Error);
+  CHECK(r.status == SendStatus::kError);
   CHECK(r.error_number == EINVAL);
   bad.can_id = 0x123;
   bad.dlc = 9;
   r = a->send(bad);
-  CHECK(r.status == SendStatus::Error);
+  CHECK(r.status == SendStatus::kError);
   CHECK(a->counters().tx_failed == 2);
   CHECK(a->counters().tx_frames == 0);
   CHECK_FALSE(b->receive(milliseconds(20)).has_value());
@@ -186,9 +186,9 @@ TEMPLATE_TEST_CASE("a vanished peer is InterfaceDown, not WouldBlock", "[contrac
     bool down = false;
     for (int i = 0; i < 100 && !down; ++i) {
       const SendResult r = a->send(CanFrame::standard(0x111));
-      CHECK(r.status != SendStatus::WouldBlock);
-      CHECK(r.status != SendStatus::Error);
-      down = r.status == SendStatus::InterfaceDown;
+      CHECK(r.status != SendStatus::kWouldBlock);
+      CHECK(r.status != SendStatus::kError);
+      down = r.status == SendStatus::kInterfaceDown;
       if (down) CHECK(r.error_number == ECONNREFUSED);
       std::this_thread::yield();
     }
@@ -249,7 +249,7 @@ TEMPLATE_TEST_CASE("a burst of 1000 frames arrives complete and in order", "[con
           0x100 + (i % 0x100), std::array<std::uint8_t, 2>{static_cast<std::uint8_t>(i >> 8),
                                                            static_cast<std::uint8_t>(i)});
       SendResult r = port->send(f);
-      while (r.status == SendStatus::WouldBlock) {  // back-pressure is allowed, loss is not
+      while (r.status == SendStatus::kWouldBlock) {  // back-pressure is allowed, loss is not
         would_block.fetch_add(1);
         std::this_thread::yield();
         r = port->send(f);

@@ -159,11 +159,11 @@ TEST_CASE("udp: datagrams from anyone but the peer never arrive", "[udp]") {
 
 TEST_CASE("udp: a bus-off injected by the peer reaches the bus state", "[udp]") {
   Fixture fx;
-  fx.peer.send_to(fx.port_no(), datagram(0, {error_frame_for(BusEvent::BusOff)}));
+  fx.peer.send_to(fx.port_no(), datagram(0, {error_frame_for(BusEvent::kBusOff)}));
   const auto rx = fx.port->receive(kWait);
   REQUIRE(rx.has_value());
-  CHECK(fx.port->bus_state() == BusState::BusOff);
-  CHECK(fx.port->next_bus_event()->event == BusEvent::BusOff);
+  CHECK(fx.port->bus_state() == BusState::kBusOff);
+  CHECK(fx.port->next_bus_event()->event == BusEvent::kBusOff);
 }
 
 TEST_CASE("udp: the bus-event queue keeps the newest 64", "[udp]") {
@@ -171,7 +171,7 @@ TEST_CASE("udp: the bus-event queue keeps the newest 64", "[udp]") {
   std::vector<CanFrame> frames;
   frames.reserve(70);
   for (int i = 0; i < 70; ++i) {
-    frames.push_back(error_frame_for(i % 2 == 0 ? BusEvent::ErrorPassive : BusEvent::Restarted));
+    frames.push_back(error_frame_for(i % 2 == 0 ? BusEvent::kErrorPassive : BusEvent::kRestarted));
   }
   fx.peer.send_to(fx.port_no(), datagram(0, frames));
   for (int i = 0; i < 70; ++i) {
@@ -185,6 +185,6 @@ TEST_CASE("udp: the bus-event queue keeps the newest 64", "[udp]") {
   }
   CHECK(n == 64);
   REQUIRE(first.has_value());
-  CHECK(first->event == BusEvent::ErrorPassive);  // event #6 (0-based), an even one
+  CHECK(first->event == BusEvent::kErrorPassive);  // event #6 (0-based), an even one
   CHECK(fx.port->counters().error_passive == 35);
 }

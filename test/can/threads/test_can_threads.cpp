@@ -40,7 +40,7 @@ TEST_CASE("link and udp port under concurrent receive, send and read", "[threads
   std::thread control([&] {
     for (int i = 0; i < kCommands; ++i) {
       SendResult r = link.send_motion({(i % 100) / 100.0, 0.0}).send;
-      while (r.status == SendStatus::WouldBlock) {
+      while (r.status == SendStatus::kWouldBlock) {
         r = link.send_motion({0.0, 0.0}).send;
       }
     }

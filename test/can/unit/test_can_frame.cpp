@@ -67,23 +67,23 @@ TEST_CASE("equality ignores bytes past the DLC and RTR data", "[frame]") {
 }
 
 TEST_CASE("error frames map to bus-state events", "[frame][bus]") {
-  for (const BusEvent e : {BusEvent::ErrorActive, BusEvent::ErrorWarning, BusEvent::ErrorPassive,
-                           BusEvent::BusOff, BusEvent::Restarted}) {
+  for (const BusEvent e : {BusEvent::kErrorActive, BusEvent::kErrorWarning, BusEvent::kErrorPassive,
+                           BusEvent::kBusOff, BusEvent::kRestarted}) {
     const CanFrame f = error_frame_for(e);
     CHECK(f.is_error());
     CHECK(f.dlc == 8);
     REQUIRE(bus_event_from_error_frame(f).has_value());
     CHECK(*bus_event_from_error_frame(f) == e);
   }
-  CHECK(bus_state_after(BusEvent::BusOff) == BusState::BusOff);
-  CHECK(bus_state_after(BusEvent::Restarted) == BusState::ErrorActive);
-  CHECK(bus_state_after(BusEvent::ErrorPassive) == BusState::ErrorPassive);
+  CHECK(bus_state_after(BusEvent::kBusOff) == BusState::kBusOff);
+  CHECK(bus_state_after(BusEvent::kRestarted) == BusState::kErrorActive);
+  CHECK(bus_state_after(BusEvent::kErrorPassive) == BusState::kErrorPassive);
   // Only TX passive set: still passive; only RX warning: warning.
   std::array<std::uint8_t, 8> d{};
   d[1] = kCanErrCrtlTxPassive;
-  CHECK(*bus_event_from_error_frame(CanFrame::error(kCanErrCrtl, d)) == BusEvent::ErrorPassive);
+  CHECK(*bus_event_from_error_frame(CanFrame::error(kCanErrCrtl, d)) == BusEvent::kErrorPassive);
   d[1] = kCanErrCrtlRxWarning;
-  CHECK(*bus_event_from_error_frame(CanFrame::error(kCanErrCrtl, d)) == BusEvent::ErrorWarning);
+  CHECK(*bus_event_from_error_frame(CanFrame::error(kCanErrCrtl, d)) == BusEvent::kErrorWarning);
   // Overflow alone says nothing about the state; nor does an ACK error, nor a data frame.
   d[1] = kCanErrCrtlRxOverflow;
   CHECK_FALSE(bus_event_from_error_frame(CanFrame::error(kCanErrCrtl, d)).has_value());
@@ -92,7 +92,7 @@ TEST_CASE("error frames map to bus-state events", "[frame][bus]") {
   // Bus-off wins over a simultaneous controller report.
   d[1] = kCanErrCrtlTxPassive;
   CHECK(*bus_event_from_error_frame(CanFrame::error(kCanErrBusOff | kCanErrCrtl, d)) ==
-        BusEvent::BusOff);
+        BusEvent::kBusOff);
   // A truncated CRTL frame (dlc < 2) cannot be read: no event.
   CanFrame t = CanFrame::error(kCanErrCrtl, d);
   t.dlc = 1;
@@ -101,13 +101,13 @@ TEST_CASE("error frames map to bus-state events", "[frame][bus]") {
 
 TEST_CASE("send errno mapping: would-block vs interface-down vs error", "[frame][send]") {
   for (const int e : {EAGAIN, EWOULDBLOCK, ENOBUFS}) {
-    CHECK(send_result_from_errno(e).status == SendStatus::WouldBlock);
+    CHECK(send_result_from_errno(e).status == SendStatus::kWouldBlock);
   }
   for (const int e : {ENETDOWN, ENODEV, ENXIO, ENETUNREACH, EHOSTUNREACH, ECONNREFUSED}) {
-    CHECK(send_result_from_errno(e).status == SendStatus::InterfaceDown);
+    CHECK(send_result_from_errno(e).status == SendStatus::kInterfaceDown);
   }
   for (const int e : {EINVAL, EBADF, EMSGSIZE, EPERM, EFAULT}) {
-    CHECK(send_result_from_errno(e).status == SendStatus::Error);
+    CHECK(send_result_from_errno(e).status == SendStatus::kError);
   }
   const SendResult r = send_result_from_errno(ENETDOWN);
   CHECK(r.error_number == ENETDOWN);
@@ -116,7 +116,7 @@ TEST_CASE("send errno mapping: would-block vs interface-down vs error", "[frame]
 }
 
 TEST_CASE("names", "[frame]") {
-  CHECK(std::string(to_string(BusState::ErrorPassive)) == "error_passive");
-  CHECK(std::string(to_string(BusEvent::Restarted)) == "restarted");
-  CHECK(std::string(to_string(SendStatus::WouldBlock)) == "would-block");
+  CHECK(std::string(to_string(BusState::kErrorPassive)) == "error_passive");
+  CHECK(std::string(to_string(BusEvent::kRestarted)) == "restarted");
+  CHECK(std::string(to_string(SendStatus::kWouldBlock)) == "would-block");
 }

@@ -9,10 +9,10 @@ using namespace cahsor::bridge;
 
 TEST_CASE("good uris", "[uri]") {
   const CanUri s = parse_can_uri("socketcan:can0");
-  CHECK(s.kind == CanUri::Kind::SocketCan);
+  CHECK(s.kind == CanUri::Kind::kSocketCan);
   CHECK(s.socketcan.interface == "can0");
   const CanUri u = parse_can_uri("udp:20001:127.0.0.1:20000");
-  CHECK(u.kind == CanUri::Kind::Udp);
+  CHECK(u.kind == CanUri::Kind::kUdp);
   CHECK(u.udp.local_port == 20001);
   CHECK(u.udp.peer_host == "127.0.0.1");
   CHECK(u.udp.peer_port == 20000);

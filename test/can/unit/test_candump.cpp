@@ -36,7 +36,7 @@ TEST_CASE("parse the forms candump and cansend use", "[candump]") {
   // Error frames as candump prints them: 8 digits with the ERR flag.
   r = parse_candump_line("20000040#0000000000000000");
   REQUIRE(r.ok());
-  CHECK(r.line->frame == error_frame_for(BusEvent::BusOff));
+  CHECK(r.line->frame == error_frame_for(BusEvent::kBusOff));
 }
 
 TEST_CASE("precise errors with column", "[candump]") {
@@ -86,7 +86,7 @@ TEST_CASE("format is what cansend accepts, and round-trips", "[candump]") {
   CHECK(format_candump(CanFrame::extended(0x1)) == "00000001#");
   CHECK(format_candump(CanFrame::remote(0x123, 0)) == "123#R");
   CHECK(format_candump(CanFrame::remote(0x123, 5)) == "123#R5");
-  CHECK(format_candump(error_frame_for(BusEvent::ErrorPassive)) == "20000004#0030000000000000");
+  CHECK(format_candump(error_frame_for(BusEvent::kErrorPassive)) == "20000004#0030000000000000");
   CHECK(format_candump_log(CanFrame::standard(0x111, std::array<std::uint8_t, 1>{0xAB}), 1.5,
                            "can0") == "(1.500000) can0 111#AB");
   // Every DLC, standard/extended/RTR/error: format -> parse gives the same frame.

@@ -31,7 +31,7 @@ TEST_CASE("encode: header and one standard frame, byte-exact", "[cannelloni]") {
 TEST_CASE("encode: extended, RTR (no data section), error frame, DLC 0", "[cannelloni]") {
   const std::vector<CanFrame> frames{
       CanFrame::extended(0x1ABCDEF0 & 0x1FFFFFFF, std::array<std::uint8_t, 1>{0x55}),
-      CanFrame::remote(0x7FF, 6), error_frame_for(BusEvent::BusOff), CanFrame::standard(0x001)};
+      CanFrame::remote(0x7FF, 6), error_frame_for(BusEvent::kBusOff), CanFrame::standard(0x001)};
   std::array<std::uint8_t, 128> buf{};
   const std::size_t n = cannelloni_encode(frames, 0, buf);
   const Bytes expect{0x02, 0x00, 0x00, 0x00, 0x04,                             //

@@ -83,9 +83,9 @@ TEST_CASE("ref6 #6 motion state 0x221", "[codec][vector]") {
 
 TEST_CASE("ref6 #7 system state 0x211 with SE error bits", "[codec][vector]") {
   const auto s = decode_as<SystemState>("211#020300F301140007");
-  CHECK(s.vehicle_state == VehicleState::Exception);
+  CHECK(s.vehicle_state == VehicleState::kException);
   CHECK(s.vehicle_state_raw == 2);
-  CHECK(s.control_mode == ControlMode::Rc);
+  CHECK(s.control_mode == ControlMode::kRc);
   CHECK(s.control_mode_raw == 3);
   CHECK(s.battery_voltage_v == Approx(24.3).margin(1e-12));
   CHECK(s.error_code == 0x0114);
@@ -131,10 +131,10 @@ TEST_CASE("ref6 more: odometry 0x311", "[codec][vector]") {
 
 TEST_CASE("ref6 more: RC state 0x241", "[codec][vector]") {
   const auto rc = decode_as<RcState>("241#B610F0649C000005");
-  CHECK(rc.swa == SwitchPos::Up);
-  CHECK(rc.swb == SwitchPos::Middle);
-  CHECK(rc.swc == SwitchPos::Down);
-  CHECK(rc.swd == SwitchPos::Up);
+  CHECK(rc.swa == SwitchPos::kUp);
+  CHECK(rc.swb == SwitchPos::kMiddle);
+  CHECK(rc.swc == SwitchPos::kDown);
+  CHECK(rc.swd == SwitchPos::kUp);
   CHECK(rc.right_h == 16);
   CHECK(rc.right_v == -16);
   CHECK(rc.left_v == 100);
@@ -164,7 +164,7 @@ TEST_CASE("derived: every host frame encodes and decodes", "[codec][vector]") {
   CHECK(encoded(FaultClearCommand{kFaultClearAllH2}) == "441#FF00000000000000");
   LightCommand on;
   on.enable = true;
-  on.front_mode = static_cast<std::uint8_t>(LightMode::On);
+  on.front_mode = static_cast<std::uint8_t>(LightMode::kOn);
   on.count = 9;
   CHECK(encoded(on) == "121#0101000000000009");
   LightCommand custom{true, 3, 0x40, 2, 0x20, 0xFF};
@@ -186,23 +186,23 @@ TEST_CASE("derived: every host frame encodes and decodes", "[codec][vector]") {
 
 TEST_CASE("derived: every robot frame encodes byte-exact", "[codec][vector]") {
   SystemState s;
-  s.vehicle_state = VehicleState::Normal;
-  s.control_mode = ControlMode::Can;
+  s.vehicle_state = VehicleState::kNormal;
+  s.control_mode = ControlMode::kCan;
   s.battery_voltage_v = 25.8;
   s.error_code = kSeErrRcCommLost | kSeErrEStop;
   s.count = 0x2A;
   CHECK(encoded(s) == "211#000101020084002A");
-  s.control_mode = ControlMode::Rc;  // canonical RC byte is 0x03 (SE-MAN)
+  s.control_mode = ControlMode::kRc;  // canonical RC byte is 0x03 (SE-MAN)
   CHECK(encoded(s) == "211#000301020084002A");
   s.control_mode_raw = 0x02;  // a raw 0x02 that also means RC is kept
   CHECK(encoded(s) == "211#000201020084002A");
 
   CHECK(encoded(MotionState{-1.5, 0.123}) == "221#FA2400000000007B");
   RcState rc;
-  rc.swa = SwitchPos::Down;
-  rc.swb = SwitchPos::Up;
-  rc.swc = SwitchPos::Middle;
-  rc.swd = SwitchPos::Down;
+  rc.swa = SwitchPos::kDown;
+  rc.swb = SwitchPos::kUp;
+  rc.swc = SwitchPos::kMiddle;
+  rc.swd = SwitchPos::kDown;
   rc.right_h = -1;
   rc.left_v = 127;
   rc.var_a = -128;
@@ -253,13 +253,13 @@ TEST_CASE("SE error names cover every bit", "[codec]") {
 }
 
 TEST_CASE("0x211 vehicle state and control mode bytes", "[codec]") {
-  CHECK(decode_as<SystemState>("211#0000000000000000").vehicle_state == VehicleState::Normal);
-  CHECK(decode_as<SystemState>("211#0100000000000000").vehicle_state == VehicleState::EStop);
-  CHECK(decode_as<SystemState>("211#0700000000000000").vehicle_state == VehicleState::Unknown);
-  CHECK(decode_as<SystemState>("211#0001000000000000").control_mode == ControlMode::Can);
-  CHECK(decode_as<SystemState>("211#0002000000000000").control_mode == ControlMode::Rc);
-  CHECK(decode_as<SystemState>("211#0003000000000000").control_mode == ControlMode::Rc);
-  CHECK(decode_as<SystemState>("211#0009000000000000").control_mode == ControlMode::Unknown);
+  CHECK(decode_as<SystemState>("211#0000000000000000").vehicle_state == VehicleState::kNormal);
+  CHECK(decode_as<SystemState>("211#0100000000000000").vehicle_state == VehicleState::kEStop);
+  CHECK(decode_as<SystemState>("211#0700000000000000").vehicle_state == VehicleState::kUnknown);
+  CHECK(decode_as<SystemState>("211#0001000000000000").control_mode == ControlMode::kCan);
+  CHECK(decode_as<SystemState>("211#0002000000000000").control_mode == ControlMode::kRc);
+  CHECK(decode_as<SystemState>("211#0003000000000000").control_mode == ControlMode::kRc);
+  CHECK(decode_as<SystemState>("211#0009000000000000").control_mode == ControlMode::kUnknown);
   CHECK(decode_as<SystemState>("211#0000FFFF00000000").battery_voltage_v ==
         Approx(6553.5).margin(1e-9));
 }
@@ -267,10 +267,10 @@ TEST_CASE("0x211 vehicle state and control mode bytes", "[codec]") {
 TEST_CASE("0x241 undocumented switch patterns decode as Invalid", "[codec]") {
   // SWA 00, SWB 00, SWC 00, SWD 01 (01 on a 2-way switch has no meaning)
   const auto rc = decode_as<RcState>("241#4000000000000000");
-  CHECK(rc.swa == SwitchPos::Invalid);
-  CHECK(rc.swb == SwitchPos::Invalid);
-  CHECK(rc.swc == SwitchPos::Invalid);
-  CHECK(rc.swd == SwitchPos::Invalid);
+  CHECK(rc.swa == SwitchPos::kInvalid);
+  CHECK(rc.swb == SwitchPos::kInvalid);
+  CHECK(rc.swc == SwitchPos::kInvalid);
+  CHECK(rc.swd == SwitchPos::kInvalid);
   // and re-encode keeps exactly what was received
   CHECK(format_candump(HunterCodec::encode(rc).frame) == "241#4000000000000000");
 }
@@ -442,7 +442,7 @@ TEST_CASE("every known id with every DLC it never has is a counted WrongDlc", "[
         ++ok;
       } else {
         INFO(r.describe());
-        CHECK(r.status == DecodeStatus::WrongDlc);
+        CHECK(r.status == DecodeStatus::kWrongDlc);
         CHECK_FALSE(r.message.has_value());
         ++wrong;
       }
@@ -464,7 +464,7 @@ TEST_CASE("a DLC above 8 is a wrong length, not a crash", "[codec][length]") {
   CanFrame f;
   f.can_id = kIdSystemState;
   f.dlc = 15;
-  CHECK(HunterCodec::decode_frame(f).status == DecodeStatus::WrongDlc);
+  CHECK(HunterCodec::decode_frame(f).status == DecodeStatus::kWrongDlc);
 }
 
 TEST_CASE("every unknown 11-bit id is ignored and counted", "[codec][length]") {
@@ -476,7 +476,7 @@ TEST_CASE("every unknown 11-bit id is ignored and counted", "[codec][length]") {
     f.dlc = 8;
     const DecodeResult r = codec.decode(f);
     if (HunterCodec::accepted_dlcs(id) == 0) {
-      REQUIRE(r.status == DecodeStatus::UnknownId);
+      REQUIRE(r.status == DecodeStatus::kUnknownId);
       REQUIRE_FALSE(r.message.has_value());
       ++unknown;
     }
@@ -484,16 +484,16 @@ TEST_CASE("every unknown 11-bit id is ignored and counted", "[codec][length]") {
   CHECK(unknown == 2048 - 19);
   CHECK(codec.counters().unknown_id == unknown);
   CHECK(HunterCodec::decode_frame(frame("151#0000000000000000")).status ==
-        DecodeStatus::UnknownId);  // V1 system state: not a V2 frame
+        DecodeStatus::kUnknownId);  // V1 system state: not a V2 frame
   CHECK(HunterCodec::decode_frame(frame("7FF#")).describe() == "0x7FF: unknown id, ignored");
 }
 
 TEST_CASE("extended, remote and error frames are not Hunter frames", "[codec][length]") {
   HunterCodec codec;
   CHECK(codec.decode(CanFrame::extended(0x211, std::array<std::uint8_t, 8>{})).status ==
-        DecodeStatus::NotHunterFrame);
-  CHECK(codec.decode(CanFrame::remote(0x211, 8)).status == DecodeStatus::NotHunterFrame);
-  CHECK(codec.decode(error_frame_for(BusEvent::BusOff)).status == DecodeStatus::NotHunterFrame);
+        DecodeStatus::kNotHunterFrame);
+  CHECK(codec.decode(CanFrame::remote(0x211, 8)).status == DecodeStatus::kNotHunterFrame);
+  CHECK(codec.decode(error_frame_for(BusEvent::kBusOff)).status == DecodeStatus::kNotHunterFrame);
   CHECK(codec.counters().not_hunter == 3);
   CHECK(codec.counters().decoded == 0);
 }

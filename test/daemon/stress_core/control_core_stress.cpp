@@ -38,7 +38,7 @@ TEST_CASE("ControlCore with every producer and consumer thread running at once")
       HumanInput h;
       h.t = clock.now();
       h.seq = ++seq;
-      h.source = HumanSource::Lcm;
+      h.source = HumanSource::kLcm;
       h.speed_mps = 0.5 + 0.1 * static_cast<double>(seq % 5);
       h.engage = (seq / 20) % 10 != 0;  // releases now and then: edges, stops, re-engages
       ch->human.write(h);

@@ -58,14 +58,14 @@ TEST_CASE("Config: the shipped profiles load and validate") {
   CHECK(v.imu.device == "/dev/ttyUSB0");
   CHECK(v.gps.device == "/dev/ttyACM0");
   CHECK(v.supervisor.fault_mask == 0x07FB);
-  CHECK(v.human.source == HumanSource::Rc);
+  CHECK(v.human.source == HumanSource::kRc);
   const DaemonConfig s = load_config(std::string(CAHSOR_CONFIG_DIR) + "/sim.yaml");
   CHECK_THAT(s.can_uri, Equals("udp:20001:127.0.0.1:20000"));
   CHECK(s.control.realtime_priority == 0);
   const DaemonConfig b = load_config(std::string(CAHSOR_CONFIG_DIR) + "/bench.yaml");
   CHECK_FALSE(b.gps.enabled);
   CHECK_FALSE(b.supervisor.gps.enabled);
-  CHECK(b.human.source == HumanSource::Gamepad);
+  CHECK(b.human.source == HumanSource::kGamepad);
 }
 
 TEST_CASE("Config: a minimal file fills the documented defaults") {

@@ -44,21 +44,21 @@ TEST_CASE("Envelope: speed limits forward and reverse, and the cap, each with it
   e.reset({2.0, 0.0});
   ClampReasons r;
   CHECK(e.filter({2.5, 0.0}, ctx(), r).speed_mps == Approx(2.0));
-  CHECK(r.contains(ReasonCode::ClampSpeed));
-  CHECK_FALSE(r.contains(ReasonCode::ClampAccel));
+  CHECK(r.contains(ReasonCode::kClampSpeed));
+  CHECK_FALSE(r.contains(ReasonCode::kClampAccel));
 
   Envelope rev(limits());
   rev.reset({-0.5, 0.0});
   r.clear();
   CHECK(rev.filter({-1.0, 0.0}, ctx(), r).speed_mps == Approx(-0.5));
-  CHECK(r.contains(ReasonCode::ClampSpeed));
+  CHECK(r.contains(ReasonCode::kClampSpeed));
 
   Envelope capped(limits());
   capped.reset({1.0, 0.0});
   r.clear();
   CHECK(capped.filter({1.5, 0.0}, ctx(1.0), r).speed_mps == Approx(1.0));
-  CHECK(r.contains(ReasonCode::ClampSpeedCap));
-  CHECK_FALSE(r.contains(ReasonCode::ClampSpeed));
+  CHECK(r.contains(ReasonCode::kClampSpeedCap));
+  CHECK_FALSE(r.contains(ReasonCode::kClampSpeed));
 }
 
 TEST_CASE("Envelope: acceleration and deceleration per frame") {
@@ -67,7 +67,7 @@ TEST_CASE("Envelope: acceleration and deceleration per frame") {
   // From 0, max accel 1 m/s2 at 20 ms: +0.02 m/s per frame.
   Command out = e.filter({2.0, 0.0}, ctx(), r);
   CHECK(out.speed_mps == Approx(0.02));
-  CHECK(r.contains(ReasonCode::ClampAccel));
+  CHECK(r.contains(ReasonCode::kClampAccel));
   // Exactly at the limit: no reason.
   r.clear();
   out = e.filter({0.04, 0.0}, ctx(), r);
@@ -78,7 +78,7 @@ TEST_CASE("Envelope: acceleration and deceleration per frame") {
   r.clear();
   out = e.filter({0.0, 0.0}, ctx(), r);
   CHECK(out.speed_mps == Approx(0.96));
-  CHECK(r.contains(ReasonCode::ClampAccel));
+  CHECK(r.contains(ReasonCode::kClampAccel));
   // Reverse: |v| increasing uses accel.
   e.reset({0.0, 0.0});
   out = e.filter({-0.5, 0.0}, ctx(), r);
@@ -93,7 +93,7 @@ TEST_CASE("Envelope: jerk limits the onset of acceleration, never its release") 
   Command out = e.filter({2.0, 0.0}, ctx(), r);
   CHECK(e.last_accel() == Approx(0.2));
   CHECK(out.speed_mps == Approx(0.004));
-  CHECK(r.contains(ReasonCode::ClampJerk));
+  CHECK(r.contains(ReasonCode::kClampJerk));
   for (int i = 0; i < 10; ++i)
     e.filter({2.0, 0.0}, ctx(), r);
   CHECK(e.last_accel() == Approx(1.0));  // reached max accel
@@ -103,7 +103,7 @@ TEST_CASE("Envelope: jerk limits the onset of acceleration, never its release") 
   out = e.filter({v, 0.0}, ctx(), r);
   CHECK(out.speed_mps == Approx(v));
   CHECK(e.last_accel() == Approx(0.0).margin(1e-9));
-  CHECK_FALSE(r.contains(ReasonCode::ClampJerk));
+  CHECK_FALSE(r.contains(ReasonCode::kClampJerk));
 }
 
 TEST_CASE("Envelope: steering limit and steering rate") {
@@ -112,13 +112,13 @@ TEST_CASE("Envelope: steering limit and steering rate") {
   // Rate 1 rad/s at 20 ms: 0.02 rad per frame.
   Command out = e.filter({0.0, 0.3}, ctx(), r);
   CHECK(out.steering_rad == Approx(0.02));
-  CHECK(r.contains(ReasonCode::ClampSteerRate));
+  CHECK(r.contains(ReasonCode::kClampSteerRate));
   e.reset({0.0, 0.39});
   r.clear();
   out = e.filter({0.0, 0.9}, ctx(), r);
   CHECK(out.steering_rad == Approx(0.4));
-  CHECK(r.contains(ReasonCode::ClampSteer));
-  CHECK_FALSE(r.contains(ReasonCode::ClampSteerRate));
+  CHECK(r.contains(ReasonCode::kClampSteer));
+  CHECK_FALSE(r.contains(ReasonCode::kClampSteerRate));
   e.reset({0.0, -0.39});
   out = e.filter({0.0, -0.9}, ctx(), r);
   CHECK(out.steering_rad == Approx(-0.4));
@@ -131,7 +131,7 @@ TEST_CASE("Envelope: non-finite input becomes a stop target and holds the wheel"
   const Command out =
       e.filter({std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()},
                ctx(), r);
-  CHECK(r.contains(ReasonCode::ClampNotFinite));
+  CHECK(r.contains(ReasonCode::kClampNotFinite));
   CHECK(out.speed_mps == Approx(0.96));  // decelerating toward 0
   CHECK(out.steering_rad == Approx(0.2));
   CHECK(std::isfinite(out.speed_mps));

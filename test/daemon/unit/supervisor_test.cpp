@@ -67,7 +67,7 @@ struct Rig {
   void to_ready() {
     step();  // boot -> waiting
     step();  // waiting -> ready
-    REQUIRE(sup.state() == State::Ready);
+    REQUIRE(sup.state() == State::kReady);
   }
   void to_active() {
     to_ready();
@@ -75,7 +75,7 @@ struct Rig {
     step();
     in.human.engage = true;
     step();
-    REQUIRE(sup.state() == State::Active);
+    REQUIRE(sup.state() == State::kActive);
   }
   void drive(double v) {
     in.human.speed_mps = v;
@@ -89,15 +89,15 @@ TEST_CASE("Supervisor: silent at boot and while waiting for sensors") {
   Rig r;
   r.vehicle_live = false;
   auto t = r.step();
-  CHECK(t.state == State::WaitingForSensors);
+  CHECK(t.state == State::kWaitingForSensors);
   CHECK(t.state_changed);
-  CHECK(t.transition.code == ReasonCode::Booted);
+  CHECK(t.transition.code == ReasonCode::kBooted);
   r.steps(20);
-  CHECK(r.sup.state() == State::WaitingForSensors);
+  CHECK(r.sup.state() == State::kWaitingForSensors);
   CHECK(r.enables == 0);
   CHECK(r.motions == 0);
   const Detection d = r.sup.detect(r.in);
-  CHECK(d.not_ready.code == ReasonCode::FeedbackLost);
+  CHECK(d.not_ready.code == ReasonCode::kFeedbackLost);
   CHECK(d.not_ready.view() == "no vehicle feedback yet");
 }
 
@@ -105,22 +105,22 @@ TEST_CASE("Supervisor: a required sensor missing keeps it waiting; an optional o
   Rig r;
   r.imu_live = false;  // required
   r.steps(5);
-  CHECK(r.sup.state() == State::WaitingForSensors);
-  CHECK(r.sup.detect(r.in).not_ready.code == ReasonCode::ImuStale);
+  CHECK(r.sup.state() == State::kWaitingForSensors);
+  CHECK(r.sup.detect(r.in).not_ready.code == ReasonCode::kImuStale);
   CHECK(r.enables == 0);
   Rig g;
   g.gps_live = false;
   g.camera_live = false;  // optional
   g.steps(2);
-  CHECK(g.sup.state() == State::Ready);
+  CHECK(g.sup.state() == State::kReady);
 }
 
 TEST_CASE("Supervisor: 0x421 once when healthy, then 0x111 every tick, zero until engaged") {
   Rig r;
   r.step();
   auto t = r.step();
-  CHECK(t.state == State::Ready);
-  CHECK(t.transition.code == ReasonCode::SensorsOk);
+  CHECK(t.state == State::kReady);
+  CHECK(t.transition.code == ReasonCode::kSensorsOk);
   CHECK(t.send_enable);
   CHECK(t.send_motion);
   CHECK(t.motion == Command{});
@@ -142,8 +142,8 @@ TEST_CASE("Supervisor: 0x421 is repeated while the vehicle is not in CAN mode") 
     r.in.vehicle.control_mode = 3;
   }
   CHECK(r.enables - before == 2);
-  CHECK((r.last.flags & flag_bit(Flag::VehicleNotCanMode)) != 0);
-  CHECK(r.sup.state() == State::WaitingForSensors);  // cannot be ready without CAN mode
+  CHECK((r.last.flags & flag_bit(Flag::kVehicleNotCanMode)) != 0);
+  CHECK(r.sup.state() == State::kWaitingForSensors);  // cannot be ready without CAN mode
 }
 
 TEST_CASE("Supervisor: engage needs a rising edge") {
@@ -151,14 +151,14 @@ TEST_CASE("Supervisor: engage needs a rising edge") {
   r.in.human.engage = true;  // held from the start: no edge
   r.to_ready();
   r.steps(20);
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
   r.in.human.engage = false;
   r.step();
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
   r.in.human.engage = true;
   auto t = r.step();
-  CHECK(t.state == State::Active);
-  CHECK(t.transition.code == ReasonCode::EngageEdge);
+  CHECK(t.state == State::kActive);
+  CHECK(t.transition.code == ReasonCode::kEngageEdge);
 }
 
 TEST_CASE("Supervisor: active passes the human command through the envelope") {
@@ -169,7 +169,7 @@ TEST_CASE("Supervisor: active passes the human command through the envelope") {
   r.in.human.speed_mps = 3.0;
   r.steps(30);
   CHECK(r.last.motion.speed_mps == Approx(2.0));
-  CHECK(r.last.clamps.contains(ReasonCode::ClampSpeed));
+  CHECK(r.last.clamps.contains(ReasonCode::kClampSpeed));
 }
 
 TEST_CASE("Supervisor: human input stale -> controlled stop -> ready, re-engage needs a new edge") {
@@ -178,24 +178,24 @@ TEST_CASE("Supervisor: human input stale -> controlled stop -> ready, re-engage 
   r.drive(1.0);
   r.human_live = false;
   r.steps(5);  // 100 ms timeout: the 6th tick after the last sample is stale
-  CHECK(r.sup.state() == State::Active);
+  CHECK(r.sup.state() == State::kActive);
   auto t = r.step();
-  CHECK(t.state == State::ControlledStop);
-  CHECK(t.transition.code == ReasonCode::HumanStale);
+  CHECK(t.state == State::kControlledStop);
+  CHECK(t.transition.code == ReasonCode::kHumanStale);
   CHECK(t.motion.speed_mps < 1.0);
   r.steps(20);
-  CHECK(r.sup.state() == State::Ready);
-  CHECK(r.sup.last_transition().code == ReasonCode::StopComplete);
+  CHECK(r.sup.state() == State::kReady);
+  CHECK(r.sup.last_transition().code == ReasonCode::kStopComplete);
   CHECK(r.last.motion.speed_mps == 0.0);
   // The human comes back with engage still held: no edge, stays READY.
   r.human_live = true;
   r.steps(10);
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
   r.in.human.engage = false;
   r.step();
   r.in.human.engage = true;
   r.step();
-  CHECK(r.sup.state() == State::Active);
+  CHECK(r.sup.state() == State::kActive);
 }
 
 TEST_CASE("Supervisor: releasing engage stops under control") {
@@ -204,12 +204,12 @@ TEST_CASE("Supervisor: releasing engage stops under control") {
   r.drive(1.0);
   r.in.human.engage = false;
   auto t = r.step();
-  CHECK(t.state == State::ControlledStop);
-  CHECK(t.transition.code == ReasonCode::Disengage);
+  CHECK(t.state == State::kControlledStop);
+  CHECK(t.transition.code == ReasonCode::kDisengage);
   // Ramps down at the stop deceleration (5 m/s2 = 0.1 per frame), never jumps.
   CHECK(t.motion.speed_mps == Approx(0.9));
   r.steps(15);
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
 }
 
 TEST_CASE("Supervisor: controlled stop waits for the measured standstill") {
@@ -219,11 +219,11 @@ TEST_CASE("Supervisor: controlled stop waits for the measured standstill") {
   r.follow = false;  // the vehicle keeps rolling
   r.in.human.engage = false;
   r.steps(40);
-  CHECK(r.sup.state() == State::ControlledStop);
+  CHECK(r.sup.state() == State::kControlledStop);
   CHECK(r.last.motion.speed_mps == 0.0);
   r.in.vehicle.linear_velocity_mps = 0.01;
   r.step();
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
 }
 
 TEST_CASE("Supervisor: IMU stale degrades VSI -> VS with a tighter cap, and recovers") {
@@ -232,20 +232,20 @@ TEST_CASE("Supervisor: IMU stale degrades VSI -> VS with a tighter cap, and reco
   r.drive(1.8);
   r.imu_live = false;  // 50 ms timeout: stale on the 3rd tick (60 ms)
   r.steps(2);
-  CHECK(r.sup.state() == State::Active);
+  CHECK(r.sup.state() == State::kActive);
   auto t = r.step();
-  CHECK(t.state == State::Degraded);
-  CHECK(t.transition.code == ReasonCode::ImuStale);
-  CHECK(t.representation == Representation::Vs);
+  CHECK(t.state == State::kDegraded);
+  CHECK(t.transition.code == ReasonCode::kImuStale);
+  CHECK(t.representation == Representation::kVs);
   CHECK(t.speed_cap_mps == Approx(1.0));
   r.steps(30);
   CHECK(r.last.motion.speed_mps == Approx(1.0));
-  CHECK(r.last.clamps.contains(ReasonCode::ClampSpeedCap));
+  CHECK(r.last.clamps.contains(ReasonCode::kClampSpeedCap));
   r.imu_live = true;
   t = r.step();
-  CHECK(t.state == State::Active);
-  CHECK(t.transition.code == ReasonCode::Recovered);
-  CHECK(t.representation == Representation::Vsi);
+  CHECK(t.state == State::kActive);
+  CHECK(t.transition.code == ReasonCode::kRecovered);
+  CHECK(t.representation == Representation::kVsi);
 }
 
 TEST_CASE("Supervisor: camera stale degrades VSI -> I; both stale -> no representation") {
@@ -253,12 +253,12 @@ TEST_CASE("Supervisor: camera stale degrades VSI -> I; both stale -> no represen
   r.to_active();
   r.camera_live = false;
   r.steps(16);
-  CHECK(r.sup.state() == State::Degraded);
-  CHECK(r.last.representation == Representation::I);
+  CHECK(r.sup.state() == State::kDegraded);
+  CHECK(r.last.representation == Representation::kI);
   CHECK(r.last.speed_cap_mps == Approx(0.8));
   r.imu_live = false;
   r.steps(4);
-  CHECK(r.last.representation == Representation::None);
+  CHECK(r.last.representation == Representation::kNone);
   CHECK(r.last.speed_cap_mps == Approx(0.5));
 }
 
@@ -267,10 +267,10 @@ TEST_CASE("Supervisor: GPS stale only warns in shared control") {
   r.to_active();
   r.gps_live = false;
   r.steps(30);
-  CHECK(r.sup.state() == State::Active);
-  CHECK((r.last.flags & flag_bit(Flag::GpsStale)) != 0);
-  CHECK(r.last.action == Action::Warn);
-  CHECK(r.last.active.contains(ReasonCode::GpsStale));
+  CHECK(r.sup.state() == State::kActive);
+  CHECK((r.last.flags & flag_bit(Flag::kGpsStale)) != 0);
+  CHECK(r.last.action == Action::kWarn);
+  CHECK(r.last.active.contains(ReasonCode::kGpsStale));
 }
 
 TEST_CASE("Supervisor: vehicle fault bits -> fault, stop, report; clears after the hold") {
@@ -279,22 +279,22 @@ TEST_CASE("Supervisor: vehicle fault bits -> fault, stop, report; clears after t
   r.drive(1.0);
   r.in.vehicle.error_code = 0x0008;  // steering motor driver comm fault
   auto t = r.step();
-  CHECK(t.state == State::Fault);
-  CHECK(t.transition.code == ReasonCode::VehicleFault);
+  CHECK(t.state == State::kFault);
+  CHECK(t.transition.code == ReasonCode::kVehicleFault);
   CHECK(t.transition.view() == "vehicle state 0, error code 0x0008");
   CHECK(t.motion.speed_mps == Approx(0.9));  // controlled ramp to zero
   r.steps(60);
-  CHECK(r.sup.state() == State::Fault);
+  CHECK(r.sup.state() == State::kFault);
   CHECK(r.last.motion.speed_mps == 0.0);
   r.in.vehicle.error_code = 0;
   r.step();  // clearing starts
   r.steps(49);
-  CHECK(r.sup.state() == State::Fault);
+  CHECK(r.sup.state() == State::kFault);
   r.step();
-  CHECK(r.sup.state() == State::WaitingForSensors);
-  CHECK(r.sup.last_transition().code == ReasonCode::Recovered);
+  CHECK(r.sup.state() == State::kWaitingForSensors);
+  CHECK(r.sup.last_transition().code == ReasonCode::kRecovered);
   r.step();
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
 }
 
 TEST_CASE("Supervisor: error bits outside the fault mask are not a fault") {
@@ -302,20 +302,20 @@ TEST_CASE("Supervisor: error bits outside the fault mask are not a fault") {
   r.to_active();
   r.in.vehicle.error_code = 0x1000;  // host comm timeout (Hunter 2.0), expected before we send
   r.steps(5);
-  CHECK(r.sup.state() == State::Active);
+  CHECK(r.sup.state() == State::kActive);
 }
 
 TEST_CASE("Supervisor: e-stop and vehicle exception state are faults") {
   Rig r;
   r.to_active();
   r.in.vehicle.vehicle_state = 1;
-  CHECK(r.step().state == State::Fault);
-  CHECK((r.last.flags & flag_bit(Flag::VehicleEstop)) != 0);
+  CHECK(r.step().state == State::kFault);
+  CHECK((r.last.flags & flag_bit(Flag::kVehicleEstop)) != 0);
   Rig x;
   x.to_active();
   x.in.vehicle.vehicle_state = 2;
-  CHECK(x.step().state == State::Fault);
-  CHECK((x.last.flags & flag_bit(Flag::VehicleFault)) != 0);
+  CHECK(x.step().state == State::kFault);
+  CHECK((x.last.flags & flag_bit(Flag::kVehicleFault)) != 0);
 }
 
 TEST_CASE("Supervisor: lost vehicle feedback -> fault") {
@@ -324,10 +324,10 @@ TEST_CASE("Supervisor: lost vehicle feedback -> fault") {
   r.drive(0.5);
   r.vehicle_live = false;
   r.steps(5);
-  CHECK(r.sup.state() == State::Active);
+  CHECK(r.sup.state() == State::kActive);
   auto t = r.step();
-  CHECK(t.state == State::Fault);
-  CHECK(t.transition.code == ReasonCode::FeedbackLost);
+  CHECK(t.state == State::kFault);
+  CHECK(t.transition.code == ReasonCode::kFeedbackLost);
 }
 
 TEST_CASE("Supervisor: bus-off -> fault; error-passive -> controlled stop") {
@@ -335,27 +335,27 @@ TEST_CASE("Supervisor: bus-off -> fault; error-passive -> controlled stop") {
   r.to_active();
   r.in.bus_state = 3;
   auto t = r.step();
-  CHECK(t.state == State::Fault);
-  CHECK(t.transition.code == ReasonCode::BusOff);
+  CHECK(t.state == State::kFault);
+  CHECK(t.transition.code == ReasonCode::kBusOff);
   Rig p;
   p.to_active();
   p.in.bus_state = 2;
   t = p.step();
-  CHECK(t.state == State::ControlledStop);
-  CHECK(t.transition.code == ReasonCode::BusErrorPassive);
+  CHECK(t.state == State::kControlledStop);
+  CHECK(t.transition.code == ReasonCode::kBusErrorPassive);
   p.steps(5);
-  CHECK(p.sup.state() == State::WaitingForSensors);  // stopped, but not ready while passive
+  CHECK(p.sup.state() == State::kWaitingForSensors);  // stopped, but not ready while passive
   p.in.bus_state = 0;
   p.step();
-  CHECK(p.sup.state() == State::Ready);
+  CHECK(p.sup.state() == State::kReady);
 }
 
 TEST_CASE("Supervisor: CAN transmit down -> fault") {
   Rig r;
   r.to_active();
   r.in.tx_down = true;
-  CHECK(r.step().state == State::Fault);
-  CHECK(r.last.transition.code == ReasonCode::CanTxDown);
+  CHECK(r.step().state == State::kFault);
+  CHECK(r.last.transition.code == ReasonCode::kCanTxDown);
 }
 
 TEST_CASE("Supervisor: a stalled critical thread -> controlled stop") {
@@ -364,11 +364,11 @@ TEST_CASE("Supervisor: a stalled critical thread -> controlled stop") {
   r.drive(1.0);
   r.in.stalled_threads = 0x4;
   auto t = r.step();
-  CHECK(t.state == State::ControlledStop);
-  CHECK(t.transition.code == ReasonCode::ThreadStall);
+  CHECK(t.state == State::kControlledStop);
+  CHECK(t.transition.code == ReasonCode::kThreadStall);
   r.steps(20);
   CHECK(r.last.motion.speed_mps == 0.0);
-  CHECK(r.sup.state() == State::WaitingForSensors);
+  CHECK(r.sup.state() == State::kWaitingForSensors);
 }
 
 TEST_CASE("Supervisor: the most severe action wins") {
@@ -378,11 +378,11 @@ TEST_CASE("Supervisor: the most severe action wins") {
   r.human_live = false;  // controlled stop
   r.in.bus_state = 3;    // fault
   r.steps(6);
-  CHECK(r.sup.state() == State::Fault);
-  CHECK(r.last.action == Action::Fault);
-  CHECK(r.last.active.contains(ReasonCode::ImuStale));
-  CHECK(r.last.active.contains(ReasonCode::HumanStale));
-  CHECK(r.last.active.contains(ReasonCode::BusOff));
+  CHECK(r.sup.state() == State::kFault);
+  CHECK(r.last.action == Action::kFault);
+  CHECK(r.last.active.contains(ReasonCode::kImuStale));
+  CHECK(r.last.active.contains(ReasonCode::kHumanStale));
+  CHECK(r.last.active.contains(ReasonCode::kBusOff));
 }
 
 TEST_CASE("Supervisor: ready falls back to waiting when a required sensor goes stale") {
@@ -390,31 +390,31 @@ TEST_CASE("Supervisor: ready falls back to waiting when a required sensor goes s
   r.to_ready();
   r.imu_live = false;
   r.steps(2);
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
   auto t = r.step();
-  CHECK(t.state == State::WaitingForSensors);
-  CHECK(t.transition.code == ReasonCode::ImuStale);
+  CHECK(t.state == State::kWaitingForSensors);
+  CHECK(t.transition.code == ReasonCode::kImuStale);
   CHECK(t.send_motion);  // still holding the vehicle with zero commands
   CHECK(t.motion.speed_mps == 0.0);
 }
 
 TEST_CASE("Supervisor: the policy table") {
   const SupervisorConfig c = config();
-  CHECK(Supervisor::action_for(Flag::HumanStale, c) == Action::ControlledStop);
-  CHECK(Supervisor::action_for(Flag::ImuStale, c) == Action::SpeedLimit);
-  CHECK(Supervisor::action_for(Flag::CameraStale, c) == Action::SpeedLimit);
-  CHECK(Supervisor::action_for(Flag::GpsStale, c) == Action::Warn);
-  CHECK(Supervisor::action_for(Flag::FeedbackLost, c) == Action::Fault);
-  CHECK(Supervisor::action_for(Flag::VehicleFault, c) == Action::Fault);
-  CHECK(Supervisor::action_for(Flag::VehicleEstop, c) == Action::Fault);
-  CHECK(Supervisor::action_for(Flag::BusOff, c) == Action::Fault);
-  CHECK(Supervisor::action_for(Flag::BusErrorPassive, c) == Action::ControlledStop);
-  CHECK(Supervisor::action_for(Flag::CanTxDown, c) == Action::Fault);
-  CHECK(Supervisor::action_for(Flag::ThreadStall, c) == Action::ControlledStop);
-  CHECK(Supervisor::action_for(Flag::VehicleNotCanMode, c) == Action::ControlledStop);
+  CHECK(Supervisor::action_for(Flag::kHumanStale, c) == Action::kControlledStop);
+  CHECK(Supervisor::action_for(Flag::kImuStale, c) == Action::kSpeedLimit);
+  CHECK(Supervisor::action_for(Flag::kCameraStale, c) == Action::kSpeedLimit);
+  CHECK(Supervisor::action_for(Flag::kGpsStale, c) == Action::kWarn);
+  CHECK(Supervisor::action_for(Flag::kFeedbackLost, c) == Action::kFault);
+  CHECK(Supervisor::action_for(Flag::kVehicleFault, c) == Action::kFault);
+  CHECK(Supervisor::action_for(Flag::kVehicleEstop, c) == Action::kFault);
+  CHECK(Supervisor::action_for(Flag::kBusOff, c) == Action::kFault);
+  CHECK(Supervisor::action_for(Flag::kBusErrorPassive, c) == Action::kControlledStop);
+  CHECK(Supervisor::action_for(Flag::kCanTxDown, c) == Action::kFault);
+  CHECK(Supervisor::action_for(Flag::kThreadStall, c) == Action::kControlledStop);
+  CHECK(Supervisor::action_for(Flag::kVehicleNotCanMode, c) == Action::kControlledStop);
   SupervisorConfig g = c;
   g.gps_stale_cap_mps = 1.2;
-  CHECK(Supervisor::action_for(Flag::GpsStale, g) == Action::SpeedLimit);
+  CHECK(Supervisor::action_for(Flag::kGpsStale, g) == Action::kSpeedLimit);
 }
 
 TEST_CASE("Supervisor: a CommandFilter runs before the envelope") {
@@ -441,15 +441,15 @@ TEST_CASE("Supervisor: shutdown stops under control and never engages") {
   r.drive(1.0);
   r.in.shutdown = true;
   auto t = r.step();
-  CHECK(t.state == State::ControlledStop);
-  CHECK(t.transition.code == ReasonCode::Shutdown);
+  CHECK(t.state == State::kControlledStop);
+  CHECK(t.transition.code == ReasonCode::kShutdown);
   r.steps(20);
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
   r.in.human.engage = false;
   r.step();
   r.in.human.engage = true;
   r.steps(3);
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
 }
 
 TEST_CASE("Supervisor: a feedback frame not seen yet keeps it waiting, it is not a fault") {
@@ -460,8 +460,8 @@ TEST_CASE("Supervisor: a feedback frame not seen yet keeps it waiting, it is not
     r.in.vehicle.motion_t = r.clock.now();
     r.step();
   }
-  CHECK(r.sup.state() == State::WaitingForSensors);
-  CHECK((r.last.flags & flag_bit(Flag::FeedbackLost)) == 0);
+  CHECK(r.sup.state() == State::kWaitingForSensors);
+  CHECK((r.last.flags & flag_bit(Flag::kFeedbackLost)) == 0);
 }
 
 // ---- operator fault clear (0x441) ----
@@ -472,12 +472,12 @@ void latch_fault(Rig& r) {
   r.drive(1.0);
   r.in.vehicle.error_code = 0x0008;
   r.step();
-  REQUIRE(r.sup.state() == State::Fault);
+  REQUIRE(r.sup.state() == State::kFault);
 }
-TickResult request(Rig& r, FaultClearSource src = FaultClearSource::Lcm) {
+TickResult request(Rig& r, FaultClearSource src = FaultClearSource::kLcm) {
   r.in.fault_clear_request = src;
   const TickResult t = r.step();
-  r.in.fault_clear_request = FaultClearSource::None;
+  r.in.fault_clear_request = FaultClearSource::kNone;
   return t;
 }
 }  // namespace
@@ -487,10 +487,10 @@ TEST_CASE("Supervisor fault clear: refused while the vehicle is still moving") {
   latch_fault(r);
   const TickResult t = request(r);
   CHECK_FALSE(t.send_fault_clear);
-  CHECK(t.fault_clear.code == ReasonCode::FaultClearRefused);
+  CHECK(t.fault_clear.code == ReasonCode::kFaultClearRefused);
   CHECK_THAT(std::string(t.fault_clear.view()),
              Catch::Matchers::StartsWith("fault clear (LCM) refused: vehicle moving"));
-  CHECK(r.sup.state() == State::Fault);
+  CHECK(r.sup.state() == State::kFault);
 }
 
 TEST_CASE("Supervisor fault clear: at standstill in FAULT one 0x441, then the answer") {
@@ -498,12 +498,12 @@ TEST_CASE("Supervisor fault clear: at standstill in FAULT one 0x441, then the an
   latch_fault(r);
   r.steps(60);  // ramped down to standstill; the vehicle keeps reporting 0x0008 (latched)
   REQUIRE(r.in.vehicle.linear_velocity_mps == 0.0);
-  REQUIRE(r.sup.state() == State::Fault);
+  REQUIRE(r.sup.state() == State::kFault);
   r.vehicle_live = false;  // hold the feedback: the answer is the next 0x211
-  TickResult t = request(r, FaultClearSource::Rc);
+  TickResult t = request(r, FaultClearSource::kRc);
   CHECK(t.send_fault_clear);
   CHECK(t.fault_clear_code == 0x00);
-  CHECK(t.fault_clear.code == ReasonCode::FaultClearSent);
+  CHECK(t.fault_clear.code == ReasonCode::kFaultClearSent);
   CHECK(t.fault_clear.view() ==
         "fault clear (RC): 0x441 code 0x00 at standstill, vehicle state 0, error code 0x0008");
   CHECK(t.send_motion);  // zero commands continue
@@ -511,21 +511,21 @@ TEST_CASE("Supervisor fault clear: at standstill in FAULT one 0x441, then the an
   // A second request before the vehicle answered: refused, nothing sent.
   t = request(r);
   CHECK_FALSE(t.send_fault_clear);
-  CHECK(t.fault_clear.code == ReasonCode::FaultClearRefused);
+  CHECK(t.fault_clear.code == ReasonCode::kFaultClearRefused);
   CHECK_THAT(std::string(t.fault_clear.view()), Catch::Matchers::Contains("no answer yet"));
   // The vehicle clears its latch: the next 0x211 says so, and FAULT clears after the hold.
   r.vehicle_live = true;
   r.in.vehicle.error_code = 0;
   t = r.step();
-  CHECK(t.fault_clear.code == ReasonCode::FaultClearDone);
+  CHECK(t.fault_clear.code == ReasonCode::kFaultClearDone);
   CHECK_FALSE(t.send_fault_clear);
   r.steps(50);
-  CHECK(r.sup.state() == State::WaitingForSensors);
+  CHECK(r.sup.state() == State::kWaitingForSensors);
   r.step();
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
   // Engaged again only on a new edge (the human still holds engage).
   r.steps(5);
-  CHECK(r.sup.state() == State::Ready);
+  CHECK(r.sup.state() == State::kReady);
 }
 
 TEST_CASE("Supervisor fault clear: the vehicle still reporting the fault afterwards is reported") {
@@ -536,11 +536,11 @@ TEST_CASE("Supervisor fault clear: the vehicle still reporting the fault afterwa
   REQUIRE(request(r).send_fault_clear);
   r.vehicle_live = true;  // answers, bits still set: the cause is still there
   const TickResult t = r.step();
-  CHECK(t.fault_clear.code == ReasonCode::FaultClearFailed);
+  CHECK(t.fault_clear.code == ReasonCode::kFaultClearFailed);
   CHECK(t.fault_clear.view() ==
         "vehicle still reports state 0, error code 0x0008 after the fault clear");
   r.steps(60);
-  CHECK(r.sup.state() == State::Fault);
+  CHECK(r.sup.state() == State::kFault);
   // Answered: a new request may go out (no retry wait needed).
   CHECK(request(r).send_fault_clear);
   // Otherwise a retry waits fault_clear_retry (1 s) without an answer.
@@ -594,7 +594,7 @@ TEST_CASE("Supervisor fault clear: judged in controlled stop too; nothing to cle
   r.drive(1.0);
   r.human_live = false;  // -> controlled stop, ramping down
   r.steps(10);
-  REQUIRE(r.sup.state() == State::ControlledStop);
+  REQUIRE(r.sup.state() == State::kControlledStop);
   TickResult t = request(r);  // a valid state for it, but still moving
   CHECK_THAT(std::string(t.fault_clear.view()), Catch::Matchers::Contains("vehicle moving"));
   // In FAULT at standstill, but the vehicle no longer reports anything latched.

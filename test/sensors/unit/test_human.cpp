@@ -33,7 +33,7 @@ TEST_CASE("human: RC 0x241 reference frame maps to speed, steering and deadman")
   // B6 10 F0 64 9C 00 00 05: SWA up, SWB middle, SWC down, SWD up; right-H +16, right-V -16,
   // left-V +100, left-H -100 (hunter_se_can.md §6).
   auto rc = decode_rc("B6 10 F0 64 9C 00 00 05");
-  CHECK(rc.swc == hunter::SwitchPos::Down);
+  CHECK(rc.swc == hunter::SwitchPos::kDown);
   RcMapping m;
   const MonoTime t{std::chrono::seconds(3)};
   auto c = map_rc(rc, t, 1, m);
@@ -43,22 +43,22 @@ TEST_CASE("human: RC 0x241 reference frame maps to speed, steering and deadman")
   CHECK(c.steer_rad == Approx(-(0.16 - 0.05) / 0.95 * 0.4));  // right = negative angle
   CHECK_FALSE(c.enabled);                                     // SWA up: deadman not engaged
   // SWA down engages; SWC up selects the 1.5 m/s range.
-  rc.swa = hunter::SwitchPos::Down;
-  rc.swc = hunter::SwitchPos::Up;
+  rc.swa = hunter::SwitchPos::kDown;
+  rc.swc = hunter::SwitchPos::kUp;
   rc.left_v = -50;
   c = map_rc(rc, t, 2, m);
   CHECK(c.enabled);
   CHECK(c.speed_mps == Approx(-(0.5 - 0.05) / 0.95 * 1.5));
   // An undocumented switch pattern never enables and picks the lowest range.
-  rc.swa = hunter::SwitchPos::Invalid;
-  rc.swc = hunter::SwitchPos::Invalid;
+  rc.swa = hunter::SwitchPos::kInvalid;
+  rc.swc = hunter::SwitchPos::kInvalid;
   rc.left_v = 100;
   c = map_rc(rc, t, 3, m);
   CHECK_FALSE(c.enabled);
   CHECK(c.speed_mps == Approx(1.5));
   // Sticks beyond the nominal +-100 clamp.
   rc.left_v = 127;
-  rc.swc = hunter::SwitchPos::Middle;
+  rc.swc = hunter::SwitchPos::kMiddle;
   CHECK(map_rc(rc, t, 4, m).speed_mps == Approx(3.0));
   // Other sticks and signs by configuration.
   RcMapping alt;

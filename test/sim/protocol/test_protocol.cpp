@@ -93,7 +93,7 @@ TEST_CASE("sim protocol: 0x421 gating, 0x111 obeyed, timeout to standby over UDP
     pump(*port, seen, 100ms);
   REQUIRE(seen.have_sys);
   pump(*port, seen, 1000ms, &move);
-  CHECK(seen.sys.control_mode == hunter::ControlMode::Standby);
+  CHECK(seen.sys.control_mode == hunter::ControlMode::kStandby);
   CHECK(std::abs(seen.motion.speed_mps) < 0.05);
   for (std::uint32_t id :
        {0x211u, 0x221u, 0x251u, 0x252u, 0x253u, 0x261u, 0x311u, 0x361u, 0x362u}) {
@@ -105,16 +105,16 @@ TEST_CASE("sim protocol: 0x421 gating, 0x111 obeyed, timeout to standby over UDP
       hunter::HunterCodec::encode(hunter::ControlModeCommand{hunter::kControlModeCan}).frame);
   for (int i = 0; i < 40 && !(seen.motion.speed_mps > 0.9); ++i)
     pump(*port, seen, 100ms, &move);
-  CHECK(seen.sys.control_mode == hunter::ControlMode::Can);
+  CHECK(seen.sys.control_mode == hunter::ControlMode::kCan);
   CHECK(seen.motion.speed_mps == Approx(1.0).margin(0.1));
   CHECK(seen.motion.steer_rad == Approx(0.1).margin(0.02));
   // Frames stop: the firmware's 500 ms timeout stops the vehicle and reports standby.
-  for (int i = 0; i < 40 && !(seen.sys.control_mode == hunter::ControlMode::Standby &&
+  for (int i = 0; i < 40 && !(seen.sys.control_mode == hunter::ControlMode::kStandby &&
                               std::abs(seen.motion.speed_mps) < 0.05);
        ++i) {
     pump(*port, seen, 100ms);
   }
-  CHECK(seen.sys.control_mode == hunter::ControlMode::Standby);
+  CHECK(seen.sys.control_mode == hunter::ControlMode::kStandby);
   CHECK((seen.sys.error_code & 0x1000) != 0);
   CHECK(std::abs(seen.motion.speed_mps) < 0.05);
 }

@@ -69,16 +69,16 @@ void VehicleEcu::update(double t) {
   last_t_ = t;
   latched_ |= injected_;
   std::uint16_t err = latched_;
-  const bool rc_mode = rc_.connected && rc_.swb == hunter::SwitchPos::Middle;
+  const bool rc_mode = rc_.connected && rc_.swb == hunter::SwitchPos::kMiddle;
   if (!rc_.connected) err |= hunter::kSeErrRcCommLost;
   double v = 0, steer = 0;
   bool brake = true;
   if (rc_mode) {
-    st_.mode = hunter::ControlMode::Rc;
+    st_.mode = hunter::ControlMode::kRc;
     st_.mode_raw = 0x03;
-    const int range = rc_.swc == hunter::SwitchPos::Up       ? 0
-                      : rc_.swc == hunter::SwitchPos::Middle ? 1
-                                                             : 2;
+    const int range = rc_.swc == hunter::SwitchPos::kUp       ? 0
+                      : rc_.swc == hunter::SwitchPos::kMiddle ? 1
+                                                              : 2;
     const double vmax[3] = {1.5, 3.0, 4.8};
     v = rc_.throttle * vmax[range];
     steer = rc_.steer * hunter::kMaxSteerRad;
@@ -87,17 +87,17 @@ void VehicleEcu::update(double t) {
     st_.timed_out = t - last_cmd_t_ > kCommandTimeout;
     if (st_.timed_out) {
       err |= kErrHostCommTimeout;
-      st_.mode = hunter::ControlMode::Standby;
+      st_.mode = hunter::ControlMode::kStandby;
       st_.mode_raw = 0x00;
     } else {
-      st_.mode = hunter::ControlMode::Can;
+      st_.mode = hunter::ControlMode::kCan;
       st_.mode_raw = 0x01;
       v = st_.cmd_speed;
       steer = st_.cmd_steer;
       brake = false;
     }
   } else {
-    st_.mode = hunter::ControlMode::Standby;
+    st_.mode = hunter::ControlMode::kStandby;
     st_.mode_raw = 0x00;
   }
   if ((err & kStopFaults) != 0) {
@@ -160,9 +160,9 @@ void VehicleEcu::feedback(double t, std::vector<CanFrame>& out) {
     next_100_ = std::max(next_100_ + 0.1, t);
     hunter::SystemState ss;
     // The codec takes the enums and keeps a raw byte only where it agrees with them.
-    ss.vehicle_state = st_.vehicle_state_raw == 0x01   ? hunter::VehicleState::EStop
-                       : st_.vehicle_state_raw == 0x02 ? hunter::VehicleState::Exception
-                                                       : hunter::VehicleState::Normal;
+    ss.vehicle_state = st_.vehicle_state_raw == 0x01   ? hunter::VehicleState::kEStop
+                       : st_.vehicle_state_raw == 0x02 ? hunter::VehicleState::kException
+                                                       : hunter::VehicleState::kNormal;
     ss.vehicle_state_raw = st_.vehicle_state_raw;
     ss.control_mode = st_.mode;
     ss.control_mode_raw = st_.mode_raw;

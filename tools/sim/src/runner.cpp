@@ -128,8 +128,8 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     const bool off_now = faults.active(FaultKind::kBusOff, FaultTarget::kCan, t).has_value();
     if (port) {
       if (off_now != bus_off) {
-        port->send(bridge::error_frame_for(off_now ? bridge::BusEvent::BusOff
-                                                   : bridge::BusEvent::Restarted));
+        port->send(bridge::error_frame_for(off_now ? bridge::BusEvent::kBusOff
+                                                   : bridge::BusEvent::kRestarted));
         bus_off = off_now;
       }
       host_rx.clear();
@@ -146,18 +146,18 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
       cmd = driver->command(world.state(), t);
       if (via_rc) {
         RcInput rc = ecu.rc();
-        rc.swb = rc_direct ? hunter::SwitchPos::Middle : hunter::SwitchPos::Up;
+        rc.swb = rc_direct ? hunter::SwitchPos::kMiddle : hunter::SwitchPos::kUp;
         // The deadman SWA: a person flips it down to engage after power-on, and flips it up and
         // down again when the daemon has stopped the vehicle (it needs a rising edge after any
         // stop or fault) while they still want to drive.
         const bool stuck = !rc_direct && cmd.speed > 0.5 && std::abs(world.state().speed) < 0.1;
         stuck_since = stuck ? (stuck_since < 0 ? t : stuck_since) : -1.0;
         if (t < 1.0 || (stuck_since >= 0 && t - stuck_since > 1.5)) {
-          rc.swa = hunter::SwitchPos::Up;
+          rc.swa = hunter::SwitchPos::kUp;
           released_at = t;
           stuck_since = -1.0;
         } else if (t - released_at > 0.3) {
-          rc.swa = hunter::SwitchPos::Down;
+          rc.swa = hunter::SwitchPos::kDown;
         }
         rc.throttle = cmd.speed / 4.8;
         rc.steer = cmd.steer / cfg.vehicle.max_steer_inner;

@@ -32,7 +32,7 @@ struct TickRecord {
   VehicleFeedback vehicle{};
   MonoTime state_since{};
   std::uint64_t transitions = 0;
-  State previous_state = State::Boot;
+  State previous_state = State::kBoot;
   bool can_enabled = false;
   bool motion_sent = false;  // the 0x111 left (send() == Ok)
 };

@@ -22,7 +22,7 @@ struct Command {
 };
 
 // Which terrain representation the learned filter may use (supervisor_state_t.REPR_*).
-enum class Representation : std::int8_t { Vsi = 0, Vs = 1, I = 2, None = 3 };
+enum class Representation : std::int8_t { kVsi = 0, kVs = 1, kI = 2, kNone = 3 };
 const char* to_string(Representation r);
 
 using ClampReasons = ReasonList<8>;
@@ -32,7 +32,7 @@ struct FilterContext {
   double dt_s = 0.02;          // nominal control period (limits are per frame)
   double speed_cap_mps = 0.0;  // cap in force (limits, degradations); always >= 0
   bool stopping = false;       // controlled stop: target is standstill, stop deceleration applies
-  Representation representation = Representation::Vsi;
+  Representation representation = Representation::kVsi;
   const VehicleFeedback* vehicle = nullptr;
 };
 

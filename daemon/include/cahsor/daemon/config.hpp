@@ -40,7 +40,7 @@ struct RcConfig {
 };
 
 struct HumanConfig {
-  HumanSource source = HumanSource::Rc;
+  HumanSource source = HumanSource::kRc;
   std::string gamepad_device = "/dev/input/js0";
   std::string lcm_channel = "CAHSOR_TELEOP";
   double lcm_max_speed_mps = 1.5;

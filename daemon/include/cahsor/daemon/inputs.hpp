@@ -9,13 +9,13 @@
 
 namespace cahsor::daemon {
 
-enum class HumanSource : std::int8_t { None = 0, Rc = 1, Gamepad = 2, Lcm = 3 };
+enum class HumanSource : std::int8_t { kNone = 0, kRc = 1, kGamepad = 2, kLcm = 3 };
 
 // The human's command as the configured source reported it.
 struct HumanInput {
   MonoTime t{};
   std::uint64_t seq = 0;
-  HumanSource source = HumanSource::None;
+  HumanSource source = HumanSource::kNone;
   double speed_mps = 0.0;     // + forward
   double steering_rad = 0.0;  // inner front wheel, + left
   bool engage = false;        // deadman / engage; re-engage needs a rising edge

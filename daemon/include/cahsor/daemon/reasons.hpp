@@ -10,45 +10,45 @@
 namespace cahsor::daemon {
 
 enum class ReasonCode : std::int16_t {
-  None = 0,
-  ClampSpeed = 1,
-  ClampSpeedCap = 2,
-  ClampAccel = 3,
-  ClampJerk = 4,
-  ClampSteer = 5,
-  ClampSteerRate = 6,
-  ClampNotFinite = 7,
-  HumanStale = 20,
-  ImuStale = 21,
-  GpsStale = 22,
-  CameraStale = 23,
-  FeedbackLost = 24,
-  VehicleFault = 25,
-  VehicleEstop = 26,
-  BusOff = 27,
-  BusErrorPassive = 28,
-  CanTxDown = 29,
-  ThreadStall = 30,
-  VehicleNotCanMode = 31,
-  RcOverride = 32,
-  Booted = 40,
-  SensorsOk = 41,
-  EngageEdge = 42,
-  Disengage = 43,
-  StopComplete = 44,
-  Recovered = 45,
-  Shutdown = 46,
-  FaultClearSent = 47,     // operator request accepted: 0x441 written
-  FaultClearRefused = 48,  // operator request refused (moving, wrong state, cause present, ...)
-  FaultClearFailed = 49,   // the vehicle still reports the fault after the 0x441
-  FaultClearDone = 50,     // the vehicle reports no fault after the 0x441
+  kNone = 0,
+  kClampSpeed = 1,
+  kClampSpeedCap = 2,
+  kClampAccel = 3,
+  kClampJerk = 4,
+  kClampSteer = 5,
+  kClampSteerRate = 6,
+  kClampNotFinite = 7,
+  kHumanStale = 20,
+  kImuStale = 21,
+  kGpsStale = 22,
+  kCameraStale = 23,
+  kFeedbackLost = 24,
+  kVehicleFault = 25,
+  kVehicleEstop = 26,
+  kBusOff = 27,
+  kBusErrorPassive = 28,
+  kCanTxDown = 29,
+  kThreadStall = 30,
+  kVehicleNotCanMode = 31,
+  kRcOverride = 32,
+  kBooted = 40,
+  kSensorsOk = 41,
+  kEngageEdge = 42,
+  kDisengage = 43,
+  kStopComplete = 44,
+  kRecovered = 45,
+  kShutdown = 46,
+  kFaultClearSent = 47,     // operator request accepted: 0x441 written
+  kFaultClearRefused = 48,  // operator request refused (moving, wrong state, cause present, ...)
+  kFaultClearFailed = 49,   // the vehicle still reports the fault after the 0x441
+  kFaultClearDone = 50,     // the vehicle reports no fault after the 0x441
 };
 
 const char* to_string(ReasonCode c);
 
 struct Reason {
   static constexpr std::size_t kTextSize = 96;
-  ReasonCode code = ReasonCode::None;
+  ReasonCode code = ReasonCode::kNone;
   std::array<char, kTextSize> text{};
 
   std::string_view view() const { return {text.data()}; }

@@ -39,40 +39,40 @@
 namespace cahsor::daemon {
 
 enum class State : std::int8_t {
-  Boot = 0,
-  WaitingForSensors = 1,
-  Ready = 2,
-  Active = 3,
-  Degraded = 4,
-  ControlledStop = 5,
-  Fault = 6,
+  kBoot = 0,
+  kWaitingForSensors = 1,
+  kReady = 2,
+  kActive = 3,
+  kDegraded = 4,
+  kControlledStop = 5,
+  kFault = 6,
 };
 const char* to_string(State s);
 
 // Ordered by severity (supervisor_state_t.ACTION_*).
 enum class Action : std::int8_t {
-  None = 0,
-  Warn = 1,
-  SpeedLimit = 2,
-  ControlledStop = 3,
-  Fault = 4
+  kNone = 0,
+  kWarn = 1,
+  kSpeedLimit = 2,
+  kControlledStop = 3,
+  kFault = 4
 };
 const char* to_string(Action a);
 
 // Detection flags: bit (code - 20) of ReasonCode HumanStale..RcOverride.
 enum class Flag : std::uint8_t {
-  HumanStale = 0,
-  ImuStale,
-  GpsStale,
-  CameraStale,
-  FeedbackLost,
-  VehicleFault,
-  VehicleEstop,
-  BusOff,
-  BusErrorPassive,
-  CanTxDown,
-  ThreadStall,
-  VehicleNotCanMode,
+  kHumanStale = 0,
+  kImuStale,
+  kGpsStale,
+  kCameraStale,
+  kFeedbackLost,
+  kVehicleFault,
+  kVehicleEstop,
+  kBusOff,
+  kBusErrorPassive,
+  kCanTxDown,
+  kThreadStall,
+  kVehicleNotCanMode,
   kCount
 };
 inline constexpr std::size_t kFlagCount = static_cast<std::size_t>(Flag::kCount);
@@ -80,7 +80,7 @@ constexpr std::uint64_t flag_bit(Flag f) {
   return std::uint64_t{1} << static_cast<unsigned>(f);
 }
 constexpr ReasonCode flag_reason(Flag f) {
-  return static_cast<ReasonCode>(static_cast<int>(ReasonCode::HumanStale) + static_cast<int>(f));
+  return static_cast<ReasonCode>(static_cast<int>(ReasonCode::kHumanStale) + static_cast<int>(f));
 }
 
 struct SensorWatch {
@@ -113,7 +113,7 @@ struct SupervisorConfig {
 };
 
 // Who asked for a fault clear this tick.
-enum class FaultClearSource : std::uint8_t { None = 0, Lcm = 1, Rc = 2 };
+enum class FaultClearSource : std::uint8_t { kNone = 0, kLcm = 1, kRc = 2 };
 const char* to_string(FaultClearSource s);
 
 struct SupervisorInputs {
@@ -125,7 +125,7 @@ struct SupervisorInputs {
   bool tx_down = false;               // the last send failed with InterfaceDown/Error
   std::uint32_t stalled_threads = 0;  // bit per critical thread that stopped progressing
   bool shutdown = false;              // the daemon is stopping: stop under control, never engage
-  FaultClearSource fault_clear_request = FaultClearSource::None;  // a new operator request
+  FaultClearSource fault_clear_request = FaultClearSource::kNone;  // a new operator request
 };
 
 using FlagReasons = ReasonList<kFlagCount>;
@@ -139,7 +139,7 @@ struct Detection {
 };
 
 struct TickResult {
-  State state = State::Boot;
+  State state = State::kBoot;
   bool state_changed = false;
   Reason transition;              // reason of the change (code None when unchanged)
   bool send_enable = false;       // write 0x421 (CAN command mode) this tick
@@ -150,8 +150,8 @@ struct TickResult {
   Command motion{};    // what the 0x111 carries
   Command filtered{};  // CommandFilter stage output (before state overrides)
   double speed_cap_mps = 0.0;
-  Representation representation = Representation::Vsi;
-  Action action = Action::None;
+  Representation representation = Representation::kVsi;
+  Action action = Action::kNone;
   std::uint64_t flags = 0;
   FlagReasons active;  // active flags with text
   ClampReasons clamps;
@@ -176,7 +176,7 @@ class Supervisor {
   MonoTime state_since() const { return state_since_; }
   std::uint64_t transitions() const { return transitions_; }
   bool can_enabled() const { return can_enabled_; }
-  bool engaged() const { return state_ == State::Active || state_ == State::Degraded; }
+  bool engaged() const { return state_ == State::kActive || state_ == State::kDegraded; }
   const Reason& last_transition() const { return last_transition_; }
   const SupervisorConfig& config() const { return cfg_; }
   const Envelope& envelope() const { return envelope_; }
@@ -187,7 +187,7 @@ class Supervisor {
   SupervisorConfig cfg_;
   Envelope envelope_;
   std::span<CommandFilter* const> filters_{};
-  State state_ = State::Boot;
+  State state_ = State::kBoot;
   MonoTime state_since_{};
   std::uint64_t transitions_ = 0;
   Reason last_transition_{};

@@ -87,8 +87,14 @@ struct ReceivedFrame {
 };
 
 // ---- Bus state, derived from error frames (same mapping for every backend) ----
-enum class BusState : std::uint8_t { ErrorActive, ErrorWarning, ErrorPassive, BusOff };
-enum class BusEvent : std::uint8_t { ErrorActive, ErrorWarning, ErrorPassive, BusOff, Restarted };
+enum class BusState : std::uint8_t { kErrorActive, kErrorWarning, kErrorPassive, kBusOff };
+enum class BusEvent : std::uint8_t {
+  kErrorActive,
+  kErrorWarning,
+  kErrorPassive,
+  kBusOff,
+  kRestarted
+};
 
 const char* to_string(BusState s);
 const char* to_string(BusEvent e);

@@ -23,17 +23,17 @@
 namespace cahsor::bridge {
 
 enum class SendStatus : std::uint8_t {
-  Ok,             // handed to the kernel
-  WouldBlock,     // queue full (EAGAIN/EWOULDBLOCK/ENOBUFS): nothing sent, try the next cycle
-  InterfaceDown,  // ENETDOWN/ENODEV/ENXIO (SocketCAN) or ECONNREFUSED/ENETUNREACH (UDP)
-  Error,          // anything else, including a frame that is not valid()
+  kOk,             // handed to the kernel
+  kWouldBlock,     // queue full (EAGAIN/EWOULDBLOCK/ENOBUFS): nothing sent, try the next cycle
+  kInterfaceDown,  // ENETDOWN/ENODEV/ENXIO (SocketCAN) or ECONNREFUSED/ENETUNREACH (UDP)
+  kError,          // anything else, including a frame that is not valid()
 };
 const char* to_string(SendStatus s);
 
 struct SendResult {
-  SendStatus status = SendStatus::Ok;
+  SendStatus status = SendStatus::kOk;
   int error_number = 0;  // errno behind a non-Ok status (EINVAL for an invalid frame), else 0
-  bool ok() const { return status == SendStatus::Ok; }
+  bool ok() const { return status == SendStatus::kOk; }
   std::string message() const;  // "would-block: Resource temporarily unavailable" etc.
 };
 
@@ -135,7 +135,7 @@ struct UdpCanUri {
   std::uint16_t peer_port = 0;   // 1..65535
 };
 struct CanUri {
-  enum class Kind : std::uint8_t { SocketCan, Udp } kind = Kind::SocketCan;
+  enum class Kind : std::uint8_t { kSocketCan, kUdp } kind = Kind::kSocketCan;
   SocketCanUri socketcan;
   UdpCanUri udp;
 };

@@ -19,8 +19,8 @@
 //    request id. We encode the request as the SDK does (what firmware has seen) and decode a
 //    request on either id; 0x4A1 with DLC 8 is a response chunk of 8 raw bytes.
 //  - 0x211 control mode: RC is 0x03 (SE-MAN, SDK) and 0x02 (H2-XLSX, an SE user report): both
-//    decode as ControlMode::Rc; the raw byte is kept.
-//  - RC switches: a bit pattern with no documented meaning decodes as SwitchPos::Invalid (the SDK
+//    decode as ControlMode::kRc; the raw byte is kept.
+//  - RC switches: a bit pattern with no documented meaning decodes as SwitchPos::kInvalid (the SDK
 //    leaves garbage there).
 //  - Only standard data frames are Hunter frames: an extended, RTR or error frame is "not a
 //    Hunter frame" and counted as such, even if its low bits match a Hunter id.
@@ -74,7 +74,7 @@ struct MotionCommand {     // 0x111
   friend bool operator==(const MotionCommand&, const MotionCommand&) = default;
 };
 
-enum class ControlMode : std::uint8_t { Standby, Can, Rc, Unknown };
+enum class ControlMode : std::uint8_t { kStandby, kCan, kRc, kUnknown };
 const char* to_string(ControlMode m);
 
 struct ControlModeCommand {  // 0x421
@@ -98,7 +98,7 @@ struct FaultClearCommand {                                            // 0x441
   friend bool operator==(const FaultClearCommand&, const FaultClearCommand&) = default;
 };
 
-enum class LightMode : std::uint8_t { Off = 0, On = 1, Breath = 2, Custom = 3 };
+enum class LightMode : std::uint8_t { kOff = 0, kOn = 1, kBreath = 2, kCustom = 3 };
 struct LightCommand {   // 0x121 (and 0x231 light state, same layout)
   bool enable = false;  // true: host controls the lights; false: released (bytes 1..4 sent as 0)
   std::uint8_t front_mode = 0;  // LightMode values; SE: 0 off, 1 on
@@ -121,7 +121,7 @@ struct VersionChunk {  // 0x4A1 DLC 8: 8 raw bytes of the version text
 };
 
 // ---- Robot -> host ----
-enum class VehicleState : std::uint8_t { Normal, EStop, Exception, Unknown };
+enum class VehicleState : std::uint8_t { kNormal, kEStop, kException, kUnknown };
 const char* to_string(VehicleState s);
 
 // 0x211 error_code bits, Hunter SE meanings (SE-MAN, §2.7). Bit = (B4 << 8) | B5.
@@ -140,9 +140,9 @@ inline constexpr std::uint16_t kSeErrKnownMask = 0x07BF;  // all bits above
 std::vector<std::string> se_error_names(std::uint16_t error_code);
 
 struct SystemState {  // 0x211
-  VehicleState vehicle_state = VehicleState::Normal;
+  VehicleState vehicle_state = VehicleState::kNormal;
   std::uint8_t vehicle_state_raw = 0;
-  ControlMode control_mode = ControlMode::Standby;
+  ControlMode control_mode = ControlMode::kStandby;
   std::uint8_t control_mode_raw = 0;
   double battery_voltage_v = 0.0;  // u16 x 0.1 V
   std::uint16_t error_code = 0;    // SE bits above
@@ -157,15 +157,15 @@ struct MotionState {  // 0x221
   friend bool operator==(const MotionState&, const MotionState&) = default;
 };
 
-enum class SwitchPos : std::uint8_t { Up, Middle, Down, Invalid };
+enum class SwitchPos : std::uint8_t { kUp, kMiddle, kDown, kInvalid };
 const char* to_string(SwitchPos p);
-struct RcState {                  // 0x241
-  SwitchPos swa = SwitchPos::Up;  // 2-way: Up/Down
-  SwitchPos swb = SwitchPos::Up;  // 3-way: Up (command mode) / Middle (RC) / Down
-  SwitchPos swc = SwitchPos::Up;  // 3-way
-  SwitchPos swd = SwitchPos::Up;  // 2-way
-  std::uint8_t switches_raw = 0;  // B0 as received
-  std::int8_t right_h = 0;        // sticks: s8 as sent, -100..100 seen (unscaled, §2.13)
+struct RcState {                   // 0x241
+  SwitchPos swa = SwitchPos::kUp;  // 2-way: Up/Down
+  SwitchPos swb = SwitchPos::kUp;  // 3-way: Up (command mode) / Middle (RC) / Down
+  SwitchPos swc = SwitchPos::kUp;  // 3-way
+  SwitchPos swd = SwitchPos::kUp;  // 2-way
+  std::uint8_t switches_raw = 0;   // B0 as received
+  std::int8_t right_h = 0;         // sticks: s8 as sent, -100..100 seen (unscaled, §2.13)
   std::int8_t right_v = 0;
   std::int8_t left_v = 0;
   std::int8_t left_h = 0;
@@ -242,19 +242,19 @@ struct EncodeResult {
 };
 
 enum class DecodeStatus : std::uint8_t {
-  Ok,
-  UnknownId,       // a standard data frame whose id no Hunter frame uses: ignored
-  WrongDlc,        // a known id with a length it never has
-  NotHunterFrame,  // extended, RTR or error frame
+  kOk,
+  kUnknownId,       // a standard data frame whose id no Hunter frame uses: ignored
+  kWrongDlc,        // a known id with a length it never has
+  kNotHunterFrame,  // extended, RTR or error frame
 };
 const char* to_string(DecodeStatus s);
 
 struct DecodeResult {
-  DecodeStatus status = DecodeStatus::UnknownId;
+  DecodeStatus status = DecodeStatus::kUnknownId;
   std::optional<HunterMessage> message;  // set iff status == Ok
   std::uint32_t id = 0;                  // frame.id()
   std::uint8_t dlc = 0;
-  bool ok() const { return status == DecodeStatus::Ok; }
+  bool ok() const { return status == DecodeStatus::kOk; }
   std::string describe() const;  // "0x211: wrong DLC 5 (expected 8)"
 };
 

@@ -27,7 +27,7 @@
 
 namespace cahsor::bridge::hunter {
 
-enum class ProtocolVersion : std::uint8_t { Unknown, V1, V2 };
+enum class ProtocolVersion : std::uint8_t { kUnknown, kV1, kV2 };
 const char* to_string(ProtocolVersion v);
 
 // The SDK's detection rule as a pure accumulator.
@@ -46,18 +46,18 @@ class ProtocolDetector {
 
 // Feedback frames whose age the link tracks.
 enum class Feedback : std::uint8_t {
-  SystemState,  // 0x211, 100 ms
-  MotionState,  // 0x221, 20 ms
-  RcState,      // 0x241, period not documented for Hunter
-  ActuatorHs1,  // 0x251..0x253, 20 ms
-  ActuatorHs2,
-  ActuatorHs3,
-  ActuatorLs1,  // 0x261..0x263, 100 ms
-  ActuatorLs2,
-  ActuatorLs3,
-  Odometry,   // 0x311, 20 ms
-  BmsBasic,   // 0x361, 500 ms
-  BmsStatus,  // 0x362, 500 ms
+  kSystemState,  // 0x211, 100 ms
+  kMotionState,  // 0x221, 20 ms
+  kRcState,      // 0x241, period not documented for Hunter
+  kActuatorHs1,  // 0x251..0x253, 20 ms
+  kActuatorHs2,
+  kActuatorHs3,
+  kActuatorLs1,  // 0x261..0x263, 100 ms
+  kActuatorLs2,
+  kActuatorLs3,
+  kOdometry,   // 0x311, 20 ms
+  kBmsBasic,   // 0x361, 500 ms
+  kBmsStatus,  // 0x362, 500 ms
 };
 inline constexpr std::size_t kFeedbackCount = 12;
 const char* to_string(Feedback f);
@@ -74,7 +74,7 @@ struct HunterLinkConfig {
   static std::array<Duration, kFeedbackCount> default_timeouts();
 };
 
-enum class EnableState : std::uint8_t { Idle, Requested, CommandMode, Failed, Lost };
+enum class EnableState : std::uint8_t { kIdle, kRequested, kCommandMode, kFailed, kLost };
 const char* to_string(EnableState s);
 
 template <class T>
@@ -84,11 +84,11 @@ struct Stamped {
 };
 
 struct HunterFaults {
-  VehicleState vehicle_state = VehicleState::Normal;  // from the last 0x211
-  std::uint16_t error_code = 0;                       // SE bits (kSeErr*)
-  std::array<std::uint8_t, 3> driver_faults{};        // 0x261..0x263 B5 & kDriverFaultMask
-  BmsStatus bms{};                                    // last 0x362
-  std::uint32_t stale_mask = 0;                       // bit i: Feedback(i) missing
+  VehicleState vehicle_state = VehicleState::kNormal;  // from the last 0x211
+  std::uint16_t error_code = 0;                        // SE bits (kSeErr*)
+  std::array<std::uint8_t, 3> driver_faults{};         // 0x261..0x263 B5 & kDriverFaultMask
+  BmsStatus bms{};                                     // last 0x362
+  std::uint32_t stale_mask = 0;                        // bit i: Feedback(i) missing
   bool any() const;
   // One line per fault: "vehicle_state=exception", "se_error=rc_comm_lost",
   // "driver2_fault=0x04", "bms_alarm1=0x04", "feedback_missing=motion_state", ...
@@ -153,7 +153,7 @@ class HunterLink {
   mutable std::mutex mu_;
   HunterCodec codec_;
   ProtocolDetector detector_;
-  mutable EnableState enable_ = EnableState::Idle;  // Requested -> Failed on read
+  mutable EnableState enable_ = EnableState::kIdle;  // Requested -> Failed on read
   MonoTime enable_requested_{};
   std::array<std::optional<MonoTime>, kFeedbackCount> last_rx_{};
   std::optional<Stamped<SystemState>> system_;

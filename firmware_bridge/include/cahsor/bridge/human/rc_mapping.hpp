@@ -27,7 +27,7 @@ struct RcMapping {
   double max_steer_rad = hunter::kMaxSteerRad;  // Hunter SE inner-wheel limit (0.4 rad, 22.9 deg)
   // The deadman: enabled while this switch is in this position (kNone: always enabled).
   RcSwitch enable_switch = RcSwitch::kSwa;
-  hunter::SwitchPos enable_position = hunter::SwitchPos::Down;
+  hunter::SwitchPos enable_position = hunter::SwitchPos::kDown;
 };
 
 // Maps one decoded 0x241 frame. An Invalid switch position (undocumented bit pattern) never

@@ -28,16 +28,16 @@ inline constexpr std::uint16_t kErrHostCommTimeout = 0x1000;
 // What the RC transmitter shows (the scripted human moves it).
 struct RcInput {
   bool connected = true;
-  hunter::SwitchPos swa = hunter::SwitchPos::Down;  // deadman engaged
-  hunter::SwitchPos swb = hunter::SwitchPos::Up;    // up: command (CAN) mode, middle: RC mode
-  hunter::SwitchPos swc = hunter::SwitchPos::Down;  // speed range 4.8 m/s
-  hunter::SwitchPos swd = hunter::SwitchPos::Up;
+  hunter::SwitchPos swa = hunter::SwitchPos::kDown;  // deadman engaged
+  hunter::SwitchPos swb = hunter::SwitchPos::kUp;    // up: command (CAN) mode, middle: RC mode
+  hunter::SwitchPos swc = hunter::SwitchPos::kDown;  // speed range 4.8 m/s
+  hunter::SwitchPos swd = hunter::SwitchPos::kUp;
   double throttle = 0;  // -1..1 (left stick vertical)
   double steer = 0;     // -1..1, + = left (right stick horizontal is sent as − this)
 };
 
 struct EcuStatus {
-  hunter::ControlMode mode = hunter::ControlMode::Standby;
+  hunter::ControlMode mode = hunter::ControlMode::kStandby;
   std::uint8_t mode_raw = 0;
   std::uint8_t vehicle_state_raw = 0;
   std::uint16_t error_code = 0;
