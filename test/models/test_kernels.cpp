@@ -80,10 +80,27 @@ GemmArgs gemm_args(const GemmCase& c, GemmData& d, int variant, float* out) {
       e.act = Act::kLeakyRelu;
       e.slope = 0.01f;
       break;
-    default:
+    case 3:
       e.bias = d.bias.data();
       e.act = Act::kPrelu;
       e.prelu = d.prelu.data();
+      break;
+    case 4:  // low-rank term, bias and LeakyReLU only: with k = 0 the rank_rows fast path
+      e.bias = d.bias.data();
+      e.rank = 3;
+      e.coef = d.coef.data();
+      e.ld_coef = 3;
+      e.vecs = d.vecs.data();
+      e.ld_vecs = static_cast<std::size_t>(c.n);
+      e.act = Act::kLeakyRelu;
+      e.slope = 0.01f;
+      break;
+    default:  // low-rank term alone (k = 0: rank_rows without bias or activation)
+      e.rank = 2;
+      e.coef = d.coef.data();
+      e.ld_coef = 3;
+      e.vecs = d.vecs.data();
+      e.ld_vecs = static_cast<std::size_t>(c.n);
       break;
   }
   return g;
@@ -121,13 +138,14 @@ TEST_CASE("pack_b + scalar gemm equal the plain triple loop", "[kernels]") {
 
 TEST_CASE("gemm: every backend matches scalar (shapes, tails, every epilogue)", "[kernels]") {
   std::mt19937 rng(2);
-  const GemmCase cases[] = {{1, 1, 1},    {1, 512, 256},  {3, 17, 5}, {8, 32, 64},   {13, 50, 300},
-                            {37, 768, 3}, {100, 64, 256}, {9, 20, 0}, {65, 259, 513}};
+  const GemmCase cases[] = {{1, 1, 1},      {1, 512, 256}, {3, 17, 5},     {8, 32, 64},
+                            {13, 50, 300},  {37, 768, 3},  {100, 64, 256}, {9, 20, 0},
+                            {65, 259, 513}, {128, 768, 0}};
   for (Isa isa : vector_isas()) {
     const Kernels& kv = kernels_for(isa);
     for (const auto& c : cases) {
       GemmData d = make_gemm(c, rng);
-      for (int variant = 0; variant < 4; ++variant) {
+      for (int variant = 0; variant < 6; ++variant) {
         std::vector<float> ref(static_cast<std::size_t>(c.m) * c.n, -7.0f), got = ref;
         GemmArgs gr = gemm_args(c, d, variant, ref.data());
         GemmArgs gv = gemm_args(c, d, variant, got.data());
