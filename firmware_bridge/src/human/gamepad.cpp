@@ -7,16 +7,10 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 namespace cahsor::bridge::human {
-
-namespace {
-std::string errno_text(int err) {  // strerror() is not thread-safe
-  char buf[128];
-  return ::strerror_r(err, buf, sizeof buf);
-}
-}  // namespace
 
 GamepadMapper::GamepadMapper(GamepadConfig config) : config_(std::move(config)) {}
 
@@ -94,7 +88,21 @@ HumanCommand GamepadMapper::command(MonoTime stamp, std::uint64_t seq) const {
 
 GamepadSource::GamepadSource(GamepadConfig config, const Clock& clock)
     : mapper_(std::move(config)), clock_(&clock), backoff_(mapper_.config().reopen_min) {
+  last_error_.reserve(kErrorCapacity);
   next_attempt_ = clock_->now();
+}
+
+void GamepadSource::set_error(const char* what, int err) {
+  char text[kErrorCapacity];
+  const char* path = mapper_.config().path.c_str();
+  if (err != 0) {
+    char why[128];
+    // GNU strerror_r (thread-safe, unlike strerror) returns the text, maybe not in `why`.
+    std::snprintf(text, sizeof text, "%s %s: %s", what, path, ::strerror_r(err, why, sizeof why));
+  } else {
+    std::snprintf(text, sizeof text, "%s %s", what, path);
+  }
+  last_error_.assign(text);  // fits the reserved capacity (snprintf truncates)
 }
 
 GamepadSource::~GamepadSource() {
@@ -104,10 +112,11 @@ GamepadSource::~GamepadSource() {
 void GamepadSource::try_open() {
   const auto& cfg = mapper_.config();
   int fd = ::open(cfg.path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  const int open_errno = errno;
   const MonoTime now = clock_->now();
   if (fd < 0) {
     ++counters_.open_failures;
-    last_error_ = "cannot open " + cfg.path + ": " + errno_text(errno);
+    set_error("cannot open", open_errno);
     if (state_ == GamepadState::kClosed) state_ = GamepadState::kLost;
     next_attempt_ = now + backoff_;
     backoff_ = std::min<Duration>(backoff_ * 2, cfg.reopen_max);
@@ -129,12 +138,12 @@ void GamepadSource::try_open() {
   }
 }
 
-void GamepadSource::lost(const std::string& why) {
+void GamepadSource::lost(const char* what, int err) {
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;
   state_ = GamepadState::kLost;
   ++counters_.losses;
-  last_error_ = why;
+  set_error(what, err);
   mapper_.reset();
   backoff_ = mapper_.config().reopen_min;
   next_attempt_ = clock_->now() + backoff_;
@@ -156,6 +165,7 @@ std::optional<HumanCommand> GamepadSource::poll(int timeout_ms) {
   MonoTime stamp{};
   if (pfd.revents & POLLIN) {
     const ssize_t n = ::read(fd_, buf_.data() + buf_len_, buf_.size() - buf_len_);
+    const int read_errno = errno;
     stamp = clock_->now();
     if (n > 0) {
       buf_len_ += static_cast<std::size_t>(n);
@@ -177,15 +187,18 @@ std::optional<HumanCommand> GamepadSource::poll(int timeout_ms) {
       if (off < buf_len_) ++counters_.short_reads;
       std::memmove(buf_.data(), buf_.data() + off, buf_len_ - off);
       buf_len_ -= off;
-    } else if (n == 0 || (errno != EAGAIN && errno != EINTR)) {
-      lost(n == 0 ? "end of file on " + mapper_.config().path
-                  : "read error on " + mapper_.config().path + ": " + errno_text(errno));
+    } else if (n == 0 || (read_errno != EAGAIN && read_errno != EINTR)) {
+      if (n == 0) {
+        lost("end of file on", 0);
+      } else {
+        lost("read error on", read_errno);
+      }
       ++counters_.commands;
       HumanCommand c = mapper_.command(clock_->now(), ++seq_);
       return c;  // deadman released
     }
   } else if (hup) {
-    lost("hang-up on " + mapper_.config().path);
+    lost("hang-up on", 0);
     ++counters_.commands;
     return mapper_.command(clock_->now(), ++seq_);
   }

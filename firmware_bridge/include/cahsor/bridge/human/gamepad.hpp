@@ -92,7 +92,12 @@ class GamepadSource {
 
  private:
   void try_open();
-  void lost(const std::string& why);
+  // `what` names the event ("end of file on"); err != 0 appends strerror. The text is formatted
+  // into last_error_, whose capacity is reserved at construction: an absent or lost device (one
+  // failed open per back-off) allocates nothing in the input thread.
+  void set_error(const char* what, int err);
+  void lost(const char* what, int err);
+  static constexpr std::size_t kErrorCapacity = 256;
 
   GamepadMapper mapper_;
   const Clock* clock_;
