@@ -672,8 +672,13 @@ void Model::psd(const float* window, int n, float* out, Workspace& ws) const {
   float* spec = ws.take(zu(n) * 3 * 402);
   const float zero[3] = {0.0f, 0.0f, 0.0f}, one[3] = {1.0f, 1.0f, 1.0f};
   prepare_windows(window, n, zero, one, rows);
+  dft_rows(rows, 3 * n, spec);
+  power_spectrum(spec, n, out);
+}
+
+void Model::dft_rows(const float* rows, int m, float* spec) const {
   GemmArgs g;
-  g.m = 3 * n;
+  g.m = m;
   g.n = 402;
   g.k = kImuWindow;
   g.a = rows;
@@ -682,6 +687,9 @@ void Model::psd(const float* window, int n, float* out, Workspace& ws) const {
   g.c = spec;
   g.ldc = 402;
   k_->gemm(g);
+}
+
+void Model::power_spectrum(const float* spec, int n, float* out) {
   const float scale = 1.0f / (kImuRateHz * kImuWindow);
   for (int i = 0; i < n; ++i) {
     for (int a = 0; a < 3; ++a) {
@@ -710,31 +718,11 @@ void Model::inertia(const float* accel, const float* gyro, int n, float* out, Wo
   float* cat = ws.take(zu(n) * 512);
   float* f1 = ws.take(zu(n) * 512);
   float* f2 = ws.take(zu(n) * 512);
-  const float scale = 1.0f / (kImuRateHz * kImuWindow);
   prepare_windows(accel, n, accel_mean_, accel_std_, rows);
   prepare_windows(gyro, n, gyro_mean_, gyro_std_, rows + zu(n) * 3 * kImuWindow);
-  GemmArgs g;
-  g.m = 6 * n;
-  g.n = 402;
-  g.k = kImuWindow;
-  g.a = rows;
-  g.lda = kImuWindow;
-  g.b = dft_.data();
-  g.c = spec;
-  g.ldc = 402;
-  k_->gemm(g);
+  dft_rows(rows, 6 * n, spec);
   for (int s = 0; s < 2; ++s) {
-    const float* sensor = spec + zu(s) * zu(n) * 3 * 402;
-    for (int i = 0; i < n; ++i) {
-      for (int a = 0; a < 3; ++a) {
-        const float* sp = sensor + (zu(i) * 3 + zu(a)) * 402;
-        for (int kk = 0; kk < kPsdBins; ++kk) {
-          const float re = sp[kk], im = sp[201 + kk];
-          const float fct = (kk == 0 || kk == kPsdBins - 1) ? scale : 2.0f * scale;
-          feat[zu(i) * 603 + zu(kk) * 3 + zu(a)] = (re * re + im * im) * fct;
-        }
-      }
-    }
+    power_spectrum(spec + zu(s) * zu(n) * 3 * 402, n, feat);  // [n][201][3] = [n][603]
     float* keep = s == 0 ? psd_accel : psd_gyro;
     if (keep != nullptr) std::memcpy(keep, feat, zu(n) * 603 * sizeof(float));
     linear(imu_fc1_[s], feat, 603, n, h, 128, Act::kMish);

@@ -120,6 +120,10 @@ class Model {
   friend class QueryEngine;
   Model() = default;
   void vision_trunk_one(const float* patch, float* trunk, Workspace& ws) const;
+  // The real DFT of m detrended 400-sample rows as one product: spec [m][402] (cos, −sin).
+  void dft_rows(const float* rows, int m, float* spec) const;
+  // One-sided periodogram of n windows × 3 axes from their DFT rows: out [n][201][3].
+  static void power_spectrum(const float* spec, int n, float* out);
   void vs_impl(const float* vision, const float* speed, int n, float* out, Workspace& ws) const;
   std::size_t workspace_floats(int max_batch) const;
   void linear(const PackedLinear& l, const float* x, std::size_t ldx, int n, float* y,
