@@ -12,25 +12,13 @@
 #include "cahsor/daemon/alloc_counter.hpp"
 #include "cahsor/daemon/perception.hpp"
 #include "cahsor/daemon/triple_buffer.hpp"
+#include "sim_camera.hpp"
 
 using namespace cahsor;
 using namespace cahsor::daemon;
+using cahsor::daemon::test::sim_camera;
 
 namespace {
-
-// hunter-sim's camera (config/sim/sensors.yaml) in the daemon's terms.
-CameraCalibrationConfig sim_camera() {
-  CameraCalibrationConfig c;
-  c.width = 160;
-  c.height = 120;
-  c.fx = c.fy = 80.0;
-  c.cx = 79.5;
-  c.cy = 59.5;
-  c.x_m = 0.625;
-  c.z_m = 0.58;
-  c.pitch_deg = 30.0;
-  return c;
-}
 
 cv::Point project(const CameraCalibrationConfig& c, double x, double y) {
   cv::Point2d p;

@@ -9,20 +9,13 @@
 
 #include "cahsor/daemon/perception.hpp"
 #include "cahsor/daemon/triple_buffer.hpp"
+#include "sim_camera.hpp"
 
 using namespace cahsor;
 using namespace cahsor::daemon;
 
 TEST_CASE("perception pipeline: three threads, whole frames and whole patch sets, in order") {
-  CameraCalibrationConfig c;
-  c.width = 160;
-  c.height = 120;
-  c.fx = c.fy = 80.0;
-  c.cx = 79.5;
-  c.cy = 59.5;
-  c.x_m = 0.625;
-  c.z_m = 0.58;
-  c.pitch_deg = 30.0;
+  const CameraCalibrationConfig c = cahsor::daemon::test::sim_camera();
   PerceptionConfig pc;
   pc.grid_rows = 3;
   pc.grid_cols = 5;
