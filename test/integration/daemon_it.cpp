@@ -158,6 +158,14 @@ void check_ramp_to_zero(const std::vector<double>& all) {
   CHECK(intermediate);  // a ramp, not a jump to zero
 }
 
+// WATCHDOG=1 messages the fake notify socket has received so far.
+std::size_t watchdog_pings(Rig& r) {
+  std::size_t n = 0;
+  for (const auto& m : r.notify.messages())
+    n += m.text == "WATCHDOG=1" ? 1 : 0;
+  return n;
+}
+
 // The moment the fault hook stalled a thread, from the daemon's log (CLOCK_MONOTONIC is shared).
 MonoTime stall_time(Rig& r) {
   MonoTime t{};
@@ -375,18 +383,12 @@ TEST_CASE("cahsord stops under control and withholds WATCHDOG when the IMU threa
   REQUIRE(eventually([&] { return r.logged("thread 'imu' stalled"); }));
   // The pings stop: a few more progress-gate periods (WATCHDOG_USEC/4) pass without one, while
   // the control thread keeps sending zero commands: systemd would restart us.
-  auto pings = [&] {
-    std::size_t n = 0;
-    for (const auto& m : r.notify.messages())
-      n += m.text == "WATCHDOG=1" ? 1 : 0;
-    return n;
-  };
   std::this_thread::sleep_for(600ms);
-  const std::size_t p1 = pings();
+  const std::size_t p1 = watchdog_pings(r);
   const std::size_t n = r.peer.count(hunter::kIdMotionCommand);
   std::this_thread::sleep_for(1000ms);
   CHECK(p1 > 0);
-  CHECK(pings() == p1);
+  CHECK(watchdog_pings(r) == p1);
   CHECK(r.peer.count(hunter::kIdMotionCommand) > n);
   CHECK(r.last_speed() == 0.0);
   r.finish();
@@ -419,17 +421,11 @@ TEST_CASE("cahsord with a hung control thread stops 0x111 and WATCHDOG") {
   REQUIRE(eventually([&] { return r.logged("thread 'control' stalled"); }));
   // Nothing is sent once control hangs: the vehicle's own 500 ms command timeout stops it, and
   // systemd (no WATCHDOG=1) restarts the daemon. Frames and pings stop for good.
-  auto pings = [&] {
-    std::size_t n = 0;
-    for (const auto& m : r.notify.messages())
-      n += m.text == "WATCHDOG=1" ? 1 : 0;
-    return n;
-  };
   std::this_thread::sleep_for(600ms);
-  const std::size_t frames = r.peer.received().size(), p1 = pings();
+  const std::size_t frames = r.peer.received().size(), p1 = watchdog_pings(r);
   std::this_thread::sleep_for(1000ms);
   CHECK(r.peer.received().size() == frames);
-  CHECK(pings() == p1);
+  CHECK(watchdog_pings(r) == p1);
   CHECK(r.daemon->alive());
   r.finish();
   // Every frame the vehicle got was written by a tick before the hang (the hook fires after the
