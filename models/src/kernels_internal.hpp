@@ -8,15 +8,11 @@
 namespace cahsor::models {
 
 namespace internal {
-// Re-zero the one-pixel border of a padded plane after a kernel wrote garbage there.
-static inline void zero_border(float* plane, int h, int w) {
-  const std::size_t wp = static_cast<std::size_t>(w) + 2;
-  std::memset(plane, 0, wp * sizeof(float));
-  std::memset(plane + static_cast<std::size_t>(h + 1) * wp, 0, wp * sizeof(float));
-  for (int r = 1; r <= h; ++r) {
-    plane[static_cast<std::size_t>(r) * wp] = 0.0f;
-    plane[static_cast<std::size_t>(r) * wp + static_cast<std::size_t>(w) + 1] = 0.0f;
-  }
+// Zero the padding rows (0 and h+1) of a plane: the rows a 3×3 tap reads above and below the map.
+static inline void zero_pad_rows(float* plane, int h, int w) {
+  const std::size_t n = static_cast<std::size_t>(w) * sizeof(float);
+  std::memset(plane + map_at(w, 0, 0), 0, n);
+  std::memset(plane + map_at(w, h + 1, 0), 0, n);
 }
 }  // namespace internal
 

@@ -91,7 +91,6 @@ void gemm(const GemmArgs& g) {
 }
 
 void conv3x3(const Conv3x3Args& a) {
-  const std::size_t wp = static_cast<std::size_t>(a.w) + 2;
   const std::size_t plane = map_plane(a.h, a.w);
   for (int co = 0; co < a.cout; ++co) {
     float* out = a.out + static_cast<std::size_t>(co) * plane;
@@ -103,44 +102,42 @@ void conv3x3(const Conv3x3Args& a) {
           const float* wt = a.weight + (static_cast<std::size_t>(co) * a.cin + ci) * 9;
           for (int ky = 0; ky < 3; ++ky) {
             for (int kx = 0; kx < 3; ++kx) {
-              // Padded coordinates: output (y, x) sits at (y+1, x+1); tap (ky, kx) reads
-              // (y+ky, x+kx), which is the zero border where the image ends.
-              acc += wt[ky * 3 + kx] *
-                     in[static_cast<std::size_t>(y + ky) * wp + static_cast<std::size_t>(x + kx)];
+              // Output (y, x) sits in padded row y+1; tap (ky, kx) reads padded row y+ky (the
+              // zero rows above and below the map) and column x+kx−1, zero past either end.
+              const int q = x + kx - 1;
+              if (q < 0 || q >= a.w) continue;
+              acc += wt[ky * 3 + kx] * in[map_at(a.w, y + ky, q)];
             }
           }
         }
         float v = act1(acc, a.act, 0.0f, 0.0f);
         if (a.post_scale != nullptr) v *= a.post_scale[co];
         if (a.post_shift != nullptr) v += a.post_shift[co];
-        const std::size_t at =
-            static_cast<std::size_t>(y + 1) * wp + static_cast<std::size_t>(x + 1);
+        const std::size_t at = map_at(a.w, y + 1, x);
         if (a.residual != nullptr) v += a.residual[static_cast<std::size_t>(co) * plane + at];
         out[at] = v;
       }
     }
-    internal::zero_border(out, a.h, a.w);
+    internal::zero_pad_rows(out, a.h, a.w);
   }
 }
 
 void pool2x2(const Pool2x2Args& a) {
-  const std::size_t wpi = static_cast<std::size_t>(a.w) + 2;
   const int ho = a.h / 2, wo = a.w / 2;
-  const std::size_t wpo = static_cast<std::size_t>(wo) + 2;
   const std::size_t pi = map_plane(a.h, a.w), po = map_plane(ho, wo);
   for (int c = 0; c < a.c; ++c) {
     const float* in = a.in + static_cast<std::size_t>(c) * pi;
     float* out = a.out + static_cast<std::size_t>(c) * po;
     for (int y = 0; y < ho; ++y) {
       for (int x = 0; x < wo; ++x) {
-        const float* p = in + static_cast<std::size_t>(2 * y + 1) * wpi + 2 * x + 1;
-        const float v00 = p[0], v01 = p[1], v10 = p[wpi], v11 = p[wpi + 1];
-        out[static_cast<std::size_t>(y + 1) * wpo + x + 1] =
-            a.kind == Pool::kMax ? std::max(std::max(v00, v01), std::max(v10, v11))
-                                 : ((v00 + v01) + (v10 + v11)) * 0.25f;
+        const float* p = in + map_at(a.w, 2 * y + 1, 2 * x);
+        const float v00 = p[0], v01 = p[1], v10 = p[a.w], v11 = p[a.w + 1];
+        out[map_at(wo, y + 1, x)] = a.kind == Pool::kMax
+                                        ? std::max(std::max(v00, v01), std::max(v10, v11))
+                                        : ((v00 + v10) + (v01 + v11)) * 0.25f;
       }
     }
-    internal::zero_border(out, ho, wo);
+    internal::zero_pad_rows(out, ho, wo);
   }
 }
 

@@ -411,9 +411,10 @@ float* Workspace::take(std::size_t n) {
 }
 
 namespace {
-// NaN or infinity in an input is refused before any arithmetic, naming the input and element.
+// NaN or infinity in an input is refused before any arithmetic on it, naming the input and
+// element; x holds rows first_row.. of the input.
 void check_finite(const Kernels& k, const float* x, std::size_t rows, std::size_t cols,
-                  const char* fn, const char* input) {
+                  const char* fn, const char* input, std::size_t first_row = 0) {
   // Fast path: Σx and Σx² are finite unless some element is NaN/∞ (or the sums overflow, in
   // which case the exact scan below decides).
   float s = 0.0f, q = 0.0f;
@@ -422,7 +423,7 @@ void check_finite(const Kernels& k, const float* x, std::size_t rows, std::size_
   for (std::size_t i = 0; i < rows * cols; ++i) {
     if (!std::isfinite(x[i])) {
       throw std::invalid_argument(std::string("models::") + fn + ": " + input + " row " +
-                                  std::to_string(i / cols) + " element " +
+                                  std::to_string(first_row + i / cols) + " element " +
                                   std::to_string(i % cols) + " is not finite");
     }
   }
@@ -466,17 +467,10 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
   const std::size_t p64 = map_plane(64, 64);
   for (int c = 0; c < 3; ++c) {
     float* plane = x + zu(c) * p64;
-    for (int r = 0; r < 64; ++r) {
-      std::memcpy(plane + zu(r + 1) * 66 + 1, patch + (zu(c) * 64 + zu(r)) * 64,
-                  64 * sizeof(float));
-    }
-    // Only the border must be zero; the slack after the plane is scratch (kernels.hpp).
-    std::memset(plane, 0, 66 * sizeof(float));
-    std::memset(plane + 65 * 66, 0, 66 * sizeof(float));
-    for (int r = 1; r <= 64; ++r) {
-      plane[zu(r) * 66] = 0.0f;
-      plane[zu(r) * 66 + 65] = 0.0f;
-    }
+    // Rows are exactly 64 wide: the channel's image is one copy into rows 1..64.
+    std::memcpy(plane + map_at(64, 1, 0), patch + zu(c) * 64 * 64, 64 * 64 * sizeof(float));
+    std::memset(plane + map_at(64, 0, 0), 0, 64 * sizeof(float));
+    std::memset(plane + map_at(64, 65, 0), 0, 64 * sizeof(float));
   }
   auto conv = [&](int i, const float* in, int h, float* out, const float* residual) {
     Conv3x3Args a;
@@ -515,16 +509,23 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
   pool(y, 32, 16, Pool::kAvg, z);  // 32×8×8
   conv(7, z, 8, x, nullptr);
   conv(8, x, 8, y, z);  // skip3 → y
-  // block4: 5×5 stride 3 pad 1 on 8×8 → 2×2, as im2col [4 pixels][32·25] × W.
+  // block4: 5×5 stride 3 pad 1 on 8×8 → 2×2, as im2col [4 pixels][32·25] × W. Output pixel
+  // (oy, ox) reads input rows 3·oy − 1 .. 3·oy + 3, which are padded rows 3·oy .. 3·oy + 4 (row 0
+  // is the zero row above), and columns 3·ox − 1 .. 3·ox + 3: column −1 is zero padding.
   const std::size_t p8 = map_plane(8, 8);
   for (int p = 0; p < 4; ++p) {
     const int oy = p / 2, ox = p % 2;
     float* crow = col + zu(p) * 800;
     for (int ci = 0; ci < 32; ++ci) {
       for (int ky = 0; ky < 5; ++ky) {
-        // Padded row oy·3 + ky is input row oy·3 − 1 + ky (the border is the zero padding).
-        const float* src = y + zu(ci) * p8 + zu(oy * 3 + ky) * 10 + zu(ox * 3);
-        std::memcpy(crow + zu(ci * 25 + ky * 5), src, 5 * sizeof(float));
+        const float* src = y + zu(ci) * p8 + map_at(8, oy * 3 + ky, 0);
+        float* dst = crow + zu(ci * 25 + ky * 5);
+        if (ox == 0) {
+          dst[0] = 0.0f;
+          std::memcpy(dst + 1, src, 4 * sizeof(float));
+        } else {
+          std::memcpy(dst, src + 2, 5 * sizeof(float));
+        }
       }
     }
   }
@@ -549,15 +550,18 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
 
 void Model::vision(const float* patches, int n, float* out, Workspace& ws, float* trunk_out) const {
   check_batch(ws, n, "vision");
-  check_finite(*k_, patches, zu(n), kPatchFloats, "vision", "patch");
   ws.reset();
   float* t0 = ws.take(zu(n) * 256);
   float* t1 = ws.take(zu(n) * 256);
   float* t2 = ws.take(zu(n) * 256);
   const std::size_t mark = ws.used_;
   for (int i = 0; i < n; ++i) {
+    // Each patch is checked just before its trunk reads it (so it is read from memory once);
+    // nothing reaches `out` or `trunk_out` before every patch has passed.
+    const float* patch = patches + zu(i) * kPatchFloats;
+    check_finite(*k_, patch, 1, kPatchFloats, "vision", "patch", zu(i));
     ws.used_ = mark;
-    vision_trunk_one(patches + zu(i) * kPatchFloats, t0 + zu(i) * 256, ws);
+    vision_trunk_one(patch, t0 + zu(i) * 256, ws);
   }
   // skip4 as two dense 256 → 256 maps over the whole batch, residual after the second BN.
   for (int j = 0; j < 2; ++j) {

@@ -6,9 +6,12 @@
 // V provides: R (register), W (lanes), zero, set1, loadu, storeu, add, sub, mul, div, fma
 // (a·b + c), max, min, round (to nearest), gt_select(a, b, x, y)
 // (a > b ? x : y), ldexp(p, n) (p·2^n for integral n in the normal range), hsum, recip (1/x to ~1
-// ulp for normal x > 0), deinterleave(p, even, odd) (2W floats → even and odd lanes), and constants
-// kConvCB × kConvVB (output channels × vector registers of positions in the convolution's register
-// tile) and kMR (GEMM rows).
+// ulp for normal x > 0), deinterleave(lo, hi, even, odd) (the even and odd lanes of the 2W floats
+// lo:hi), load_first / store_first (the first 0 ≤ n < W lanes; no access past them), M (a lane
+// mask), keep(bits) (the mask keeping the lanes whose bit is set) and load_keep(p, m) (a load
+// with the other lanes zero; p..p+W must be readable), and constants kConvCB × kConvVB (output
+// channels × vector registers of positions in the convolution's register tile), kMR (GEMM rows)
+// and kNP (GEMM panels per tile).
 #ifndef CAHSOR_ISA_NS
 #error "define CAHSOR_ISA_NS and the traits type V before including simd_impl.hpp"
 #endif
@@ -26,24 +29,17 @@ inline int imin(int a, int b) {
   return a < b ? a : b;
 }
 
-// Partial load/store of the first n < W lanes through a stack buffer: never touches memory past
-// n, so it is exact at array ends and clean under AddressSanitizer.
+// Partial load/store of the first n < W lanes: never touches memory past n, so it is exact at
+// array ends and clean under AddressSanitizer.
 inline R load_n(const float* p, int n) {
-  if (n >= W) return V::loadu(p);
-  alignas(64) float tmp[W] = {};
-  for (int i = 0; i < n; ++i)
-    tmp[i] = p[i];
-  return V::loadu(tmp);
+  return n >= W ? V::loadu(p) : V::load_first(p, n);
 }
 inline void store_n(float* p, R v, int n) {
   if (n >= W) {
     V::storeu(p, v);
-    return;
+  } else {
+    V::store_first(p, v, n);
   }
-  alignas(64) float tmp[W];
-  V::storeu(tmp, v);
-  for (int i = 0; i < n; ++i)
-    p[i] = tmp[i];
 }
 
 // e^x for x already clamped to [-87, 20]: x = n·ln2 + r, |r| ≤ ln2/2, then a degree-5 minimax
@@ -359,24 +355,45 @@ void gemm(const GemmArgs& g) {
 }
 
 // ------------------------------------------------------------------------------------------
-// 3×3 convolution on padded planar maps. In the flattened padded plane a 3×3 tap is a constant
-// offset, so the convolution is nine shifted multiply-adds over one contiguous range that covers
-// every interior pixel (plus the border columns in between, which get garbage and are re-zeroed).
+// 3×3 convolution on planar maps whose rows are exactly w wide (kernels.hpp). In the flattened
+// plane a 3×3 tap is a constant offset, so the convolution is nine shifted multiply-adds over
+// the one contiguous range of interior pixels. A left tap of a row's first pixel (and a right
+// tap of its last) lands on the neighbouring row: those lanes are loaded as zero (V::load_keep),
+// which is the zero padding, so no position is spent on padding columns.
 // Register tile: kCB output channels × kVB vectors of positions; the range's last piece takes
-// single vectors so small maps (8×8: 80 positions) compute no whole block past their end.
+// single vectors. Tiles whose vectors hold no row end skip the masks.
 // ------------------------------------------------------------------------------------------
 constexpr int kCB = V::kConvCB;
 constexpr int kVB = V::kConvVB;
+constexpr unsigned kAllLanes = (1u << W) - 1;
 
 struct ConvGeom {
   std::size_t plane;
-  std::ptrdiff_t wp;
+  int w;
   std::ptrdiff_t off[9];
 };
 
-template <int CB, int VB, bool MISH>
+// (c + step) mod w for 0 ≤ c < w. Tiles step through the range in order, so the column of each
+// vector's first lane is kept this way; a division per vector would cost as much as a small
+// tile's FMAs.
+inline int advance_column(int c, int step, int w) {
+  c += step;
+  while (c >= w)
+    c -= w;
+  return c;
+}
+
+// The lanes of a vector whose first lane is in column c0 that are not in column col.
+inline unsigned lanes_off_column(int c0, int w, int col) {
+  unsigned drop = 0;
+  for (int i = col >= c0 ? col - c0 : col - c0 + w; i < W; i += w)
+    drop |= 1u << i;
+  return kAllLanes & ~drop;
+}
+
+template <int CB, int VB, bool MISH, bool EDGE>
 void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co0,
-               std::ptrdiff_t pos) {
+               std::ptrdiff_t pos, const unsigned* keep_l, const unsigned* keep_r) {
   R acc[CB][VB];
 #pragma GCC unroll 16
   for (int c = 0; c < CB; ++c) {
@@ -384,15 +401,33 @@ void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co
     for (int v = 0; v < VB; ++v)
       acc[c][v] = V::zero();
   }
+  typename V::M ml[VB], mr[VB];
+  if constexpr (EDGE) {
+    for (int v = 0; v < VB; ++v) {
+      ml[v] = V::keep(keep_l[v]);
+      mr[v] = V::keep(keep_r[v]);
+    }
+  } else {
+    (void)keep_l;
+    (void)keep_r;
+  }
   for (int ci = 0; ci < a.cin; ++ci) {
-    const float* ip = a.in + zu(ci) * gm.plane + pos;
+    const float* ip = a.in + zu(ci) * gm.plane + kMapLead + pos;
     const float* wt = wl + ci * 9 * CB;
 #pragma GCC unroll 16
     for (int t = 0; t < 9; ++t) {
       R x[VB];
 #pragma GCC unroll 16
-      for (int v = 0; v < VB; ++v)
-        x[v] = V::loadu(ip + gm.off[t] + v * W);
+      for (int v = 0; v < VB; ++v) {
+        const float* src = ip + gm.off[t] + v * W;
+        if constexpr (EDGE) {
+          x[v] = t % 3 == 0   ? V::load_keep(src, ml[v])
+                 : t % 3 == 2 ? V::load_keep(src, mr[v])
+                              : V::loadu(src);
+        } else {
+          x[v] = V::loadu(src);
+        }
+      }
 #pragma GCC unroll 16
       for (int c = 0; c < CB; ++c) {
         const R wv = V::set1(wt[t * CB + c]);
@@ -407,8 +442,9 @@ void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co
     const int co = co0 + c;
     const R s = a.post_scale != nullptr ? V::set1(a.post_scale[co]) : V::set1(1.0f);
     const R t = a.post_shift != nullptr ? V::set1(a.post_shift[co]) : V::zero();
-    float* op = a.out + zu(co) * gm.plane + pos;
-    const float* rp = a.residual != nullptr ? a.residual + zu(co) * gm.plane + pos : nullptr;
+    float* op = a.out + zu(co) * gm.plane + kMapLead + pos;
+    const float* rp =
+        a.residual != nullptr ? a.residual + zu(co) * gm.plane + kMapLead + pos : nullptr;
 #pragma GCC unroll 16
     for (int v = 0; v < VB; ++v) {
       const R act = MISH ? vact_t<Act::kMish>(acc[c][v], V::zero(), V::zero())
@@ -420,11 +456,31 @@ void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co
   }
 }
 
+// The tile at pos, whose first lane is in column c0; returns the column after the tile.
+template <int CB, int VB, bool MISH>
+int conv_tile_at(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co0,
+                 std::ptrdiff_t pos, int c0) {
+  unsigned kl[VB], kr[VB];
+  bool edge = false;
+  for (int v = 0; v < VB; ++v) {
+    kl[v] = lanes_off_column(c0, gm.w, 0);
+    kr[v] = lanes_off_column(c0, gm.w, gm.w - 1);
+    edge = edge || kl[v] != kAllLanes || kr[v] != kAllLanes;
+    c0 = advance_column(c0, W, gm.w);
+  }
+  if (edge) {
+    conv_tile<CB, VB, MISH, true>(a, gm, wl, co0, pos, kl, kr);
+  } else {
+    conv_tile<CB, VB, MISH, false>(a, gm, wl, co0, pos, kl, kr);
+  }
+  return c0;
+}
+
 // Mish (the CNN's activation) gets its own instances; anything else is decided per register.
 template <int CB, bool MISH>
 void conv_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
-  const std::ptrdiff_t start = gm.wp + 1;
-  const std::ptrdiff_t end = static_cast<std::ptrdiff_t>(a.h) * gm.wp + a.w + 1;
+  const std::ptrdiff_t start = gm.w;                                       // row 1, column 0
+  const std::ptrdiff_t end = static_cast<std::ptrdiff_t>(a.h + 1) * gm.w;  // row h+1
   // This block's weights interleaved [ci][tap][c]: every broadcast comes off one pointer.
   alignas(64) float wl[kConvMaxCin * 9 * CB];
   for (int ci = 0; ci < a.cin; ++ci) {
@@ -435,18 +491,32 @@ void conv_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
     }
   }
   std::ptrdiff_t pos = start;
+  int c0 = 0;
   for (; end - pos > (kVB - 1) * W; pos += kVB * W)
-    conv_tile<CB, kVB, MISH>(a, gm, wl, co0, pos);
+    c0 = conv_tile_at<CB, kVB, MISH>(a, gm, wl, co0, pos, c0);
   for (; pos < end; pos += W)
-    conv_tile<CB, 1, MISH>(a, gm, wl, co0, pos);
+    c0 = conv_tile_at<CB, 1, MISH>(a, gm, wl, co0, pos, c0);
+}
+
+inline void zero_floats(float* p, int n) {
+  int i = 0;
+  for (; i + W <= n; i += W)
+    V::storeu(p + i, V::zero());
+  if (i < n) V::store_first(p + i, V::zero(), n - i);
+}
+
+// Rows 0 and h+1 of a plane: the zero rows the taps read above and below the map.
+inline void zero_pad_rows(float* plane, int h, int w) {
+  zero_floats(plane + map_at(w, 0, 0), w);
+  zero_floats(plane + map_at(w, h + 1, 0), w);
 }
 
 void conv3x3(const Conv3x3Args& a) {
   ConvGeom gm;
   gm.plane = map_plane(a.h, a.w);
-  gm.wp = a.w + 2;
-  const std::ptrdiff_t wp = gm.wp;
-  const std::ptrdiff_t off[9] = {-wp - 1, -wp, -wp + 1, -1, 0, 1, wp - 1, wp, wp + 1};
+  gm.w = a.w;
+  const std::ptrdiff_t w = a.w;
+  const std::ptrdiff_t off[9] = {-w - 1, -w, -w + 1, -1, 0, 1, w - 1, w, w + 1};
   for (int t = 0; t < 9; ++t)
     gm.off[t] = off[t];
   const bool mish = a.act == Act::kMish;
@@ -455,35 +525,41 @@ void conv3x3(const Conv3x3Args& a) {
     mish ? conv_block<kCB, true>(a, gm, co) : conv_block<kCB, false>(a, gm, co);
   for (; co < a.cout; ++co)
     mish ? conv_block<1, true>(a, gm, co) : conv_block<1, false>(a, gm, co);
+  // The last vector of the range may have run on into row h+1.
   for (int c = 0; c < a.cout; ++c)
-    internal::zero_border(a.out + zu(c) * gm.plane, a.h, a.w);
+    zero_pad_rows(a.out + zu(c) * gm.plane, a.h, a.w);
 }
 
 void pool2x2(const Pool2x2Args& a) {
-  const std::size_t wpi = zu(a.w) + 2;
   const int ho = a.h / 2, wo = a.w / 2;
-  const std::size_t wpo = zu(wo) + 2;
   const std::size_t pi = map_plane(a.h, a.w), po = map_plane(ho, wo);
   const bool is_max = a.kind == Pool::kMax;
   for (int c = 0; c < a.c; ++c) {
     const float* in = a.in + zu(c) * pi;
     float* out = a.out + zu(c) * po;
     for (int y = 0; y < ho; ++y) {
-      const float* r0 = in + zu(2 * y + 1) * wpi + 1;
-      const float* r1 = r0 + wpi;
-      float* o = out + zu(y + 1) * wpo + 1;
-      // Rows narrower than a vector (8 wide under AVX-512) still go through the vector path:
-      // the loads run on into the next rows and the slack, and only the row's pixels are stored.
+      const float* r0 = in + map_at(a.w, 2 * y + 1, 0);
+      const float* r1 = r0 + a.w;
+      float* o = out + map_at(wo, y + 1, 0);
+      // Rows narrower than a vector still go through the vector path: the loads run on into the
+      // next rows and the slack, and only the row's pixels are stored. The vertical pair is
+      // combined first, so one deinterleave serves both rows.
       for (int x = 0; x < wo; x += W) {
-        R e0, o0, e1, o1;
-        V::deinterleave(r0 + 2 * x, e0, o0);
-        V::deinterleave(r1 + 2 * x, e1, o1);
-        const R v = is_max ? V::max(V::max(e0, o0), V::max(e1, o1))
-                           : V::mul(V::add(V::add(e0, o0), V::add(e1, o1)), V::set1(0.25f));
+        const R a0 = V::loadu(r0 + 2 * x), a1 = V::loadu(r0 + 2 * x + W);
+        const R b0 = V::loadu(r1 + 2 * x), b1 = V::loadu(r1 + 2 * x + W);
+        R e, d;
+        R v;
+        if (is_max) {
+          V::deinterleave(V::max(a0, b0), V::max(a1, b1), e, d);
+          v = V::max(e, d);
+        } else {
+          V::deinterleave(V::add(a0, b0), V::add(a1, b1), e, d);
+          v = V::mul(V::add(e, d), V::set1(0.25f));
+        }
         store_n(o + x, v, wo - x);
       }
     }
-    internal::zero_border(out, ho, wo);
+    zero_pad_rows(out, ho, wo);
   }
 }
 
@@ -584,11 +660,29 @@ void l2_normalize(const float* x, std::size_t ldx, int rows, int n, float eps, f
   }
 }
 
+// Σ and Σ² in one pass with four independent chains each: the input check of a batch of patches
+// (kernels.hpp) streams megabytes through here, so one read and no add-latency chain matter.
 void row_sums(const float* x, std::size_t ldx, int rows, int n, float* sums, float* sumsq) {
   for (int r = 0; r < rows; ++r) {
     const float* xr = x + zu(r) * ldx;
-    sums[r] = sum_row(xr, n);
-    sumsq[r] = sumsq_row(xr, n, 0.0f);
+    R s[4] = {V::zero(), V::zero(), V::zero(), V::zero()};
+    R q[4] = {V::zero(), V::zero(), V::zero(), V::zero()};
+    int i = 0;
+    for (; i + 4 * W <= n; i += 4 * W) {
+#pragma GCC unroll 4
+      for (int j = 0; j < 4; ++j) {
+        const R v = V::loadu(xr + i + j * W);
+        s[j] = V::add(s[j], v);
+        q[j] = V::fma(v, v, q[j]);
+      }
+    }
+    for (; i < n; i += W) {
+      const R v = load_n(xr + i, n - i);  // lanes past n load 0
+      s[0] = V::add(s[0], v);
+      q[0] = V::fma(v, v, q[0]);
+    }
+    sums[r] = V::hsum(V::add(V::add(s[0], s[1]), V::add(s[2], s[3])));
+    sumsq[r] = V::hsum(V::add(V::add(q[0], q[1]), V::add(q[2], q[3])));
   }
 }
 

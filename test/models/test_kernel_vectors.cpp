@@ -33,12 +33,12 @@ double err(const float* c, const TensorView& g) {
   return std::isnan(num) ? 1e30 : num / std::max(den, 1e-30);
 }
 
-// NCHW batch → padded planar maps, one buffer per image.
+// NCHW batch → planar maps (kernels.hpp), one buffer per image.
 std::vector<float> to_maps(const float* x, int c, int h, int w) {
   std::vector<float> m(static_cast<std::size_t>(c) * map_plane(h, w), 0.0f);
   for (int ch = 0; ch < c; ++ch) {
     for (int y = 0; y < h; ++y) {
-      std::memcpy(&m[ch * map_plane(h, w) + (y + 1) * static_cast<std::size_t>(w + 2) + 1],
+      std::memcpy(&m[ch * map_plane(h, w) + map_at(w, y + 1, 0)],
                   x + (static_cast<std::size_t>(ch) * h + y) * w, sizeof(float) * w);
     }
   }
@@ -48,8 +48,7 @@ void from_maps(const std::vector<float>& m, int c, int h, int w, float* x) {
   for (int ch = 0; ch < c; ++ch) {
     for (int y = 0; y < h; ++y) {
       std::memcpy(x + (static_cast<std::size_t>(ch) * h + y) * w,
-                  &m[ch * map_plane(h, w) + (y + 1) * static_cast<std::size_t>(w + 2) + 1],
-                  sizeof(float) * w);
+                  &m[ch * map_plane(h, w) + map_at(w, y + 1, 0)], sizeof(float) * w);
     }
   }
 }

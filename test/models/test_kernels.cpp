@@ -203,27 +203,25 @@ namespace {
 std::vector<float> random_map(int c, int h, int w, std::mt19937& rng) {
   std::vector<float> m(static_cast<std::size_t>(c) * map_plane(h, w), 0.0f);
   std::uniform_real_distribution<float> d(-1.0f, 1.0f);
-  const std::size_t wp = static_cast<std::size_t>(w) + 2;
   for (int ch = 0; ch < c; ++ch) {
     for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; ++x) {
-        m[static_cast<std::size_t>(ch) * map_plane(h, w) + (y + 1) * wp + x + 1] = d(rng);
-      }
+      for (int x = 0; x < w; ++x)
+        m[static_cast<std::size_t>(ch) * map_plane(h, w) + map_at(w, y + 1, x)] = d(rng);
     }
   }
   return m;
 }
 
-// Compares interiors and requires the border of every plane to be exactly zero.
+// Compares interiors and requires the padding rows of every plane to be exactly zero.
 double compare_maps(const std::vector<float>& got, const std::vector<float>& ref, int c, int h,
                     int w) {
-  const std::size_t plane = map_plane(h, w), wp = static_cast<std::size_t>(w) + 2;
+  const std::size_t plane = map_plane(h, w);
   double worst = 0.0;
   for (int ch = 0; ch < c; ++ch) {
     for (int r = 0; r < h + 2; ++r) {
-      for (int q = 0; q < w + 2; ++q) {
-        const std::size_t i = static_cast<std::size_t>(ch) * plane + r * wp + q;
-        if (r == 0 || q == 0 || r == h + 1 || q == w + 1) {
+      for (int q = 0; q < w; ++q) {
+        const std::size_t i = static_cast<std::size_t>(ch) * plane + map_at(w, r, q);
+        if (r == 0 || r == h + 1) {
           if (got[i] != 0.0f) return INFINITY;
           continue;
         }
@@ -251,10 +249,10 @@ TEST_CASE("conv3x3: scalar equals the textbook loop with zero padding", "[kernel
   a.act = Act::kNone;
   a.out = out.data();
   kernels_for(Isa::kScalar).conv3x3(a);
-  const std::size_t wp = w + 2, plane = map_plane(h, w);
+  const std::size_t plane = map_plane(h, w);
   auto at = [&](int ch, int y, int x) -> float {
     if (y < 0 || x < 0 || y >= h || x >= w) return 0.0f;
-    return in[static_cast<std::size_t>(ch) * plane + (y + 1) * wp + x + 1];
+    return in[static_cast<std::size_t>(ch) * plane + map_at(w, y + 1, x)];
   };
   for (int co = 0; co < cout; ++co) {
     for (int y = 0; y < h; ++y) {
@@ -269,7 +267,7 @@ TEST_CASE("conv3x3: scalar equals the textbook loop with zero padding", "[kernel
             }
           }
         }
-        REQUIRE(out[static_cast<std::size_t>(co) * plane + (y + 1) * wp + x + 1] ==
+        REQUIRE(out[static_cast<std::size_t>(co) * plane + map_at(w, y + 1, x)] ==
                 Approx(ref).margin(1e-5));
       }
     }
@@ -333,14 +331,15 @@ TEST_CASE("pool2x2: max and average, every backend matches scalar", "[kernels]")
       a.out = ref.data();
       kernels_for(Isa::kScalar).pool2x2(a);
       // Scalar against the definition at one pixel per plane.
-      const std::size_t wpi = w + 2, wpo = w / 2 + 2;
+      // Output (1, 1) pools image rows 2..3, columns 2..3 (padded rows 3..4).
+      const std::size_t wi = static_cast<std::size_t>(w);
       for (int ch = 0; ch < c; ++ch) {
-        const float* p = &in[ch * map_plane(h, w) + 3 * wpi + 3];
-        const float v = ref[ch * map_plane(h / 2, w / 2) + 2 * wpo + 2];
+        const float* p = &in[ch * map_plane(h, w) + map_at(w, 3, 2)];
+        const float v = ref[ch * map_plane(h / 2, w / 2) + map_at(w / 2, 2, 1)];
         if (kind == Pool::kMax) {
-          REQUIRE(v == std::max({p[0], p[1], p[wpi], p[wpi + 1]}));
+          REQUIRE(v == std::max({p[0], p[1], p[wi], p[wi + 1]}));
         } else {
-          REQUIRE(v == Approx((p[0] + p[1] + p[wpi] + p[wpi + 1]) / 4));
+          REQUIRE(v == Approx((p[0] + p[1] + p[wi] + p[wi + 1]) / 4));
         }
       }
       for (Isa isa : vector_isas()) {

@@ -38,10 +38,30 @@ struct V {
     return vmulq_f32(r, vrecpsq_f32(x, r));
   }
   static float hsum(R v) { return vaddvq_f32(v); }
-  static void deinterleave(const float* p, R& even, R& odd) {
-    const float32x4x2_t v = vld2q_f32(p);
-    even = v.val[0];
-    odd = v.val[1];
+  static void deinterleave(R lo, R hi, R& even, R& odd) {
+    even = vuzp1q_f32(lo, hi);
+    odd = vuzp2q_f32(lo, hi);
+  }
+  // NEON has no masked loads: through a stack buffer, touching only the first n floats.
+  static R load_first(const float* p, int n) {
+    float tmp[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    for (int i = 0; i < n; ++i)
+      tmp[i] = p[i];
+    return vld1q_f32(tmp);
+  }
+  static void store_first(float* p, R v, int n) {
+    float tmp[4];
+    vst1q_f32(tmp, v);
+    for (int i = 0; i < n; ++i)
+      p[i] = tmp[i];
+  }
+  using M = uint32x4_t;
+  static M keep(unsigned bits) {
+    const uint32_t lane[4] = {1, 2, 4, 8};
+    return vtstq_u32(vdupq_n_u32(bits), vld1q_u32(lane));
+  }
+  static R load_keep(const float* p, M m) {
+    return vreinterpretq_f32_u32(vandq_u32(vreinterpretq_u32_f32(vld1q_f32(p)), m));
   }
 };
 }  // namespace

@@ -44,14 +44,26 @@ struct V {
     s = _mm_add_ss(s, _mm_shuffle_ps(s, s, 1));
     return _mm_cvtss_f32(s);
   }
-  static void deinterleave(const float* p, R& even, R& odd) {
-    const R lo = _mm256_loadu_ps(p), hi = _mm256_loadu_ps(p + 8);
+  static void deinterleave(R lo, R hi, R& even, R& odd) {
     // shuffle_ps works per 128-bit lane: [l0 l2 h0 h2 | l4 l6 h4 h6]; permute the 64-bit halves.
     const R e = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0));
     const R o = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1));
     even = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(e), _MM_SHUFFLE(3, 1, 2, 0)));
     odd = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(o), _MM_SHUFFLE(3, 1, 2, 0)));
   }
+  // vmaskmovps neither reads nor writes the masked lanes (no fault, no sanitizer report).
+  static __m256i first_lanes(int n) {
+    return _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  }
+  static R load_first(const float* p, int n) { return _mm256_maskload_ps(p, first_lanes(n)); }
+  static void store_first(float* p, R v, int n) { _mm256_maskstore_ps(p, first_lanes(n), v); }
+  using M = __m256;
+  static M keep(unsigned bits) {
+    const __m256i lane = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    const __m256i b = _mm256_set1_epi32(static_cast<int>(bits));
+    return _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(b, lane), lane));
+  }
+  static R load_keep(const float* p, M m) { return _mm256_and_ps(_mm256_loadu_ps(p), m); }
 };
 }  // namespace
 }  // namespace cahsor::models::avx2

@@ -41,13 +41,22 @@ struct V {
     return _mm512_mul_ps(r, _mm512_fnmadd_ps(x, r, _mm512_set1_ps(2.0f)));
   }
   static float hsum(R v) { return _mm512_reduce_add_ps(v); }
-  static void deinterleave(const float* p, R& even, R& odd) {
-    const R lo = _mm512_loadu_ps(p), hi = _mm512_loadu_ps(p + 16);
+  static void deinterleave(R lo, R hi, R& even, R& odd) {
     const __m512i ie = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
     const __m512i io = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31);
     even = _mm512_permutex2var_ps(lo, ie, hi);
     odd = _mm512_permutex2var_ps(lo, io, hi);
   }
+  // Masked lanes are neither read nor written (no fault, no sanitizer report).
+  static R load_first(const float* p, int n) {
+    return _mm512_maskz_loadu_ps(static_cast<__mmask16>((1u << n) - 1), p);
+  }
+  static void store_first(float* p, R v, int n) {
+    _mm512_mask_storeu_ps(p, static_cast<__mmask16>((1u << n) - 1), v);
+  }
+  using M = __mmask16;
+  static M keep(unsigned bits) { return static_cast<__mmask16>(bits); }
+  static R load_keep(const float* p, M m) { return _mm512_maskz_loadu_ps(m, p); }
 };
 }  // namespace
 }  // namespace cahsor::models::avx512

@@ -6,9 +6,12 @@
 // - Matrices are row-major with an explicit leading dimension.
 // - GEMM right-hand sides are packed by pack_b(): panels of kPanel = 16 columns, each panel a
 //   contiguous [K][16] block, columns padded with zeros to a multiple of 16.
-// - Feature maps are planar with a one-pixel zero border: map c, padded row r (0..h+1), padded
-//   column q (0..w+1) lives at data[c * plane + r * (w + 2) + q], plane = map_plane(h, w). The
-//   border is zero on input and output of every kernel; the slack after each plane is scratch.
+// - Feature maps are planar, rows exactly w wide, with one zero row above and one below: map c,
+//   padded row r (0..h+1), column q (0..w−1) lives at data[c * plane + map_at(w, r, q)], plane =
+//   map_plane(h, w). Rows 0 and h+1 are zero on input and output of every kernel. There are no
+//   padding columns: a 3×3 tap past either end of a row reads zero because the kernels mask it,
+//   so every vector of positions is a real pixel (no work on padding, no border to re-zero).
+//   The lead before and the slack after each plane's rows are scratch that kernels may read.
 #include <cstddef>
 #include <cstdint>
 
@@ -17,16 +20,24 @@
 namespace cahsor::models {
 
 inline constexpr int kPanel = 16;
-// Scratch after each padded plane: lets vector kernels run whole chunks past the last pixel
-// (covers a 64-float chunk plus one padded row of reads for w <= 64).
+// Scratch before row 0 of each plane (a masked left tap of pixel (1, 0) points one float before
+// row 0; the lead keeps that address inside the plane, and row 0 64-byte aligned).
+inline constexpr std::size_t kMapLead = 16;
+// Scratch after each plane's last row: lets vector kernels run whole chunks past the last pixel
+// (covers a 64-float chunk plus one row of reads for w <= 64).
 inline constexpr std::size_t kMapSlack = 160;
 
 inline constexpr std::size_t round_up(std::size_t n, std::size_t m) {
   return (n + m - 1) / m * m;
 }
 inline constexpr std::size_t map_plane(int h, int w) {
-  return round_up(static_cast<std::size_t>(h + 2) * static_cast<std::size_t>(w + 2) + kMapSlack,
-                  16);
+  return round_up(
+      kMapLead + static_cast<std::size_t>(h + 2) * static_cast<std::size_t>(w) + kMapSlack, 16);
+}
+// Offset of padded row r (0..h+1), column q (0..w−1) inside a plane of width w.
+inline constexpr std::size_t map_at(int w, int r, int q) {
+  return kMapLead + static_cast<std::size_t>(r) * static_cast<std::size_t>(w) +
+         static_cast<std::size_t>(q);
 }
 inline constexpr std::size_t packed_b_size(int k, int n) {
   return static_cast<std::size_t>(k) * round_up(static_cast<std::size_t>(n), kPanel);
@@ -74,7 +85,7 @@ struct GemmArgs {
 
 inline constexpr int kConvMaxCin = 64;
 
-// 3×3, stride 1, padding 1 on padded planar maps (cin ≤ kConvMaxCin, w ≤ 64), then the
+// 3×3, stride 1, padding 1 on planar maps (cin ≤ kConvMaxCin, w ≤ 64), then the
 // per-channel epilogue:
 // out = act(conv) · post_scale[c] + post_shift[c] (+ residual map, same geometry as out).
 struct Conv3x3Args {
@@ -91,7 +102,7 @@ struct Conv3x3Args {
 
 enum class Pool : std::uint8_t { kMax, kAvg };
 
-// 2×2 stride-2 pooling of padded planar maps (h, w even) into padded maps of (h/2, w/2).
+// 2×2 stride-2 pooling of planar maps (h, w even) into planar maps of (h/2, w/2).
 struct Pool2x2Args {
   const float* in = nullptr;
   int c = 0, h = 0, w = 0;
