@@ -500,8 +500,12 @@ void conv_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
 
 inline void zero_floats(float* p, int n) {
   int i = 0;
-  for (; i + W <= n; i += W)
+  for (; i + W <= n; i += W) {
     V::storeu(p + i, V::zero());
+    // Keeps the compiler from turning the loop into a memset call, which costs more than
+    // these few stores (measured: 1.7 % of a vision encoder call).
+    asm volatile("" ::: "memory");
+  }
   if (i < n) V::store_first(p + i, V::zero(), n - i);
 }
 
