@@ -90,35 +90,54 @@ void gemm(const GemmArgs& g) {
   }
 }
 
-void conv3x3(const Conv3x3Args& a) {
-  const std::size_t plane = map_plane(a.h, a.w);
-  for (int co = 0; co < a.cout; ++co) {
-    float* out = a.out + static_cast<std::size_t>(co) * plane;
-    for (int y = 0; y < a.h; ++y) {
-      for (int x = 0; x < a.w; ++x) {
-        float acc = 0.0f;
-        for (int ci = 0; ci < a.cin; ++ci) {
-          const float* in = a.in + static_cast<std::size_t>(ci) * plane;
-          const float* wt = a.weight + (static_cast<std::size_t>(co) * a.cin + ci) * 9;
-          for (int ky = 0; ky < 3; ++ky) {
-            for (int kx = 0; kx < 3; ++kx) {
-              // Output (y, x) sits in padded row y+1; tap (ky, kx) reads padded row y+ky (the
-              // zero rows above and below the map) and column x+kx−1, zero past either end.
-              const int q = x + kx - 1;
-              if (q < 0 || q >= a.w) continue;
-              acc += wt[ky * 3 + kx] * in[map_at(a.w, y + ky, q)];
-            }
-          }
-        }
-        float v = act1(acc, a.act, 0.0f, 0.0f);
-        if (a.post_scale != nullptr) v *= a.post_scale[co];
-        if (a.post_shift != nullptr) v += a.post_shift[co];
-        const std::size_t at = map_at(a.w, y + 1, x);
-        if (a.residual != nullptr) v += a.residual[static_cast<std::size_t>(co) * plane + at];
-        out[at] = v;
+// The epilogued convolution at image pixel (y, x) of output channel co (before any pooling).
+float conv_at(const Conv3x3Args& a, std::size_t plane, int co, int y, int x) {
+  float acc = 0.0f;
+  for (int ci = 0; ci < a.cin; ++ci) {
+    const float* in = a.in + static_cast<std::size_t>(ci) * plane;
+    const float* wt = a.weight + (static_cast<std::size_t>(co) * a.cin + ci) * 9;
+    for (int ky = 0; ky < 3; ++ky) {
+      for (int kx = 0; kx < 3; ++kx) {
+        // Output (y, x) sits in padded row y+1; tap (ky, kx) reads padded row y+ky (the zero
+        // rows above and below the map) and column x+kx−1, zero past either end.
+        const int q = x + kx - 1;
+        if (q < 0 || q >= a.w) continue;
+        acc += wt[ky * 3 + kx] * in[map_at(a.w, y + ky, q)];
       }
     }
-    internal::zero_pad_rows(out, a.h, a.w);
+  }
+  float v = act1(acc, a.act, 0.0f, 0.0f);
+  if (a.post_scale != nullptr) v *= a.post_scale[co];
+  if (a.post_shift != nullptr) v += a.post_shift[co];
+  if (a.residual != nullptr) {
+    v += a.residual[static_cast<std::size_t>(co) * plane + map_at(a.w, y + 1, x)];
+  }
+  return v;
+}
+
+// The 2×2 pooling of v00 v01 (upper row) and v10 v11, in the order the vector kernels use.
+float pool4(Pool kind, float v00, float v01, float v10, float v11) {
+  return kind == Pool::kMax ? std::max(std::max(v00, v01), std::max(v10, v11))
+                            : ((v00 + v10) + (v01 + v11)) * 0.25f;
+}
+
+void conv3x3(const Conv3x3Args& a) {
+  const std::size_t plane = map_plane(a.h, a.w);
+  const bool pooled = a.pool != Pool::kNone;
+  const int ho = pooled ? a.h / 2 : a.h, wo = pooled ? a.w / 2 : a.w;
+  const std::size_t out_plane = map_plane(ho, wo);
+  for (int co = 0; co < a.cout; ++co) {
+    float* out = a.out + static_cast<std::size_t>(co) * out_plane;
+    for (int y = 0; y < ho; ++y) {
+      for (int x = 0; x < wo; ++x) {
+        out[map_at(wo, y + 1, x)] = pooled ? pool4(a.pool, conv_at(a, plane, co, 2 * y, 2 * x),
+                                                   conv_at(a, plane, co, 2 * y, 2 * x + 1),
+                                                   conv_at(a, plane, co, 2 * y + 1, 2 * x),
+                                                   conv_at(a, plane, co, 2 * y + 1, 2 * x + 1))
+                                           : conv_at(a, plane, co, y, x);
+      }
+    }
+    internal::zero_pad_rows(out, ho, wo);
   }
 }
 
@@ -131,10 +150,7 @@ void pool2x2(const Pool2x2Args& a) {
     for (int y = 0; y < ho; ++y) {
       for (int x = 0; x < wo; ++x) {
         const float* p = in + map_at(a.w, 2 * y + 1, 2 * x);
-        const float v00 = p[0], v01 = p[1], v10 = p[a.w], v11 = p[a.w + 1];
-        out[map_at(wo, y + 1, x)] = a.kind == Pool::kMax
-                                        ? std::max(std::max(v00, v01), std::max(v10, v11))
-                                        : ((v00 + v10) + (v01 + v11)) * 0.25f;
+        out[map_at(wo, y + 1, x)] = pool4(a.kind, p[0], p[1], p[a.w], p[a.w + 1]);
       }
     }
     internal::zero_pad_rows(out, ho, wo);

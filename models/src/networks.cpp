@@ -383,8 +383,11 @@ Model Model::from(const WeightFile& f, const Kernels& kernels) {
 // Workspace
 // ------------------------------------------------------------------------------------------
 namespace {
-constexpr std::size_t kMapBuf = 8 * map_plane(64, 64);  // largest map (8×64×64) with slack
-}
+// The largest set of maps the trunk holds in one buffer (the 3×64×64 input; the pooling is fused,
+// so no 8×64×64 map is ever stored).
+constexpr std::size_t kMapBuf = std::max(
+    {3 * map_plane(64, 64), 8 * map_plane(32, 32), 16 * map_plane(16, 16), 32 * map_plane(8, 8)});
+}  // namespace
 
 std::size_t Model::workspace_floats(int max_batch) const {
   const std::size_t n = zu(max_batch);
@@ -472,7 +475,8 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
     std::memset(plane + map_at(64, 0, 0), 0, 64 * sizeof(float));
     std::memset(plane + map_at(64, 65, 0), 0, 64 * sizeof(float));
   }
-  auto conv = [&](int i, const float* in, int h, float* out, const float* residual) {
+  auto conv = [&](int i, const float* in, int h, float* out, const float* residual,
+                  Pool pool = Pool::kNone) {
     Conv3x3Args a;
     a.in = in;
     a.cin = conv_[i].cin;
@@ -484,31 +488,20 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
     a.post_scale = conv_[i].scale.data();
     a.post_shift = conv_[i].shift.data();
     a.residual = residual;
+    a.pool = pool;
     a.out = out;
     k_->conv3x3(a);
   };
-  auto pool = [&](const float* in, int c, int h, Pool kind, float* out) {
-    Pool2x2Args a;
-    a.in = in;
-    a.c = c;
-    a.h = h;
-    a.w = h;
-    a.kind = kind;
-    a.out = out;
-    k_->pool2x2(a);
-  };
-  conv(0, x, 64, y, nullptr);     // 8×64×64
-  pool(y, 8, 64, Pool::kMax, x);  // 8×32×32
-  conv(1, x, 32, y, nullptr);
-  conv(2, y, 32, z, x);            // skip1
-  conv(3, z, 32, x, nullptr);      // 16×32×32
-  pool(x, 16, 32, Pool::kMax, y);  // 16×16×16
+  // Each block's pooling is fused into its convolution (kernels.hpp).
+  conv(0, x, 64, y, nullptr, Pool::kMax);  // 8×32×32
+  conv(1, y, 32, z, nullptr);
+  conv(2, z, 32, x, y);                    // skip1
+  conv(3, x, 32, y, nullptr, Pool::kMax);  // 16×16×16
   conv(4, y, 16, z, nullptr);
-  conv(5, z, 16, x, y);            // skip2
-  conv(6, x, 16, y, nullptr);      // 32×16×16
-  pool(y, 32, 16, Pool::kAvg, z);  // 32×8×8
-  conv(7, z, 8, x, nullptr);
-  conv(8, x, 8, y, z);  // skip3 → y
+  conv(5, z, 16, x, y);                    // skip2
+  conv(6, x, 16, y, nullptr, Pool::kAvg);  // 32×8×8
+  conv(7, y, 8, z, nullptr);
+  conv(8, z, 8, x, y);  // skip3 → x
   // block4: 5×5 stride 3 pad 1 on 8×8 → 2×2, as im2col [4 pixels][32·25] × W. Output pixel
   // (oy, ox) reads input rows 3·oy − 1 .. 3·oy + 3, which are padded rows 3·oy .. 3·oy + 4 (row 0
   // is the zero row above), and columns 3·ox − 1 .. 3·ox + 3: column −1 is zero padding.
@@ -518,7 +511,7 @@ void Model::vision_trunk_one(const float* patch, float* trunk, Workspace& ws) co
     float* crow = col + zu(p) * 800;
     for (int ci = 0; ci < 32; ++ci) {
       for (int ky = 0; ky < 5; ++ky) {
-        const float* src = y + zu(ci) * p8 + map_at(8, oy * 3 + ky, 0);
+        const float* src = x + zu(ci) * p8 + map_at(8, oy * 3 + ky, 0);
         float* dst = crow + zu(ci * 25 + ky * 5);
         if (ox == 0) {
           dst[0] = 0.0f;

@@ -476,13 +476,9 @@ int conv_tile_at(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int 
   return c0;
 }
 
-// Mish (the CNN's activation) gets its own instances; anything else is decided per register.
-template <int CB, bool MISH>
-void conv_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
-  const std::ptrdiff_t start = gm.w;                                       // row 1, column 0
-  const std::ptrdiff_t end = static_cast<std::ptrdiff_t>(a.h + 1) * gm.w;  // row h+1
-  // This block's weights interleaved [ci][tap][c]: every broadcast comes off one pointer.
-  alignas(64) float wl[kConvMaxCin * 9 * CB];
+// A block's weights interleaved [ci][tap][c]: every broadcast comes off one pointer.
+template <int CB>
+void interleave_weights(const Conv3x3Args& a, int co0, float* wl) {
   for (int ci = 0; ci < a.cin; ++ci) {
     for (int t = 0; t < 9; ++t) {
       for (int c = 0; c < CB; ++c) {
@@ -490,6 +486,15 @@ void conv_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
       }
     }
   }
+}
+
+// Mish (the CNN's activation) gets its own instances; anything else is decided per register.
+template <int CB, bool MISH>
+void conv_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
+  const std::ptrdiff_t start = gm.w;                                       // row 1, column 0
+  const std::ptrdiff_t end = static_cast<std::ptrdiff_t>(a.h + 1) * gm.w;  // row h+1
+  alignas(64) float wl[kConvMaxCin * 9 * CB];
+  interleave_weights<CB>(a, co0, wl);
   std::ptrdiff_t pos = start;
   int c0 = 0;
   for (; end - pos > (kVB - 1) * W; pos += kVB * W)
@@ -515,6 +520,140 @@ inline void zero_pad_rows(float* plane, int h, int w) {
   zero_floats(plane + map_at(w, h + 1, 0), w);
 }
 
+// ------------------------------------------------------------------------------------------
+// Convolution with 2×2 pooling fused into the epilogue. A tile is CB output channels × the two
+// image rows 2·yo and 2·yo + 1 × VBH vectors of columns from column c (even). After the
+// epilogue the two rows are combined lane by lane, then column pairs (one deinterleave per two
+// vectors), which gives VBH·W/2 pixels of output row yo; lanes past the row's end are computed
+// and not stored. The register count is the plain tile's: kCB·kVB = CB·2·VBH accumulators.
+// ------------------------------------------------------------------------------------------
+template <int CB, int VBH, bool MISH, bool EDGE>
+void conv_pool_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co0, int yo,
+                    int col, const unsigned* keep_l, const unsigned* keep_r) {
+  R acc[CB][2][VBH];
+#pragma GCC unroll 16
+  for (int c = 0; c < CB; ++c) {
+#pragma GCC unroll 2
+    for (int r = 0; r < 2; ++r) {
+#pragma GCC unroll 4
+      for (int v = 0; v < VBH; ++v)
+        acc[c][r][v] = V::zero();
+    }
+  }
+  typename V::M ml[VBH], mr[VBH];
+  if constexpr (EDGE) {
+    for (int v = 0; v < VBH; ++v) {
+      ml[v] = V::keep(keep_l[v]);
+      mr[v] = V::keep(keep_r[v]);
+    }
+  } else {
+    (void)keep_l;
+    (void)keep_r;
+  }
+  const std::ptrdiff_t w = gm.w;
+  // Image row 2·yo + r is padded row 2·yo + 1 + r; its tap row ky reads padded row 2·yo + r + ky.
+  const std::ptrdiff_t base = kMapLead + 2 * yo * w + col;
+  for (int ci = 0; ci < a.cin; ++ci) {
+    const float* ip = a.in + zu(ci) * gm.plane + base;
+    const float* wt = wl + ci * 9 * CB;
+#pragma GCC unroll 3
+    for (int ky = 0; ky < 3; ++ky) {
+#pragma GCC unroll 3
+      for (int kx = 0; kx < 3; ++kx) {
+        R x[2][VBH];
+#pragma GCC unroll 2
+        for (int r = 0; r < 2; ++r) {
+#pragma GCC unroll 4
+          for (int v = 0; v < VBH; ++v) {
+            const float* src = ip + (ky + r) * w + kx - 1 + v * W;
+            if constexpr (EDGE) {
+              x[r][v] = kx == 0   ? V::load_keep(src, ml[v])
+                        : kx == 2 ? V::load_keep(src, mr[v])
+                                  : V::loadu(src);
+            } else {
+              x[r][v] = V::loadu(src);
+            }
+          }
+        }
+#pragma GCC unroll 16
+        for (int c = 0; c < CB; ++c) {
+          const R wv = V::set1(wt[(ky * 3 + kx) * CB + c]);
+#pragma GCC unroll 2
+          for (int r = 0; r < 2; ++r) {
+#pragma GCC unroll 4
+            for (int v = 0; v < VBH; ++v)
+              acc[c][r][v] = V::fma(wv, x[r][v], acc[c][r][v]);
+          }
+        }
+      }
+    }
+  }
+  const bool is_max = a.pool == Pool::kMax;
+  const int wo = gm.w / 2;
+  const std::size_t out_plane = map_plane(a.h / 2, wo);
+  const int valid = imin(VBH * W / 2, wo - col / 2);
+#pragma GCC unroll 16
+  for (int c = 0; c < CB; ++c) {
+    const int co = co0 + c;
+    const R s = a.post_scale != nullptr ? V::set1(a.post_scale[co]) : V::set1(1.0f);
+    const R t = a.post_shift != nullptr ? V::set1(a.post_shift[co]) : V::zero();
+    const float* rp = a.residual != nullptr
+                          ? a.residual + zu(co) * gm.plane + base + w  // padded row 2·yo + 1
+                          : nullptr;
+    R m[VBH];
+#pragma GCC unroll 4
+    for (int v = 0; v < VBH; ++v) {
+      R y[2];
+#pragma GCC unroll 2
+      for (int r = 0; r < 2; ++r) {
+        const R act = MISH ? vact_t<Act::kMish>(acc[c][r][v], V::zero(), V::zero())
+                           : vact(acc[c][r][v], a.act, 0.0f, V::zero());
+        y[r] = V::fma(act, s, t);
+        if (rp != nullptr) y[r] = V::add(y[r], V::loadu(rp + r * w + v * W));
+      }
+      m[v] = is_max ? V::max(y[0], y[1]) : V::add(y[0], y[1]);
+    }
+    R e, d;
+    V::deinterleave(m[0], m[VBH - 1], e, d);
+    const R p = is_max ? V::max(e, d) : V::mul(V::add(e, d), V::set1(0.25f));
+    store_n(a.out + zu(co) * out_plane + map_at(wo, yo + 1, col / 2), p, valid);
+  }
+}
+
+template <int CB, int VBH, bool MISH>
+void conv_pool_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
+  alignas(64) float wl[kConvMaxCin * 9 * CB];
+  interleave_weights<CB>(a, co0, wl);
+  for (int yo = 0; yo < a.h / 2; ++yo) {
+    for (int col = 0; col < gm.w; col += VBH * W) {
+      unsigned kl[VBH], kr[VBH];
+      bool edge = false;
+      for (int v = 0; v < VBH; ++v) {
+        const int c0 = col + v * W;
+        // A vector wholly past the row's end is computed and not stored: no mask needed.
+        kl[v] = c0 < gm.w ? lanes_off_column(c0, gm.w, 0) : kAllLanes;
+        kr[v] = c0 < gm.w ? lanes_off_column(c0, gm.w, gm.w - 1) : kAllLanes;
+        edge = edge || kl[v] != kAllLanes || kr[v] != kAllLanes;
+      }
+      if (edge) {
+        conv_pool_tile<CB, VBH, MISH, true>(a, gm, wl, co0, yo, col, kl, kr);
+      } else {
+        conv_pool_tile<CB, VBH, MISH, false>(a, gm, wl, co0, yo, col, kl, kr);
+      }
+    }
+  }
+}
+
+template <int CB, int VBH>
+void conv_pool(const Conv3x3Args& a, const ConvGeom& gm) {
+  const bool mish = a.act == Act::kMish;
+  int co = 0;
+  for (; co + CB <= a.cout; co += CB)
+    mish ? conv_pool_block<CB, VBH, true>(a, gm, co) : conv_pool_block<CB, VBH, false>(a, gm, co);
+  for (; co < a.cout; ++co)
+    mish ? conv_pool_block<1, VBH, true>(a, gm, co) : conv_pool_block<1, VBH, false>(a, gm, co);
+}
+
 void conv3x3(const Conv3x3Args& a) {
   ConvGeom gm;
   gm.plane = map_plane(a.h, a.w);
@@ -523,6 +662,19 @@ void conv3x3(const Conv3x3Args& a) {
   const std::ptrdiff_t off[9] = {-w - 1, -w, -w + 1, -1, 0, 1, w - 1, w, w + 1};
   for (int t = 0; t < 9; ++t)
     gm.off[t] = off[t];
+  if (a.pool != Pool::kNone) {
+    // Two vectors per row where the row holds them, else one (then half the lanes pool).
+    constexpr int kAcc = kCB * kVB;
+    if (a.w >= 2 * W) {
+      conv_pool<kAcc / 4, 2>(a, gm);
+    } else {
+      conv_pool<kAcc / 2, 1>(a, gm);
+    }
+    const std::size_t out_plane = map_plane(a.h / 2, a.w / 2);
+    for (int c = 0; c < a.cout; ++c)
+      zero_pad_rows(a.out + zu(c) * out_plane, a.h / 2, a.w / 2);
+    return;
+  }
   const bool mish = a.act == Act::kMish;
   int co = 0;
   for (; co + kCB <= a.cout; co += kCB)

@@ -314,6 +314,70 @@ TEST_CASE("conv3x3: every backend matches scalar (CNN shapes, residual, BN epilo
   }
 }
 
+TEST_CASE("conv3x3 with fused pooling: scalar equals conv then pool2x2, every backend matches",
+          "[kernels]") {
+  std::mt19937 rng(15);
+  struct C {
+    int cin, cout, h, w;
+    Pool pool;
+    Act act;
+  };
+  // The network's three (64, 32 and 16 wide), widths that are no multiple of a vector (10, 14,
+  // 40: partial and empty vectors past a row's end), a 2×2 map and a channel tail.
+  const C cases[] = {
+      {3, 8, 64, 64, Pool::kMax, Act::kMish},   {8, 16, 32, 32, Pool::kMax, Act::kMish},
+      {16, 32, 16, 16, Pool::kAvg, Act::kMish}, {5, 6, 4, 10, Pool::kAvg, Act::kNone},
+      {4, 3, 6, 14, Pool::kMax, Act::kMish},    {2, 9, 8, 40, Pool::kMax, Act::kNone},
+      {64, 64, 2, 2, Pool::kAvg, Act::kMish}};
+  for (const auto& c : cases) {
+    auto in = random_map(c.cin, c.h, c.w, rng);
+    auto res = random_map(c.cout, c.h, c.w, rng);
+    auto wt = random_vec(static_cast<std::size_t>(c.cout) * c.cin * 9, rng, -0.3f, 0.3f);
+    auto s = random_vec(static_cast<std::size_t>(c.cout), rng, 0.5f, 1.5f);
+    auto t = random_vec(static_cast<std::size_t>(c.cout), rng);
+    const int ho = c.h / 2, wo = c.w / 2;
+    for (int with_res = 0; with_res < 2; ++with_res) {
+      INFO(c.cin << "->" << c.cout << " " << c.h << "x" << c.w << " residual " << with_res);
+      Conv3x3Args a;
+      a.in = in.data();
+      a.cin = c.cin;
+      a.h = c.h;
+      a.w = c.w;
+      a.weight = wt.data();
+      a.cout = c.cout;
+      a.act = c.act;
+      a.post_scale = s.data();
+      a.post_shift = t.data();
+      a.residual = with_res != 0 ? res.data() : nullptr;
+      // Unfused: the full map, then pool2x2.
+      std::vector<float> full(static_cast<std::size_t>(c.cout) * map_plane(c.h, c.w), 0.0f);
+      a.out = full.data();
+      kernels_for(Isa::kScalar).conv3x3(a);
+      std::vector<float> unfused(static_cast<std::size_t>(c.cout) * map_plane(ho, wo), 0.0f);
+      Pool2x2Args p;
+      p.in = full.data();
+      p.c = c.cout;
+      p.h = c.h;
+      p.w = c.w;
+      p.kind = c.pool;
+      p.out = unfused.data();
+      kernels_for(Isa::kScalar).pool2x2(p);
+      std::vector<float> ref(unfused.size(), 7.0f);  // garbage everywhere, padding rows included
+      a.pool = c.pool;
+      a.out = ref.data();
+      kernels_for(Isa::kScalar).conv3x3(a);
+      REQUIRE(compare_maps(ref, unfused, c.cout, ho, wo) == 0.0);
+      for (Isa isa : vector_isas()) {
+        INFO(isa_name(isa));
+        std::vector<float> got(ref.size(), 9.0f);
+        a.out = got.data();
+        kernels_for(isa).conv3x3(a);
+        REQUIRE(compare_maps(got, ref, c.cout, ho, wo) < 2e-5);
+      }
+    }
+  }
+}
+
 TEST_CASE("pool2x2: max and average, every backend matches scalar", "[kernels]") {
   std::mt19937 rng(6);
   const int shapes[][3] = {{8, 64, 64}, {16, 32, 32}, {32, 16, 16}, {3, 6, 10}};

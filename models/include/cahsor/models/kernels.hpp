@@ -85,9 +85,13 @@ struct GemmArgs {
 
 inline constexpr int kConvMaxCin = 64;
 
+enum class Pool : std::uint8_t { kNone, kMax, kAvg };
+
 // 3×3, stride 1, padding 1 on planar maps (cin ≤ kConvMaxCin, w ≤ 64), then the
 // per-channel epilogue:
-// out = act(conv) · post_scale[c] + post_shift[c] (+ residual map, same geometry as out).
+// out = act(conv) · post_scale[c] + post_shift[c] (+ residual map, same geometry as the input),
+// then, when pool is kMax or kAvg (h, w even), 2×2 stride-2 pooling of that, so out is a map of
+// (h/2, w/2). Fused, the full-size map is never written or read back.
 struct Conv3x3Args {
   const float* in = nullptr;
   int cin = 0, h = 0, w = 0;
@@ -97,10 +101,9 @@ struct Conv3x3Args {
   const float* post_scale = nullptr;
   const float* post_shift = nullptr;
   const float* residual = nullptr;
+  Pool pool = Pool::kNone;
   float* out = nullptr;
 };
-
-enum class Pool : std::uint8_t { kMax, kAvg };
 
 // 2×2 stride-2 pooling of planar maps (h, w even) into planar maps of (h/2, w/2).
 struct Pool2x2Args {
