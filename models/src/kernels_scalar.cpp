@@ -141,22 +141,6 @@ void conv3x3(const Conv3x3Args& a) {
   }
 }
 
-void pool2x2(const Pool2x2Args& a) {
-  const int ho = a.h / 2, wo = a.w / 2;
-  const std::size_t pi = map_plane(a.h, a.w), po = map_plane(ho, wo);
-  for (int c = 0; c < a.c; ++c) {
-    const float* in = a.in + static_cast<std::size_t>(c) * pi;
-    float* out = a.out + static_cast<std::size_t>(c) * po;
-    for (int y = 0; y < ho; ++y) {
-      for (int x = 0; x < wo; ++x) {
-        const float* p = in + map_at(a.w, 2 * y + 1, 2 * x);
-        out[map_at(wo, y + 1, x)] = pool4(a.kind, p[0], p[1], p[a.w], p[a.w + 1]);
-      }
-    }
-    internal::zero_pad_rows(out, ho, wo);
-  }
-}
-
 void activate(float* x, std::size_t n, Act act, float slope, const float* prelu,
               std::size_t prelu_n) {
   for (std::size_t i = 0; i < n; ++i) {
@@ -212,8 +196,7 @@ void row_sums(const float* x, std::size_t ldx, int rows, int n, float* sums, flo
 
 }  // namespace
 
-const Kernels kTable{Isa::kScalar, gemm,      conv3x3,      pool2x2,
-                     activate,     layernorm, l2_normalize, row_sums};
+const Kernels kTable{Isa::kScalar, gemm, conv3x3, activate, layernorm, l2_normalize, row_sums};
 
 }  // namespace scalar
 }  // namespace cahsor::models

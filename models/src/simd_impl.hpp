@@ -686,39 +686,6 @@ void conv3x3(const Conv3x3Args& a) {
     zero_pad_rows(a.out + zu(c) * gm.plane, a.h, a.w);
 }
 
-void pool2x2(const Pool2x2Args& a) {
-  const int ho = a.h / 2, wo = a.w / 2;
-  const std::size_t pi = map_plane(a.h, a.w), po = map_plane(ho, wo);
-  const bool is_max = a.kind == Pool::kMax;
-  for (int c = 0; c < a.c; ++c) {
-    const float* in = a.in + zu(c) * pi;
-    float* out = a.out + zu(c) * po;
-    for (int y = 0; y < ho; ++y) {
-      const float* r0 = in + map_at(a.w, 2 * y + 1, 0);
-      const float* r1 = r0 + a.w;
-      float* o = out + map_at(wo, y + 1, 0);
-      // Rows narrower than a vector still go through the vector path: the loads run on into the
-      // next rows and the slack, and only the row's pixels are stored. The vertical pair is
-      // combined first, so one deinterleave serves both rows.
-      for (int x = 0; x < wo; x += W) {
-        const R a0 = V::loadu(r0 + 2 * x), a1 = V::loadu(r0 + 2 * x + W);
-        const R b0 = V::loadu(r1 + 2 * x), b1 = V::loadu(r1 + 2 * x + W);
-        R e, d;
-        R v;
-        if (is_max) {
-          V::deinterleave(V::max(a0, b0), V::max(a1, b1), e, d);
-          v = V::max(e, d);
-        } else {
-          V::deinterleave(V::add(a0, b0), V::add(a1, b1), e, d);
-          v = V::mul(V::add(e, d), V::set1(0.25f));
-        }
-        store_n(o + x, v, wo - x);
-      }
-    }
-    zero_pad_rows(out, ho, wo);
-  }
-}
-
 void activate_range(float* x, int n, Act act, float slope, const float* prelu) {
   int i = 0;
   for (; i + W <= n; i += W) {
@@ -844,6 +811,6 @@ void row_sums(const float* x, std::size_t ldx, int rows, int n, float* sums, flo
 
 }  // namespace
 
-const Kernels kTable{V::kIsa, gemm, conv3x3, pool2x2, activate, layernorm, l2_normalize, row_sums};
+const Kernels kTable{V::kIsa, gemm, conv3x3, activate, layernorm, l2_normalize, row_sums};
 
 }  // namespace cahsor::models::CAHSOR_ISA_NS

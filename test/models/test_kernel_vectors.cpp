@@ -103,23 +103,32 @@ TEST_CASE("kernel vectors: conv3x3, conv→mish→BN, max and average pooling", 
       INFO(c);
       REQUIRE(err(got.data(), out) <= 1e-4);
     }
+    // PyTorch's pooling vectors through the fused pooling of an identity convolution (centre tap
+    // 1 from the same channel, every other weight 0, no activation): the convolution passes the
+    // map through exactly, so what is compared is the pooling.
     for (const char* c : {"maxpool", "avgpool"}) {
       const std::string n = c;
       const auto& in = t(n + ".in");
       const int b = static_cast<int>(in.shape[0]), ch = static_cast<int>(in.shape[1]);
       const int h = static_cast<int>(in.shape[2]), w = static_cast<int>(in.shape[3]);
+      std::vector<float> identity(static_cast<std::size_t>(ch) * ch * 9, 0.0f);
+      for (int j = 0; j < ch; ++j)
+        identity[(static_cast<std::size_t>(j) * ch + j) * 9 + 4] = 1.0f;
       std::vector<float> got(t(n + ".out").count);
       for (int i = 0; i < b; ++i) {
         auto m = to_maps(in.data + static_cast<std::size_t>(i) * ch * h * w, ch, h, w);
         std::vector<float> o(static_cast<std::size_t>(ch) * map_plane(h / 2, w / 2));
-        Pool2x2Args a;
+        Conv3x3Args a;
         a.in = m.data();
-        a.c = ch;
+        a.cin = ch;
         a.h = h;
         a.w = w;
-        a.kind = n == "maxpool" ? Pool::kMax : Pool::kAvg;
+        a.weight = identity.data();
+        a.cout = ch;
+        a.act = Act::kNone;
+        a.pool = n == "maxpool" ? Pool::kMax : Pool::kAvg;
         a.out = o.data();
-        k.pool2x2(a);
+        k.conv3x3(a);
         from_maps(o, ch, h / 2, w / 2,
                   got.data() + static_cast<std::size_t>(i) * ch * (h / 2) * (w / 2));
       }

@@ -314,8 +314,10 @@ TEST_CASE("conv3x3: every backend matches scalar (CNN shapes, residual, BN epilo
   }
 }
 
-TEST_CASE("conv3x3 with fused pooling: scalar equals conv then pool2x2, every backend matches",
-          "[kernels]") {
+TEST_CASE(
+    "conv3x3 with fused pooling: scalar equals conv then the 2x2 pooling by definition, "
+    "every backend matches scalar",
+    "[kernels]") {
   std::mt19937 rng(15);
   struct C {
     int cin, cout, h, w;
@@ -349,19 +351,23 @@ TEST_CASE("conv3x3 with fused pooling: scalar equals conv then pool2x2, every ba
       a.post_scale = s.data();
       a.post_shift = t.data();
       a.residual = with_res != 0 ? res.data() : nullptr;
-      // Unfused: the full map, then pool2x2.
+      // Unfused: the full map, then the pooling by definition (max of the four, or their mean).
       std::vector<float> full(static_cast<std::size_t>(c.cout) * map_plane(c.h, c.w), 0.0f);
       a.out = full.data();
       kernels_for(Isa::kScalar).conv3x3(a);
       std::vector<float> unfused(static_cast<std::size_t>(c.cout) * map_plane(ho, wo), 0.0f);
-      Pool2x2Args p;
-      p.in = full.data();
-      p.c = c.cout;
-      p.h = c.h;
-      p.w = c.w;
-      p.kind = c.pool;
-      p.out = unfused.data();
-      kernels_for(Isa::kScalar).pool2x2(p);
+      for (int ch = 0; ch < c.cout; ++ch) {
+        const float* f = &full[static_cast<std::size_t>(ch) * map_plane(c.h, c.w)];
+        for (int y = 0; y < ho; ++y) {
+          for (int x = 0; x < wo; ++x) {
+            const float* q = f + map_at(c.w, 2 * y + 1, 2 * x);
+            const float v00 = q[0], v01 = q[1], v10 = q[c.w], v11 = q[c.w + 1];
+            unfused[static_cast<std::size_t>(ch) * map_plane(ho, wo) + map_at(wo, y + 1, x)] =
+                c.pool == Pool::kMax ? std::max({v00, v01, v10, v11})
+                                     : ((v00 + v10) + (v01 + v11)) * 0.25f;
+          }
+        }
+      }
       std::vector<float> ref(unfused.size(), 7.0f);  // garbage everywhere, padding rows included
       a.pool = c.pool;
       a.out = ref.data();
@@ -373,44 +379,6 @@ TEST_CASE("conv3x3 with fused pooling: scalar equals conv then pool2x2, every ba
         a.out = got.data();
         kernels_for(isa).conv3x3(a);
         REQUIRE(compare_maps(got, ref, c.cout, ho, wo) < 2e-5);
-      }
-    }
-  }
-}
-
-TEST_CASE("pool2x2: max and average, every backend matches scalar", "[kernels]") {
-  std::mt19937 rng(6);
-  const int shapes[][3] = {{8, 64, 64}, {16, 32, 32}, {32, 16, 16}, {3, 6, 10}};
-  for (Pool kind : {Pool::kMax, Pool::kAvg}) {
-    for (const auto& s : shapes) {
-      const int c = s[0], h = s[1], w = s[2];
-      auto in = random_map(c, h, w, rng);
-      std::vector<float> ref(static_cast<std::size_t>(c) * map_plane(h / 2, w / 2), 0.0f);
-      Pool2x2Args a;
-      a.in = in.data();
-      a.c = c;
-      a.h = h;
-      a.w = w;
-      a.kind = kind;
-      a.out = ref.data();
-      kernels_for(Isa::kScalar).pool2x2(a);
-      // Scalar against the definition at one pixel per plane.
-      // Output (1, 1) pools image rows 2..3, columns 2..3 (padded rows 3..4).
-      const std::size_t wi = static_cast<std::size_t>(w);
-      for (int ch = 0; ch < c; ++ch) {
-        const float* p = &in[ch * map_plane(h, w) + map_at(w, 3, 2)];
-        const float v = ref[ch * map_plane(h / 2, w / 2) + map_at(w / 2, 2, 1)];
-        if (kind == Pool::kMax) {
-          REQUIRE(v == std::max({p[0], p[1], p[wi], p[wi + 1]}));
-        } else {
-          REQUIRE(v == Approx((p[0] + p[1] + p[wi] + p[wi + 1]) / 4));
-        }
-      }
-      for (Isa isa : vector_isas()) {
-        std::vector<float> got(ref.size(), 3.0f);
-        a.out = got.data();
-        kernels_for(isa).pool2x2(a);
-        REQUIRE(compare_maps(got, ref, c, h / 2, w / 2) < 1e-6);
       }
     }
   }

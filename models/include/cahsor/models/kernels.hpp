@@ -105,19 +105,10 @@ struct Conv3x3Args {
   float* out = nullptr;
 };
 
-// 2×2 stride-2 pooling of planar maps (h, w even) into planar maps of (h/2, w/2).
-struct Pool2x2Args {
-  const float* in = nullptr;
-  int c = 0, h = 0, w = 0;
-  Pool kind = Pool::kMax;
-  float* out = nullptr;
-};
-
 struct Kernels {
   Isa isa;
   void (*gemm)(const GemmArgs& args);
   void (*conv3x3)(const Conv3x3Args& args);
-  void (*pool2x2)(const Pool2x2Args& args);
   // x[i] = act(x[i]) for i < n (PReLU slopes indexed by i % prelu_n).
   void (*activate)(float* x, std::size_t n, Act act, float slope, const float* prelu,
                    std::size_t prelu_n);
