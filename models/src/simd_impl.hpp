@@ -5,8 +5,8 @@
 //
 // V provides: R (register), W (lanes), zero, set1, loadu, storeu, add, sub, mul, div, fma
 // (a·b + c), max, min, round (to nearest), gt_select(a, b, x, y)
-// (a > b ? x : y), ldexp(p, n) (p·2^n for integral n in the normal range), hsum, recip (1/x to ~1
-// ulp for normal x > 0), deinterleave(lo, hi, even, odd) (the even and odd lanes of the 2W floats
+// (a > b ? x : y), ldexp(p, n) (p·2^n for integral n, p and the result normal), hsum,
+// deinterleave(lo, hi, even, odd) (the even and odd lanes of the 2W floats
 // lo:hi), load_first / store_first (the first 0 ≤ n < W lanes; no access past them), M (a lane
 // mask), keep(bits) (the mask keeping the lanes whose bit is set) and load_keep(p, m) (a load
 // with the other lanes zero; p..p+W must be readable), and constants kConvCB × kConvVB (output
@@ -61,12 +61,14 @@ inline R vexp_clamped(R x) {
 // Mish(x) = x·tanh(softplus x) = x·n/(n+2), n = eˣ(eˣ+2). eˣ is taken at x clamped to
 // [−87, 20]: above 20, n/(n+2) = 1 in float already (PyTorch switches softplus to x there), so
 // the result is x without a select; below −87 the result is ~1e-36·x either way.
+// What bounds the CNN is the FMA pipes (the convolutions and most of this). A divide runs on
+// the divider beside them (measured on Zen 5: one 512-bit divide per 2.5 cycles, concurrent
+// with 2 FMAs per cycle), and is exact; a reciprocal estimate with a Newton step took 2.5 FMA
+// slots. The clamps, rounding and the exponent arithmetic of V::ldexp run on the other pipes.
 inline R vmish(R x) {
   const R e = vexp_clamped(V::max(V::min(x, V::set1(20.0f)), V::set1(-87.0f)));
   const R n = V::mul(e, V::add(e, V::set1(2.0f)));
-  // n + 2 ≥ 2: the hardware reciprocal estimate refined by Newton steps (V::recip) is accurate
-  // to a few ulp and several times cheaper than a divide.
-  return V::mul(V::mul(x, n), V::recip(V::add(n, V::set1(2.0f))));
+  return V::div(V::mul(x, n), V::add(n, V::set1(2.0f)));
 }
 
 // The activation as a template argument where a kernel applies it to a whole register tile:

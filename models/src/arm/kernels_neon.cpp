@@ -25,18 +25,12 @@ struct V {
   static R max(R a, R b) { return vmaxq_f32(a, b); }
   static R min(R a, R b) { return vminq_f32(a, b); }
   static R round(R a) { return vrndnq_f32(a); }
+  // n added to p's exponent field (integer ops).
   static R ldexp(R p, R n) {
-    const int32x4_t e = vaddq_s32(vcvtnq_s32_f32(n), vdupq_n_s32(127));
-    return vmulq_f32(p, vreinterpretq_f32_s32(vshlq_n_s32(e, 23)));
+    const int32x4_t e = vshlq_n_s32(vcvtnq_s32_f32(n), 23);
+    return vreinterpretq_f32_s32(vaddq_s32(vreinterpretq_s32_f32(p), e));
   }
   static R gt_select(R a, R b, R x, R y) { return vbslq_f32(vcgtq_f32(a, b), x, y); }
-  static R recip(R x) {
-    // 8-bit estimate, three Newton steps (vrecps computes 2 − x·r).
-    R r = vrecpeq_f32(x);
-    r = vmulq_f32(r, vrecpsq_f32(x, r));
-    r = vmulq_f32(r, vrecpsq_f32(x, r));
-    return vmulq_f32(r, vrecpsq_f32(x, r));
-  }
   static float hsum(R v) { return vaddvq_f32(v); }
   static void deinterleave(R lo, R hi, R& even, R& odd) {
     even = vuzp1q_f32(lo, hi);

@@ -32,13 +32,13 @@ struct V {
   static R round(R a) {
     return _mm512_roundscale_ps(a, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
   }
-  static R ldexp(R p, R n) { return _mm512_scalef_ps(p, n); }
+  // n added to p's exponent field: integer ops, off the FMA pipes (vscalefps is on them).
+  static R ldexp(R p, R n) {
+    const __m512i e = _mm512_slli_epi32(_mm512_cvtps_epi32(n), 23);
+    return _mm512_castsi512_ps(_mm512_add_epi32(_mm512_castps_si512(p), e));
+  }
   static R gt_select(R a, R b, R x, R y) {
     return _mm512_mask_blend_ps(_mm512_cmp_ps_mask(a, b, _CMP_GT_OQ), y, x);
-  }
-  static R recip(R x) {
-    const R r = _mm512_rcp14_ps(x);  // 2^-14 relative error, one Newton step → ~2^-28
-    return _mm512_mul_ps(r, _mm512_fnmadd_ps(x, r, _mm512_set1_ps(2.0f)));
   }
   static float hsum(R v) { return _mm512_reduce_add_ps(v); }
   static void deinterleave(R lo, R hi, R& even, R& odd) {
