@@ -128,7 +128,7 @@ double peak_gflops(Isa) {
 }
 
 struct Timing {
-  double median_us, min_us, cpu_median_us;
+  double median_us, min_us, cpu_mean_us;
 };
 
 double thread_cpu_us() {
@@ -140,20 +140,21 @@ double thread_cpu_us() {
 Timing time_it(const std::function<void()>& fn, const Opts& o) {
   fn();
   fn();
-  std::vector<double> t, c;
+  std::vector<double> t;
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.min_seconds);
+  // The thread's CPU time is read once around all calls: it is a system call, and one between
+  // calls costs the next small call 4–5 µs here (the kernel entry evicts its cached state).
+  const double c0 = thread_cpu_us();
   while (static_cast<int>(t.size()) < o.repeats ||
          (std::chrono::steady_clock::now() < end && static_cast<int>(t.size()) < 50 * o.repeats)) {
-    const double c0 = thread_cpu_us();
     const auto a = std::chrono::steady_clock::now();
     fn();
     const auto b = std::chrono::steady_clock::now();
-    c.push_back(thread_cpu_us() - c0);
     t.push_back(std::chrono::duration<double, std::micro>(b - a).count());
   }
+  const double cpu_mean = (thread_cpu_us() - c0) / static_cast<double>(t.size());
   std::sort(t.begin(), t.end());
-  std::sort(c.begin(), c.end());
-  return {t[t.size() / 2], t.front(), c[c.size() / 2]};
+  return {t[t.size() / 2], t.front(), cpu_mean};
 }
 
 Isa g_isa = Isa::kScalar;
@@ -163,10 +164,10 @@ void row(const char* name, int batch, int threads, double mflop, const Timing& t
   const double gflops = mflop * 1e6 / (t.min_us * 1e-6) / 1e9;
   const double peak = peak_gflops(g_isa) * threads;
   const double bound_us = peak > 0.0 ? mflop * 1e6 / (peak * 1e9) * 1e6 : 0.0;
-  // Wall time is what counts; the calling thread's CPU time (median) shows how much of the wall
-  // time the shared machine took away (for 2-thread cases it covers the caller's share only).
+  // Wall time is what counts; the calling thread's CPU time (mean per call) shows how much of the
+  // wall time the shared machine took away (for 2-thread cases it covers the caller's share only).
   std::printf("%-30s %-7s %6d %3d %12.1f %12.1f %12.1f %12.2f %10.2f %9.1f", name, isa_name(g_isa),
-              batch, threads, t.median_us, t.min_us, t.cpu_median_us, t.min_us / batch, mflop,
+              batch, threads, t.median_us, t.min_us, t.cpu_mean_us, t.min_us / batch, mflop,
               gflops);
   if (bound_us > 0.0) {
     std::printf(" %10.1f %7.2f\n", bound_us, t.min_us / bound_us);
@@ -275,7 +276,7 @@ int main(int argc, char** argv) {
         "measured now; nominal %.0f)\n",
         peak_gflops(g_isa), nominal_peak(g_isa));
     std::printf("%-30s %-7s %6s %3s %12s %12s %12s %12s %10s %9s %10s %7s\n", "case", "isa",
-                "batch", "thr", "median_us", "min_us", "cpu_med_us", "min_per_item", "MFLOP",
+                "batch", "thr", "median_us", "min_us", "cpu_mean_us", "min_per_item", "MFLOP",
                 "GFLOP/s", "bound_us", "x_bound");
 
     for (int b : {1, 51, 765}) {

@@ -72,7 +72,7 @@ for i in isas:
     hdr += f"{i + ' min_us':>16}{'med_us':>11}"
 hdr += f"{'cpu_us':>11}{'torch min_us':>14}{'med_us':>11}{'speedup':>9}{'MFLOP':>10}{'bound_us':>10}{'x_bound':>8}"
 print()
-print("Side by side (min and median wall time per call; cpu_us = median CPU time of the calling"
+print("Side by side (min and median wall time per call; cpu_us = mean CPU time per call of the calling"
       " thread, first backend; speed-up = torch min / ours min, first backend; bound = FLOP at the"
       " first backend's peak x threads, x_bound = ours min / bound)")
 print(hdr)
