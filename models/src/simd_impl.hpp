@@ -376,8 +376,7 @@ struct ConvGeom {
 };
 
 // (c + step) mod w for 0 ≤ c < w. Tiles step through the range in order, so the column of each
-// vector's first lane is kept this way; a division per vector would cost as much as a small
-// tile's FMAs.
+// vector's first lane is carried along instead of divided out of its position.
 inline int advance_column(int c, int step, int w) {
   c += step;
   while (c >= w)
