@@ -392,9 +392,60 @@ inline unsigned lanes_off_column(int c0, int w, int col) {
   return kAllLanes & ~drop;
 }
 
+// A tile's row ends: the lanes of each of its N vectors that a left or a right tap keeps.
+template <int N>
+struct RowEnds {
+  unsigned keep_l[N], keep_r[N];
+  bool any = false;  // some lane is masked: the tile takes its masked instance
+  // Vector v's first lane is in column c0. A vector wholly past the row's end (c0 ≥ w) is
+  // computed and not stored, so it needs no mask.
+  void set(int v, int c0, int w) {
+    keep_l[v] = c0 < w ? lanes_off_column(c0, w, 0) : kAllLanes;
+    keep_r[v] = c0 < w ? lanes_off_column(c0, w, w - 1) : kAllLanes;
+    any = any || keep_l[v] != kAllLanes || keep_r[v] != kAllLanes;
+  }
+};
+
+// The input load of tap column kx (0 left, 1 centre, 2 right) for a tile's vector v. With EDGE
+// the lanes whose tap falls past a row's end load zero, which is the padding.
+template <int N, bool EDGE>
+struct TapLoader {
+  typename V::M ml[N], mr[N];
+  explicit TapLoader(const RowEnds<N>& re) {
+    if constexpr (EDGE) {
+      for (int v = 0; v < N; ++v) {
+        ml[v] = V::keep(re.keep_l[v]);
+        mr[v] = V::keep(re.keep_r[v]);
+      }
+    } else {
+      (void)re;
+    }
+  }
+  R operator()(const float* src, int kx, int v) const {
+    if constexpr (EDGE) {
+      if (kx == 0) return V::load_keep(src, ml[v]);
+      if (kx == 2) return V::load_keep(src, mr[v]);
+    }
+    return V::loadu(src);
+  }
+};
+
+// Output channel co's epilogue before any residual: act(acc) · post_scale + post_shift, with
+// the scale s and shift t broadcast once per channel (channel_affine).
+inline void channel_affine(const Conv3x3Args& a, int co, R& s, R& t) {
+  s = a.post_scale != nullptr ? V::set1(a.post_scale[co]) : V::set1(1.0f);
+  t = a.post_shift != nullptr ? V::set1(a.post_shift[co]) : V::zero();
+}
+template <bool MISH>
+inline R conv_epilogue(const Conv3x3Args& a, R acc, R s, R t) {
+  const R act =
+      MISH ? vact_t<Act::kMish>(acc, V::zero(), V::zero()) : vact(acc, a.act, 0.0f, V::zero());
+  return V::fma(act, s, t);
+}
+
 template <int CB, int VB, bool MISH, bool EDGE>
 void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co0,
-               std::ptrdiff_t pos, const unsigned* keep_l, const unsigned* keep_r) {
+               std::ptrdiff_t pos, const RowEnds<VB>& ends) {
   R acc[CB][VB];
 #pragma GCC unroll 16
   for (int c = 0; c < CB; ++c) {
@@ -402,16 +453,7 @@ void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co
     for (int v = 0; v < VB; ++v)
       acc[c][v] = V::zero();
   }
-  typename V::M ml[VB], mr[VB];
-  if constexpr (EDGE) {
-    for (int v = 0; v < VB; ++v) {
-      ml[v] = V::keep(keep_l[v]);
-      mr[v] = V::keep(keep_r[v]);
-    }
-  } else {
-    (void)keep_l;
-    (void)keep_r;
-  }
+  const TapLoader<VB, EDGE> load(ends);
   for (int ci = 0; ci < a.cin; ++ci) {
     const float* ip = a.in + zu(ci) * gm.plane + kMapLead + pos;
     const float* wt = wl + ci * 9 * CB;
@@ -419,16 +461,8 @@ void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co
     for (int t = 0; t < 9; ++t) {
       R x[VB];
 #pragma GCC unroll 16
-      for (int v = 0; v < VB; ++v) {
-        const float* src = ip + gm.off[t] + v * W;
-        if constexpr (EDGE) {
-          x[v] = t % 3 == 0   ? V::load_keep(src, ml[v])
-                 : t % 3 == 2 ? V::load_keep(src, mr[v])
-                              : V::loadu(src);
-        } else {
-          x[v] = V::loadu(src);
-        }
-      }
+      for (int v = 0; v < VB; ++v)
+        x[v] = load(ip + gm.off[t] + v * W, t % 3, v);
 #pragma GCC unroll 16
       for (int c = 0; c < CB; ++c) {
         const R wv = V::set1(wt[t * CB + c]);
@@ -441,16 +475,14 @@ void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co
 #pragma GCC unroll 16
   for (int c = 0; c < CB; ++c) {
     const int co = co0 + c;
-    const R s = a.post_scale != nullptr ? V::set1(a.post_scale[co]) : V::set1(1.0f);
-    const R t = a.post_shift != nullptr ? V::set1(a.post_shift[co]) : V::zero();
+    R s, t;
+    channel_affine(a, co, s, t);
     float* op = a.out + zu(co) * gm.plane + kMapLead + pos;
     const float* rp =
         a.residual != nullptr ? a.residual + zu(co) * gm.plane + kMapLead + pos : nullptr;
 #pragma GCC unroll 16
     for (int v = 0; v < VB; ++v) {
-      const R act = MISH ? vact_t<Act::kMish>(acc[c][v], V::zero(), V::zero())
-                         : vact(acc[c][v], a.act, 0.0f, V::zero());
-      R y = V::fma(act, s, t);
+      R y = conv_epilogue<MISH>(a, acc[c][v], s, t);
       if (rp != nullptr) y = V::add(y, V::loadu(rp + v * W));
       V::storeu(op + v * W, y);
     }
@@ -461,18 +493,15 @@ void conv_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co
 template <int CB, int VB, bool MISH>
 int conv_tile_at(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co0,
                  std::ptrdiff_t pos, int c0) {
-  unsigned kl[VB], kr[VB];
-  bool edge = false;
+  RowEnds<VB> ends;
   for (int v = 0; v < VB; ++v) {
-    kl[v] = lanes_off_column(c0, gm.w, 0);
-    kr[v] = lanes_off_column(c0, gm.w, gm.w - 1);
-    edge = edge || kl[v] != kAllLanes || kr[v] != kAllLanes;
+    ends.set(v, c0, gm.w);
     c0 = advance_column(c0, W, gm.w);
   }
-  if (edge) {
-    conv_tile<CB, VB, MISH, true>(a, gm, wl, co0, pos, kl, kr);
+  if (ends.any) {
+    conv_tile<CB, VB, MISH, true>(a, gm, wl, co0, pos, ends);
   } else {
-    conv_tile<CB, VB, MISH, false>(a, gm, wl, co0, pos, kl, kr);
+    conv_tile<CB, VB, MISH, false>(a, gm, wl, co0, pos, ends);
   }
   return c0;
 }
@@ -530,7 +559,7 @@ inline void zero_pad_rows(float* plane, int h, int w) {
 // ------------------------------------------------------------------------------------------
 template <int CB, int VBH, bool MISH, bool EDGE>
 void conv_pool_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, int co0, int yo,
-                    int col, const unsigned* keep_l, const unsigned* keep_r) {
+                    int col, const RowEnds<VBH>& ends) {
   R acc[CB][2][VBH];
 #pragma GCC unroll 16
   for (int c = 0; c < CB; ++c) {
@@ -541,16 +570,7 @@ void conv_pool_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, i
         acc[c][r][v] = V::zero();
     }
   }
-  typename V::M ml[VBH], mr[VBH];
-  if constexpr (EDGE) {
-    for (int v = 0; v < VBH; ++v) {
-      ml[v] = V::keep(keep_l[v]);
-      mr[v] = V::keep(keep_r[v]);
-    }
-  } else {
-    (void)keep_l;
-    (void)keep_r;
-  }
+  const TapLoader<VBH, EDGE> load(ends);
   const std::ptrdiff_t w = gm.w;
   // Image row 2·yo + r is padded row 2·yo + 1 + r; its tap row ky reads padded row 2·yo + r + ky.
   const std::ptrdiff_t base = kMapLead + 2 * yo * w + col;
@@ -565,16 +585,8 @@ void conv_pool_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, i
 #pragma GCC unroll 2
         for (int r = 0; r < 2; ++r) {
 #pragma GCC unroll 4
-          for (int v = 0; v < VBH; ++v) {
-            const float* src = ip + (ky + r) * w + kx - 1 + v * W;
-            if constexpr (EDGE) {
-              x[r][v] = kx == 0   ? V::load_keep(src, ml[v])
-                        : kx == 2 ? V::load_keep(src, mr[v])
-                                  : V::loadu(src);
-            } else {
-              x[r][v] = V::loadu(src);
-            }
-          }
+          for (int v = 0; v < VBH; ++v)
+            x[r][v] = load(ip + (ky + r) * w + kx - 1 + v * W, kx, v);
         }
 #pragma GCC unroll 16
         for (int c = 0; c < CB; ++c) {
@@ -596,8 +608,8 @@ void conv_pool_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, i
 #pragma GCC unroll 16
   for (int c = 0; c < CB; ++c) {
     const int co = co0 + c;
-    const R s = a.post_scale != nullptr ? V::set1(a.post_scale[co]) : V::set1(1.0f);
-    const R t = a.post_shift != nullptr ? V::set1(a.post_shift[co]) : V::zero();
+    R s, t;
+    channel_affine(a, co, s, t);
     const float* rp = a.residual != nullptr
                           ? a.residual + zu(co) * gm.plane + base + w  // padded row 2·yo + 1
                           : nullptr;
@@ -607,9 +619,7 @@ void conv_pool_tile(const Conv3x3Args& a, const ConvGeom& gm, const float* wl, i
       R y[2];
 #pragma GCC unroll 2
       for (int r = 0; r < 2; ++r) {
-        const R act = MISH ? vact_t<Act::kMish>(acc[c][r][v], V::zero(), V::zero())
-                           : vact(acc[c][r][v], a.act, 0.0f, V::zero());
-        y[r] = V::fma(act, s, t);
+        y[r] = conv_epilogue<MISH>(a, acc[c][r][v], s, t);
         if (rp != nullptr) y[r] = V::add(y[r], V::loadu(rp + r * w + v * W));
       }
       m[v] = is_max ? V::max(y[0], y[1]) : V::add(y[0], y[1]);
@@ -627,19 +637,13 @@ void conv_pool_block(const Conv3x3Args& a, const ConvGeom& gm, int co0) {
   interleave_weights<CB>(a, co0, wl);
   for (int yo = 0; yo < a.h / 2; ++yo) {
     for (int col = 0; col < gm.w; col += VBH * W) {
-      unsigned kl[VBH], kr[VBH];
-      bool edge = false;
-      for (int v = 0; v < VBH; ++v) {
-        const int c0 = col + v * W;
-        // A vector wholly past the row's end is computed and not stored: no mask needed.
-        kl[v] = c0 < gm.w ? lanes_off_column(c0, gm.w, 0) : kAllLanes;
-        kr[v] = c0 < gm.w ? lanes_off_column(c0, gm.w, gm.w - 1) : kAllLanes;
-        edge = edge || kl[v] != kAllLanes || kr[v] != kAllLanes;
-      }
-      if (edge) {
-        conv_pool_tile<CB, VBH, MISH, true>(a, gm, wl, co0, yo, col, kl, kr);
+      RowEnds<VBH> ends;
+      for (int v = 0; v < VBH; ++v)
+        ends.set(v, col + v * W, gm.w);
+      if (ends.any) {
+        conv_pool_tile<CB, VBH, MISH, true>(a, gm, wl, co0, yo, col, ends);
       } else {
-        conv_pool_tile<CB, VBH, MISH, false>(a, gm, wl, co0, yo, col, kl, kr);
+        conv_pool_tile<CB, VBH, MISH, false>(a, gm, wl, co0, yo, col, ends);
       }
     }
   }
