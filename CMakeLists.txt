@@ -11,6 +11,9 @@ option(CAHSOR_FUZZ "Build the libFuzzer harnesses (needs clang)" OFF)
 option(CAHSOR_BENCH "Build the benchmark programs" ON)
 option(CAHSOR_TESTS "Build the tests" ON)
 option(CAHSOR_SIM "Build the MuJoCo simulator (needs libmujoco-dev)" ON)
+# Test-only fault hooks (CAHSOR_TEST_STALL, mailbox contention): compiled into test builds only,
+# never into a binary that ships. tools/test turns them on; an install build leaves them off.
+option(CAHSOR_TEST_HOOKS "Compile test-only fault hooks into cahsord and the libraries" OFF)
 # A cross build (e.g. aarch64 under qemu) only builds what runs on the vehicle's model path.
 option(CAHSOR_MODELS_ONLY "Build only the models library and its tests (cross/NEON builds)" OFF)
 
@@ -42,6 +45,10 @@ if(CAHSOR_SANITIZE)
   add_compile_definitions(CAHSOR_SANITIZED=1)
 endif()
 
+if(CAHSOR_TEST_HOOKS)
+  add_compile_definitions(CAHSOR_TEST_HOOKS=1)
+endif()
+
 if(CAHSOR_FUZZ)
   # Coverage instrumentation for every library; the harnesses add -fsanitize=fuzzer themselves.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
@@ -62,6 +69,7 @@ if(NOT CAHSOR_MODELS_ONLY)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
   pkg_check_modules(LIBSERIAL REQUIRED IMPORTED_TARGET libserial)
+  pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
   find_package(yaml-cpp REQUIRED)
   include(FindCahsorOpenCV)
   find_program(LCM_GEN lcm-gen REQUIRED)

@@ -12,7 +12,7 @@ control:
 
 human:
   source: rc                   # hunter-sim scripts the RC sticks on 0x241
-  timeout_ms: 100              # stale human input -> controlled stop
+  timeout_ms: 100              # stale human input -> controlled stop (20..250)
   gamepad_device: /dev/input/js0
   lcm_channel: CAHSOR_TELEOP
   lcm_max_speed_mps: 1.5
@@ -97,8 +97,12 @@ telemetry:
   raw_can: true
   raw_serial: true
 
-fault_clear:                   # operator fault clear: one 0x441 (daemon/.../supervisor.hpp)
-  lcm_channel: CAHSOR_FAULT_CLEAR   # fault_clear_request_t; "" = not accepted on LCM
+auth:                          # operator messages on LCM (teleop, fault clear) are authenticated
+  key_file: ""                 # 64 hex digits, mode 0600 (cahsor-auth keygen FILE); "" = none
+
+fault_clear:                   # operator fault clear: one 0x441 (daemon/.../vehicle_protocols.hpp)
+  lcm_channel: ""                   # fault_clear_request_t channel; "" = not accepted on LCM
+                                    # (set e.g. CAHSOR_FAULT_CLEAR together with auth.key_file)
   rc_switch: none                   # none | swb | swc | swd (not the engage switch): the gesture
   rc_position: up                   # ... is moving that switch into this position
   retry_ms: 1000                    # no second 0x441 before the vehicle answered or this passed

@@ -1,10 +1,16 @@
-# cahsor_daemon_core: the pure part (supervisor, envelope, queues, configuration, sd_notify):
-# no CAN, serial, LCM or model dependency, so its unit tests build and run on their own.
+# cahsor_safety: the safety core (src/safety): supervisor, envelope, final transmit check,
+# engage / enable / fault-clear protocols, thread health. Pure (time passed in, no I/O), small,
+# measured for coverage and mutation-tested (tools/safety-coverage, tools/mutate-safety).
+# cahsor_daemon_core: queues, configuration, sd_notify on top of it: no CAN port, serial, LCM or
+# model dependency, so its unit tests build and run on their own.
 # cahsor_daemon: threads, sources, telemetry on top of it. cahsord is a thin main() on that.
 cahsor_lcm_types(cahsor_daemon_lcmtypes ${CMAKE_CURRENT_SOURCE_DIR}/lcmtypes)
+cahsor_glob_library(cahsor_safety ${CMAKE_CURRENT_SOURCE_DIR}/src/safety
+  INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
+  DEPS cahsor_bridge_common cahsor_bridge_can)
 cahsor_glob_library(cahsor_daemon_core ${CMAKE_CURRENT_SOURCE_DIR}/src/core
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
-  DEPS cahsor_bridge_common yaml-cpp)
+  DEPS cahsor_safety cahsor_bridge_common yaml-cpp)
 cahsor_glob_library(cahsor_daemon ${CMAKE_CURRENT_SOURCE_DIR}/src
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
   DEPS cahsor_daemon_core cahsor_bridge cahsor_models cahsor_daemon_lcmtypes

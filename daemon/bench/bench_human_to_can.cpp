@@ -75,14 +75,14 @@ struct Rig {
   void feed(MonoTime now, std::uint64_t seq, double speed, bool engage) {
     VehicleFeedback v;
     v.t = v.motion_t = v.system_t = now;
-    v.control_mode = 1;
+    v.control_mode = bridge::hunter::ControlMode::kCan;
     ch->vehicle.write(v);
-    HumanInput h;
-    h.t = now;
+    HumanCommand h;
+    h.stamp = now;
     h.seq = seq;
     h.source = HumanSource::kRc;
     h.speed_mps = speed;
-    h.engage = engage;
+    h.enabled = engage;
     ch->human.write(h);
   }
   // Gets the supervisor to ACTIVE (ready, then an engage edge).
@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
         while (r.ch->can_tx.try_pop(f)) {
         }
         if (written != MonoTime{} && lat.size() < lat.capacity()) {
-          lat.push_back(us(written - rec.human.t));
+          lat.push_back(us(written - rec.human.stamp));
           compute.push_back(us(written - start));
           collected.store(lat.size(), std::memory_order_relaxed);
         }
@@ -200,7 +200,7 @@ int main(int argc, char** argv) {
       StampedFrame f;
       while (r.ch->can_tx.try_pop(f)) {
       }
-      if (written != MonoTime{}) age.push_back(us(written - rec.human.t));
+      if (written != MonoTime{}) age.push_back(us(written - rec.human.stamp));
       sched.advance(r.clock.now());
     }
     done = true;

@@ -7,33 +7,46 @@ namespace cahsor::daemon {
 namespace hunter = bridge::hunter;
 
 ControlCore::ControlCore(const SupervisorConfig& cfg, bridge::CanPort& port, Channels& ch)
-    : sup_(cfg), port_(port), ch_(ch) {}
+    : sup_(cfg), tx_check_(cfg), port_(port), ch_(ch) {}
 
-bridge::SendResult ControlCore::send(const bridge::CanFrame& f, MonoTime t) {
+bool ControlCore::transmit(const bridge::CanFrame& f, MonoTime now, const TxContext& ctx) {
+  const Reason why = tx_check_.check(f, ctx);
+  if (why.code != ReasonCode::kNone) {
+    ++counters_.tx_refused;
+    tx_.refused = why;
+    refused_now_ = why;
+    return false;
+  }
   const bridge::SendResult r = port_.send(f);
   switch (r.status) {
     case bridge::SendStatus::kOk:
-      tx_down_ = false;
-      ch_.can_tx.try_push(StampedFrame{t, f});
-      break;
+      tx_.down = false;
+      tx_.blocked_streak = 0;
+      tx_check_.sent(f, now);
+      ch_.can_tx.try_push(StampedFrame{now, f});
+      return true;
     case bridge::SendStatus::kWouldBlock:
-      // Queue full: this frame is lost, the next period sends a fresh one (never a backlog).
+      // Queue full: this frame is lost; the next period sends a fresh one (never a backlog), and
+      // the supervisor escalates a streak (CAN_TX_BLOCKED).
       ++counters_.send_would_block;
-      break;
+      ++tx_.blocked_streak;
+      return false;
     case bridge::SendStatus::kInterfaceDown:
     case bridge::SendStatus::kError:
       ++counters_.send_failed;
-      tx_down_ = true;
-      break;
+      tx_.down = true;
+      return false;
   }
-  return r;
+  return false;
 }
 
-MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
+SupervisorInputs ControlCore::read_inputs(MonoTime now) {
   SupervisorInputs in;
   in.now = now;
-  ch_.human.read(in.human);
-  ch_.vehicle.read(in.vehicle);
+  if (ch_.human.read(human_) == ch_.human.kContended) ++counters_.mailbox_contended;
+  if (ch_.vehicle.read(vehicle_) == ch_.vehicle.kContended) ++counters_.mailbox_contended;
+  in.human = human_;
+  in.vehicle = vehicle_;
   auto t_of = [](const std::atomic<std::int64_t>& a) {
     const std::int64_t ns = a.load(std::memory_order_acquire);
     return ns == 0 ? MonoTime{} : from_ns(ns);
@@ -41,8 +54,8 @@ MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
   in.sensors.imu = t_of(ch_.imu_t_ns);
   in.sensors.gps = t_of(ch_.gps_t_ns);
   in.sensors.camera = t_of(ch_.camera_t_ns);
-  in.bus_state = static_cast<std::uint8_t>(port_.bus_state());
-  in.tx_down = tx_down_;
+  in.bus_state = port_.bus_state();
+  in.tx = tx_;
   in.stalled_threads = ch_.stalled.load(std::memory_order_acquire);
   in.shutdown = ch_.shutdown.load(std::memory_order_acquire);
   // A new version of a request mailbox is a new operator request (one per tick is enough).
@@ -55,33 +68,43 @@ MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
   }
   fault_clear_lcm_seen_ = lcm_v;
   fault_clear_rc_seen_ = rc_v;
+  return in;
+}
 
+MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
+  const SupervisorInputs in = read_inputs(now);
+  tx_.refused = Reason{};
+  refused_now_ = Reason{};
   const State before = sup_.state();
   const TickResult r = sup_.tick(in);
+  const TxContext ctx{now, r.state, &in.vehicle};
+  TxReport sent;
   MonoTime written{};
   if (r.send_enable) {
     const auto e = hunter::HunterCodec::encode(hunter::ControlModeCommand{hunter::kControlModeCan});
-    if (send(e.frame, now).ok()) ++counters_.enable_frames;
+    sent.enable = transmit(e.frame, now, ctx);
+    if (sent.enable) ++counters_.enable_frames;
   }
   if (r.send_fault_clear) {
-    const auto e = hunter::HunterCodec::encode(hunter::FaultClearCommand{r.fault_clear_code});
-    if (send(e.frame, now).ok()) ++counters_.fault_clear_frames;
+    const auto e =
+        hunter::HunterCodec::encode(hunter::FaultClearCommand{sup_.config().fault_clear.code});
+    sent.fault_clear = transmit(e.frame, now, ctx);
+    if (sent.fault_clear) ++counters_.fault_clear_frames;
   }
-  bool motion_sent = false;
   if (r.send_motion) {
-    const auto e = hunter::HunterCodec::encode(
-        hunter::MotionCommand{r.motion.speed_mps, r.motion.steering_rad});
-    if (send(e.frame, now).ok()) {
+    sent.motion = transmit(hunter::HunterCodec::encode(r.motion).frame, now, ctx);
+    if (sent.motion) {
       written = clock.now();
-      motion_sent = true;
       ++counters_.motion_frames;
       if (counters_.first_motion_tick == 0) counters_.first_motion_tick = tick_ + 1;
     }
   }
+  sup_.on_transmit(now, sent);
   ++counters_.ticks;
   ++tick_;
   ch_.state.store(static_cast<std::int8_t>(r.state), std::memory_order_relaxed);
   ch_.ticks.store(tick_, std::memory_order_relaxed);
+  if (r.safe_to_exit) ch_.safe_to_exit.store(true, std::memory_order_release);
 
   rec_.t = now;
   rec_.tick = tick_;
@@ -92,9 +115,19 @@ MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
   rec_.transitions = sup_.transitions();
   rec_.previous_state = before;
   rec_.can_enabled = sup_.can_enabled();
-  rec_.motion_sent = motion_sent;
+  rec_.motion_sent = sent.motion;
+  rec_.tx_refused = refused_now_;
   if (!ch_.ticks_ring.try_push(rec_)) ++counters_.records_dropped;
   return written;
+}
+
+bool ControlCore::send_final_zero(MonoTime now) {
+  if (!sup_.can_enabled()) return false;
+  const Command zero{0.0, sup_.envelope().last().steer_rad};
+  const TxContext ctx{now, sup_.state(), &vehicle_};
+  const bool ok = transmit(hunter::HunterCodec::encode(zero).frame, now, ctx);
+  if (ok) ++counters_.motion_frames;
+  return ok;
 }
 
 }  // namespace cahsor::daemon

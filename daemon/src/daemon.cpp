@@ -11,11 +11,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
 
+#include "cahsor/bridge/auth/message_auth.hpp"
 #include "cahsor/bridge/camera/frame_source.hpp"
 #include "cahsor/bridge/can/can_port.hpp"
 #include "cahsor/bridge/can/hunter_codec.hpp"
@@ -23,6 +25,7 @@
 #include "cahsor/bridge/human/rc_mapping.hpp"
 #include "cahsor/bridge/human/teleop_lcm.hpp"
 #include "cahsor/daemon/alloc_counter.hpp"
+#include "cahsor/daemon/can_rx.hpp"
 #include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/control_core.hpp"
 #include "cahsor/daemon/log.hpp"
@@ -52,35 +55,8 @@ void sleep_until(MonoTime t) {
   }
 }
 
-HumanInput to_input(const human::HumanCommand& c) {
-  HumanInput h;
-  h.t = c.stamp;
-  h.seq = c.seq;
-  h.source = static_cast<HumanSource>(c.source);
-  h.speed_mps = c.speed_mps;
-  h.steering_rad = c.steer_rad;
-  h.engage = c.enabled;
-  return h;
-}
-
-human::RcMapping rc_mapping(const RcConfig& c) {
-  human::RcMapping m;
-  const std::string& s = c.enable_switch;
-  m.enable_switch = s == "none"  ? human::RcSwitch::kNone
-                    : s == "swb" ? human::RcSwitch::kSwb
-                    : s == "swc" ? human::RcSwitch::kSwc
-                    : s == "swd" ? human::RcSwitch::kSwd
-                                 : human::RcSwitch::kSwa;
-  const std::string& p = c.enable_position;
-  m.enable_position = p == "up"       ? hunter::SwitchPos::kUp
-                      : p == "middle" ? hunter::SwitchPos::kMiddle
-                                      : hunter::SwitchPos::kDown;
-  m.deadband = c.deadband;
-  m.max_steer_rad = c.max_steer_rad;
-  return m;
-}
-
-// Test-only: CAHSOR_TEST_STALL=<thread>:<ms>.
+#ifdef CAHSOR_TEST_HOOKS
+// Test builds only (CMake CAHSOR_TEST_HOOKS): CAHSOR_TEST_STALL=<thread>:<ms>.
 struct StallHook {
   std::string thread;
   Duration after{};
@@ -97,6 +73,23 @@ struct StallHook {
     return h;
   }
 };
+#endif
+
+sigset_t stop_signals() {
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGTERM);
+  sigaddset(&sigs, SIGINT);
+  sigaddset(&sigs, SIGHUP);
+  return sigs;
+}
+
+// The operator key, when something on LCM needs it (teleop, fault clear). Throws naming the file.
+std::optional<bridge::auth::Key> operator_key(const DaemonConfig& c) {
+  const bool needed = c.human.source == HumanSource::kLcm || !c.fault_clear.lcm_channel.empty();
+  if (!needed) return std::nullopt;
+  return bridge::auth::load_key(c.auth.key_file);
+}
 
 }  // namespace
 
@@ -113,7 +106,10 @@ struct Daemon::Impl {
   std::atomic<bool> watchdog_ok{false};
   std::atomic<std::uint64_t> watchdog_pings{0};
   MonoTime start{};
+  AuthContext auth;
+#ifdef CAHSOR_TEST_HOOKS
   StallHook stall = StallHook::from_environment();
+#endif
   std::vector<pthread_t> threads;
   struct Thread {
     Impl* self;
@@ -134,19 +130,32 @@ struct Daemon::Impl {
   std::unique_ptr<Vision> vision;
 
   explicit Impl(DaemonConfig c) : cfg(std::move(c)) {
+    // Before anything can start a thread (OpenCV starts its pool when the camera's buffers are
+    // made): every thread inherits the mask, so SIGTERM/SIGINT/SIGHUP reach only main's
+    // sigtimedwait and never kill the process through a thread that does not block them.
+    const sigset_t sigs = stop_signals();
+    pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+    auth.epoch = bridge::auth::random_id();
+    auth.key = operator_key(cfg);
     bridge::CanPortOptions opt;
     port = bridge::open_can_port(cfg.can_uri, opt);
     core = std::make_unique<ControlCore>(cfg.supervisor, *port, *ch);
     if (cfg.camera.enabled) vision = std::make_unique<Vision>(cfg);
   }
 
-  // A thread that should stall now (test hook) sleeps without progress until stop.
-  void maybe_stall(const char* name, MonoTime now) {
-    if (stall.thread != name || now - start < stall.after) return;
+  // A thread that should stall now (test hook) sleeps without progress until stop, and reports
+  // that it did: a hung thread does nothing more (the control thread sends no final frame).
+  bool maybe_stall([[maybe_unused]] const char* name, [[maybe_unused]] MonoTime now) {
+#ifdef CAHSOR_TEST_HOOKS
+    if (stall.thread != name || now - start < stall.after) return false;
     log_warn("test fault hook: thread '%s' stalls now (CAHSOR_TEST_STALL) t_ns=%lld", name,
              static_cast<long long>(to_ns(now)));
     while (running.load())
       sleep_until(clock.now() + 50ms);
+    return true;
+#else
+    return false;
+#endif
   }
 
   void spawn(const std::string& name, std::size_t stack, std::function<void()> body) {
@@ -172,90 +181,17 @@ struct Daemon::Impl {
 
   // ---------------------------------------------------------------- threads
   void can_rx_thread(ThreadSlot* slot) {
-    VehicleFeedback fb;
-    human::RcSource rc(rc_mapping(cfg.human.rc));
-    const bool rc_is_human = cfg.human.source == HumanSource::kRc;
-    // The operator's fault-clear gesture: the configured switch moved into the configured position.
-    const std::string& fc_sw = cfg.fault_clear.rc_switch;
-    const hunter::SwitchPos fc_target = cfg.fault_clear.rc_position == "up" ? hunter::SwitchPos::kUp
-                                        : cfg.fault_clear.rc_position == "middle"
-                                            ? hunter::SwitchPos::kMiddle
-                                            : hunter::SwitchPos::kDown;
-    bool fc_seen = false;
-    hunter::SwitchPos fc_prev = fc_target;
-    std::int64_t fc_count = 0;
+    CanRxConfig rc;
+    rc.rc_is_human = cfg.human.source == HumanSource::kRc;
+    rc.rc = cfg.human.rc;
+    rc.fault_clear_switch = cfg.fault_clear.rc_switch;
+    rc.fault_clear_position = cfg.fault_clear.rc_position;
+    rc.count_max_step = cfg.rolling_count_max_step;
+    CanRx rx(rc, *port, *ch);
     const std::uint64_t base = thread_allocations();
     while (running.load(std::memory_order_relaxed)) {
-      const auto rx = port->receive(20ms);
+      rx.step(20ms);
       const MonoTime now = clock.now();
-      if (rx) {
-        ch->can_rx.try_push(StampedFrame{rx->rx_time, rx->frame});
-        const auto d = hunter::HunterCodec::decode_frame(rx->frame);
-        if (d.ok()) {
-          bool state_changed = true;
-          std::visit(
-              [&](const auto& m) {
-                using T = std::decay_t<decltype(m)>;
-                if constexpr (std::is_same_v<T, hunter::SystemState>) {
-                  fb.system_t = rx->rx_time;
-                  fb.vehicle_state = m.vehicle_state_raw;
-                  fb.control_mode =
-                      m.control_mode == hunter::ControlMode::kCan ? 1 : m.control_mode_raw;
-                  fb.error_code = m.error_code;
-                  fb.battery_voltage_v = m.battery_voltage_v;
-                } else if constexpr (std::is_same_v<T, hunter::MotionState>) {
-                  fb.motion_t = rx->rx_time;
-                  fb.linear_velocity_mps = m.speed_mps;
-                  fb.steering_angle_rad = m.steer_rad;
-                } else if constexpr (std::is_same_v<T, hunter::ActuatorHs>) {
-                  const std::size_t i = static_cast<std::size_t>(m.motor - 1) % 3;
-                  fb.motor_rpm[i] = m.speed_rpm;
-                  fb.motor_current_a[i] = m.current_a;
-                } else if constexpr (std::is_same_v<T, hunter::ActuatorLs>) {
-                  const std::size_t i = static_cast<std::size_t>(m.motor - 1) % 3;
-                  fb.driver_state[i] = m.driver_state;
-                  fb.driver_temp_c[i] = m.driver_temp_c;
-                  fb.motor_temp_c[i] = m.motor_temp_c;
-                } else if constexpr (std::is_same_v<T, hunter::Odometry>) {
-                  fb.odometry_left_mm = static_cast<std::int64_t>(m.left_m * 1000.0);
-                  fb.odometry_right_mm = static_cast<std::int64_t>(m.right_m * 1000.0);
-                } else if constexpr (std::is_same_v<T, hunter::BmsBasic>) {
-                  fb.bms_soc_pct = m.soc_pct;
-                } else if constexpr (std::is_same_v<T, hunter::RcState>) {
-                  state_changed = false;
-                  if (fc_sw != "none") {
-                    const hunter::SwitchPos p = fc_sw == "swa"   ? m.swa
-                                                : fc_sw == "swb" ? m.swb
-                                                : fc_sw == "swc" ? m.swc
-                                                                 : m.swd;
-                    if (fc_seen && p == fc_target && fc_prev != fc_target) {
-                      ch->fault_clear_rc.write(FaultClearRequest{rx->rx_time, ++fc_count});
-                    }
-                    fc_prev = p;
-                    fc_seen = true;
-                  }
-                  if (rc_is_human) {
-                    const HumanInput h = to_input(rc.on_rc_state(m, rx->rx_time));
-                    ch->human.write(h);
-                    ch->human_ring.try_push(h);
-                  }
-                } else {
-                  state_changed = false;
-                }
-              },
-              *d.message);
-          if (state_changed) {
-            fb.t = rx->rx_time;
-            fb.bus_state = static_cast<std::uint8_t>(port->bus_state());
-            fb.bus_off_count = port->counters().bus_off;
-            ch->vehicle.write(fb);
-          }
-        }
-      }
-      while (const auto ev = port->next_bus_event()) {
-        fb.bus_state = static_cast<std::uint8_t>(bridge::bus_state_after(ev->event));
-        ch->vehicle.write(fb);
-      }
       slot->progress(now);
       slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
                               std::memory_order_relaxed);
@@ -288,6 +224,7 @@ struct Daemon::Impl {
       g.path = cfg.human.gamepad_device;
       g.max_speed_mps = cfg.supervisor.limits.max_speed_fwd_mps;
       g.max_steer_rad = cfg.supervisor.limits.max_steer_rad;
+      g.republish_period = cfg.human.gamepad_republish;
       pad = std::make_unique<human::GamepadSource>(g, clock);
     } else {
       human::TeleopConfig t;
@@ -296,6 +233,8 @@ struct Daemon::Impl {
       t.channel = cfg.human.lcm_channel;
       t.max_speed_mps = cfg.human.lcm_max_speed_mps;
       t.max_steer_rad = cfg.supervisor.limits.max_steer_rad;
+      t.key = *auth.key;
+      t.epoch = auth.epoch;
       teleop = std::make_unique<human::TeleopLcmSource>(t, clock);
       if (!teleop->good()) log_error("LCM teleop source: %s", teleop->error().c_str());
     }
@@ -303,9 +242,8 @@ struct Daemon::Impl {
     while (running.load(std::memory_order_relaxed)) {
       const std::optional<human::HumanCommand> c = pad ? pad->poll(50) : teleop->poll(50);
       if (c) {
-        const HumanInput h = to_input(*c);
-        ch->human.write(h);
-        ch->human_ring.try_push(h);
+        ch->human.write(*c);
+        ch->human_ring.try_push(*c);
       }
       const MonoTime now = clock.now();
       slot->progress(now);
@@ -445,6 +383,7 @@ struct Daemon::Impl {
         std::chrono::duration<double>(1.0 / cfg.control.rate_hz));
     PeriodicSchedule sched(clock.now() + period, period);
     const std::uint64_t base = thread_allocations();
+    bool hung = false;
     while (running.load(std::memory_order_relaxed)) {
       sleep_until(sched.next());
       const MonoTime wake = clock.now();
@@ -456,8 +395,17 @@ struct Daemon::Impl {
       slot->overruns.store(sched.overruns(), std::memory_order_relaxed);
       slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
                               std::memory_order_relaxed);
-      maybe_stall("control", done);
+      if (maybe_stall("control", done)) hung = true;
     }
+    // The last frame: zero, wheel held (after the controlled stop main waited for).
+    if (hung)
+      log_error("control: hung; no final frame");
+    else if (core->send_final_zero(clock.now()))
+      log_info("control: final zero 0x111 sent");
+    else if (core->supervisor().can_enabled())
+      log_error("control: final zero 0x111 not sent (%llu refused, %llu failed)",
+                static_cast<unsigned long long>(core->counters().tx_refused),
+                static_cast<unsigned long long>(core->counters().send_failed));
     control_stopped.store(true, std::memory_order_release);
   }
 
@@ -521,12 +469,7 @@ struct Daemon::Impl {
   }
 
   int run() {
-    sigset_t sigs;
-    sigemptyset(&sigs);
-    sigaddset(&sigs, SIGTERM);
-    sigaddset(&sigs, SIGINT);
-    sigaddset(&sigs, SIGHUP);
-    pthread_sigmask(SIG_BLOCK, &sigs, nullptr);  // every thread inherits the mask; main waits
+    const sigset_t sigs = stop_signals();  // blocked since construction; main waits for them
 
     if (cfg.control.lock_memory) {
       if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
@@ -539,7 +482,7 @@ struct Daemon::Impl {
     // OpenCV (camera conversions) runs in the caller's thread: no pool spreading work over the
     // control thread's core.
     cv::setNumThreads(0);
-    Telemetry tel(cfg, *ch);
+    Telemetry tel(cfg, *ch, auth);
     if (!tel.good()) log_error("telemetry: %s; continuing without telemetry", tel.error().c_str());
 
     start = clock.now();
@@ -595,31 +538,37 @@ struct Daemon::Impl {
     log_info("signal %d: stopping under control", sig);
     sd_main.stopping();
     ch->shutdown.store(true);
-    // Give the supervisor a controlled stop (at most 3 s), then stop every thread.
-    const MonoTime deadline = clock.now() + 3s;
-    while (clock.now() < deadline) {
-      const auto st = static_cast<State>(ch->state.load());
-      VehicleFeedback v;
-      ch->vehicle.read(v);
-      const bool moving =
-          st == State::kActive || st == State::kDegraded || st == State::kControlledStop;
-      if (!moving) break;
-      sleep_until(clock.now() + 20ms);
-    }
+    // The supervisor stops under control in every state (a FAULT ramp included) and says when
+    // the command is zero at measured standstill; then the control thread sends its final zero.
+    const MonoTime deadline = clock.now() + cfg.control.shutdown_timeout;
+    while (!ch->safe_to_exit.load(std::memory_order_acquire) && clock.now() < deadline)
+      sleep_until(clock.now() + 10ms);
+    if (ch->safe_to_exit.load())
+      log_info("shutdown: controlled stop complete (state %s)",
+               to_string(static_cast<State>(ch->state.load())));
+    else
+      log_error("shutdown: no measured standstill within %lld ms (state %s); stopping anyway",
+                static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                           cfg.control.shutdown_timeout)
+                                           .count()),
+                to_string(static_cast<State>(ch->state.load())));
     running.store(false);
     for (pthread_t t : threads)
       pthread_join(t, nullptr);
     const ControlCounters& cc = core->counters();
     log_info(
         "stopped: %llu ticks, %llu motion frames, %llu enable frames, %llu send failures, "
-        "first motion frame at tick %llu, %llu overruns, %llu fault clear frames",
+        "first motion frame at tick %llu, %llu overruns, %llu fault clear frames, "
+        "%llu frames refused by the final check, %llu contended topic reads",
         static_cast<unsigned long long>(cc.ticks),
         static_cast<unsigned long long>(cc.motion_frames),
         static_cast<unsigned long long>(cc.enable_frames),
         static_cast<unsigned long long>(cc.send_failed),
         static_cast<unsigned long long>(cc.first_motion_tick),
         static_cast<unsigned long long>(ch->health[0].overruns.load()),
-        static_cast<unsigned long long>(cc.fault_clear_frames));
+        static_cast<unsigned long long>(cc.fault_clear_frames),
+        static_cast<unsigned long long>(cc.tx_refused),
+        static_cast<unsigned long long>(cc.mailbox_contended));
     return 0;
   }
 };

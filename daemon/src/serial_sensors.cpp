@@ -75,7 +75,11 @@ ImuReader::ImuReader(const DaemonConfig& cfg, Channels& ch, const Clock& clock,
 void ImuReader::Out::on_sample(const bridge::imu::ImuSample& sensor_frame) {
   const bridge::imu::ImuSample s = mounting.to_vehicle(sensor_frame);
   ch->imu_ring.try_push(s);
-  ch->imu_t_ns.store(to_ns(s.rx_time), std::memory_order_release);
+  // Only a period with both inertial measurements refreshes the IMU: a device that still sends
+  // its time or magnetometer packets but no accelerometer/gyroscope is stale.
+  constexpr std::uint32_t kInertial = bridge::imu::field::kAccel | bridge::imu::field::kGyro;
+  if ((s.present & kInertial) == kInertial)
+    ch->imu_t_ns.store(to_ns(s.rx_time), std::memory_order_release);
 }
 
 void ImuReader::on_reopened() {

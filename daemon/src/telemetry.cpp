@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <optional>
 
+#include "cahsor/bridge/auth/lcm_auth.hpp"
 #include "cahsor/bridge/gps/local_frame.hpp"
 #include "cahsor/daemon/log.hpp"
 
@@ -51,14 +52,14 @@ void to_lcm(const TickRecord& r, const std::string& filter_name, filtered_comman
   o.tick = static_cast<std::int64_t>(r.tick);
   o.state = static_cast<std::int8_t>(t.state);
   o.filter_name = filter_name;
-  o.human_t_ns = ns_or_zero(r.human.t);
+  o.human_t_ns = ns_or_zero(r.human.stamp);
   o.human_speed_mps = r.human.speed_mps;
-  o.human_steering_rad = r.human.steering_rad;
+  o.human_steering_rad = r.human.steer_rad;
   o.filter_speed_mps = t.filtered.speed_mps;
-  o.filter_steering_rad = t.filtered.steering_rad;
+  o.filter_steering_rad = t.filtered.steer_rad;
   o.frame_sent = r.motion_sent;
   o.out_speed_mps = r.motion_sent ? t.motion.speed_mps : 0.0;
-  o.out_steering_rad = r.motion_sent ? t.motion.steering_rad : 0.0;
+  o.out_steering_rad = r.motion_sent ? t.motion.steer_rad : 0.0;
   o.speed_cap_mps = t.speed_cap_mps;
   o.clamp_mask = 0;
   o.reasons.clear();
@@ -94,8 +95,8 @@ void to_lcm(const VehicleFeedback& v, MonoTime t, vehicle_state_t& o) {
   o.system_t_ns = ns_or_zero(v.system_t);
   o.linear_velocity_mps = v.linear_velocity_mps;
   o.steering_angle_rad = v.steering_angle_rad;
-  o.vehicle_state = static_cast<std::int8_t>(v.vehicle_state);
-  o.control_mode = static_cast<std::int8_t>(v.control_mode);
+  o.vehicle_state = static_cast<std::int8_t>(v.vehicle_state_raw);
+  o.control_mode = static_cast<std::int8_t>(v.control_mode_raw);
   o.error_code = v.error_code;
   o.battery_voltage_v = v.battery_voltage_v;
   for (int i = 0; i < 3; ++i) {
@@ -112,13 +113,13 @@ void to_lcm(const VehicleFeedback& v, MonoTime t, vehicle_state_t& o) {
   o.bus_off_count = static_cast<std::int64_t>(v.bus_off_count);
 }
 
-void to_lcm(const HumanInput& h, human_command_t& o) {
-  o.t_ns = ns_or_zero(h.t);
+void to_lcm(const HumanCommand& h, human_command_t& o) {
+  o.t_ns = ns_or_zero(h.stamp);
   o.seq = static_cast<std::int64_t>(h.seq);
   o.source = static_cast<std::int8_t>(h.source);
   o.speed_mps = h.speed_mps;
-  o.steering_rad = h.steering_rad;
-  o.engage = h.engage;
+  o.steering_rad = h.steer_rad;
+  o.engage = h.enabled;
 }
 
 void to_lcm(const bridge::imu::ImuSample& s, imu_sample_t& o) {
@@ -150,12 +151,17 @@ struct Telemetry::Impl {
   bool have_tick = false;
   std::uint64_t rx_dropped_seen = 0;
 
+  AuthContext auth;
+  MonoTime next_epoch{};
   lcm_subscription_t* fault_clear_sub = nullptr;
+  std::optional<bridge::auth::Verifier> fault_clear_auth;
   std::int64_t fault_clear_count = 0;
 
-  Impl(const DaemonConfig& c, Channels& channels) : cfg(c), ch(channels), lcm(c.telemetry.lcm_url) {
+  Impl(const DaemonConfig& c, Channels& channels, const AuthContext& a)
+      : cfg(c), ch(channels), lcm(c.telemetry.lcm_url), auth(a) {
     // The C API directly: lcm-cpp's member-function subscription trips UBSan's vptr check.
-    if (lcm.good() && !cfg.fault_clear.lcm_channel.empty()) {
+    if (lcm.good() && !cfg.fault_clear.lcm_channel.empty() && auth.key) {
+      fault_clear_auth.emplace(*auth.key, cfg.fault_clear.lcm_channel, auth.epoch);
       fault_clear_sub = lcm_subscribe(lcm.getUnderlyingLCM(), cfg.fault_clear.lcm_channel.c_str(),
                                       &Impl::on_fault_clear, this);
     }
@@ -166,20 +172,23 @@ struct Telemetry::Impl {
   static void on_fault_clear(const lcm_recv_buf_t* rbuf, const char*, void* self) {
     auto* m = static_cast<Impl*>(self);
     fault_clear_request_t req;
-    if (req.decode(rbuf->data, 0, rbuf->data_size) < 0) {
-      log_warn("%s: undecodable fault_clear_request_t (%u bytes) ignored",
-               m->cfg.fault_clear.lcm_channel.c_str(), rbuf->data_size);
+    const bridge::auth::Verdict v =
+        bridge::auth::verify_lcm(*m->fault_clear_auth, rbuf->data, rbuf->data_size, req);
+    if (v != bridge::auth::Verdict::kOk) {
+      log_warn("%s: fault clear request refused: %s (%u bytes)",
+               m->cfg.fault_clear.lcm_channel.c_str(), bridge::auth::to_string(v), rbuf->data_size);
       return;
     }
-    log_info("%s: fault clear requested by '%s' (seq %lld)", m->cfg.fault_clear.lcm_channel.c_str(),
-             req.requester.c_str(), static_cast<long long>(req.seq));
+    log_info("%s: fault clear requested by '%s' (session %lld, counter %lld)",
+             m->cfg.fault_clear.lcm_channel.c_str(), req.requester.c_str(),
+             static_cast<long long>(req.session), static_cast<long long>(req.counter));
     m->ch.fault_clear_lcm.write(
         FaultClearRequest{SteadyClock::instance().now(), ++m->fault_clear_count});
   }
 };
 
-Telemetry::Telemetry(const DaemonConfig& cfg, Channels& ch)
-    : impl_(std::make_unique<Impl>(cfg, ch)) {
+Telemetry::Telemetry(const DaemonConfig& cfg, Channels& ch, const AuthContext& auth)
+    : impl_(std::make_unique<Impl>(cfg, ch, auth)) {
   if (!impl_->lcm.good()) error_ = "LCM could not be opened on " + cfg.telemetry.lcm_url;
 }
 
@@ -225,11 +234,16 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
                  r.result.transition.text.data());
       }
     }
-    if (r.result.fault_clear.code != ReasonCode::kNone) {
+    // Events of the tick, each as its own supervisor message with its reason.
+    for (const Reason* e : {&r.result.fault_clear, &r.result.engage_refused, &r.tx_refused}) {
+      if (e->code == ReasonCode::kNone) continue;
       to_lcm(r, ss);
-      ss.reason = to_lcm(r.result.fault_clear);
+      ss.reason = to_lcm(*e);
       pub("CAHSOR_SUPERVISOR", ss);
-      log_info("%s", r.result.fault_clear.text.data());
+      if (e->code == ReasonCode::kTxRefused)
+        log_error("final transmit check: %s", e->text.data());
+      else
+        log_info("%s", e->text.data());
     }
   }
 
@@ -255,7 +269,7 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
   drain_frames(m.ch.can_rx, can_frame_batch_t::DIR_RX, "CAHSOR_CAN_RX");
   drain_frames(m.ch.can_tx, can_frame_batch_t::DIR_TX, "CAHSOR_CAN_TX");
 
-  HumanInput h;
+  HumanCommand h;
   human_command_t hc;
   while (m.ch.human_ring.try_pop(h)) {
     to_lcm(h, hc);
@@ -327,6 +341,15 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
   }
   drain_raw(m.ch.imu_raw, m.cfg.imu.device, "CAHSOR_IMU_RAW");
   drain_raw(m.ch.gps_raw, m.cfg.gps.device, "CAHSOR_GPS_RAW");
+
+  // The authentication epoch, for operator tools (auth_epoch_t).
+  if (now >= m.next_epoch) {
+    auth_epoch_t ae;
+    ae.t_ns = to_ns(now);
+    ae.epoch = m.auth.epoch;
+    pub(bridge::auth::kEpochChannel, ae);
+    m.next_epoch = now + std::chrono::seconds{1};
+  }
 
   // Health at its period.
   if (now >= m.next_health) {

@@ -1,5 +1,9 @@
-# Daemon unit tests (pure: supervisor, envelope, queues, config, sd_notify) and the
-# ThreadSanitizer stress tests of the lock-free queues and mailboxes.
+# The safety core on its own (supervisor, envelope, final transmit check, protocols, health):
+# links only cahsor_safety, so tools/safety-coverage and tools/mutate-safety build just this.
+cahsor_catch_test(safety_tests ${CMAKE_CURRENT_SOURCE_DIR}/safety
+  LIBS cahsor_safety LABELS "unit;safety")
+# Daemon unit tests (pure: queues, config, sd_notify) and the ThreadSanitizer stress tests of the
+# lock-free queues and mailboxes.
 cahsor_catch_test(daemon_unit_tests ${CMAKE_CURRENT_SOURCE_DIR}/unit
   LIBS cahsor_daemon_core LABELS unit)
 target_compile_definitions(daemon_unit_tests PRIVATE
@@ -17,6 +21,10 @@ add_dependencies(cahsor_tsan_tests daemon_core_stress_tests)
 add_test(NAME daemon_core_stress COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
          $<TARGET_FILE:daemon_core_stress_tests>)
 set_tests_properties(daemon_core_stress PROPERTIES LABELS tsan TIMEOUT 300)
+
+# Daemon modules on an in-memory CAN port (test/support/fake_can_port.hpp): CAN rx, control core.
+cahsor_catch_test(daemon_module_tests ${CMAKE_CURRENT_SOURCE_DIR}/modules
+  LIBS cahsor_daemon LABELS unit)
 
 # The IMU/GPS thread bodies against absent, appearing and vanishing pty devices (ManualClock).
 cahsor_catch_test(daemon_sensor_tests ${CMAKE_CURRENT_SOURCE_DIR}/sensors

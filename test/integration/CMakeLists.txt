@@ -4,7 +4,8 @@
 file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(daemon_integration_tests ${_srcs})
 target_link_libraries(daemon_integration_tests PRIVATE cahsor_catch_main cahsor_bridge_can
-  cahsor_bridge_imu cahsor_bridge_gps cahsor_bridge_camera cahsor_daemon_lcmtypes util)
+  cahsor_bridge_imu cahsor_bridge_gps cahsor_bridge_camera cahsor_bridge_auth
+  cahsor_daemon_lcmtypes util)
 target_include_directories(daemon_integration_tests PRIVATE ${CAHSOR_TEST_SUPPORT})
 target_compile_definitions(daemon_integration_tests PRIVATE CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}")
 cahsor_target_warnings(daemon_integration_tests)
@@ -14,14 +15,26 @@ set(_cases
   "cahsord is silent until healthy then sends 0x421 once and 0x111 at 50 Hz"
   "cahsord stops under control when RC input goes stale"
   "cahsord stops and reports on vehicle fault bits and re-engages only on a new edge"
+  "cahsord: a press during a fault never engages later"
+  "cahsord: no motion while the vehicle stays in standby"
+  "cahsord: after an RC takeover no motion without a new edge"
+  "cahsord: a frozen RC rolling count stops the vehicle"
+  "cahsord: SIGTERM while driving ends with a zero command at standstill"
+  "cahsord: SIGTERM during a fault ramp ends with a zero command at standstill"
+  "cahsord: SIGTERM during a controlled stop ends with a zero command at standstill"
   "cahsord faults on CAN bus-off and sends only zero commands"
   "cahsord telemetry recorded by lcm-logger decodes and hot threads never allocate"
-  "cahsord stops under control and withholds WATCHDOG when the IMU thread stalls"
-  "cahsord with a hung control thread stops 0x111 and WATCHDOG"
   "cahsord refuses a bad configuration naming file line and key"
   "cahsord waits for absent serial devices without busy looping or allocating"
   "cahsord camera and perception follow LCM JPEG frames and degrade on camera loss"
   "cahsord clears a latched vehicle fault with 0x441 on a safe operator request")
+# The stall cases need the test-only fault hook (CAHSOR_TEST_STALL), compiled only with
+# CAHSOR_TEST_HOOKS: a shipped build has no such hook, and these tests do not exist there.
+if(CAHSOR_TEST_HOOKS)
+  list(APPEND _cases
+    "cahsord stops under control and withholds WATCHDOG when the IMU thread stalls"
+    "cahsord with a hung control thread stops 0x111 and WATCHDOG")
+endif()
 foreach(_c IN LISTS _cases)
   add_test(NAME "${_c}" COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
            $<TARGET_FILE:daemon_integration_tests> "${_c}")

@@ -18,6 +18,7 @@
 #include <map>
 #include <set>
 
+#include "cahsor/bridge/auth/lcm_auth.hpp"
 #include "cahsor/bridge/camera/frame_source.hpp"
 #include "cahsor/bridge/can/hunter_codec.hpp"
 #include "harness.hpp"
@@ -50,8 +51,12 @@ struct Rig {
     dir = make_workdir(name);
     const std::string imu_dev = late_sensors ? dir + "/imu" : imu.path();
     const std::string gps_dev = late_sensors ? dir + "/gps" : gps.path();
-    const std::string cfg =
-        write_config(dir, imu_dev, gps_dev, kDaemonPort, kPeerPort, extra_config);
+    // An operator key in the work directory; "@KEY@" in extra_config names it.
+    bridge::auth::write_key(key_path());
+    std::string extra = extra_config;
+    for (auto p = extra.find("@KEY@"); p != std::string::npos; p = extra.find("@KEY@"))
+      extra.replace(p, 5, key_path());
+    const std::string cfg = write_config(dir, imu_dev, gps_dev, kDaemonPort, kPeerPort, extra);
     peer.feedback_on = feedback;
     peer.rc_engage = false;
     peer.start();
@@ -69,12 +74,20 @@ struct Rig {
     if (daemon) daemon->stop(SIGKILL);
     if (logger) logger->stop(SIGINT);
   }
+  std::string key_path() const { return dir + "/operator.key"; }
   void plug_sensors() {
     REQUIRE(::symlink(imu.path().c_str(), (dir + "/imu").c_str()) == 0);
     REQUIRE(::symlink(gps.path().c_str(), (dir + "/gps").c_str()) == 0);
   }
   bool logged(const std::string& text) const {
     return daemon->log().find(text) != std::string::npos;
+  }
+  std::size_t times_logged(const std::string& text) const {
+    const std::string log = daemon->log();
+    std::size_t n = 0;
+    for (auto p = log.find(text); p != std::string::npos; p = log.find(text, p + 1))
+      ++n;
+    return n;
   }
   std::vector<cahsor::thread_health_t> health() const {
     std::vector<cahsor::thread_health_t> out;
@@ -222,7 +235,9 @@ TEST_CASE("cahsord is silent until healthy then sends 0x421 once and 0x111 at 50
   INFO("ticks " << n_ticks << " motion " << n_motion << " first " << first << " overruns "
                 << overruns);
   REQUIRE(first > 0);
-  CHECK(n_motion == n_ticks - first + 1);
+  // One per tick since the first, and the final zero after the last tick.
+  CHECK(r.logged("control: final zero 0x111 sent"));
+  CHECK(n_motion == n_ticks - first + 1 + 1);
   CHECK(n_enable == 1);
   CHECK(n_fail == 0);
   CHECK(eventually([&] { return r.peer.count(hunter::kIdMotionCommand) == n_motion; }));
@@ -299,6 +314,122 @@ TEST_CASE("cahsord stops and reports on vehicle fault bits and re-engages only o
   }
   CHECK(reported);
   CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_WAITING_FOR_SENSORS, 45));
+}
+
+// ---- the safety review's black-box behaviours (issue: safety core) ----
+
+TEST_CASE("cahsord: a press during a fault never engages later") {
+  Rig r("press-in-fault");
+  r.engage_and_drive(60);
+  r.peer.error_code = hunter::kSeErrSteerDriverComm;
+  REQUIRE(eventually([&] { return r.last_speed() == 0.0 && r.peer.speed() < 0.01; }));
+  // During FAULT the operator releases and presses the deadman and holds the throttle.
+  r.peer.rc_engage = false;
+  std::this_thread::sleep_for(150ms);
+  r.peer.rc_engage = true;
+  r.peer.rc_speed_stick = 100;
+  r.peer.error_code = 0;  // the fault clears by itself
+  // READY once at start; the second time after the fault.
+  REQUIRE(eventually([&] { return r.times_logged("waiting_for_sensors -> ready") == 2; }));
+  const MonoTime ready = SteadyClock::instance().now();
+  std::this_thread::sleep_for(1500ms);
+  for (double v : r.speeds(ready))
+    CHECK(v == 0.0);
+  CHECK(r.peer.speed() < 0.01);
+  // A release -> press now, in READY, drives.
+  r.peer.rc_engage = false;
+  std::this_thread::sleep_for(150ms);
+  r.peer.rc_engage = true;
+  REQUIRE(eventually([&] { return r.last_speed() > 0.2; }));
+  CHECK(r.finish() == 0);
+}
+
+TEST_CASE("cahsord: no motion while the vehicle stays in standby") {
+  Rig r("standby");
+  r.peer.accepts_enable = false;
+  REQUIRE(eventually([&] { return r.peer.count(hunter::kIdMotionCommand) > 10; }));
+  r.peer.rc_speed_stick = 80;
+  r.peer.rc_engage = true;  // release -> press in READY, with the vehicle in standby
+  REQUIRE(eventually([&] { return r.logged("engage refused: vehicle in standby mode"); }));
+  std::this_thread::sleep_for(2500ms);  // two 0x421 retries
+  CHECK(r.peer.count(hunter::kIdControlMode) >= 2);
+  for (double v : r.speeds())
+    CHECK(v == 0.0);
+  // The vehicle finally enters CAN mode: the held press does not engage it.
+  r.peer.accepts_enable = true;
+  REQUIRE(eventually([&] { return r.peer.control_mode() == 1; }, 5s));
+  std::this_thread::sleep_for(800ms);
+  for (double v : r.speeds())
+    CHECK(v == 0.0);
+  CHECK(r.finish() == 0);
+}
+
+TEST_CASE("cahsord: after an RC takeover no motion without a new edge") {
+  Rig r("rc-takeover");
+  r.engage_and_drive(60);
+  r.peer.rc_mode = true;  // SWB: the operator drives with the RC
+  REQUIRE(eventually([&] { return r.logged("vehicle left CAN mode (rc, 0x03) while engaged"); }));
+  const std::size_t enables = r.peer.count(hunter::kIdControlMode);
+  std::this_thread::sleep_for(500ms);
+  CHECK(r.peer.count(hunter::kIdControlMode) == enables);  // none while stopping
+  r.peer.rc_speed_stick = 0;                               // the operator stops the vehicle
+  REQUIRE(eventually([&] { return r.times_logged("controlled_stop -> ready") == 1; }));
+  r.peer.rc_mode = false;      // back to command mode: standby, the daemon re-enables
+  r.peer.rc_speed_stick = 80;  // deadman still held, throttle forward
+  const MonoTime back = SteadyClock::instance().now();
+  REQUIRE(eventually([&] { return r.peer.control_mode() == 1; }, 5s));
+  std::this_thread::sleep_for(1000ms);
+  for (double v : r.speeds(back))
+    CHECK(v == 0.0);
+  CHECK(r.peer.speed() < 0.01);
+  CHECK(r.finish() == 0);
+}
+
+TEST_CASE("cahsord: a frozen RC rolling count stops the vehicle") {
+  Rig r("frozen-rc");
+  r.engage_and_drive(60);
+  const MonoTime cut = SteadyClock::instance().now();
+  r.peer.freeze_rc_count = true;  // the receiver keeps repeating its last frame
+  REQUIRE(eventually([&] { return r.last_speed() == 0.0 && r.peer.speed() < 0.01; }));
+  check_ramp_to_zero(r.speeds(cut));
+  CHECK(r.logged("RC 0x241 rolling count repeated"));
+  CHECK(r.finish() == 0);
+}
+
+namespace {
+// SIGTERM, then: exit 0, the last 0x111 zero, the vehicle at standstill, in the log.
+void check_stops_on_sigterm(Rig& r) {
+  const int rc = r.daemon->stop(SIGTERM);
+  r.logger->stop(SIGINT);
+  INFO(r.daemon->log());
+  CHECK(rc == 0);
+  CHECK(r.last_speed() == 0.0);
+  CHECK(r.peer.speed() < 0.05);
+  CHECK(r.logged("shutdown: controlled stop complete"));
+  CHECK(r.logged("control: final zero 0x111 sent"));
+}
+}  // namespace
+
+TEST_CASE("cahsord: SIGTERM while driving ends with a zero command at standstill") {
+  Rig r("sigterm-active");
+  r.engage_and_drive(80);
+  check_stops_on_sigterm(r);
+}
+
+TEST_CASE("cahsord: SIGTERM during a fault ramp ends with a zero command at standstill") {
+  Rig r("sigterm-fault");
+  r.engage_and_drive(80);
+  r.peer.error_code = hunter::kSeErrSteerDriverComm;
+  REQUIRE(eventually([&] { return r.logged("-> fault"); }));
+  check_stops_on_sigterm(r);
+}
+
+TEST_CASE("cahsord: SIGTERM during a controlled stop ends with a zero command at standstill") {
+  Rig r("sigterm-stop");
+  r.engage_and_drive(80);
+  r.peer.rc_engage = false;
+  REQUIRE(eventually([&] { return r.logged("-> controlled_stop"); }));
+  check_stops_on_sigterm(r);
 }
 
 TEST_CASE("cahsord faults on CAN bus-off and sends only zero commands") {
@@ -659,14 +790,15 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
 }
 
 namespace {
-void request_fault_clear(std::int64_t seq) {
-  lcm::LCM lcm("udpm://239.255.76.67:7667?ttl=0");
-  REQUIRE(lcm.good());
+// An authenticated request under `key` (the daemon's epoch learnt from CAHSOR_AUTH).
+void request_fault_clear(const bridge::auth::Key& key) {
+  bridge::auth::AuthLcmPublisher pub("udpm://239.255.76.67:7667?ttl=0", key, "CAHSOR_FAULT_CLEAR");
+  REQUIRE(pub.good());
+  REQUIRE(pub.wait_for_epoch(5000));
   cahsor::fault_clear_request_t m;
   m.t_ns = to_ns(SteadyClock::instance().now());
-  m.seq = seq;
   m.requester = "daemon_it";
-  REQUIRE(lcm.publish("CAHSOR_FAULT_CLEAR", &m) == 0);
+  REQUIRE(pub.publish(m));
 }
 std::size_t reason_index(const std::vector<cahsor::supervisor_state_t>& ts, int code,
                          std::size_t from = 0) {
@@ -678,12 +810,14 @@ std::size_t reason_index(const std::vector<cahsor::supervisor_state_t>& ts, int 
 
 TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator request") {
   Rig r("fault-clear", {}, true,
+        "auth:\n  key_file: @KEY@\n"
         "fault_clear:\n  lcm_channel: CAHSOR_FAULT_CLEAR\n  rc_switch: swd\n"
         "  rc_position: down\n");
+  const bridge::auth::Key key = bridge::auth::load_key(r.key_path());
   r.peer.latch_faults = true;
   r.engage_and_drive(60);
   // Driving: refused, and nothing is sent.
-  request_fault_clear(1);
+  request_fault_clear(key);
   REQUIRE(eventually([&] { return r.logged("fault clear (LCM) refused: state active"); }));
   // A fault while driving: stop. Its cause goes away, but the vehicle keeps it latched: FAULT.
   r.peer.error_code = hunter::kSeErrSteerDriverComm;
@@ -692,10 +826,18 @@ TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator 
   std::this_thread::sleep_for(1500ms);  // > fault_clear_hold 500 ms: a latch does not clear alone
   CHECK(r.last_speed() == 0.0);
   CHECK(r.peer.count(hunter::kIdFaultClear) == 0);
+  // Somebody without the key asks: refused before the supervisor ever sees it.
+  bridge::auth::Key wrong;
+  wrong.bytes.fill(0x5A);
+  request_fault_clear(wrong);
+  REQUIRE(eventually([&] { return r.logged("fault clear request refused: bad MAC"); }));
+  CHECK(r.peer.count(hunter::kIdFaultClear) == 0);
   // The operator asks, at standstill: one 0x441 (SE code 0x00, DLC 8), the latch clears, READY.
-  request_fault_clear(2);
+  request_fault_clear(key);
   REQUIRE(eventually([&] { return r.peer.count(hunter::kIdFaultClear) == 1; }));
   REQUIRE(eventually([&] { return r.logged("after the fault clear"); }));
+  // READY again (the first READY was at start); only then does a new engage edge count.
+  REQUIRE(eventually([&] { return r.times_logged("waiting_for_sensors -> ready") == 2; }));
   r.peer.rc_engage = false;  // a new engage edge drives again
   std::this_thread::sleep_for(100ms);
   r.peer.rc_engage = true;
@@ -706,7 +848,9 @@ TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator 
   REQUIRE(eventually([&] { return r.last_speed() == 0.0 && r.peer.speed() < 0.01; }));
   r.peer.rc_swd_down = true;  // cause present: the vehicle keeps the bit, the daemon says so
   REQUIRE(eventually([&] { return r.peer.count(hunter::kIdFaultClear) == 2; }));
-  REQUIRE(eventually([&] { return r.logged("vehicle still reports state 0, error code 0x0008"); }));
+  REQUIRE(eventually([&] {
+    return r.logged("vehicle reports state 0, error code 0x0008 after the fault clear");
+  }));
   r.peer.rc_swd_down = false;
   r.peer.error_code = 0;
   std::this_thread::sleep_for(200ms);

@@ -67,17 +67,27 @@ void HunterPeer::loop() {
     while (auto rx = port_->receive(Duration::zero())) {
       const auto d = hunter::HunterCodec::decode_frame(rx->frame);
       if (d.ok()) {
-        if (const auto* m = std::get_if<hunter::ControlModeCommand>(&*d.message)) mode_ = m->mode;
+        if (const auto* m = std::get_if<hunter::ControlModeCommand>(&*d.message)) {
+          if (accepts_enable && !rc_mode) mode_ = m->mode;  // the RC has priority
+        }
         if (std::get_if<hunter::FaultClearCommand>(&*d.message) != nullptr)
           latched_ = latched_ & error_code;  // what is still present stays
         if (const auto* m = std::get_if<hunter::MotionCommand>(&*d.message)) {
-          if (mode_ == 1) cmd_ = m->speed_mps;  // standby ignores 0x111
+          if (mode_ == 1 && !rc_mode) cmd_ = m->speed_mps;  // standby and RC ignore 0x111
         }
       }
       std::lock_guard<std::mutex> l(mu_);
       rx_.push_back({rx->rx_time, rx->frame});
     }
     if (bus_off_.exchange(false)) port_->send(bridge::error_frame_for(bridge::BusEvent::kBusOff));
+    if (rc_mode) {
+      cmd_ = 1.5 * rc_speed_stick.load() / 100.0;  // the operator drives with the RC
+      was_rc_ = true;
+    } else if (was_rc_) {
+      was_rc_ = false;
+      mode_ = 0;  // SWB back to command mode: standby until the next 0x421
+      cmd_ = 0.0;
+    }
     // First-order lag toward the command (tau 100 ms at 10 ms steps).
     speed_ = speed_ + 0.1 * (cmd_ - speed_);
     if (std::fabs(speed_ - cmd_) < 1e-4) speed_ = cmd_.load();
@@ -90,8 +100,10 @@ void HunterPeer::loop() {
       s.vehicle_state = vehicle_state == 0   ? hunter::VehicleState::kNormal
                         : vehicle_state == 1 ? hunter::VehicleState::kEStop
                                              : hunter::VehicleState::kException;
-      s.control_mode_raw = static_cast<std::uint8_t>(mode_.load());
-      s.control_mode = mode_ == 1 ? hunter::ControlMode::kCan : hunter::ControlMode::kStandby;
+      s.control_mode_raw = rc_mode ? 0x03 : static_cast<std::uint8_t>(mode_.load());
+      s.control_mode = rc_mode      ? hunter::ControlMode::kRc
+                       : mode_ == 1 ? hunter::ControlMode::kCan
+                                    : hunter::ControlMode::kStandby;
       s.battery_voltage_v = 25.5;
       if (latch_faults) latched_ = latched_ | error_code;
       s.error_code = static_cast<std::uint16_t>(error_code.load() | latched_.load());
@@ -105,7 +117,7 @@ void HunterPeer::loop() {
       rc.swc = hunter::SwitchPos::kUp;
       rc.swd = rc_swd_down ? hunter::SwitchPos::kDown : hunter::SwitchPos::kUp;
       rc.left_v = static_cast<std::int8_t>(rc_speed_stick.load());
-      rc.count = count241++;
+      rc.count = freeze_rc_count ? count241 : count241++;
       port_->send(hunter::HunterCodec::encode(rc).frame);
     }
     ++k;
@@ -270,7 +282,7 @@ std::string write_config(const std::string& dir, const std::string& imu, const s
   o << "can:\n  uri: udp:" << daemon_port << ":127.0.0.1:" << peer_port << "\n"
     << "control:\n  rate_hz: 50\n  realtime_priority: 0\n  lock_memory: false\n"
     // Timeouts generous for a loaded 2-core CI machine under ASan; the logic is the same.
-    << "human:\n  source: rc\n  timeout_ms: 300\n"
+    << "human:\n  source: rc\n  timeout_ms: 250\n"
     << "imu:\n  device: " << imu << "\n  timeout_ms: 300\n"
     << "gps:\n  device: " << gps << "\n  timeout_ms: 500\n"
     << "limits:\n  max_speed_fwd_mps: 1.2\n  max_speed_rev_mps: 0.5\n  max_steer_rad: 0.38\n"

@@ -31,7 +31,9 @@ struct RxFrame {
 };
 
 // The vehicle: 0x221 every 20 ms, 0x211 every 100 ms, RC 0x241 every 20 ms (while rc_on); obeys
-// 0x421 (standby -> CAN mode) and integrates 0x111 speed with a first-order lag.
+// 0x421 (standby -> CAN mode, unless accepts_enable is off) and integrates 0x111 speed with a
+// first-order lag. rc_mode: the operator took over with the RC (SWB): 0x211 reports RC mode and
+// the vehicle follows the RC stick, ignoring 0x111; leaving it drops to standby (0x421 again).
 class HunterPeer {
  public:
   HunterPeer(std::uint16_t local_port, std::uint16_t daemon_port);
@@ -49,7 +51,10 @@ class HunterPeer {
   // Like the real firmware (and hunter-sim): a fault stays reported in 0x211 after its cause is
   // gone, until a 0x441 clears what is no longer present.
   std::atomic<bool> latch_faults{false};
-  std::atomic<bool> rc_swd_down{false};  // SWD position (the fault-clear gesture switch in tests)
+  std::atomic<bool> rc_swd_down{false};    // SWD position (the fault-clear gesture switch in tests)
+  std::atomic<bool> accepts_enable{true};  // false: stays in standby whatever 0x421 says
+  std::atomic<bool> rc_mode{false};        // RC takeover (see above)
+  std::atomic<bool> freeze_rc_count{false};  // 0x241 B7 stops advancing (a receiver stuck)
   void inject_bus_off();
 
   std::vector<RxFrame> received() const;  // every frame the daemon sent, with reception time
@@ -67,6 +72,7 @@ class HunterPeer {
   std::atomic<int> mode_{0};
   std::atomic<bool> bus_off_{false};
   std::atomic<int> latched_{0};
+  bool was_rc_ = false;  // loop thread only
   mutable std::mutex mu_;
   std::vector<RxFrame> rx_;
 };

@@ -138,6 +138,29 @@ class Section {
   std::set<std::string> known_;
 };
 
+bridge::human::RcSwitch rc_switch(Section& s, const std::string& key, const char* def) {
+  const std::string v = s.text(key, def, false, {"none", "swa", "swb", "swc", "swd"});
+  using bridge::human::RcSwitch;
+  return v == "none"  ? RcSwitch::kNone
+         : v == "swa" ? RcSwitch::kSwa
+         : v == "swb" ? RcSwitch::kSwb
+         : v == "swc" ? RcSwitch::kSwc
+                      : RcSwitch::kSwd;
+}
+
+bridge::hunter::SwitchPos switch_position(Section& s, const std::string& key, const char* def) {
+  const std::string v = s.text(key, def, false, {"up", "middle", "down"});
+  using bridge::hunter::SwitchPos;
+  return v == "up" ? SwitchPos::kUp : v == "middle" ? SwitchPos::kMiddle : SwitchPos::kDown;
+}
+
+Action action(Section& s, const std::string& key, const char* def) {
+  const std::string v = s.text(key, def, false, {"fault", "controlled_stop", "speed_limit"});
+  return v == "fault"         ? Action::kFault
+         : v == "speed_limit" ? Action::kSpeedLimit
+                              : Action::kControlledStop;
+}
+
 void apply_override(YAML::Node root, const std::string& ov) {
   const auto eq = ov.find('=');
   if (eq == std::string::npos || eq == 0) {
@@ -188,10 +211,12 @@ DaemonConfig build(YAML::Node root, const std::string& file,
   }
   {
     Section ctl = top.sub("control");
-    c.control.rate_hz = ctl.number<double>("rate_hz", 50.0, 1.0, 1000.0);
+    // 10 Hz at the least: a period well inside the vehicle's own 500 ms command timeout.
+    c.control.rate_hz = ctl.number<double>("rate_hz", 50.0, 10.0, 200.0);
     c.control.realtime_priority = ctl.number<int>("realtime_priority", 80, 0, 99);
     c.control.lock_memory = ctl.boolean("lock_memory", true);
     c.control.cpu = ctl.number<int>("cpu", -1, -1, 1023);
+    c.control.shutdown_timeout = ctl.millis("shutdown_timeout_ms", milliseconds{3000}, 100, 30000);
     ctl.finish();
     s.control_period_s = 1.0 / c.control.rate_hz;
   }
@@ -201,15 +226,21 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     c.human.source = src == "rc"        ? HumanSource::kRc
                      : src == "gamepad" ? HumanSource::kGamepad
                                         : HumanSource::kLcm;
-    s.human_timeout = h.millis("timeout_ms", milliseconds{100}, 10, 2000);
+    s.human_source = c.human.source;
+    // Well under the vehicle's own 500 ms timeout: a human who is gone must stop the vehicle
+    // before the vehicle would.
+    s.human_timeout = h.millis("timeout_ms", milliseconds{100}, 20, 250);
     c.human.gamepad_device = h.text("gamepad_device", c.human.gamepad_device);
+    c.human.gamepad_republish = h.millis("gamepad_republish_ms", milliseconds{20}, 5, 100);
+    if (c.human.gamepad_republish >= s.human_timeout) {
+      h.fail(YAML::Mark::null_mark(), "gamepad_republish_ms",
+             "must be shorter than human.timeout_ms");
+    }
     c.human.lcm_channel = h.text("lcm_channel", c.human.lcm_channel);
     c.human.lcm_max_speed_mps = h.number<double>("lcm_max_speed_mps", 1.5, 0.0, 4.8);
     Section rc = h.sub("rc");
-    c.human.rc.enable_switch =
-        rc.text("enable_switch", "swa", false, {"none", "swa", "swb", "swc", "swd"});
-    c.human.rc.enable_position =
-        rc.text("enable_position", "down", false, {"up", "middle", "down"});
+    c.human.rc.enable_switch = rc_switch(rc, "enable_switch", "swa");
+    c.human.rc.enable_position = switch_position(rc, "enable_position", "down");
     c.human.rc.deadband = rc.number<double>("deadband", 0.05, 0.0, 0.5);
     c.human.rc.max_steer_rad = rc.number<double>("max_steer_rad", 0.4, 0.0, 0.4);
     rc.finish();
@@ -287,8 +318,17 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     s.system_feedback_timeout =
         v.millis("system_feedback_timeout_ms", milliseconds{500}, 100, 5000);
     s.fault_mask = static_cast<std::uint16_t>(v.number<int>("fault_mask", 0x07FB, 0, 0xFFFF));
-    s.enable_retry = v.millis("enable_retry_ms", milliseconds{1000}, 100, 60000);
+    s.driver_fault_mask = static_cast<std::uint8_t>(
+        v.number<int>("driver_fault_mask", bridge::hunter::kDriverFaultMask, 0,
+                      bridge::hunter::kDriverFaultMask));
+    s.driver_fault_action = action(v, "driver_fault_action", "controlled_stop");
+    s.bms_alarm_action = action(v, "bms_alarm_action", "controlled_stop");
+    s.enable.retry = v.millis("enable_retry_ms", milliseconds{1000}, 100, 60000);
     s.mode_grace = v.millis("mode_grace_ms", milliseconds{1000}, 0, 60000);
+    c.rolling_count_max_step =
+        static_cast<std::uint8_t>(v.number<int>("rolling_count_max_step", 3, 1, 16));
+    s.foreign_command_hold = v.millis("foreign_command_hold_ms", milliseconds{1000}, 100, 60000);
+    s.tx_block_limit = static_cast<std::uint32_t>(v.number<int>("tx_block_limit", 5, 1, 100));
     v.finish();
   }
   {
@@ -303,7 +343,9 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     e.max_jerk_mps3 = l.number<double>("max_jerk_mps3", 0, 0.1, 1000.0, true);
     e.max_steer_rate_radps = l.number<double>("max_steer_rate_radps", 0, 0.01, 10.0, true);
     e.stop_decel_mps2 = l.number<double>("stop_decel_mps2", 0, 0.1, 10.0, true);
-    s.standstill_mps = l.number<double>("standstill_mps", 0.05, 0.0, 0.5);
+    // Above zero: a measured speed is never exactly 0, so standstill would never be reached.
+    s.standstill_mps = l.number<double>("standstill_mps", 0.05, 0.005, 0.5);
+    e.ramp_resync_mps = l.number<double>("ramp_resync_mps", 0.2, 0.01, 2.0);
     l.finish();
   }
   {
@@ -312,6 +354,7 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     s.camera_stale_cap_mps = d.number<double>("camera_stale_cap_mps", 1.0, 0.0, 4.8);
     s.gps_stale_cap_mps = d.number<double>("gps_stale_cap_mps", 0.0, 0.0, 4.8);
     s.no_representation_cap_mps = d.number<double>("no_representation_cap_mps", 0.5, 0.0, 4.8);
+    s.vehicle_warning_cap_mps = d.number<double>("vehicle_warning_cap_mps", 1.0, 0.0, 4.8);
     s.fault_clear_hold = d.millis("fault_clear_hold_ms", milliseconds{1000}, 0, 60000);
     d.finish();
   }
@@ -325,17 +368,29 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     t.finish();
   }
   {
-    Section f = top.sub("fault_clear");
-    c.fault_clear.lcm_channel = f.text("lcm_channel", c.fault_clear.lcm_channel);
-    c.fault_clear.rc_switch =
-        f.text("rc_switch", "none", false, {"none", "swa", "swb", "swc", "swd"});
-    c.fault_clear.rc_position = f.text("rc_position", "up", false, {"up", "middle", "down"});
-    if (c.fault_clear.rc_switch != "none" && c.fault_clear.rc_switch == c.human.rc.enable_switch) {
-      f.fail(YAML::Mark::null_mark(), "rc_switch",
-             "'" + c.fault_clear.rc_switch + "' is the engage switch (human.rc.enable_switch)");
+    Section a = top.sub("auth");
+    c.auth.key_file = a.text("key_file", "");
+    a.finish();
+    if (c.human.source == HumanSource::kLcm && c.auth.key_file.empty()) {
+      top.fail(YAML::Mark::null_mark(), "human.source",
+               "lcm teleop needs auth.key_file (messages are authenticated)");
     }
-    s.fault_clear_retry = f.millis("retry_ms", milliseconds{1000}, 100, 60000);
-    s.fault_clear_code = static_cast<std::uint8_t>(f.number<int>("code", 0x00, 0, 0xFF));
+  }
+  {
+    Section f = top.sub("fault_clear");
+    c.fault_clear.lcm_channel = f.text("lcm_channel", "");
+    if (!c.fault_clear.lcm_channel.empty() && c.auth.key_file.empty()) {
+      f.fail(YAML::Mark::null_mark(), "lcm_channel",
+             "fault clear over LCM needs auth.key_file (messages are authenticated)");
+    }
+    c.fault_clear.rc_switch = rc_switch(f, "rc_switch", "none");
+    c.fault_clear.rc_position = switch_position(f, "rc_position", "up");
+    if (c.fault_clear.rc_switch != bridge::human::RcSwitch::kNone &&
+        c.fault_clear.rc_switch == c.human.rc.enable_switch) {
+      f.fail(YAML::Mark::null_mark(), "rc_switch", "is the engage switch (human.rc.enable_switch)");
+    }
+    s.fault_clear.retry = f.millis("retry_ms", milliseconds{1000}, 100, 60000);
+    s.fault_clear.code = static_cast<std::uint8_t>(f.number<int>("code", 0x00, 0, 0xFF));
     f.finish();
   }
   {

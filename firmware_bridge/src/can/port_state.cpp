@@ -51,6 +51,8 @@ CanPortCounters PortState::snapshot() const {
   c.dropped = ld(dropped);
   c.sequence_gaps = ld(sequence_gaps);
   c.filtered = ld(filtered);
+  c.rx_old_stamps = ld(rx_old_stamps);
+  c.rx_untrusted_stamps = ld(rx_untrusted_stamps);
   c.bus_off = ld(bus_off_);
   c.error_passive = ld(error_passive_);
   c.error_warning = ld(error_warning_);

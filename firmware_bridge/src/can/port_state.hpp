@@ -25,6 +25,8 @@ class PortState {
   std::atomic<std::uint64_t> dropped{0};
   std::atomic<std::uint64_t> sequence_gaps{0};
   std::atomic<std::uint64_t> filtered{0};
+  std::atomic<std::uint64_t> rx_old_stamps{0};
+  std::atomic<std::uint64_t> rx_untrusted_stamps{0};
   std::atomic<int> last_rx_error{0};
 
   CanPortCounters snapshot() const;

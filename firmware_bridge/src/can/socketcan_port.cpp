@@ -26,17 +26,16 @@ namespace {
   fail(uri, call + ": " + detail::errno_text(err));
 }
 
-// Kernel reception time (CLOCK_REALTIME) -> our monotonic timebase, see socketcan_port.hpp.
-MonoTime to_monotonic(const timespec& kernel_real) {
-  timespec real_now{};
-  ::clock_gettime(CLOCK_REALTIME, &real_now);
-  const MonoTime mono_now = std::chrono::steady_clock::now();
+}  // namespace
+
+KernelStamp kernel_to_monotonic(const timespec& kernel_real, const timespec& real_now,
+                                MonoTime mono_now) {
   const std::int64_t age_ns = (std::int64_t{real_now.tv_sec} - kernel_real.tv_sec) * 1'000'000'000 +
                               (std::int64_t{real_now.tv_nsec} - kernel_real.tv_nsec);
-  if (age_ns < 0 || age_ns > 1'000'000'000) return mono_now;  // realtime stepped: distrust it
-  return mono_now - Duration{age_ns};
+  if (age_ns < 0) return {mono_now, StampKind::kUntrusted};  // realtime stepped back
+  const StampKind kind = age_ns > 1'000'000'000 ? StampKind::kOld : StampKind::kFresh;
+  return {mono_now - Duration{age_ns}, kind};
 }
-}  // namespace
 
 struct SocketCanPort::Impl {
   detail::PortState st;
@@ -164,7 +163,16 @@ std::optional<ReceivedFrame> SocketCanPort::receive(Duration timeout) {
       rx.frame.can_id = cf.can_id;
       rx.frame.dlc = cf.len;
       std::memcpy(rx.frame.data.data(), cf.data, sizeof cf.data);
-      rx.rx_time = kernel_ts ? to_monotonic(*kernel_ts) : std::chrono::steady_clock::now();
+      rx.rx_time = std::chrono::steady_clock::now();
+      if (kernel_ts) {
+        timespec real_now{};
+        ::clock_gettime(CLOCK_REALTIME, &real_now);
+        const KernelStamp k = kernel_to_monotonic(*kernel_ts, real_now, rx.rx_time);
+        rx.rx_time = k.t;
+        if (k.kind == StampKind::kOld) m.st.rx_old_stamps.fetch_add(1, std::memory_order_relaxed);
+        if (k.kind == StampKind::kUntrusted)
+          m.st.rx_untrusted_stamps.fetch_add(1, std::memory_order_relaxed);
+      }
       m.st.count_rx(rx.frame, rx.rx_time);
       return rx;
     }

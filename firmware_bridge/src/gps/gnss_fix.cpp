@@ -356,7 +356,9 @@ void GnssDecoder::emit_nmea_fix(MonoTime rx_time) {
     if (!course) course = vtg_->course_true_deg;
   }
   const bool live = fix.status != FixStatus::kInvalid && fix.status != FixStatus::kTimeOnly;
-  fix.position_valid = live && have_pos;
+  // Dead reckoning (GGA quality 6, mode E) is an estimate, not a GNSS fix: like UBX fixType 1 it
+  // is not a valid position (the speed from it is still reported).
+  fix.position_valid = live && have_pos && fix.status != FixStatus::kDeadReckoning;
   if (speed && live) {
     fix.speed_valid = true;
     fix.ground_speed_mps = *speed;

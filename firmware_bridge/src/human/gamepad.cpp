@@ -124,6 +124,7 @@ void GamepadSource::try_open() {
   }
   fd_ = fd;
   state_ = GamepadState::kOpen;
+  last_report_ = clock_->now();  // the first republish one period after the open
   backoff_ = cfg.reopen_min;
   buf_len_ = 0;
   ++counters_.opens;
@@ -157,9 +158,14 @@ std::optional<HumanCommand> GamepadSource::poll(int timeout_ms) {
       return std::nullopt;
     }
   }
+  const MonoTime due = last_report_ + mapper_.config().republish_period;
+  const auto until_due =
+      std::chrono::duration_cast<std::chrono::milliseconds>(due - clock_->now()).count();
+  const int wait_ms =
+      static_cast<int>(std::clamp<std::int64_t>(until_due, 0, std::max(timeout_ms, 0)));
   pollfd pfd{fd_, POLLIN, 0};
-  const int r = ::poll(&pfd, 1, timeout_ms);
-  if (r <= 0) return std::nullopt;
+  const int r = ::poll(&pfd, 1, wait_ms);
+  if (r <= 0) return republish_if_due();
   const bool hup = pfd.revents & (POLLHUP | POLLERR | POLLNVAL);
   bool changed = false;
   MonoTime stamp{};
@@ -202,9 +208,20 @@ std::optional<HumanCommand> GamepadSource::poll(int timeout_ms) {
     ++counters_.commands;
     return mapper_.command(clock_->now(), ++seq_);
   }
-  if (!changed) return std::nullopt;
+  if (!changed) return republish_if_due();
   ++counters_.commands;
+  last_report_ = stamp;
   return mapper_.command(stamp, ++seq_);
+}
+
+std::optional<HumanCommand> GamepadSource::republish_if_due() {
+  const MonoTime now = clock_->now();
+  if (state_ != GamepadState::kOpen || now < last_report_ + mapper_.config().republish_period)
+    return std::nullopt;
+  ++counters_.commands;
+  ++counters_.republished;
+  last_report_ = now;
+  return mapper_.command(now, ++seq_);
 }
 
 }  // namespace cahsor::bridge::human

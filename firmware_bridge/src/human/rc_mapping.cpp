@@ -20,7 +20,9 @@ std::int8_t stick(const hunter::RcState& rc, RcStick s) {
   return 0;
 }
 
-hunter::SwitchPos sw(const hunter::RcState& rc, RcSwitch s) {
+}  // namespace
+
+hunter::SwitchPos switch_of(const hunter::RcState& rc, RcSwitch s) {
   switch (s) {
     case RcSwitch::kSwa:
       return rc.swa;
@@ -36,8 +38,6 @@ hunter::SwitchPos sw(const hunter::RcState& rc, RcSwitch s) {
   return hunter::SwitchPos::kInvalid;
 }
 
-}  // namespace
-
 HumanCommand map_rc(const hunter::RcState& rc, MonoTime stamp, std::uint64_t seq,
                     const RcMapping& m) {
   HumanCommand c;
@@ -49,7 +49,7 @@ HumanCommand map_rc(const hunter::RcState& rc, MonoTime stamp, std::uint64_t seq
   const double s = apply_deadband(m.steer_sign * stick(rc, m.steer_stick) / full, m.deadband);
   double vmax = m.max_speed_mps[0];
   if (m.speed_range_switch != RcSwitch::kNone) {
-    switch (sw(rc, m.speed_range_switch)) {
+    switch (switch_of(rc, m.speed_range_switch)) {
       case hunter::SwitchPos::kUp:
         vmax = m.max_speed_mps[0];
         break;
@@ -69,7 +69,7 @@ HumanCommand map_rc(const hunter::RcState& rc, MonoTime stamp, std::uint64_t seq
   if (m.enable_switch == RcSwitch::kNone) {
     c.enabled = true;
   } else {
-    const auto pos = sw(rc, m.enable_switch);
+    const auto pos = switch_of(rc, m.enable_switch);
     c.enabled = pos != hunter::SwitchPos::kInvalid && pos == m.enable_position;
   }
   return c;

@@ -1,9 +1,12 @@
 #include "cahsor/bridge/human/teleop_lcm.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <lcm/lcm-cpp.hpp>
+#include <thread>
 
+#include "cahsor/bridge/auth/lcm_auth.hpp"
 #include "cahsor/teleop_cmd_t.hpp"
 
 namespace cahsor::bridge::human {
@@ -14,11 +17,15 @@ struct TeleopLcmSource::Impl {
   lcm::LCM lcm;
   lcm_subscription_t* sub = nullptr;
   TeleopCounters counters;
+  auth::Verifier verifier;
   std::optional<HumanCommand> latest;
-  std::int64_t last_seq = -1;
   std::uint64_t seq = 0;
 
-  Impl(TeleopConfig c, const Clock& clk) : config(std::move(c)), clock(&clk), lcm(config.lcm_url) {}
+  Impl(TeleopConfig c, const Clock& clk)
+      : config(std::move(c)),
+        clock(&clk),
+        lcm(config.lcm_url),
+        verifier(config.key, config.channel, config.epoch) {}
 
   // The C API directly: lcm-cpp's member-function subscription trips UBSan's vptr check
   // (a false positive in LCM 1.3.1's header), and this is all it would do.
@@ -29,19 +36,8 @@ struct TeleopLcmSource::Impl {
   void handle(const void* data, unsigned size) {
     const MonoTime now = clock->now();
     cahsor::teleop_cmd_t m;
-    if (m.decode(data, 0, size) < 0) {
-      ++counters.decode_errors;
-      return;
-    }
+    if (auth::verify_lcm(verifier, data, size, m) != auth::Verdict::kOk) return;  // counted
     ++counters.received;
-    if (last_seq >= 0) {
-      if (m.seq <= last_seq) {
-        ++counters.seq_reordered;  // an old or repeated command never replaces a newer one
-        return;
-      }
-      counters.seq_gaps += static_cast<std::uint64_t>(m.seq - last_seq - 1);
-    }
-    last_seq = m.seq;
     HumanCommand c;
     c.stamp = now;
     c.seq = ++seq;
@@ -64,7 +60,7 @@ struct TeleopLcmSource::Impl {
 
 TeleopLcmSource::TeleopLcmSource(TeleopConfig config, const Clock& clock) {
   if (!config.enabled) {
-    error_ = "teleop over LCM is disabled (unauthenticated; enable explicitly)";
+    error_ = "teleop over LCM is disabled (enable it explicitly, with an operator key)";
     return;
   }
   impl_ = std::make_unique<Impl>(std::move(config), clock);
@@ -87,7 +83,10 @@ bool TeleopLcmSource::good() const {
 }
 
 std::optional<HumanCommand> TeleopLcmSource::poll(int timeout_ms) {
-  if (!impl_) return std::nullopt;
+  if (!impl_) {
+    std::this_thread::sleep_for(std::chrono::milliseconds{timeout_ms});
+    return std::nullopt;
+  }
   impl_->latest.reset();
   if (impl_->lcm.handleTimeout(timeout_ms) > 0) {
     while (impl_->lcm.handleTimeout(0) > 0) {
@@ -101,29 +100,36 @@ const TeleopCounters& TeleopLcmSource::counters() const {
   return impl_ ? impl_->counters : kNone;
 }
 
-struct TeleopPublisher::Impl {
-  explicit Impl(const std::string& url) : lcm(url) {}
-  lcm::LCM lcm;
-  std::int64_t seq = 0;
-};
-
-TeleopPublisher::TeleopPublisher(const std::string& lcm_url)
-    : impl_(std::make_unique<Impl>(lcm_url)) {}
-TeleopPublisher::~TeleopPublisher() = default;
-bool TeleopPublisher::good() const {
-  return impl_->lcm.good();
+const auth::AuthCounters& TeleopLcmSource::auth_counters() const {
+  static const auth::AuthCounters kNone{};
+  return impl_ ? impl_->verifier.counters() : kNone;
 }
 
-bool TeleopPublisher::publish(const std::string& channel, const HumanCommand& cmd,
-                              const std::string& sender) {
+struct TeleopPublisher::Impl {
+  Impl(const std::string& url, const auth::Key& key, const std::string& channel)
+      : pub(url, key, channel) {}
+  auth::AuthLcmPublisher pub;
+};
+
+TeleopPublisher::TeleopPublisher(const std::string& lcm_url, const auth::Key& key,
+                                 const std::string& channel)
+    : impl_(std::make_unique<Impl>(lcm_url, key, channel)) {}
+TeleopPublisher::~TeleopPublisher() = default;
+bool TeleopPublisher::good() const {
+  return impl_->pub.good();
+}
+bool TeleopPublisher::wait_for_epoch(int timeout_ms) {
+  return impl_->pub.wait_for_epoch(timeout_ms);
+}
+
+bool TeleopPublisher::publish(const HumanCommand& cmd, const std::string& sender) {
   cahsor::teleop_cmd_t m;
   m.t_ns = to_ns(cmd.stamp);
-  m.seq = ++impl_->seq;
   m.sender = sender;
   m.speed_mps = cmd.speed_mps;
   m.steering_rad = cmd.steer_rad;
   m.enabled = cmd.enabled;
-  return impl_->lcm.publish(channel, &m) == 0;
+  return impl_->pub.publish(m);
 }
 
 }  // namespace cahsor::bridge::human

@@ -75,7 +75,7 @@ TEST_CASE("Mailbox: readers never see a torn or older value") {
   auto read_some = [&] {
     Wide w{};
     const std::uint64_t v = box.read(w);
-    if (v == 0) return;
+    if (v == 0 || v == box.kContended) return;  // never written / gave up: `w` untouched
     ++reads;
     for (auto x : w.a)
       consistent = consistent && x == w.a[0];

@@ -35,12 +35,12 @@ TEST_CASE("ControlCore with every producer and consumer thread running at once")
   std::thread human([&] {
     std::uint64_t seq = 0;
     while (run) {
-      HumanInput h;
-      h.t = clock.now();
+      HumanCommand h;
+      h.stamp = clock.now();
       h.seq = ++seq;
       h.source = HumanSource::kLcm;
       h.speed_mps = 0.5 + 0.1 * static_cast<double>(seq % 5);
-      h.engage = (seq / 20) % 10 != 0;  // releases now and then: edges, stops, re-engages
+      h.enabled = (seq / 20) % 10 != 0;  // releases now and then: edges, stops, re-engages
       ch->human.write(h);
       ch->human_ring.try_push(h);
       std::this_thread::sleep_for(200us);
@@ -51,7 +51,7 @@ TEST_CASE("ControlCore with every producer and consumer thread running at once")
     while (run) {
       const MonoTime now = clock.now();
       v.t = v.motion_t = v.system_t = now;
-      v.control_mode = 1;
+      v.control_mode = bridge::hunter::ControlMode::kCan;
       ch->vehicle.write(v);
       ch->imu_t_ns.store(to_ns(now));
       ch->can_rx.try_push(StampedFrame{now, bridge::CanFrame::standard(0x221)});
@@ -65,7 +65,7 @@ TEST_CASE("ControlCore with every producer and consumer thread running at once")
   std::thread telemetry([&] {
     TickRecord r;
     StampedFrame f;
-    HumanInput h;
+    HumanCommand h;
     while (run || ch->ticks_ring.size_approx() > 0) {
       while (ch->ticks_ring.try_pop(r))
         ++records;

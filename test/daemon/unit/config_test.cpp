@@ -5,6 +5,7 @@
 
 #include "cahsor/daemon/config.hpp"
 
+using namespace cahsor;
 using namespace cahsor::daemon;
 using Catch::Matchers::Contains;
 using Catch::Matchers::Equals;
@@ -13,7 +14,7 @@ namespace {
 const std::string kMinimal = R"(can:
   uri: udp:20001:127.0.0.1:20000
 human:
-  source: lcm
+  source: rc
 imu:
   device: /tmp/imu
 gps:
@@ -89,7 +90,7 @@ TEST_CASE("Config: a wrong type is refused with the key and line") {
              Contains("test.yaml:15:18: limits.max_jerk_mps3: 'fast' is not a number"));
   CHECK_THAT(error_of(replace(kMinimal, "  enabled: false", "  enabled: maybe")),
              Contains("test.yaml:8:12: gps.enabled: 'maybe' is not a boolean"));
-  CHECK_THAT(error_of(replace(kMinimal, "  source: lcm", "  source: [lcm]")),
+  CHECK_THAT(error_of(replace(kMinimal, "  source: rc", "  source: [rc]")),
              Contains("human.source: must be a string, not a sequence"));
   CHECK_THAT(error_of(kMinimal + "control:\n  rate_hz: 50\n  cpu: 1.5\n"),
              Contains("control.cpu: '1.5' is not an integer"));
@@ -104,7 +105,7 @@ TEST_CASE("Config: out-of-range values and bad choices are refused") {
              Contains("limits.max_steer_rad: -0.1 is out of range"));
   CHECK_THAT(error_of(replace(kMinimal, "max_jerk_mps3: 10", "max_jerk_mps3: .nan")),
              Contains("limits.max_jerk_mps3: '.nan' is not finite"));
-  CHECK_THAT(error_of(replace(kMinimal, "source: lcm", "source: joystick")),
+  CHECK_THAT(error_of(replace(kMinimal, "source: rc", "source: joystick")),
              Contains("human.source: 'joystick' is not one of: rc, gamepad, lcm"));
 }
 
@@ -180,18 +181,73 @@ TEST_CASE("Config: an enabled camera needs its calibration; perception grid is v
   CHECK_FALSE(parse_config(kMinimal, "test.yaml").camera.enabled);
 }
 
-TEST_CASE("Config: fault clear sources") {
+TEST_CASE("Config: fault clear sources; LCM ones are off by default and need the key") {
   const DaemonConfig d = parse_config(kMinimal, "test.yaml");
-  CHECK(d.fault_clear.lcm_channel == "CAHSOR_FAULT_CLEAR");
-  CHECK(d.fault_clear.rc_switch == "none");
-  CHECK(d.supervisor.fault_clear_code == 0x00);
+  CHECK(d.fault_clear.lcm_channel.empty());  // defect 6: off by default
+  CHECK(d.fault_clear.rc_switch == bridge::human::RcSwitch::kNone);
+  CHECK(d.supervisor.fault_clear.code == 0x00);
   const DaemonConfig c = parse_config(
       kMinimal + "fault_clear:\n  rc_switch: swd\n  rc_position: down\n  code: 0xFF\n", "t.yaml");
-  CHECK(c.fault_clear.rc_switch == "swd");
-  CHECK(c.supervisor.fault_clear_code == 0xFF);
+  CHECK(c.fault_clear.rc_switch == bridge::human::RcSwitch::kSwd);
+  CHECK(c.fault_clear.rc_position == bridge::hunter::SwitchPos::kDown);
+  CHECK(c.supervisor.fault_clear.code == 0xFF);
   // The engage (deadman) switch cannot double as the gesture.
   CHECK_THAT(error_of(kMinimal + "fault_clear:\n  rc_switch: swa\n"),
-             Contains("fault_clear.rc_switch: 'swa' is the engage switch"));
+             Contains("fault_clear.rc_switch: is the engage switch"));
   CHECK_THAT(error_of(kMinimal + "fault_clear:\n  rc_position: sideways\n"),
              Contains("fault_clear.rc_position: 'sideways' is not one of: up, middle, down"));
+  // On LCM only with an operator key.
+  CHECK_THAT(error_of(kMinimal + "fault_clear:\n  lcm_channel: CAHSOR_FAULT_CLEAR\n"),
+             Contains("fault_clear.lcm_channel: fault clear over LCM needs auth.key_file"));
+  const DaemonConfig k = parse_config(kMinimal +
+                                          "auth:\n  key_file: /etc/cahsord/operator.key\n"
+                                          "fault_clear:\n  lcm_channel: CAHSOR_FAULT_CLEAR\n",
+                                      "t.yaml");
+  CHECK(k.fault_clear.lcm_channel == "CAHSOR_FAULT_CLEAR");
+  CHECK(k.auth.key_file == "/etc/cahsord/operator.key");
+}
+
+TEST_CASE("Config: LCM teleop needs the operator key") {
+  CHECK_THAT(error_of(kMinimal, {"human.source=lcm"}),
+             Contains("human.source: lcm teleop needs auth.key_file"));
+  CHECK(parse_config(kMinimal, "t.yaml", {"human.source=lcm", "auth.key_file=/k"}).human.source ==
+        HumanSource::kLcm);
+}
+
+TEST_CASE("Defect 11 / 5: bounds that keep the daemon inside the vehicle's own timeout") {
+  // A control period longer than the vehicle's 500 ms command timeout (and anything near it).
+  CHECK_THAT(error_of(kMinimal + "control:\n  rate_hz: 1\n"),
+             Contains("control.rate_hz: 1 is out of range [10, 200]"));
+  CHECK(parse_config(kMinimal + "control:\n  rate_hz: 10\n", "t").control.rate_hz == 10.0);
+  // A standstill that can never be reached.
+  CHECK_THAT(error_of(kMinimal, {"limits.standstill_mps=0"}),
+             Contains("limits.standstill_mps: 0 is out of range [0.005, 0.5]"));
+  // A human timeout near or beyond the vehicle's 500 ms.
+  CHECK_THAT(error_of(kMinimal, {"human.timeout_ms=2000"}),
+             Contains("human.timeout_ms: 2000 is out of range [20, 250]"));
+  CHECK_THAT(error_of(kMinimal, {"human.timeout_ms=50", "human.gamepad_republish_ms=60"}),
+             Contains("human.gamepad_republish_ms: must be shorter than human.timeout_ms"));
+  const DaemonConfig d = parse_config(kMinimal, "t");
+  CHECK(d.control.shutdown_timeout == std::chrono::seconds{3});
+  CHECK(d.human.gamepad_republish == std::chrono::milliseconds{20});
+  CHECK(d.rolling_count_max_step == 3);
+  CHECK(d.supervisor.tx_block_limit == 5);
+  CHECK(d.supervisor.driver_fault_action == Action::kControlledStop);
+  CHECK(d.supervisor.human_source == HumanSource::kRc);
+}
+
+TEST_CASE("Config: driver and BMS actions, rolling count tolerance") {
+  const DaemonConfig c = parse_config(kMinimal +
+                                          "vehicle:\n  driver_fault_action: speed_limit\n"
+                                          "  bms_alarm_action: fault\n"
+                                          "  rolling_count_max_step: 1\n",
+                                      "t");
+  CHECK(c.supervisor.driver_fault_action == Action::kSpeedLimit);
+  CHECK(c.supervisor.bms_alarm_action == Action::kFault);
+  CHECK(c.rolling_count_max_step == 1);
+  CHECK_THAT(error_of(kMinimal + "vehicle:\n  bms_alarm_action: ignore\n"),
+             Contains("vehicle.bms_alarm_action: 'ignore' is not one of: fault, controlled_stop, "
+                      "speed_limit"));
+  CHECK_THAT(error_of(kMinimal + "vehicle:\n  rolling_count_max_step: 0\n"),
+             Contains("vehicle.rolling_count_max_step: 0 is out of range [1, 16]"));
 }

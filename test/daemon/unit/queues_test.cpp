@@ -60,6 +60,26 @@ TEST_CASE("Mailbox: version 0 until written, then the latest value and its versi
   CHECK(m.version() == 3);
 }
 
+#ifdef CAHSOR_TEST_HOOKS
+TEST_CASE("Defect 9: a mailbox read gives up after bounded retries and keeps the caller's value") {
+  Mailbox<std::uint64_t> box;
+  box.write(41);
+  std::uint64_t v = 0;
+  REQUIRE(box.read(v) == 1);
+  box.test_begin_write();  // a writer preempted mid-write (sequence odd)
+  v = 7;
+  CHECK(box.read(v) == box.kContended);
+  CHECK(v == 7);  // untouched: the caller's last good value
+  CHECK(box.contended() == 1);
+  CHECK(box.read(v) == box.kContended);
+  CHECK(box.contended() == 2);
+  box.test_end_write();
+  CHECK(box.read(v) == 2);  // the interrupted write's version (its payload was not changed)
+  CHECK(v == 41);
+  CHECK(box.contended() == 2);
+}
+#endif
+
 TEST_CASE("Queues and mailboxes never allocate on push/pop/read/write") {
   static SpscRing<std::uint64_t, 64> r;
   static Mailbox<std::uint64_t> m;

@@ -41,6 +41,7 @@ TEST_CASE("gamepad fifo: joystick events become commands and unplug releases the
   GamepadConfig cfg;
   cfg.path = path;
   cfg.reopen_min = 10ms;
+  cfg.republish_period = 1h;  // events only (the republish has its own case)
   GamepadSource src(cfg);
   CHECK_FALSE(src.poll(0));  // opens the FIFO (no writer yet)
   REQUIRE(src.state() == GamepadState::kOpen);
@@ -104,6 +105,7 @@ TEST_CASE("gamepad fifo: evdev events with the configured ranges") {
   cfg.steer_axis = {ABS_X, -1.0, 0, 255};
   cfg.deadman_button = BTN_SOUTH;
   cfg.deadband = 0.0;
+  cfg.republish_period = 1h;  // events only
   GamepadSource src(cfg);
   src.poll(0);
   int w = ::open(path.c_str(), O_WRONLY | O_NONBLOCK);
@@ -149,4 +151,56 @@ TEST_CASE("gamepad fifo: a missing device is lost with a reason, then found") {
     src.poll(5);
   CHECK(src.state() == GamepadState::kOpen);
   ::unlink(path.c_str());
+}
+
+TEST_CASE("Defect 5: a held deadman with a still stick is republished at the fixed rate") {
+  const std::string path = sensors_test::temp_dir("cahsor_js") + "/js_hold";
+  ::unlink(path.c_str());
+  REQUIRE(::mkfifo(path.c_str(), 0600) == 0);
+  GamepadConfig cfg;
+  cfg.path = path;
+  cfg.republish_period = 20ms;
+  ManualClock clock;
+  GamepadSource src(cfg, clock);
+  src.poll(0);
+  REQUIRE(src.state() == GamepadState::kOpen);
+  const int w = ::open(path.c_str(), O_WRONLY | O_NONBLOCK);
+  REQUIRE(w >= 0);
+  js_event e{};
+  e.type = JS_EVENT_BUTTON;
+  e.number = 4;
+  e.value = 1;
+  put(w, e);
+  e.type = JS_EVENT_AXIS;
+  e.number = 1;
+  e.value = -16000;
+  put(w, e);
+  std::optional<HumanCommand> first;
+  for (int i = 0; i < 50 && !(first && first->speed_mps != 0.0); ++i)
+    if (auto c = src.poll(20)) first = c;
+  REQUIRE(first);
+  REQUIRE(first->enabled);
+  // No event any more. Within a period: nothing; after it: the same state, stamped now.
+  CHECK_FALSE(src.poll(0));
+  for (int n = 1; n <= 5; ++n) {
+    clock.advance(20ms);
+    const auto c = src.poll(0);
+    REQUIRE(c);
+    CHECK(c->enabled);
+    CHECK(c->speed_mps == first->speed_mps);
+    CHECK(c->stamp == clock.now());
+    CHECK(c->seq == first->seq + static_cast<std::uint64_t>(n));
+  }
+  CHECK(src.counters().republished == 5);
+  // Unplugged: one release, then nothing more to republish.
+  ::close(w);
+  std::optional<HumanCommand> lost;
+  for (int i = 0; i < 50 && !lost; ++i)
+    lost = src.poll(20);
+  REQUIRE(lost);
+  CHECK_FALSE(lost->enabled);
+  clock.advance(100ms);
+  ::unlink(path.c_str());
+  CHECK_FALSE(src.poll(0));
+  CHECK(src.counters().republished == 5);
 }

@@ -3,7 +3,9 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
+#include <string>
 
 #include "cahsor/bridge/gps/gnss_fix.hpp"
 #include "cahsor/bridge/gps/local_frame.hpp"
@@ -209,6 +211,28 @@ TEST_CASE("gnss: NMEA epoch RMC, VTG, GGA, GST merges into one RTK fix per GGA")
   CHECK(g.h_acc_m == Approx(std::hypot(0.008, 0.009)));
   CHECK(g.v_acc_m == Approx(0.015));
   CHECK_FALSE(g.speed_valid);  // the RMC has another time and the VTG was consumed
+}
+
+TEST_CASE("Defect 12: a dead-reckoning GGA (quality 6) is not a valid GNSS position") {
+  auto sentence = [](const std::string& body) {
+    char cs[4];
+    std::snprintf(cs, sizeof cs, "%02X", unsigned{nmea::checksum(body)});
+    return "$" + body + "*" + cs + "\r\n";
+  };
+  Fixes out;
+  GnssDecoder d(out);
+  const auto dr =
+      bytes(sentence("GNGGA,143000.00,3849.80000,N,07718.44400,W,6,12,0.58,125.3,M,-33.1,M,,"));
+  d.feed(dr, {});
+  REQUIRE(out.fixes.size() == 1);
+  CHECK(out.fixes[0].status == FixStatus::kDeadReckoning);
+  CHECK(out.fixes[0].fix_type == FixType::kDeadReckoning);
+  CHECK_FALSE(out.fixes[0].position_valid);
+  const auto gnss =
+      bytes(sentence("GNGGA,143000.20,3849.80000,N,07718.44400,W,1,12,0.58,125.3,M,-33.1,M,,"));
+  d.feed(gnss, {});
+  REQUIRE(out.fixes.size() == 2);
+  CHECK(out.fixes[1].position_valid);
 }
 
 TEST_CASE("gnss: NMEA is ignored while NAV-PVT is present unless asked for") {

@@ -1,5 +1,5 @@
 #pragma once
-// Everything the threads share, allocated once before any thread starts (DESIGN.md data flow):
+// Everything the threads share, allocated once before any thread starts (daemon/README.md):
 // latest-value mailboxes into the control thread, SPSC rings from every thread to telemetry.
 // One writer per mailbox and per ring (the owning thread named in the comment).
 
@@ -28,13 +28,14 @@ struct TickRecord {
   MonoTime t{};
   std::uint64_t tick = 0;
   TickResult result{};
-  HumanInput human{};
+  HumanCommand human{};
   VehicleFeedback vehicle{};
   MonoTime state_since{};
   std::uint64_t transitions = 0;
   State previous_state = State::kBoot;
   bool can_enabled = false;
   bool motion_sent = false;  // the 0x111 left (send() == Ok)
+  Reason tx_refused{};       // a frame of this tick the final check refused, or None
 };
 
 // Raw serial bytes for the *_RAW channels.
@@ -70,7 +71,7 @@ struct FaultClearRequest {
 
 struct Channels {
   // ---- into the control thread ----
-  Mailbox<HumanInput> human;                   // writer: the human source's thread (CAN rx for RC)
+  Mailbox<HumanCommand> human;                 // writer: the human source's thread (CAN rx for RC)
   Mailbox<VehicleFeedback> vehicle;            // writer: CAN rx
   std::atomic<std::int64_t> imu_t_ns{0};       // writer: IMU thread (last sample reception)
   std::atomic<std::int64_t> gps_t_ns{0};       // writer: GPS thread
@@ -83,12 +84,14 @@ struct Channels {
   // ---- published by the control thread for the supervisor thread (STATUS=) ----
   std::atomic<std::int8_t> state{0};
   std::atomic<std::uint64_t> ticks{0};
+  // ---- for main, during shutdown: the controlled stop is done (zero command at standstill) ----
+  std::atomic<bool> safe_to_exit{false};
 
   // ---- to telemetry ----
   SpscRing<TickRecord, 64> ticks_ring;             // writer: control
   SpscRing<StampedFrame, 256> can_tx;              // writer: control
   SpscRing<StampedFrame, 1024> can_rx;             // writer: CAN rx
-  SpscRing<HumanInput, 256> human_ring;            // writer: the human source's thread
+  SpscRing<HumanCommand, 256> human_ring;          // writer: the human source's thread
   SpscRing<bridge::imu::ImuSample, 512> imu_ring;  // writer: IMU
   SpscRing<SerialChunk, 256> imu_raw;              // writer: IMU
   SpscRing<bridge::gps::GnssFix, 64> gps_ring;     // writer: GPS

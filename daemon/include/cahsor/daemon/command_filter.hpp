@@ -1,25 +1,25 @@
 #pragma once
 // CommandFilter: the stage between the human's command and the vehicle. The control thread runs
 // the configured filters in order on the human's command; the safety envelope (Envelope, owned by
-// the supervisor) is always the last one. Today the envelope is the only implementation; the
-// CAHSOR filter (argmin ||u - u_H|| under predicted roll/slide/bump limits) plugs in here.
+// the supervisor) is always the last one, and the final transmit check (TxCheck) re-validates the
+// frame it becomes. Today the envelope is the only implementation; the CAHSOR filter
+// (argmin ||u - u_H|| under predicted roll/slide/bump limits) plugs in here, outside the safety
+// core.
 //
 // Real-time contract: filter() and reset() run in the control thread at 50 Hz; they must not
 // allocate, lock or block.
 
 #include <cstdint>
 
+#include "cahsor/bridge/can/hunter_codec.hpp"
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/daemon/inputs.hpp"
 #include "cahsor/daemon/reasons.hpp"
 
 namespace cahsor::daemon {
 
-struct Command {
-  double speed_mps = 0.0;
-  double steering_rad = 0.0;
-  friend bool operator==(const Command&, const Command&) = default;
-};
+// A speed / inner-wheel steering pair: what one 0x111 carries. One type from filter to frame.
+using Command = bridge::hunter::MotionCommand;
 
 // Which terrain representation the learned filter may use (supervisor_state_t.REPR_*).
 enum class Representation : std::int8_t { kVsi = 0, kVs = 1, kI = 2, kNone = 3 };

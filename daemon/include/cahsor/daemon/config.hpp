@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "cahsor/bridge/human/rc_mapping.hpp"
 #include "cahsor/daemon/inputs.hpp"
 #include "cahsor/daemon/supervisor.hpp"
 
@@ -26,25 +27,30 @@ class ConfigError : public std::runtime_error {
 };
 
 struct ControlConfig {
-  double rate_hz = 50.0;
+  double rate_hz = 50.0;       // 10..200: a period well inside the vehicle's 500 ms timeout
   int realtime_priority = 80;  // SCHED_FIFO priority of the control thread; 0 = do not ask
   bool lock_memory = true;     // mlockall(MCL_CURRENT | MCL_FUTURE)
   int cpu = -1;                // pin the control thread to this CPU; -1 = no pinning
-};
-
-struct RcConfig {
-  std::string enable_switch = "swa";     // none | swa | swb | swc | swd
-  std::string enable_position = "down";  // up | middle | down
-  double deadband = 0.05;
-  double max_steer_rad = 0.4;
+  // SIGTERM/SIGINT: the controlled stop to measured standstill may take this long; then a zero
+  // 0x111 goes out and the daemon exits.
+  Duration shutdown_timeout{std::chrono::seconds{3}};
 };
 
 struct HumanConfig {
   HumanSource source = HumanSource::kRc;
   std::string gamepad_device = "/dev/input/js0";
+  // The gamepad reports on change; its source republishes the held state at this period so a
+  // still stick with the deadman held stays fresh.
+  Duration gamepad_republish{std::chrono::milliseconds{20}};
   std::string lcm_channel = "CAHSOR_TELEOP";
   double lcm_max_speed_mps = 1.5;
-  RcConfig rc;
+  bridge::human::RcMapping rc;
+};
+
+// Operator messages on LCM (teleop, fault clear) are authenticated: HMAC-SHA256 with the key in
+// this file (32 random bytes, readable by its owner only; `cahsor-auth keygen` writes one).
+struct AuthConfig {
+  std::string key_file;  // "" = no key: LCM teleop and LCM fault clear cannot be enabled
 };
 
 struct SerialSensorConfig {
@@ -106,11 +112,12 @@ struct TelemetryConfig {
   bool raw_serial = true;
 };
 
-// Operator fault clear (0x441, supervisor.hpp): how an operator asks for it.
-struct FaultClearConfig {
-  std::string lcm_channel = "CAHSOR_FAULT_CLEAR";  // fault_clear_request_t; "" = not on LCM
-  std::string rc_switch = "none";                  // none | swa | swb | swc | swd
-  std::string rc_position = "up";                  // the gesture: the switch moved into this
+// Operator fault clear (0x441, vehicle_protocols.hpp): how an operator asks for it.
+struct FaultClearRequestConfig {
+  // fault_clear_request_t, authenticated; "" (the default) = not accepted on LCM.
+  std::string lcm_channel;
+  bridge::human::RcSwitch rc_switch = bridge::human::RcSwitch::kNone;      // the gesture's switch
+  bridge::hunter::SwitchPos rc_position = bridge::hunter::SwitchPos::kUp;  // moved into this
 };
 
 struct WatchdogConfig {
@@ -130,9 +137,11 @@ struct DaemonConfig {
   CameraConfig camera;
   PerceptionConfig perception;
   TelemetryConfig telemetry;
-  FaultClearConfig fault_clear;
+  AuthConfig auth;
+  FaultClearRequestConfig fault_clear;
   WatchdogConfig watchdog;
   SupervisorConfig supervisor;  // limits, timeouts, degradations (sections limits/vehicle/...)
+  std::uint8_t rolling_count_max_step = 3;  // 0x211 / 0x241 B7: largest advance accepted
 };
 
 // `overrides` are "dotted.key=value" pairs; the value is parsed as YAML (a number, bool, string).

@@ -18,6 +18,7 @@ enum class ReasonCode : std::int16_t {
   kClampSteer = 5,
   kClampSteerRate = 6,
   kClampNotFinite = 7,
+  kClampBadPeriod = 8,
   kHumanStale = 20,
   kImuStale = 21,
   kGpsStale = 22,
@@ -30,7 +31,12 @@ enum class ReasonCode : std::int16_t {
   kCanTxDown = 29,
   kThreadStall = 30,
   kVehicleNotCanMode = 31,
-  kRcOverride = 32,
+  kRcOverride = 32,  // the vehicle left CAN command mode while engaged (RC takeover)
+  kDriverFault = 33,
+  kBmsAlarm = 34,
+  kForeignCommander = 35,
+  kCanTxBlocked = 36,
+  kTxRefused = 37,
   kBooted = 40,
   kSensorsOk = 41,
   kEngageEdge = 42,
@@ -42,6 +48,7 @@ enum class ReasonCode : std::int16_t {
   kFaultClearRefused = 48,  // operator request refused (moving, wrong state, cause present, ...)
   kFaultClearFailed = 49,   // the vehicle still reports the fault after the 0x441
   kFaultClearDone = 50,     // the vehicle reports no fault after the 0x441
+  kEngageRefused = 51,      // a release -> press seen in READY that could not engage
 };
 
 const char* to_string(ReasonCode c);

@@ -1,30 +1,34 @@
 #pragma once
 // The supervisor: a pure state machine (no threads, no I/O, time passed in) that owns the safety
-// envelope (DESIGN.md). The control thread calls tick() once per 50 Hz period and does what the
-// result says: send 0x421 (enable CAN command mode) and/or one 0x111 motion frame.
+// envelope. The control thread calls tick() once per period, writes what the result asks for
+// (0x421 enable, 0x441 fault clear, one 0x111) through the final transmit check (tx_check.hpp),
+// and reports back with on_transmit() what really went out.
 //
-// Structure (PX4 failsafe framework, reference B3): detection sets flags (detect()), each with a
-// reason; a fixed policy table maps each flag to an action ordered by severity; the most severe
-// active action drives the state machine. Engagement needs a rising edge of the human's engage
-// input (panda): after any stop or fault, engage must be seen released before it counts again.
+// Structure (PX4 failsafe framework): detection sets flags (detect()), each with a reason; a fixed
+// policy table maps each flag to an action ordered by severity; the most severe active action
+// drives the state machine.
 //
-//   BOOT -> WAITING_FOR_SENSORS -> READY -(edge)-> ACTIVE <-> DEGRADED
-//   ACTIVE/DEGRADED -(stop action | release)-> CONTROLLED_STOP -(standstill)-> READY/WAITING
-//   any -(fault action)-> FAULT -(flags clear for fault_clear_hold, standstill)-> WAITING
+//   BOOT -> WAITING_FOR_SENSORS -> READY -(release -> press seen in READY)-> ACTIVE <-> DEGRADED
+//   ACTIVE/DEGRADED -(stop action | release | shutdown)-> CONTROLLED_STOP
+//   CONTROLLED_STOP -(zero command, measured standstill)-> READY / WAITING_FOR_SENSORS
+//   any -(fault action)-> FAULT -(flags clear for fault_clear_hold, zero command, measured
+//   standstill)-> WAITING_FOR_SENSORS
 //
-// Operator fault clear (0x441): a vehicle that latches its fault bits (the Hunter does; so does
-// hunter-sim) keeps reporting them after the cause is gone, so FAULT would never clear. An
-// explicit operator request (LCM channel or RC gesture, SupervisorInputs::fault_clear_request)
-// makes the control thread write one 0x441, and only when it is safe: in FAULT or
-// CONTROLLED_STOP, at standstill, with fresh vehicle feedback, with no fault cause the daemon can
-// see itself (lost feedback, bus-off, e-stop, CAN transmit down, stalled thread) and with a fault
-// reported by the vehicle to clear; one at a time (a retry waits fault_clear_retry or the
-// vehicle's answer). Every request gets a reason (sent/refused), and the next 0x211 after a
-// 0x441 says whether it worked (done/failed). Leaving FAULT is the normal path afterwards.
+// Engagement (panda's rising edge, made stricter): only a release followed by a press of the
+// human's engage input, both observed in fresh samples while READY, engages; the latch is cleared
+// on every state entry, so nothing pressed during FAULT, WAITING or a stop is remembered. The
+// vehicle must report CAN command mode (0x211) for the press to count; otherwise the press is
+// refused with a reason and the operator presses again.
+//
+// Ramps start from the vehicle: engaging continues from the measured speed and steering; a stop
+// ramp (stop_decel, wheel held) drops to the measured speed when the vehicle is slower than the
+// command. The envelope advances only on frames that went out (on_transmit()).
 //
 // Silent until healthy: nothing is sent before the first READY. From then on a 0x111 goes out
 // every tick (zero unless ACTIVE/DEGRADED or ramping down), so the vehicle's own 500 ms command
-// timeout stays the last line only if this daemon stops ticking.
+// timeout stays the last line only if this daemon stops ticking. 0x421 is written only in READY
+// with a zero command at measured standstill (enable_protocol.hpp); 0x441 only on an operator
+// request under the conditions of fault_clear_protocol.hpp.
 
 #include <array>
 #include <cstdint>
@@ -35,6 +39,7 @@
 #include "cahsor/daemon/envelope.hpp"
 #include "cahsor/daemon/inputs.hpp"
 #include "cahsor/daemon/reasons.hpp"
+#include "cahsor/daemon/vehicle_protocols.hpp"
 
 namespace cahsor::daemon {
 
@@ -59,7 +64,7 @@ enum class Action : std::int8_t {
 };
 const char* to_string(Action a);
 
-// Detection flags: bit (code - 20) of ReasonCode HumanStale..RcOverride.
+// Detection flags: bit (code - 20) of ReasonCode HumanStale..TxRefused.
 enum class Flag : std::uint8_t {
   kHumanStale = 0,
   kImuStale,
@@ -72,7 +77,13 @@ enum class Flag : std::uint8_t {
   kBusErrorPassive,
   kCanTxDown,
   kThreadStall,
-  kVehicleNotCanMode,
+  kVehicleNotCanMode,  // READY, after the grace: the vehicle is not in CAN mode (no engagement)
+  kRcOverride,         // engaged and the vehicle left CAN mode (RC takeover, vehicle timeout)
+  kDriverFault,
+  kBmsAlarm,
+  kForeignCommander,
+  kCanTxBlocked,
+  kTxRefused,
   kCount
 };
 inline constexpr std::size_t kFlagCount = static_cast<std::size_t>(Flag::kCount);
@@ -92,6 +103,7 @@ struct SensorWatch {
 struct SupervisorConfig {
   EnvelopeLimits limits;
   double control_period_s = 0.02;
+  HumanSource human_source = HumanSource::kRc;
   Duration human_timeout{std::chrono::milliseconds{100}};
   Duration motion_feedback_timeout{std::chrono::milliseconds{100}};  // 0x221, 20 ms period
   Duration system_feedback_timeout{std::chrono::milliseconds{500}};  // 0x211, 100 ms period
@@ -102,27 +114,34 @@ struct SupervisorConfig {
   double camera_stale_cap_mps = 1.0;  // VSI -> I
   double gps_stale_cap_mps = 0.0;     // 0: GPS loss only warns (shared control does not use it)
   double no_representation_cap_mps = 0.5;
+  double vehicle_warning_cap_mps = 1.0;  // driver / BMS flags whose action is kSpeedLimit
   double standstill_mps = 0.05;
   std::uint16_t fault_mask = 0x07FB;  // 0x211 error bits that are a vehicle fault
-  Duration enable_retry{
-      std::chrono::seconds{1}};  // 0x421 resend while not in CAN mode (not in FAULT)
+  std::uint8_t driver_fault_mask = bridge::hunter::kDriverFaultMask;
+  Action driver_fault_action = Action::kControlledStop;  // or kFault / kSpeedLimit
+  Action bms_alarm_action = Action::kControlledStop;
+  Duration foreign_command_hold{std::chrono::seconds{1}};  // flag held after a foreign frame
+  std::uint32_t tx_block_limit = 5;  // consecutive frames lost to a full queue -> CAN_TX_BLOCKED
   Duration mode_grace{std::chrono::seconds{1}};  // time for the vehicle to enter CAN mode
   Duration fault_clear_hold{std::chrono::seconds{1}};
-  Duration fault_clear_retry{std::chrono::seconds{1}};  // no second 0x441 sooner (no answer yet)
-  std::uint8_t fault_clear_code = 0x00;                 // 0x441 B0: SE "all non-critical faults"
+  EnableProtocolConfig enable;
+  FaultClearConfig fault_clear;
 };
 
-// Who asked for a fault clear this tick.
-enum class FaultClearSource : std::uint8_t { kNone = 0, kLcm = 1, kRc = 2 };
-const char* to_string(FaultClearSource s);
+// What the control core saw at the send boundary (previous tick).
+struct TxHealth {
+  bool down = false;                 // the last send failed: interface down / error
+  std::uint32_t blocked_streak = 0;  // consecutive frames refused by a full transmit queue
+  Reason refused{};                  // the final check refused a frame (code None: it did not)
+};
 
 struct SupervisorInputs {
   MonoTime now{};
-  HumanInput human{};  // t == MonoTime{}: never received
+  HumanCommand human{};  // stamp == MonoTime{}: never received
   VehicleFeedback vehicle{};
   SensorTimes sensors{};
-  std::uint8_t bus_state = 0;         // live port state: 0 active, 1 warning, 2 passive, 3 off
-  bool tx_down = false;               // the last send failed with InterfaceDown/Error
+  bridge::BusState bus_state = bridge::BusState::kErrorActive;  // the port, live
+  TxHealth tx{};
   std::uint32_t stalled_threads = 0;  // bit per critical thread that stopped progressing
   bool shutdown = false;              // the daemon is stopping: stop under control, never engage
   FaultClearSource fault_clear_request = FaultClearSource::kNone;  // a new operator request
@@ -134,27 +153,36 @@ struct Detection {
   std::uint64_t flags = 0;
   FlagReasons reasons;  // one per set flag, in Flag order
   bool feedback_seen = false;
-  bool required_sensors_fresh = false;
   Reason not_ready;  // why WAITING_FOR_SENSORS cannot become READY (code None if it can)
+  bool has(Flag f) const { return (flags & flag_bit(f)) != 0; }
 };
 
 struct TickResult {
   State state = State::kBoot;
   bool state_changed = false;
   Reason transition;              // reason of the change (code None when unchanged)
+  Reason engage_refused;          // a release -> press in READY that could not engage, or None
   bool send_enable = false;       // write 0x421 (CAN command mode) this tick
   bool send_motion = false;       // write one 0x111 this tick
-  bool send_fault_clear = false;  // write one 0x441 (code fault_clear_code) this tick
-  std::uint8_t fault_clear_code = 0;
-  Reason fault_clear;  // this tick's fault-clear event (request outcome or result), or None
-  Command motion{};    // what the 0x111 carries
-  Command filtered{};  // CommandFilter stage output (before state overrides)
+  bool send_fault_clear = false;  // write one 0x441 (code config.fault_clear.code) this tick
+  Reason fault_clear;             // this tick's fault-clear event (request outcome or result)
+  Command motion{};               // what the 0x111 carries
+  Command filtered{};             // CommandFilter stage output, before the envelope (engaged)
   double speed_cap_mps = 0.0;
   Representation representation = Representation::kVsi;
   Action action = Action::kNone;
   std::uint64_t flags = 0;
   FlagReasons active;  // active flags with text
   ClampReasons clamps;
+  // Shutdown may end: not engaged, and silent or commanding zero at measured standstill.
+  bool safe_to_exit = false;
+};
+
+// Which of the tick's frames the port accepted.
+struct TxReport {
+  bool enable = false;
+  bool motion = false;
+  bool fault_clear = false;
 };
 
 class Supervisor {
@@ -166,6 +194,8 @@ class Supervisor {
   void set_filters(std::span<CommandFilter* const> filters) { filters_ = filters; }
 
   TickResult tick(const SupervisorInputs& in);
+  // After the tick's frames were handed to the port: what went out.
+  void on_transmit(MonoTime now, const TxReport& sent);
 
   // Pure detection for the given inputs (no state change); exposed for tests and telemetry.
   Detection detect(const SupervisorInputs& in) const;
@@ -175,14 +205,34 @@ class Supervisor {
   State state() const { return state_; }
   MonoTime state_since() const { return state_since_; }
   std::uint64_t transitions() const { return transitions_; }
-  bool can_enabled() const { return can_enabled_; }
+  bool can_enabled() const { return enable_.talking(); }
   bool engaged() const { return state_ == State::kActive || state_ == State::kDegraded; }
   const Reason& last_transition() const { return last_transition_; }
   const SupervisorConfig& config() const { return cfg_; }
   const Envelope& envelope() const { return envelope_; }
 
  private:
+  struct Policy;
+  struct Motion;
+  Policy policy(const Detection& d) const;
+  Motion motion(const SupervisorInputs& in) const;
+  void degrade(const Detection& d, TickResult& r) const;
+  void step_state(const SupervisorInputs& in, const Detection& d, const Policy& p, const Motion& m,
+                  TickResult& r);
+  void step_ready(const SupervisorInputs& in, const Detection& d, const Policy& p, const Motion& m,
+                  bool ready_ok, TickResult& r);
+  void step_engaged(const SupervisorInputs& in, const Policy& p, TickResult& r);
+  void step_fault(const SupervisorInputs& in, const Policy& p, const Motion& m, TickResult& r);
+  Reason engage_refusal(const SupervisorInputs& in) const;
+  Command command(const SupervisorInputs& in, const Motion& m, TickResult& r);
   void go(State s, MonoTime now, const Reason& why, TickResult& r);
+
+  // Detection, one source each.
+  void detect_human(const SupervisorInputs& in, Detection& d) const;
+  bool detect_sensors(const SupervisorInputs& in, Detection& d, Reason& why) const;
+  void detect_feedback(const SupervisorInputs& in, Detection& d) const;
+  void detect_vehicle(const SupervisorInputs& in, Detection& d) const;
+  void detect_can(const SupervisorInputs& in, Detection& d) const;
 
   SupervisorConfig cfg_;
   Envelope envelope_;
@@ -191,17 +241,11 @@ class Supervisor {
   MonoTime state_since_{};
   std::uint64_t transitions_ = 0;
   Reason last_transition_{};
-  bool can_enabled_ = false;
-  MonoTime enable_sent_{};
-  MonoTime first_enable_{};
-  bool engage_armed_ = false;  // engage seen released since the last disengagement
+  EngageLatch latch_;
+  EnableProtocol enable_;
+  FaultClearProtocol fault_clear_;
   MonoTime fault_clear_since_{};
   bool fault_clearing_ = false;
-  // Operator fault clear (0x441).
-  void operator_fault_clear(const SupervisorInputs& in, const Detection& d, bool standstill,
-                            TickResult& r);
-  bool clear_pending_ = false;
-  MonoTime clear_sent_{};
 };
 
 }  // namespace cahsor::daemon

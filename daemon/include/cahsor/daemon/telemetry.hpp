@@ -6,7 +6,10 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+
+#include "cahsor/bridge/auth/message_auth.hpp"
 
 #include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/config.hpp"
@@ -27,7 +30,7 @@ namespace cahsor::daemon {
 void to_lcm(const TickRecord& r, const std::string& filter_name, filtered_command_t& out);
 void to_lcm(const TickRecord& r, supervisor_state_t& out);
 void to_lcm(const VehicleFeedback& v, MonoTime t, vehicle_state_t& out);
-void to_lcm(const HumanInput& h, human_command_t& out);
+void to_lcm(const HumanCommand& h, human_command_t& out);
 void to_lcm(const bridge::imu::ImuSample& s, imu_sample_t& out);
 
 struct QueueInfo {
@@ -35,9 +38,16 @@ struct QueueInfo {
   QueueCounters counters;
 };
 
+// This run's authentication epoch (published on CAHSOR_AUTH) and the operator key, if any: an
+// LCM fault-clear request is accepted only when authenticated under both.
+struct AuthContext {
+  std::int64_t epoch = 0;
+  std::optional<bridge::auth::Key> key;
+};
+
 class Telemetry {
  public:
-  Telemetry(const DaemonConfig& cfg, Channels& ch);
+  Telemetry(const DaemonConfig& cfg, Channels& ch, const AuthContext& auth);
   ~Telemetry();
   bool good() const;  // LCM opened
   const std::string& error() const { return error_; }

@@ -48,13 +48,15 @@ struct CanPortCounters {
   std::uint64_t rx_error_frames = 0;  // of which error frames
   std::uint64_t tx_frames = 0;        // send() == Ok
   std::uint64_t tx_would_block = 0;
-  std::uint64_t tx_failed = 0;      // InterfaceDown + Error
-  std::uint64_t rx_failed = 0;      // receive-side socket errors (see last_rx_error())
-  std::uint64_t malformed = 0;      // datagrams/frames rejected as malformed (UDP)
-  std::uint64_t dropped = 0;        // frames lost before us: SO_RXQ_OVFL, CAN FD in UDP
-  std::uint64_t sequence_gaps = 0;  // UDP: frames' datagrams missing by sequence number
-  std::uint64_t filtered = 0;       // UDP: frames removed by the receive filters
-  std::uint64_t bus_off = 0;        // bus-state events seen, by kind
+  std::uint64_t tx_failed = 0;            // InterfaceDown + Error
+  std::uint64_t rx_failed = 0;            // receive-side socket errors (see last_rx_error())
+  std::uint64_t malformed = 0;            // datagrams/frames rejected as malformed (UDP)
+  std::uint64_t dropped = 0;              // frames lost before us: SO_RXQ_OVFL, CAN FD in UDP
+  std::uint64_t sequence_gaps = 0;        // UDP: frames' datagrams missing by sequence number
+  std::uint64_t filtered = 0;             // UDP: frames removed by the receive filters
+  std::uint64_t rx_old_stamps = 0;        // SocketCAN: frames over 1 s old when read (kept old)
+  std::uint64_t rx_untrusted_stamps = 0;  // SocketCAN: kernel stamp ahead of realtime (now used)
+  std::uint64_t bus_off = 0;              // bus-state events seen, by kind
   std::uint64_t error_passive = 0;
   std::uint64_t error_warning = 0;
   std::uint64_t restarted = 0;

@@ -9,13 +9,17 @@
 //   convert it to our CLOCK_MONOTONIC timebase by subtracting the age it has when we read it:
 //     rx_mono = mono_now - (real_now - kernel_real).
 //   This keeps the queueing delay (what matters for staleness) while staying immune to realtime
-//   being wrong. If the age is negative or over 1 s (realtime stepped by NTP between reception
-//   and read) we fall back to mono_now, i.e. monotonic at reception by us.
+//   being wrong. A frame older than 1 s keeps its age (a backlog after a stall must look old,
+//   never fresh) and is counted in counters().rx_old_stamps; a negative age (realtime stepped
+//   back between reception and read) cannot be trusted: such a frame is stamped mono_now and
+//   counted in counters().rx_untrusted_stamps.
 // - SO_RXQ_OVFL: the kernel's per-socket drop counter arrives with every frame; its increase is
 //   added to counters().dropped.
 // - send(): ENOBUFS/EAGAIN -> WouldBlock; ENETDOWN/ENODEV/ENXIO -> InterfaceDown.
 // On a kernel without AF_CAN (this development machine) the constructor throws CanPortError
 // "socket(PF_CAN, SOCK_RAW, CAN_RAW): Address family not supported by protocol".
+
+#include <time.h>
 
 #include <cstdint>
 #include <memory>
@@ -46,6 +50,15 @@ class SocketCanPort final : public CanPort {
   int fd_ = -1;
   std::string uri_text_;
 };
+
+// The conversion above, pure (unit-tested without AF_CAN).
+enum class StampKind : std::uint8_t { kFresh, kOld, kUntrusted };
+struct KernelStamp {
+  MonoTime t{};
+  StampKind kind = StampKind::kFresh;
+};
+KernelStamp kernel_to_monotonic(const timespec& kernel_real, const timespec& real_now,
+                                MonoTime mono_now);
 
 // True when this kernel can create a CAN_RAW socket (tests use it to decide on skipping).
 bool socketcan_available();

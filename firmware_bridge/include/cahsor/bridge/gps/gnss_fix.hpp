@@ -45,7 +45,8 @@ struct GnssFix {
   FixSource source = FixSource::kUbxNavPvt;
   FixType fix_type = FixType::kNone;
   FixStatus status = FixStatus::kInvalid;
-  bool position_valid = false;  // UBX: gnssFixOK && fixType in {2,3,4} && !invalidLlh
+  bool position_valid = false;  // UBX: gnssFixOK && fixType in {2,3,4} && !invalidLlh; NMEA: a
+                                // live GNSS fix (not dead reckoning, quality 6 / mode E)
 
   bool itow_valid = false;
   std::uint32_t itow_ms = 0;  // GPS time of week (UBX)

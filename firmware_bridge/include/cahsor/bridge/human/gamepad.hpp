@@ -45,6 +45,9 @@ struct GamepadConfig {
   int deadman_button = 4;
   Duration reopen_min = std::chrono::milliseconds{200};
   Duration reopen_max = std::chrono::seconds{2};
+  // The device reports only changes; while it is open the source reports the held state again
+  // at this period, so a held deadman with a still stick stays fresh for the consumer.
+  Duration republish_period = std::chrono::milliseconds{20};
 };
 
 class GamepadMapper {
@@ -73,6 +76,7 @@ struct GamepadCounters {
   std::uint64_t commands = 0;
   std::uint64_t short_reads = 0;  // bytes that do not form a whole event (kept for the next read)
   std::uint64_t opens = 0, losses = 0, open_failures = 0;
+  std::uint64_t republished = 0;  // commands repeating the held state (no event in a period)
 };
 
 class GamepadSource {
@@ -82,9 +86,10 @@ class GamepadSource {
   GamepadSource(const GamepadSource&) = delete;
   GamepadSource& operator=(const GamepadSource&) = delete;
 
-  // Waits up to timeout_ms for events; returns the newest command when the mapped state changed.
-  // On loss the mapper is reset and one command with enabled=false is returned, so a consumer
-  // that only looks at the latest command sees the deadman released.
+  // Waits up to timeout_ms for events; returns the newest command when the mapped state changed,
+  // or the held state again when republish_period passed without a report (device open). On
+  // loss the mapper is reset and one command with enabled=false is returned, so a consumer that
+  // only looks at the latest command sees the deadman released; nothing follows until reopen.
   std::optional<HumanCommand> poll(int timeout_ms);
   GamepadState state() const { return state_; }
   const GamepadCounters& counters() const { return counters_; }
@@ -97,6 +102,7 @@ class GamepadSource {
   // failed open per back-off) allocates nothing in the input thread.
   void set_error(const char* what, int err);
   void lost(const char* what, int err);
+  std::optional<HumanCommand> republish_if_due();
   static constexpr std::size_t kErrorCapacity = 256;
 
   GamepadMapper mapper_;
@@ -106,6 +112,7 @@ class GamepadSource {
   GamepadCounters counters_;
   std::string last_error_;
   MonoTime next_attempt_{};
+  MonoTime last_report_{};
   Duration backoff_{};
   std::uint64_t seq_ = 0;
   std::array<std::uint8_t, 1024> buf_{};

@@ -30,6 +30,9 @@ struct RcMapping {
   hunter::SwitchPos enable_position = hunter::SwitchPos::kDown;
 };
 
+// The position of one switch in a decoded 0x241 frame (kInvalid for RcSwitch::kNone).
+hunter::SwitchPos switch_of(const hunter::RcState& rc, RcSwitch s);
+
 // Maps one decoded 0x241 frame. An Invalid switch position (undocumented bit pattern) never
 // enables and selects the lowest speed range.
 HumanCommand map_rc(const hunter::RcState& rc, MonoTime stamp, std::uint64_t seq,

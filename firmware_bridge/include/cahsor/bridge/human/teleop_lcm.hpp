@@ -1,16 +1,17 @@
 #pragma once
 // A remote teleop stream over LCM (cahsor::teleop_cmd_t on CAHSOR_TELEOP) as a human source.
-// SECURITY: LCM is UNAUTHENTICATED and unencrypted. Anyone able to send to the multicast group
-// can drive the vehicle. The source is therefore OFF by default (enabled = false); enable it only
-// on an isolated network, keep ttl=0 (one host) unless a bridge is intended, and rely on the
-// daemon's envelope and the hardware e-stop. Commands are stamped at reception, not with the
-// sender's time, so a delayed stream looks stale to the consumer.
+// LCM itself is unauthenticated (anything on the LAN can send to its multicast group), so every
+// command must carry a valid HMAC-SHA256 under the operator key, the daemon's epoch and a rising
+// counter within its session (auth/message_auth.hpp); anything else is refused and counted. The
+// source is off unless configured. Commands are stamped at reception, not with the sender's
+// time, so a delayed stream looks stale to the consumer.
 
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "cahsor/bridge/auth/message_auth.hpp"
 #include "cahsor/bridge/can/hunter_codec.hpp"
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/bridge/human/human_command.hpp"
@@ -18,19 +19,18 @@
 namespace cahsor::bridge::human {
 
 struct TeleopConfig {
-  bool enabled = false;  // off by default (unauthenticated)
+  bool enabled = false;  // off by default
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   std::string channel = "CAHSOR_TELEOP";
   double max_speed_mps = 1.5;                   // received values are clamped to these
   double max_steer_rad = hunter::kMaxSteerRad;  // Hunter SE inner-wheel limit
+  auth::Key key;                                // the operator key
+  std::int64_t epoch = 0;                       // this run of the daemon (auth_epoch_t)
 };
 
 struct TeleopCounters {
-  std::uint64_t received = 0;
-  std::uint64_t decode_errors = 0;
-  std::uint64_t seq_gaps = 0;       // messages missing according to the sender's seq
-  std::uint64_t seq_reordered = 0;  // seq not above the previous one (dropped)
-  std::uint64_t clamped = 0;        // non-finite or out-of-range values limited
+  std::uint64_t received = 0;  // authenticated commands
+  std::uint64_t clamped = 0;   // non-finite or out-of-range values limited
 };
 
 class TeleopLcmSource {
@@ -43,9 +43,12 @@ class TeleopLcmSource {
   // false when disabled or LCM could not be opened (error()).
   bool good() const;
   const std::string& error() const { return error_; }
-  // Handles LCM traffic for up to timeout_ms; returns the newest command received, if any.
+  // Handles LCM traffic for up to timeout_ms; returns the newest authenticated command received,
+  // if any. Without LCM it sleeps timeout_ms (a caller's loop never spins).
   std::optional<HumanCommand> poll(int timeout_ms);
   const TeleopCounters& counters() const;
+  // Refused messages by kind (bad MAC, wrong epoch, replayed, ...).
+  const auth::AuthCounters& auth_counters() const;
 
  private:
   struct Impl;
@@ -53,12 +56,15 @@ class TeleopLcmSource {
   std::string error_;
 };
 
-// Publishes one teleop command (for operator tools, the simulator and tests).
+// Publishes authenticated teleop commands (operator tools, tests): one session per publisher.
 struct TeleopPublisher {
-  explicit TeleopPublisher(const std::string& lcm_url = "udpm://239.255.76.67:7667?ttl=0");
+  TeleopPublisher(const std::string& lcm_url, const auth::Key& key,
+                  const std::string& channel = "CAHSOR_TELEOP");
   ~TeleopPublisher();
   bool good() const;
-  bool publish(const std::string& channel, const HumanCommand& cmd, const std::string& sender);
+  // Waits for the daemon's epoch (CAHSOR_AUTH); publish() needs it.
+  bool wait_for_epoch(int timeout_ms);
+  bool publish(const HumanCommand& cmd, const std::string& sender);
 
  private:
   struct Impl;

@@ -33,6 +33,8 @@ const char* to_string(ReasonCode c) {
       return "clamp_steer_rate";
     case ReasonCode::kClampNotFinite:
       return "clamp_not_finite";
+    case ReasonCode::kClampBadPeriod:
+      return "clamp_bad_period";
     case ReasonCode::kHumanStale:
       return "human_stale";
     case ReasonCode::kImuStale:
@@ -59,6 +61,16 @@ const char* to_string(ReasonCode c) {
       return "vehicle_not_can_mode";
     case ReasonCode::kRcOverride:
       return "rc_override";
+    case ReasonCode::kDriverFault:
+      return "driver_fault";
+    case ReasonCode::kBmsAlarm:
+      return "bms_alarm";
+    case ReasonCode::kForeignCommander:
+      return "foreign_commander";
+    case ReasonCode::kCanTxBlocked:
+      return "can_tx_blocked";
+    case ReasonCode::kTxRefused:
+      return "tx_refused";
     case ReasonCode::kBooted:
       return "booted";
     case ReasonCode::kSensorsOk:
@@ -81,6 +93,8 @@ const char* to_string(ReasonCode c) {
       return "fault_clear_failed";
     case ReasonCode::kFaultClearDone:
       return "fault_clear_done";
+    case ReasonCode::kEngageRefused:
+      return "engage_refused";
   }
   return "?";
 }

@@ -1,0 +1,174 @@
+// One control period end to end on an in-memory port (ControlCore::tick): the final transmit
+// check at the send boundary, what a failed or refused send does to the supervisor, topic reads
+// that give up, and the shutdown's last frame.
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <variant>
+
+#include "cahsor/bridge/can/hunter_codec.hpp"
+#include "cahsor/daemon/control_core.hpp"
+#include "fake_can_port.hpp"
+
+using namespace cahsor;
+using namespace cahsor::daemon;
+using namespace std::chrono_literals;
+namespace hunter = cahsor::bridge::hunter;
+
+namespace {
+
+SupervisorConfig config() {
+  SupervisorConfig c;
+  c.limits.max_speed_fwd_mps = 2.0;
+  c.limits.max_accel_mps2 = 5.0;
+  c.limits.max_decel_mps2 = 2.5;
+  c.limits.max_jerk_mps3 = 1000.0;
+  c.limits.stop_decel_mps2 = 5.0;
+  c.imu.enabled = c.gps.enabled = c.camera.enabled = false;
+  return c;
+}
+
+// The vehicle and the human as topics; the vehicle follows the last 0x111 exactly.
+struct Bench {
+  test::FakeCanPort port;
+  Channels ch;
+  ManualClock clock;
+  ControlCore core{config(), port, ch};
+  VehicleFeedback v;
+  HumanCommand h;
+  std::size_t seen = 0;  // frames of port.sent already applied to the vehicle
+  bool follow = true;
+  Bench() {
+    v.control_mode = hunter::ControlMode::kStandby;
+    h.enabled = false;
+  }
+  void tick() {
+    clock.advance(20ms);
+    v.motion_t = v.system_t = h.stamp = clock.now();
+    ch.vehicle.write(v);
+    ch.human.write(h);
+    core.tick(clock.now(), clock);
+    for (; seen < port.sent.size(); ++seen) {
+      const auto d = hunter::HunterCodec::decode_frame(port.sent[seen]);
+      if (std::holds_alternative<hunter::ControlModeCommand>(*d.message))
+        v.control_mode = hunter::ControlMode::kCan, v.control_mode_raw = 1;
+      if (const auto* m = std::get_if<hunter::MotionCommand>(&*d.message))
+        if (follow) v.linear_velocity_mps = m->speed_mps;
+    }
+  }
+  void ticks(int n) {
+    for (int i = 0; i < n; ++i)
+      tick();
+  }
+  State state() { return core.supervisor().state(); }
+  void to_active(double speed) {
+    ticks(3);
+    h.enabled = true;
+    tick();
+    h.speed_mps = speed;
+    ticks(30);
+    REQUIRE(state() == State::kActive);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("ControlCore: 0x421 then 0x111 on the bus, each through the final check") {
+  Bench b;
+  b.ticks(2);
+  REQUIRE(b.port.sent.size() == 2);
+  CHECK(b.port.sent[0].id() == hunter::kIdControlMode);
+  CHECK(b.port.sent[1].id() == hunter::kIdMotionCommand);
+  CHECK(b.core.counters().enable_frames == 1);
+  CHECK(b.core.counters().motion_frames == 1);
+  CHECK(b.core.counters().first_motion_tick == 2);
+  CHECK(b.core.counters().tx_refused == 0);
+}
+
+TEST_CASE("ControlCore: a persistently full queue faults, and the ramp waits for the bus") {
+  Bench b;
+  b.to_active(1.0);
+  const std::size_t sent = b.port.sent.size();
+  b.port.answer = bridge::SendStatus::kWouldBlock;
+  b.h.speed_mps = 2.0;
+  b.ticks(4);
+  CHECK(b.state() == State::kActive);
+  b.tick();  // the 5th frame lost in a row
+  b.tick();  // seen by the supervisor
+  CHECK(b.state() == State::kFault);
+  CHECK(b.core.supervisor().last_transition().code == ReasonCode::kCanTxBlocked);
+  CHECK(b.port.sent.size() == sent);
+  CHECK(b.core.counters().send_would_block >= 5);
+  // Nothing went out: the envelope is still at the last speed the vehicle heard.
+  CHECK(b.core.supervisor().envelope().last().speed_mps == Approx(1.0));
+  b.port.answer = bridge::SendStatus::kOk;
+  b.tick();
+  const auto d = hunter::HunterCodec::decode_frame(b.port.sent.back());
+  CHECK(std::get<hunter::MotionCommand>(*d.message).speed_mps == Approx(0.9));  // ramp from 1.0
+}
+
+TEST_CASE("ControlCore: an interface that is down faults") {
+  Bench b;
+  b.to_active(0.5);
+  b.port.answer = bridge::SendStatus::kInterfaceDown;
+  b.ticks(2);
+  CHECK(b.state() == State::kFault);
+  CHECK(b.core.counters().send_failed >= 1);
+}
+
+TEST_CASE("ControlCore: a frame the final check refuses stays off the bus and faults") {
+  Bench b;
+  b.to_active(1.0);
+  const std::size_t sent = b.port.sent.size();
+  // A zero while engaged at 1 m/s would be a step no limit allows.
+  CHECK_FALSE(b.core.send_final_zero(b.clock.now()));
+  CHECK(b.port.sent.size() == sent);
+  CHECK(b.core.counters().tx_refused == 1);
+  b.tick();
+  CHECK(b.state() == State::kFault);
+  CHECK_THAT(std::string(b.core.supervisor().last_transition().view()),
+             Catch::Matchers::StartsWith("0x111 speed 0.000 m/s falls over the limit"));
+}
+
+TEST_CASE("ControlCore: shutdown ends with a zero at standstill, then the final zero") {
+  Bench b;
+  b.to_active(1.5);
+  b.ch.shutdown.store(true);
+  int ticks = 0;
+  while (!b.ch.safe_to_exit.load()) {
+    b.tick();
+    REQUIRE(++ticks < 200);
+  }
+  const auto last = hunter::HunterCodec::decode_frame(b.port.sent.back());
+  CHECK(std::get<hunter::MotionCommand>(*last.message).speed_mps == 0.0);
+  CHECK(b.core.send_final_zero(b.clock.now()));
+  const auto fin = hunter::HunterCodec::decode_frame(b.port.sent.back());
+  CHECK(std::get<hunter::MotionCommand>(*fin.message).speed_mps == 0.0);
+}
+
+TEST_CASE("ControlCore: silent daemons send no final zero") {
+  Bench b;
+  CHECK_FALSE(b.core.send_final_zero(b.clock.now()));
+  CHECK(b.port.sent.empty());
+}
+
+#ifdef CAHSOR_TEST_HOOKS
+TEST_CASE("Defect 9: a topic read that meets a write in flight keeps the last good value") {
+  Bench b;
+  b.to_active(1.0);
+  b.ch.vehicle.test_begin_write();  // a writer preempted in the middle of a write
+  b.ch.human.test_begin_write();
+  for (int i = 0; i < 3; ++i) {
+    b.clock.advance(20ms);
+    b.core.tick(b.clock.now(), b.clock);
+  }
+  // Bounded: the control thread went on with the values it had (60 ms old: still fresh).
+  CHECK(b.core.counters().mailbox_contended == 6);
+  CHECK(b.ch.vehicle.contended() == 3);
+  CHECK(b.state() == State::kActive);
+  b.ch.vehicle.test_end_write();
+  b.ch.human.test_end_write();
+  b.ticks(2);
+  CHECK(b.core.counters().mailbox_contended == 6);
+}
+#endif
