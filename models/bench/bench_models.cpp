@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -188,11 +189,22 @@ constexpr double kFusionMacs = 2.0 * 128 + 128.0 * 512 + 512.0 * 512 + 512.0 * 5
 constexpr double kPsdMacs = 3.0 * 400 * 402;
 constexpr double kInertiaMacs = 2 * (kPsdMacs + 603.0 * 128 + 128.0 * 256) + 512.0 * 512 * 2;
 double plain_heads_macs(int r) {
-  return 3.0 * ((r + 2) * 256.0 + 256.0 * 64 + 64.0);
+  return 3.0 * ((r + kCmdFeatures) * 256.0 + 256.0 * 64 + 64.0);
 }
-constexpr double kQueryMacs =
-    2.0 * 128 + 128.0 * 512 + 512.0 * 512 + 512.0 * 768 + 3 * 256.0 * 64 + 192.0 * 3 + 3.0 * 768;
-constexpr double kCandidateMacs = 4.0 * 768 + 3 * 256.0 * 64 + 192.0 * 3;
+// A VS query: speed encoder layer 1, VS fc1's speed half, fc2, the heads' first layers on
+// [y ‖ command row] (512 + 8 inputs, 768 outputs) plus the LayerNorm term, layer 2, layer 3.
+constexpr double kQueryMacs = 2.0 * 128 + 128.0 * 512 + 512.0 * 512 + (512.0 + kCmdRaw) * 768 +
+                              768.0 + 3 * 256.0 * 64 + 192.0 * 3;
+// A shared-control candidate: rank-2 first layers (v, δ), layer 2, layer 3.
+constexpr double kCandidateMacs = 2.0 * 768 + 3 * 256.0 * 64 + 192.0 * 3;
+// Per fixed representation: the first layers on [ψ ‖ σ·history] and the LayerNorm term.
+double fixed_rep_macs(int r) {
+  return (r + kCmdRaw) * 768.0 + 768.0;
+}
+// Novelty: two products through the k components, the subtraction and the two sums of squares.
+double novelty_macs(int r, int k) {
+  return 2.0 * r * k + 2.0 * r + k;
+}
 double mf(double macs) {
   return 2.0 * macs / 1e6;
 }
@@ -267,6 +279,20 @@ int main(int argc, char** argv) {
     std::vector<float> imu(2 * 400 * 3);
     for (auto& x : imu)
       x = un(rng);
+    std::vector<float> rows(static_cast<std::size_t>(max_q) * kCmdRaw);
+    std::vector<Query> hist_q(static_cast<std::size_t>(max_q));
+    for (int i = 0; i < max_q; ++i) {
+      // Raw command rows (FORMAT.md §3.6): the candidate, then a history near it.
+      float* r = rows.data() + static_cast<std::size_t>(i) * kCmdRaw;
+      r[0] = cmds[2 * i];
+      r[1] = cmds[2 * i + 1];
+      for (int j = 0; j < kCmdHistory; ++j) {
+        r[2 + 2 * j] = r[2 * j] + 0.05f * un(rng);
+        r[3 + 2 * j] = r[2 * j + 1] + 0.01f * un(rng);
+        hist_q[static_cast<std::size_t>(i)].history.last[j] = Command{r[2 + 2 * j], r[3 + 2 * j]};
+      }
+    }
+    const CommandHistory tick_history = hist_q[0].history;
 
     std::printf("# cahsor models bench, backend %s, weights %s\n", isa_name(g_isa),
                 o.weights.c_str());
@@ -309,7 +335,7 @@ int main(int argc, char** argv) {
       for (int b : {1, 100, 1000, 4400}) {
         if (b > max_q) continue;
         row(names[s], b, 1, b * mf(plain_heads_macs(head_rep_size(sets[s]))),
-            time_it([&] { m.heads(sets[s], reps.data(), cmds.data(), b, out.data(), ws); }, o));
+            time_it([&] { m.heads(sets[s], reps.data(), rows.data(), b, out.data(), ws); }, o));
       }
     }
     // Factorised heads on one representation (the shared-control shape), per candidate batch.
@@ -317,38 +343,70 @@ int main(int argc, char** argv) {
     FixedRep fixed;
     for (int b : {1, 100, 1000, 4400}) {
       if (b > max_q) continue;
-      row("heads_vsi_fixed_rep(factored)", b, 1, mf(1024.0 * 768) + b * mf(kCandidateMacs),
+      row("heads_vsi_fixed_rep(factored)", b, 1, mf(fixed_rep_macs(1024)) + b * mf(kCandidateMacs),
           time_it(
               [&] {
-                e.query_fixed(HeadSet::kVsi, reps.data(), cmds.data(), b, out.data(), qws, fixed);
+                e.query_fixed(HeadSet::kVsi, reps.data(), tick_history, cmds.data(), b, out.data(),
+                              qws, fixed);
               },
               o));
+    }
+    // Novelty of one representation (the 50 Hz tick scores ψVSI, or ψVS / ψI when degraded).
+    const char* nov_names[3] = {"novelty_vs", "novelty_i", "novelty_vsi"};
+    for (int s = 0; s < 3; ++s) {
+      const int r = head_rep_size(sets[s]);
+      const double mflop = mf(novelty_macs(r, m.metadata().novelty_model(sets[s]).rank()));
+      float dist = 0.0f;
+      row(nov_names[s], 1, 1, mflop, time_it([&] { e.novelty(sets[s], reps.data(), dist); }, o));
+    }
+    {
+      // The same with the caches cold: between calls 8 MB are written, as the rest of a tick
+      // does to the novelty matrices (512 KB for VSI, beyond L1).
+      std::vector<float> evict(2u << 20);
+      std::vector<double> t;
+      float dist = 0.0f;
+      for (int i = 0; i < 3 * o.repeats; ++i) {
+        for (std::size_t j = 0; j < evict.size(); j += 16)
+          evict[j] += 1.0f;
+        const auto a = std::chrono::steady_clock::now();
+        e.novelty(HeadSet::kVsi, reps.data(), dist);
+        const auto b = std::chrono::steady_clock::now();
+        t.push_back(std::chrono::duration<double, std::micro>(b - a).count());
+      }
+      std::sort(t.begin(), t.end());
+      // No CPU-time column here: reading the thread clock around each call costs more than it.
+      row("novelty_vsi(caches cold)", 1, 1,
+          mf(novelty_macs(1024, m.metadata().novelty_model(HeadSet::kVsi).rank())),
+          Timing{t[t.size() / 2], t.front(), std::nan("")});
     }
 
     // Shared-control tick: the newest patch (CNN), VS fusion at the measured speed, the inertia
     // encoder, then ≥1000 candidates through the factorised VSI heads.
     std::vector<float> rep(1024);
     const double tick_cnn_mflop =
-        mf(kVisionMacs + kFusionMacs + kInertiaMacs + 1024.0 * 768) + 1000 * mf(kCandidateMacs);
+        mf(kVisionMacs + kFusionMacs + kInertiaMacs + fixed_rep_macs(1024)) +
+        1000 * mf(kCandidateMacs);
     row("shared_tick(VSI, 1000 cand)", 1000, 1, tick_cnn_mflop,
         time_it(
             [&] {
               m.vs(patches.data(), speeds.data(), 1, rep.data(), ws);
               m.inertia(imu.data(), imu.data() + 1200, 1, rep.data() + 512, ws);
-              e.query_fixed(HeadSet::kVsi, rep.data(), cmds.data(), 1000, out.data(), qws, fixed);
+              e.query_fixed(HeadSet::kVsi, rep.data(), tick_history, cmds.data(), 1000, out.data(),
+                            qws, fixed);
             },
             o));
     // The same tick when perception already holds ψV for the patch (the daemon's split).
     std::vector<float> psi_v(512);
     m.vision(patches.data(), 1, psi_v.data(), ws);
     const double tick_mflop =
-        mf(kFusionMacs + kInertiaMacs + 1024.0 * 768) + 1000 * mf(kCandidateMacs);
+        mf(kFusionMacs + kInertiaMacs + fixed_rep_macs(1024)) + 1000 * mf(kCandidateMacs);
     row("shared_tick_cached_psiV", 1000, 1, tick_mflop,
         time_it(
             [&] {
               m.vs_from_vision(psi_v.data(), speeds.data(), 1, rep.data(), ws);
               m.inertia(imu.data(), imu.data() + 1200, 1, rep.data() + 512, ws);
-              e.query_fixed(HeadSet::kVsi, rep.data(), cmds.data(), 1000, out.data(), qws, fixed);
+              e.query_fixed(HeadSet::kVsi, rep.data(), tick_history, cmds.data(), 1000, out.data(),
+                            qws, fixed);
             },
             o));
 
@@ -361,7 +419,8 @@ int main(int argc, char** argv) {
       std::uniform_int_distribution<int> pick(0, np - 1);
       for (int i = 0; i < nq; ++i) {
         q[static_cast<std::size_t>(i)] =
-            Query{pick(rng), cmds[2 * i], cmds[2 * i + 1], speeds[2 * i], speeds[2 * i + 1]};
+            Query{pick(rng),     cmds[2 * i],       cmds[2 * i + 1],
+                  speeds[2 * i], speeds[2 * i + 1], hist_q[static_cast<std::size_t>(i)].history};
       }
       row("mppi_queries(4400 q)", nq, 1, nq * mf(kQueryMacs),
           time_it([&] { e.query_vs(cache, q.data(), nq, out.data(), qws); }, o));

@@ -69,7 +69,7 @@ void check_positive(const WeightFile& f, const TensorView& t) {
   }
 }
 
-// Every tensor of format version 1 with its shape, in file order (FORMAT.md §3).
+// Every network tensor of format version 2 with its shape, in file order (FORMAT.md §3.1-3.6).
 std::vector<std::pair<std::string, std::vector<std::uint32_t>>> expected_tensors() {
   std::vector<std::pair<std::string, std::vector<std::uint32_t>>> e;
   auto add = [&](std::string n, std::vector<std::uint32_t> s) {
@@ -113,17 +113,17 @@ std::vector<std::pair<std::string, std::vector<std::uint32_t>>> expected_tensors
   lin("projector.fc1", 512, 1024);
   add("projector.prelu.weight", {1});
   lin("projector.fc2", 1024, 1024);
-  for (HeadSet hs : {HeadSet::kVs, HeadSet::kI, HeadSet::kVsi}) {
+  for (HeadSet hs : kHeadSets) {
     const std::string p = std::string("heads_") + head_set_name(hs) + ".";
-    const auto d = static_cast<std::uint32_t>(head_rep_size(hs) + 2);
-    add(p + "cmd_mean", {2});
-    add(p + "cmd_std", {2});
+    const auto r = static_cast<std::uint32_t>(head_rep_size(hs));
+    add(p + "cmd_mean", {kCmdFeatures});
+    add(p + "cmd_std", {kCmdFeatures});
     add(p + "label_mean", {3});
     add(p + "label_std", {3});
     for (const char* h : kHeadNames) {
-      add(p + h + ".ln.weight", {d});
-      add(p + h + ".ln.bias", {d});
-      lin(p + h + ".fc1", d, 256);
+      add(p + h + ".ln.weight", {r});
+      add(p + h + ".ln.bias", {r});
+      lin(p + h + ".fc1", r + kCmdFeatures, 256);
       lin(p + h + ".fc2", 256, 64);
       lin(p + h + ".fc3", 64, 1);
     }
@@ -133,28 +133,15 @@ std::vector<std::pair<std::string, std::vector<std::uint32_t>>> expected_tensors
 
 }  // namespace
 
-const char* head_set_name(HeadSet h) {
-  switch (h) {
-    case HeadSet::kVs:
-      return "vs";
-    case HeadSet::kI:
-      return "i";
-    case HeadSet::kVsi:
-      return "vsi";
-  }
-  return "?";
-}
-
 Model Model::load(const std::string& path, const Kernels& kernels) {
   return from(WeightFile::load(path), kernels);
 }
 
 Model Model::from(const WeightFile& f, const Kernels& kernels) {
-  if (f.kind() != "cahsor-weights") {
-    throw WeightFileError(f.path() + ": provenance kind '" + f.kind() +
-                          "' is not a weight file (want cahsor-weights)");
-  }
+  // Provenance keys and metadata tensors first (they say what the file is), then the networks.
+  ModelMetadata meta = ModelMetadata::from(f);
   const auto expected = expected_tensors();
+  const auto meta_names = metadata_tensor_names();
   for (const auto& [name, shape] : expected) {
     const TensorView* t = f.find(name);
     if (t == nullptr) throw WeightFileError(f.path() + ": tensor '" + name + "' missing");
@@ -175,9 +162,9 @@ Model Model::from(const WeightFile& f, const Kernels& kernels) {
       }
     }
   }
-  if (f.tensors().size() != expected.size()) {
+  if (f.tensors().size() != expected.size() + meta_names.size()) {
     for (const auto& t : f.tensors()) {
-      bool known = false;
+      bool known = std::find(meta_names.begin(), meta_names.end(), t.name) != meta_names.end();
       for (const auto& e : expected)
         known = known || e.first == t.name;
       if (!known) throw WeightFileError(f.path() + ": unexpected tensor '" + t.name + "'");
@@ -187,6 +174,7 @@ Model Model::from(const WeightFile& f, const Kernels& kernels) {
   Model m;
   m.k_ = &kernels;
   m.provenance_ = f.provenance();
+  m.meta_ = std::move(meta);
 
   for (int i = 0; i < 9; ++i) {
     Conv& c = m.conv_[i];
@@ -317,66 +305,87 @@ Model Model::from(const WeightFile& f, const Kernels& kernels) {
   m.proj_fc2_ = pack_linear(f, "projector.fc2", 1024, 1024);
   m.prelu_ = f.find("projector.prelu.weight")->data[0];
 
-  for (HeadSet hs : {HeadSet::kVs, HeadSet::kI, HeadSet::kVsi}) {
-    HeadBlock& hb = m.heads_[static_cast<int>(hs)];
-    const std::string p = std::string("heads_") + head_set_name(hs) + ".";
-    const int r = head_rep_size(hs);
-    const int d = r + 2;
-    hb.rep = r;
-    const TensorView& cm = *f.find(p + "cmd_mean");
-    const TensorView& cs = *f.find(p + "cmd_std");
-    check_positive(f, cs);
-    check_positive(f, *f.find(p + "label_std"));
-    for (int i = 0; i < 2; ++i) {
-      hb.cmd_mean[i] = cm.data[i];
-      hb.cmd_inv_std[i] = 1.0f / cs.data[i];
-    }
-    hb.label_mean = copy_of(*f.find(p + "label_mean"));
-    hb.label_std = copy_of(*f.find(p + "label_std"));
-    std::vector<float> fa(zu(768) * zu(r)), fvec(3 * 768), fe(768);
-    std::vector<float> fc3(3 * 192, 0.0f), fc3b(3);
-    for (int h = 0; h < kHeadCount; ++h) {
-      const std::string hp = p + kHeadNames[h];
-      Head& head = hb.head[h];
-      head.ln_w = copy_of(*f.find(hp + ".ln.weight"));
-      head.ln_b = copy_of(*f.find(hp + ".ln.bias"));
-      head.fc1 = pack_linear(f, hp + ".fc1", d, 256);
-      head.fc2 = pack_linear(f, hp + ".fc2", 256, 64);
-      const TensorView& w3 = *f.find(hp + ".fc3.weight");
-      for (int i = 0; i < 64; ++i)
-        fc3[zu(h) * 192 + zu(h * 64 + i)] = w3.data[i];
-      fc3b[zu(h)] = f.find(hp + ".fc3.bias")->data[0];
-      // LayerNorm folded into fc1 (exact algebra, in double).
-      const TensorView& w1 = *f.find(hp + ".fc1.weight");
-      const TensorView& b1 = *f.find(hp + ".fc1.bias");
-      for (int o = 0; o < 256; ++o) {
-        const std::size_t row = zu(h * 256 + o);
-        double u = 0.0, e = static_cast<double>(b1.data[o]);
-        for (int i = 0; i < d; ++i) {
-          const double w = static_cast<double>(w1.data[zu(o) * zu(d) + zu(i)]);
-          const double g = static_cast<double>(head.ln_w[zu(i)]);
-          u += w * g;
-          e += w * static_cast<double>(head.ln_b[zu(i)]);
-          if (i < r) fa[row * zu(r) + zu(i)] = static_cast<float>(w * g);
-        }
-        fvec[row] = static_cast<float>(static_cast<double>(w1.data[zu(o) * zu(d) + zu(r)]) *
-                                       static_cast<double>(head.ln_w[zu(r)]));
-        fvec[768 + row] =
-            static_cast<float>(static_cast<double>(w1.data[zu(o) * zu(d) + zu(r + 1)]) *
-                               static_cast<double>(head.ln_w[zu(r + 1)]));
-        fvec[2 * 768 + row] = static_cast<float>(u);
-        fe[row] = static_cast<float>(e);
-      }
-    }
-    hb.fc3 = pack_matrix(fc3, fc3b, 192, 3);
-    hb.fa = AlignedFloats(packed_b_size(r, 768));
-    pack_b(fa.data(), zu(r), true, r, 768, hb.fa.data());
-    hb.fvec = AlignedFloats(3 * 768);
-    std::memcpy(hb.fvec.data(), fvec.data(), fvec.size() * sizeof(float));
-    hb.fe = AlignedFloats(768);
-    std::memcpy(hb.fe.data(), fe.data(), fe.size() * sizeof(float));
-  }
+  for (HeadSet hs : kHeadSets)
+    m.load_heads(f, hs);
   return m;
+}
+
+void Model::load_heads(const WeightFile& f, HeadSet hs) {
+  HeadBlock& hb = heads_[static_cast<int>(hs)];
+  const std::string p = std::string("heads_") + head_set_name(hs) + ".";
+  const int r = head_rep_size(hs);
+  const int d = r + kCmdFeatures;
+  constexpr int kH = kHeadCount * kHeadHidden1;
+  hb.rep = r;
+  const TensorView& cm = *f.find(p + "cmd_mean");
+  const TensorView& cs = *f.find(p + "cmd_std");
+  check_positive(f, cs);
+  check_positive(f, *f.find(p + "label_std"));
+  for (int i = 0; i < kCmdFeatures; ++i) {
+    hb.cmd_mean[i] = cm.data[i];
+    hb.cmd_inv_std[i] = 1.0f / cs.data[i];
+  }
+  hb.label_mean = copy_of(*f.find(p + "label_mean"));
+  hb.label_std = copy_of(*f.find(p + "label_std"));
+  // fa rows [A; W_raw] as B[K][N] with K = r + kCmdRaw, N = 768 (row-major, then packed).
+  std::vector<float> fa(zu(r + kCmdRaw) * zu(kH)), fu(zu(kH)), fe(zu(kH)), fcand(2 * zu(kH));
+  std::vector<float> fc3(3 * 192, 0.0f), fc3b(3);
+  for (int h = 0; h < kHeadCount; ++h) {
+    const std::string hp = p + kHeadNames[h];
+    Head& head = hb.head[h];
+    head.ln_w = copy_of(*f.find(hp + ".ln.weight"));
+    head.ln_b = copy_of(*f.find(hp + ".ln.bias"));
+    head.fc1 = pack_linear(f, hp + ".fc1", d, 256);
+    head.fc2 = pack_linear(f, hp + ".fc2", 256, 64);
+    const TensorView& w3 = *f.find(hp + ".fc3.weight");
+    for (int i = 0; i < 64; ++i)
+      fc3[zu(h) * 192 + zu(h * 64 + i)] = w3.data[i];
+    fc3b[zu(h)] = f.find(hp + ".fc3.bias")->data[0];
+    // The exact folds of FORMAT.md §3.6, in double.
+    const TensorView& w1 = *f.find(hp + ".fc1.weight");
+    const TensorView& b1 = *f.find(hp + ".fc1.bias");
+    for (int o = 0; o < 256; ++o) {
+      const std::size_t col = zu(h * 256 + o);
+      const float* w = w1.data + zu(o) * zu(d);
+      double u = 0.0, e = static_cast<double>(b1.data[o]);
+      for (int i = 0; i < r; ++i) {
+        const double a = static_cast<double>(w[i]) * static_cast<double>(head.ln_w[zu(i)]);
+        u += a;
+        e += static_cast<double>(w[i]) * static_cast<double>(head.ln_b[zu(i)]);
+        fa[zu(i) * zu(kH) + col] = static_cast<float>(a);
+      }
+      // Standardisation: W_c' = W_c/s, E' −= W_c'·m; then f = D·r (f₈ = r₀ − r₂, f₉ = r₁ − r₃).
+      double wc[kCmdFeatures];
+      for (int j = 0; j < kCmdFeatures; ++j) {
+        wc[j] = static_cast<double>(w[r + j]) / static_cast<double>(cs.data[j]);
+        e -= wc[j] * static_cast<double>(cm.data[j]);
+      }
+      double wraw[kCmdRaw];
+      for (int j = 0; j < kCmdRaw; ++j)
+        wraw[j] = wc[j];
+      wraw[0] += wc[kCmdRaw];
+      wraw[2] -= wc[kCmdRaw];
+      wraw[1] += wc[kCmdRaw + 1];
+      wraw[3] -= wc[kCmdRaw + 1];
+      for (int j = 0; j < kCmdRaw; ++j)
+        fa[zu(r + j) * zu(kH) + col] = static_cast<float>(wraw[j]);
+      fcand[col] = static_cast<float>(wraw[0]);
+      fcand[zu(kH) + col] = static_cast<float>(wraw[1]);
+      fu[col] = static_cast<float>(u);
+      fe[col] = static_cast<float>(e);
+    }
+  }
+  hb.fc3 = pack_matrix(fc3, fc3b, 192, 3);
+  hb.fa = AlignedFloats(packed_b_size(r + kCmdRaw, kH));
+  pack_b(fa.data(), zu(kH), false, r + kCmdRaw, kH, hb.fa.data());
+  auto put = [](const std::vector<float>& v) {
+    AlignedFloats a(v.size());
+    std::memcpy(a.data(), v.data(), v.size() * sizeof(float));
+    return a;
+  };
+  hb.fu = put(fu);
+  hb.fe = put(fe);
+  hb.fcand = put(fcand);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -394,7 +403,7 @@ std::size_t Model::workspace_floats(int max_batch) const {
   const std::size_t vision = 3 * kMapBuf + 4 * 800 + 4 * 64 + n * 256 * 3 + 64;
   const std::size_t vs = n * (512 * 4 + 128) + 64;
   const std::size_t inertia = n * (6 * 400 + 6 * 402 + 603 + 128 + 512 * 3) + 64;
-  const std::size_t heads = n * (1026 * 2 + 768 + 192 + 3) + 64;
+  const std::size_t heads = n * (kCmdFeatures + (2 * kRep + kCmdFeatures) + 768 + 192 + 3) + 64;
   const std::size_t proj = n * 1024 + 64;
   std::size_t m = vision;
   for (std::size_t v : {vs + vision, inertia, heads, proj})
@@ -753,35 +762,44 @@ void Model::projector(const float* x, int n, float* out, Workspace& ws) const {
 }
 
 // ------------------------------------------------------------------------------------------
-// Heads, plain: x = [ψ ‖ c], per head LayerNorm → fc1 → leaky → fc2 → leaky, stacked fc3.
+// Heads, plain (FORMAT.md §3.6 as written): per head x = [LayerNorm(ψ) ‖ c] → fc1 → leaky → fc2 →
+// leaky, then the stacked fc3. The query path's folds are tested against this.
 // ------------------------------------------------------------------------------------------
 void Model::heads(HeadSet set, const float* rep, const float* cmd, int n, float* out, Workspace& ws,
                   float* out_z) const {
   check_batch(ws, n, "heads");
   const HeadBlock& hb = heads_[static_cast<int>(set)];
   check_finite(*k_, rep, zu(n), zu(hb.rep), "heads", "representation");
-  check_finite(*k_, cmd, zu(n), 2, "heads", "command");
+  check_finite(*k_, cmd, zu(n), kCmdRaw, "heads", "command");
   ws.reset();
-  const int r = hb.rep, d = r + 2;
+  const int r = hb.rep, d = r + kCmdFeatures;
+  float* c = ws.take(zu(n) * kCmdFeatures);
   float* x = ws.take(zu(n) * zu(d));
-  float* xn = ws.take(zu(n) * zu(d));
   float* h1 = ws.take(zu(n) * 768);
   float* h2 = ws.take(zu(n) * 192);
   float* z = ws.take(zu(n) * 3);
   for (int i = 0; i < n; ++i) {
-    std::memcpy(x + zu(i) * zu(d), rep + zu(i) * zu(r), zu(r) * sizeof(float));
-    for (int j = 0; j < 2; ++j) {
-      x[zu(i) * zu(d) + zu(r + j)] = (cmd[zu(i) * 2 + zu(j)] - hb.cmd_mean[j]) * hb.cmd_inv_std[j];
-    }
+    const float* raw = cmd + zu(i) * kCmdRaw;
+    float feat[kCmdFeatures];
+    for (int j = 0; j < kCmdRaw; ++j)
+      feat[j] = raw[j];
+    feat[kCmdRaw] = raw[0] - raw[2];
+    feat[kCmdRaw + 1] = raw[1] - raw[3];
+    for (int j = 0; j < kCmdFeatures; ++j)
+      c[zu(i) * kCmdFeatures + zu(j)] = (feat[j] - hb.cmd_mean[j]) * hb.cmd_inv_std[j];
   }
   for (int h = 0; h < kHeadCount; ++h) {
     const Head& hd = hb.head[h];
-    k_->layernorm(x, zu(d), n, d, hd.ln_w.data(), hd.ln_b.data(), 1e-5f, xn, zu(d));
+    k_->layernorm(rep, zu(r), n, r, hd.ln_w.data(), hd.ln_b.data(), 1e-5f, x, zu(d));
+    for (int i = 0; i < n; ++i) {
+      std::memcpy(x + zu(i) * zu(d) + zu(r), c + zu(i) * kCmdFeatures,
+                  kCmdFeatures * sizeof(float));
+    }
     GemmArgs g;
     g.m = n;
     g.n = 256;
     g.k = d;
-    g.a = xn;
+    g.a = x;
     g.lda = zu(d);
     g.b = hd.fc1.w.data();
     g.c = h1 + h * 256;

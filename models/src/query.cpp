@@ -16,7 +16,23 @@ std::size_t zu(int v) {
 }
 constexpr int kH = kHeadCount * kHeadHidden1;   // 768 stacked first-layer units
 constexpr int kH2 = kHeadCount * kHeadHidden2;  // 192
+constexpr int kYld = kRep + kCmdRaw;            // a VS query's product row: [y ‖ ‖y‖σ·r]
 constexpr double kLnEps = 1e-5;
+
+bool finite(const CommandHistory& h) {
+  for (const Command& c : h.last) {
+    if (!std::isfinite(c.v) || !std::isfinite(c.steer)) return false;
+  }
+  return true;
+}
+
+// The raw command row's history part (FORMAT.md §3.6), scaled: dst[2j], dst[2j+1] = s·(v, δ)₋ⱼ₋₁.
+void put_history(const CommandHistory& h, float s, float* dst) {
+  for (int j = 0; j < kCmdHistory; ++j) {
+    dst[2 * j] = s * h.last[j].v;
+    dst[2 * j + 1] = s * h.last[j].steer;
+  }
+}
 }  // namespace
 
 const char* QueryStatus::what() const {
@@ -47,14 +63,14 @@ QueryWorkspace::QueryWorkspace(int chunk)
     : chunk_(chunk),
       h1_(zu(chunk) * 128),
       m_(zu(chunk) * kRep),
-      y_(zu(chunk) * kRep),
+      y_(zu(chunk) * kYld),
       h_(zu(chunk) * kH),
       h2_(zu(chunk) * kH2),
       coef_(zu(chunk) * 4),
       scale_(zu(chunk) * 2),
       rows_(zu(chunk)) {}
 
-FixedRep::FixedRep() : basis(4 * kH) {}
+FixedRep::FixedRep() : h0(kH), row(2 * kRep + kCmdRaw) {}
 
 void QueryEngine::cache_from_vision(const float* vision, int n, int first,
                                     PatchCache& cache) const {
@@ -97,7 +113,7 @@ QueryStatus QueryEngine::validate(const PatchCache& cache, const Query* q, int n
   for (int i = 0; i < n; ++i) {
     if (q[i].patch < 0 || q[i].patch >= cache.size()) return {QueryError::kBadPatchIndex, i};
     if (!std::isfinite(q[i].v) || !std::isfinite(q[i].steer) || !std::isfinite(q[i].speed_vx) ||
-        !std::isfinite(q[i].speed_vy)) {
+        !std::isfinite(q[i].speed_vy) || !finite(q[i].history)) {
       return {QueryError::kNonFiniteInput, i};
     }
   }
@@ -166,45 +182,42 @@ void QueryEngine::vs_chunk(const PatchCache& cache, const Query* q, int n, float
   g.ep.ld_add = kRep;
   g.ep.act = Act::kMish;
   k.gemm(g);
-  // VS fc2 → y (ψVS = y/‖y‖, folded below).
-  m_->linear(m_->vs_fc2_, ws.m_.data(), kRep, n, ws.y_.data(), kRep, Act::kNone);
+  // VS fc2 → y (ψVS = y/‖y‖, folded below), rows kYld apart: the command columns follow.
+  float* y = ws.y_.data();
+  m_->linear(m_->vs_fc2_, ws.m_.data(), kRep, n, y, kYld, Act::kNone);
   float* sums = ws.scale_.data();
   float* sumsq = ws.scale_.data() + n;
-  k.row_sums(ws.y_.data(), kRep, n, kRep, sums, sumsq);
-  float* coef = ws.coef_.data();  // [n][4]: ‖y‖c₀, ‖y‖c₁, −‖y‖μ, 1/(‖y‖σ) — speeds are consumed
-  const double d = kRep + 2;
+  k.row_sums(y, kYld, n, kRep, sums, sumsq);
+  // LayerNorm over ψ = y/n (n = ‖y‖): (ψ − μ)/σ = (y − nμ)/(nσ). The product row is
+  // [y ‖ nσ·r], so after the row scale 1/(nσ) the command part is W_raw·r exactly.
+  float* coef = ws.coef_.data();  // [n]: −nμ (the speeds are consumed)
+  float* rscale = ws.h1_.data();  // [n]: 1/(nσ) (h1 is consumed)
   for (int i = 0; i < n; ++i) {
     const double nrm = std::max(std::sqrt(static_cast<double>(sumsq[i])), 1e-12);
-    const double sp = static_cast<double>(sums[i]) / nrm;
-    const double sq = static_cast<double>(sumsq[i]) / (nrm * nrm);
-    const double c0 = (static_cast<double>(q[i].v) - static_cast<double>(hb.cmd_mean[0])) *
-                      static_cast<double>(hb.cmd_inv_std[0]);
-    const double c1 = (static_cast<double>(q[i].steer) - static_cast<double>(hb.cmd_mean[1])) *
-                      static_cast<double>(hb.cmd_inv_std[1]);
-    const double mu = (sp + c0 + c1) / d;
-    const double var = std::max((sq + c0 * c0 + c1 * c1) / d - mu * mu, 0.0);
-    const double sigma = std::sqrt(var + kLnEps);
-    coef[4 * i] = static_cast<float>(nrm * c0);
-    coef[4 * i + 1] = static_cast<float>(nrm * c1);
-    coef[4 * i + 2] = static_cast<float>(-nrm * mu);
-    coef[4 * i + 3] = static_cast<float>(1.0 / (nrm * sigma));
+    const double mu = static_cast<double>(sums[i]) / (nrm * kRep);
+    const double ex2 = static_cast<double>(sumsq[i]) / (nrm * nrm * kRep);
+    const double sigma = std::sqrt(std::max(ex2 - mu * mu, 0.0) + kLnEps);
+    const auto s = static_cast<float>(nrm * sigma);
+    float* c = y + zu(i) * kYld + kRep;
+    c[0] = s * q[i].v;
+    c[1] = s * q[i].steer;
+    put_history(q[i].history, s, c + 2);
+    coef[i] = static_cast<float>(-nrm * mu);
+    rscale[i] = static_cast<float>(1.0 / (nrm * sigma));
   }
-  float* rscale = ws.h1_.data();  // h1 is consumed: contiguous row scales
-  for (int i = 0; i < n; ++i)
-    rscale[i] = coef[4 * i + 3];
   GemmArgs h;
   h.m = n;
   h.n = kH;
-  h.k = kRep;
-  h.a = ws.y_.data();
-  h.lda = kRep;
+  h.k = kYld;
+  h.a = y;
+  h.lda = kYld;
   h.b = hb.fa.data();
   h.c = ws.h_.data();
   h.ldc = kH;
-  h.ep.rank = 3;
+  h.ep.rank = 1;
   h.ep.coef = coef;
-  h.ep.ld_coef = 4;
-  h.ep.vecs = hb.fvec.data();
+  h.ep.ld_coef = 1;
+  h.ep.vecs = hb.fu.data();
   h.ep.ld_vecs = kH;
   h.ep.row_scale = rscale;
   h.ep.bias = hb.fe.data();
@@ -225,78 +238,99 @@ QueryStatus QueryEngine::query_vs(const PatchCache& cache, const Query* q, int n
   return {};
 }
 
-QueryStatus QueryEngine::prepare_fixed(HeadSet set, const float* rep, FixedRep& fixed) const {
+QueryStatus QueryEngine::prepare_fixed(HeadSet set, const float* rep, const CommandHistory& history,
+                                       FixedRep& fixed) const {
   const Model::HeadBlock& hb = m_->head_block(set);
-  for (int i = 0; i < hb.rep; ++i) {
+  const int r = hb.rep;
+  for (int i = 0; i < r; ++i) {
     if (!std::isfinite(rep[i])) return {QueryError::kNonFiniteInput, i};
   }
+  if (!finite(history)) return {QueryError::kNonFiniteInput, 0};
   fixed.set = set;
+  float s = 0.0f, sq = 0.0f;
+  m_->kernels().row_sums(rep, zu(r), 1, r, &s, &sq);
+  const double mu = static_cast<double>(s) / r;
+  const double sigma = std::sqrt(std::max(static_cast<double>(sq) / r - mu * mu, 0.0) + kLnEps);
+  // h0 = (A·ψ − μU)/σ + W_raw·(0, 0, history) + E': the product row is [ψ ‖ σ·(0, 0, history)].
+  float* row = fixed.row.data();
+  std::memcpy(row, rep, zu(r) * sizeof(float));
+  row[r] = 0.0f;
+  row[r + 1] = 0.0f;
+  put_history(history, static_cast<float>(sigma), row + r + 2);
+  const float coef = static_cast<float>(-mu);
+  const float rscale = static_cast<float>(1.0 / sigma);
   GemmArgs g;
   g.m = 1;
   g.n = kH;
-  g.k = hb.rep;
-  g.a = rep;
-  g.lda = zu(hb.rep);
+  g.k = r + kCmdRaw;
+  g.a = row;
+  g.lda = zu(r + kCmdRaw);
   g.b = hb.fa.data();
-  g.c = fixed.basis.data();  // row 0: A·ψ
+  g.c = fixed.h0.data();
   g.ldc = kH;
+  g.ep.rank = 1;
+  g.ep.coef = &coef;
+  g.ep.ld_coef = 1;
+  g.ep.vecs = hb.fu.data();
+  g.ep.ld_vecs = kH;
+  g.ep.row_scale = &rscale;
+  g.ep.bias = hb.fe.data();
   m_->kernels().gemm(g);
-  std::memcpy(fixed.basis.data() + kH, hb.fvec.data(), 3 * kH * sizeof(float));
-  float s = 0.0f, sq = 0.0f;
-  m_->kernels().row_sums(rep, zu(hb.rep), 1, hb.rep, &s, &sq);
-  fixed.sum = static_cast<double>(s);
-  fixed.sumsq = static_cast<double>(sq);
   return {};
 }
 
-void QueryEngine::fixed_chunk(const FixedRep& fixed, const float* cmd, int n, float* out,
+void QueryEngine::fixed_chunk(const FixedRep& fixed, const float* cand, int n, float* out,
                               QueryWorkspace& ws) const {
   const Model::HeadBlock& hb = m_->head_block(fixed.set);
-  float* coef = ws.coef_.data();  // [n][4] = [1/σ, c₀/σ, c₁/σ, −μ/σ]
-  const double d = hb.rep + 2;
-  for (int i = 0; i < n; ++i) {
-    const double c0 = (static_cast<double>(cmd[2 * i]) - static_cast<double>(hb.cmd_mean[0])) *
-                      static_cast<double>(hb.cmd_inv_std[0]);
-    const double c1 = (static_cast<double>(cmd[2 * i + 1]) - static_cast<double>(hb.cmd_mean[1])) *
-                      static_cast<double>(hb.cmd_inv_std[1]);
-    const double mu = (fixed.sum + c0 + c1) / d;
-    const double var = std::max((fixed.sumsq + c0 * c0 + c1 * c1) / d - mu * mu, 0.0);
-    const double rs = 1.0 / std::sqrt(var + kLnEps);
-    coef[4 * i] = static_cast<float>(rs);
-    coef[4 * i + 1] = static_cast<float>(rs * c0);
-    coef[4 * i + 2] = static_cast<float>(rs * c1);
-    coef[4 * i + 3] = static_cast<float>(-rs * mu);
-  }
-  // No product: the first layers are the rank-4 term of the epilogue alone.
+  // No product: each candidate's first layers are h0 + v·B_v + δ·B_δ, the candidate row itself
+  // the coefficients of a rank-2 epilogue.
   GemmArgs h;
   h.m = n;
   h.n = kH;
   h.c = ws.h_.data();
   h.ldc = kH;
-  h.ep.rank = 4;
-  h.ep.coef = coef;
-  h.ep.ld_coef = 4;
-  h.ep.vecs = fixed.basis.data();
+  h.ep.rank = 2;
+  h.ep.coef = cand;
+  h.ep.ld_coef = 2;
+  h.ep.vecs = hb.fcand.data();
   h.ep.ld_vecs = kH;
-  h.ep.bias = hb.fe.data();
+  h.ep.bias = fixed.h0.data();
   h.ep.act = Act::kLeakyRelu;
   h.ep.slope = 0.01f;
   m_->kernels().gemm(h);
   heads_tail(hb, n, out, ws);
 }
 
-QueryStatus QueryEngine::query_fixed(HeadSet set, const float* rep, const float* cmd, int n,
-                                     float* out, QueryWorkspace& ws, FixedRep& fixed) const {
+namespace {
+QueryStatus check_candidates(const float* cand, int n) {
   if (n < 0) return {QueryError::kBadCount, n};
   for (int i = 0; i < 2 * n; ++i) {
-    if (!std::isfinite(cmd[i])) return {QueryError::kNonFiniteInput, i / 2};
+    if (!std::isfinite(cand[i])) return {QueryError::kNonFiniteInput, i / 2};
   }
-  const QueryStatus st = prepare_fixed(set, rep, fixed);
+  return {};
+}
+}  // namespace
+
+QueryStatus QueryEngine::query_fixed(HeadSet set, const float* rep, const CommandHistory& history,
+                                     const float* cand, int n, float* out, QueryWorkspace& ws,
+                                     FixedRep& fixed) const {
+  QueryStatus st = check_candidates(cand, n);
+  if (!st.ok()) return st;
+  st = prepare_fixed(set, rep, history, fixed);
   if (!st.ok()) return st;
   for (int i = 0; i < n; i += ws.chunk()) {
     const int c = std::min(ws.chunk(), n - i);
-    fixed_chunk(fixed, cmd + zu(i) * 2, c, out + zu(i) * 3, ws);
+    fixed_chunk(fixed, cand + zu(i) * 2, c, out + zu(i) * 3, ws);
   }
+  return {};
+}
+
+QueryStatus QueryEngine::novelty(HeadSet kind, const float* rep, float& distance) const {
+  const int r = head_rep_size(kind);
+  for (int i = 0; i < r; ++i) {
+    if (!std::isfinite(rep[i])) return {QueryError::kNonFiniteInput, i};
+  }
+  distance = m_->metadata().novelty_model(kind).distance(m_->kernels(), rep);
   return {};
 }
 
@@ -341,7 +375,7 @@ void QueryPool::work(int self) {
     if (i >= job_.n) break;
     const int len = std::min(chunk, job_.n - i);
     if (job_.fixed) {
-      e_->fixed_chunk(fixed_, job_.cmd + zu(i) * 2, len, job_.out + zu(i) * 3, ws);
+      e_->fixed_chunk(fixed_, job_.cand + zu(i) * 2, len, job_.out + zu(i) * 3, ws);
     } else {
       e_->vs_chunk(*job_.cache, job_.q + i, len, job_.out + zu(i) * 3, ws);
     }
@@ -386,15 +420,13 @@ QueryStatus QueryPool::query_vs(const PatchCache& cache, const Query* q, int n, 
   return {};
 }
 
-QueryStatus QueryPool::query_fixed(HeadSet set, const float* rep, const float* cmd, int n,
-                                   float* out) {
-  if (n < 0) return {QueryError::kBadCount, n};
-  for (int i = 0; i < 2 * n; ++i) {
-    if (!std::isfinite(cmd[i])) return {QueryError::kNonFiniteInput, i / 2};
-  }
-  const QueryStatus st = e_->prepare_fixed(set, rep, fixed_);
+QueryStatus QueryPool::query_fixed(HeadSet set, const float* rep, const CommandHistory& history,
+                                   const float* cand, int n, float* out) {
+  QueryStatus st = check_candidates(cand, n);
   if (!st.ok()) return st;
-  job_ = Job{nullptr, nullptr, cmd, out, n, true};
+  st = e_->prepare_fixed(set, rep, history, fixed_);
+  if (!st.ok()) return st;
+  job_ = Job{nullptr, nullptr, cand, out, n, true};
   run_job();
   return {};
 }

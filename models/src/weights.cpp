@@ -48,6 +48,11 @@ std::uint32_t crc32(const void* data, std::size_t n, std::uint32_t crc) {
   return ~crc;
 }
 
+std::string TensorView::where(std::size_t element) const {
+  return "tensor '" + name + "' element " + std::to_string(element) + " (byte " +
+         std::to_string(offset + 4 * element) + ")";
+}
+
 std::string TensorView::shape_string() const {
   std::string s = "[";
   for (std::uint32_t i = 0; i < ndim; ++i) {
@@ -80,17 +85,30 @@ std::string hex(std::uint32_t v) {
   return s.str();
 }
 
-// The provenance's "kind" value, found without interpreting the rest of the JSON.
-std::string find_kind(const std::string& json) {
-  const auto k = json.find("\"kind\"");
-  if (k == std::string::npos) return "";
-  auto p = json.find_first_not_of(" \t\r\n", k + 6);
-  if (p == std::string::npos || json[p] != ':') return "";
-  p = json.find_first_not_of(" \t\r\n", p + 1);
-  if (p == std::string::npos || json[p] != '"') return "";
-  const auto e = json.find('"', p + 1);
-  if (e == std::string::npos) return "";
-  return json.substr(p + 1, e - p - 1);
+// The provenance block (FORMAT.md §1.5): strict JSON, an object whose "kind" is a string and
+// whose "format_version", where present, is this reader's.
+void parse_provenance(WeightFile& wf, const std::string& label, std::uint64_t at, JsonValue& json,
+                      std::string& kind) {
+  const std::string& text = wf.provenance();
+  try {
+    json = parse_json(text);
+  } catch (const JsonError& e) {
+    fail(label, "provenance JSON at byte " + std::to_string(at + e.offset()) + ": " + e.what());
+  }
+  if (!json.is(JsonValue::Type::kObject)) {
+    fail(label, "provenance at byte " + std::to_string(at) + " is not a JSON object");
+  }
+  const JsonValue* k = json.find("kind");
+  if (k == nullptr || !k->is(JsonValue::Type::kString)) {
+    fail(label, "provenance key 'kind' missing or not a string (provenance at byte " +
+                    std::to_string(at) + ")");
+  }
+  kind = k->string();
+  const JsonValue* v = json.find("format_version");
+  if (v != nullptr && !(v->is(JsonValue::Type::kNumber) && v->number() == kFormatVersion)) {
+    fail(label, "provenance key 'format_version' at byte " + std::to_string(at + v->offset()) +
+                    " is not the header's " + std::to_string(kFormatVersion));
+  }
 }
 
 }  // namespace
@@ -110,8 +128,10 @@ WeightFile WeightFile::parse(std::span<const std::byte> bytes, const std::string
 
   if (std::memcmp(b, "CAHSORWT", 8) != 0) fail(label, "bad magic at byte 0 (want CAHSORWT)");
   const auto version = rd<std::uint32_t>(b + 8);
-  if (version != 1) {
-    fail(label, "format_version " + std::to_string(version) + " at byte 8, this reader reads 1");
+  if (version != kFormatVersion) {
+    fail(label, "format_version " + std::to_string(version) + " at byte 8, this reader reads " +
+                    std::to_string(kFormatVersion) +
+                    (version == 1 ? " (a version-1 file: re-export it, models/FORMAT.md)" : ""));
   }
   const auto count = rd<std::uint32_t>(b + 12);
   const auto table_offset = rd<std::uint64_t>(b + 16);
@@ -201,6 +221,7 @@ WeightFile WeightFile::parse(std::span<const std::byte> bytes, const std::string
       fail(label, tw + ": CRC-32 mismatch (stored " + hex(crc) + ", data " + hex(got) + ")");
     t.data = reinterpret_cast<const float*>(b + offset);
     t.count = static_cast<std::size_t>(elems);
+    t.offset = offset;
     wf.tensors_.push_back(std::move(t));
   }
   const std::uint32_t file_crc = crc32(b, size - kTrailer);
@@ -210,7 +231,8 @@ WeightFile WeightFile::parse(std::span<const std::byte> bytes, const std::string
                     "): header, table, provenance or padding damaged");
   }
   wf.provenance_.assign(reinterpret_cast<const char*>(b + prov_offset), prov_size);
-  wf.kind_ = find_kind(wf.provenance_);
+  wf.provenance_offset_ = prov_offset;
+  parse_provenance(wf, label, prov_offset, wf.provenance_json_, wf.kind_);
   return wf;
 }
 

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <string>
@@ -10,19 +11,18 @@
 
 #include "cahsor/models/networks.hpp"
 #include "cahsor/models/query.hpp"
+#include "golden_files.hpp"
 
 using namespace cahsor::models;
 
 namespace {
 
-const std::string kDir = CAHSOR_MODELS_GOLDEN_DIR;
-
 const WeightFile& vectors() {
-  static const WeightFile f = WeightFile::load(kDir + "/vectors_seed7.cahw");
+  static const WeightFile f = WeightFile::load(cahsor::models::test::golden_vectors_path());
   return f;
 }
 const WeightFile& weights() {
-  static const WeightFile f = WeightFile::load(kDir + "/weights_seed7.cahw");
+  static const WeightFile f = WeightFile::load(cahsor::models::test::golden_weights_path());
   return f;
 }
 const TensorView& g(const std::string& name) {
@@ -122,7 +122,7 @@ TEST_CASE("golden: heads VS, I, VSI (plain path)", "[golden]") {
   for (Isa isa : supported_isas()) {
     const Model m = Model::from(weights(), kernels_for(isa));
     Workspace ws(m, 64);
-    for (HeadSet hs : {HeadSet::kVs, HeadSet::kI, HeadSet::kVsi}) {
+    for (HeadSet hs : kHeadSets) {
       const std::string c = std::string("heads_") + head_set_name(hs);
       std::vector<float> out(64 * 3), z(64 * 3);
       m.heads(hs, g(c + ".in_rep").data, g(c + ".in_cmd").data, 64, out.data(), ws, z.data());
@@ -139,8 +139,12 @@ TEST_CASE("golden: MPPI-shaped query batch through the factorised path", "[golde
   const int n = static_cast<int>(idx.count);
   std::vector<Query> q(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
-    q[static_cast<std::size_t>(i)] = Query{static_cast<std::int32_t>(idx.data[i]), cmd.data[2 * i],
-                                           cmd.data[2 * i + 1], sp.data[2 * i], sp.data[2 * i + 1]};
+    const float* r = cmd.data + static_cast<std::size_t>(i) * kCmdRaw;  // FORMAT.md §3.6 row
+    Query& x = q[static_cast<std::size_t>(i)];
+    x = Query{
+        static_cast<std::int32_t>(idx.data[i]), r[0], r[1], sp.data[2 * i], sp.data[2 * i + 1], {}};
+    for (int j = 0; j < kCmdHistory; ++j)
+      x.history.last[j] = Command{r[2 + 2 * j], r[3 + 2 * j]};
   }
   for (Isa isa : supported_isas()) {
     const Model m = Model::from(weights(), kernels_for(isa));
@@ -169,10 +173,50 @@ TEST_CASE("golden: shared-control tick (VSI representation, fixed-rep heads)", "
     m.inertia(g("shared.in_accel").data, g("shared.in_gyro").data, 1, rep.data() + 512, ws);
     check("shared.rep", isa, rep.data(), g("shared.rep"));
     const auto& cmd = g("shared.in_cmd");
+    const auto& h = g("shared.in_history");
+    CommandHistory hist;
+    for (int j = 0; j < kCmdHistory; ++j)
+      hist.last[j] = Command{h.data[2 * j], h.data[2 * j + 1]};
     std::vector<float> out(300);
     QueryWorkspace qws(32);
     FixedRep fixed;
-    REQUIRE(e.query_fixed(HeadSet::kVsi, rep.data(), cmd.data, 100, out.data(), qws, fixed).ok());
+    REQUIRE(
+        e.query_fixed(HeadSet::kVsi, rep.data(), hist, cmd.data, 100, out.data(), qws, fixed).ok());
     check("shared", isa, out.data(), g("shared.out"));
   }
+}
+
+TEST_CASE("golden: novelty of VS, I and VSI representations", "[golden]") {
+  for (Isa isa : supported_isas()) {
+    const Model m = Model::from(weights(), kernels_for(isa));
+    const QueryEngine e(m);
+    for (HeadSet kind : kHeadSets) {
+      const std::string c = std::string("novelty_") + head_set_name(kind);
+      const auto& in = g(c + ".in");
+      std::vector<float> out(static_cast<std::size_t>(rows(in)));
+      for (int i = 0; i < rows(in); ++i) {
+        REQUIRE(e.novelty(kind, in.data + static_cast<std::size_t>(i) * in.shape[1],
+                          out[static_cast<std::size_t>(i)])
+                    .ok());
+      }
+      check(c, isa, out.data(), g(c + ".out"));
+    }
+  }
+}
+
+// Run only on a shipped weight file (models_golden_<name>, FORMAT.md §5): it must be a trained
+// one with its whole record, within the size the repository allows.
+TEST_CASE("shipped weights: a trained file with its provenance and statistics", "[.shipped]") {
+  const std::string path = cahsor::models::test::golden_weights_path();
+  const Model m = Model::load(path, kernels_for(default_isa()));
+  const ModelMetadata& md = m.metadata();
+  INFO(path << ": variant " << md.variant);
+  REQUIRE_FALSE(md.is_random());
+  REQUIRE_FALSE(md.head_sets.empty());
+  REQUIRE(md.training.git_commit.size() >= 7);
+  REQUIRE(md.training.data_manifest_sha256.size() == 64);
+  REQUIRE(md.training.metrics_json != "{}");
+  REQUIRE(md.training.seeds_json != "{}");
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  REQUIRE(static_cast<long>(f.tellg()) <= 25L * 1024 * 1024);
 }

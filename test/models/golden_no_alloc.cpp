@@ -48,7 +48,7 @@ void operator delete[](void* p, std::size_t) noexcept {
 
 using namespace cahsor::models;
 
-TEST_CASE("no allocation after start-up: networks, patch cache, query paths", "[alloc]") {
+TEST_CASE("no allocation after start-up: networks, patch cache, query paths, novelty", "[alloc]") {
 #if defined(CAHSOR_SANITIZED)
   CAHSOR_SKIP("CAHSOR_REQUIRE_ALLOC_COUNT", "allocation counting needs an unsanitized build");
 #endif
@@ -62,8 +62,9 @@ TEST_CASE("no allocation after start-up: networks, patch cache, query paths", "[
   QueryPool pool(e, 2, 64);
   FixedRep fixed;
   std::vector<float> patches(static_cast<std::size_t>(np) * kPatchFloats, 0.25f), out(np * 1024);
-  std::vector<float> imu(2400, 0.1f), rep(1024, 0.03f), cmd(2 * nq, 1.0f), res(3 * nq);
-  std::vector<Query> q(nq, Query{3, 2.0f, 0.1f, 2.0f, 0.05f});
+  std::vector<float> imu(2400, 0.1f), rep(1024, 0.03f), cmd(kCmdRaw * nq, 1.0f), res(3 * nq);
+  const CommandHistory hist{{{2.0f, 0.1f}, {1.9f, 0.1f}, {1.8f, 0.05f}}};
+  std::vector<Query> q(nq, Query{3, 2.0f, 0.1f, 2.0f, 0.05f, hist});
   std::vector<float> speed(2 * np, 1.0f);
 
   const long before = g_news.load();
@@ -74,9 +75,13 @@ TEST_CASE("no allocation after start-up: networks, patch cache, query paths", "[
   e.encode_patches(patches.data(), np, 0, cache, ws);
   // Catch's assertions may allocate: collect the results and assert after counting.
   bool ok = e.query_vs(cache, q.data(), nq, res.data(), qws).ok();
-  ok = ok && e.query_fixed(HeadSet::kVsi, rep.data(), cmd.data(), nq, res.data(), qws, fixed).ok();
+  ok = ok &&
+       e.query_fixed(HeadSet::kVsi, rep.data(), hist, cmd.data(), nq, res.data(), qws, fixed).ok();
   ok = ok && pool.query_vs(cache, q.data(), nq, res.data()).ok();
-  ok = ok && pool.query_fixed(HeadSet::kVs, rep.data(), cmd.data(), nq, res.data()).ok();
+  ok = ok && pool.query_fixed(HeadSet::kVs, rep.data(), hist, cmd.data(), nq, res.data()).ok();
+  float dist = 0.0f;
+  for (HeadSet kind : kHeadSets)
+    ok = ok && e.novelty(kind, rep.data(), dist).ok();
   const long after = g_news.load();
   REQUIRE(ok);
   REQUIRE(after - before == 0);

@@ -25,9 +25,10 @@ TEST_CASE("QueryPool: concurrent chunks equal the single-thread engine, repeated
   e.encode_patches(patches.data(), np, 0, cache, ws);
   std::vector<Query> q(nq);
   std::vector<float> cmd(2 * nq), rep(1024);
+  const CommandHistory hist{{{2.0f, 0.1f}, {1.9f, 0.1f}, {1.8f, 0.05f}}};
   for (int i = 0; i < nq; ++i) {
     q[static_cast<std::size_t>(i)] =
-        Query{i % np, 4.0f * u(rng), u(rng) - 0.5f, 4.0f * u(rng), 0.0f};
+        Query{i % np, 4.0f * u(rng), u(rng) - 0.5f, 4.0f * u(rng), 0.0f, hist};
     cmd[2 * i] = q[static_cast<std::size_t>(i)].v;
     cmd[2 * i + 1] = q[static_cast<std::size_t>(i)].steer;
   }
@@ -37,12 +38,13 @@ TEST_CASE("QueryPool: concurrent chunks equal the single-thread engine, repeated
   FixedRep fixed;
   std::vector<float> ref_vs(3 * nq), ref_fx(3 * nq), out(3 * nq);
   REQUIRE(e.query_vs(cache, q.data(), nq, ref_vs.data(), qws).ok());
-  REQUIRE(e.query_fixed(HeadSet::kVsi, rep.data(), cmd.data(), nq, ref_fx.data(), qws, fixed).ok());
+  REQUIRE(e.query_fixed(HeadSet::kVsi, rep.data(), hist, cmd.data(), nq, ref_fx.data(), qws, fixed)
+              .ok());
   QueryPool pool(e, 2, 16);
   for (int round = 0; round < 20; ++round) {
     REQUIRE(pool.query_vs(cache, q.data(), nq, out.data()).ok());
     REQUIRE(out == ref_vs);
-    REQUIRE(pool.query_fixed(HeadSet::kVsi, rep.data(), cmd.data(), nq, out.data()).ok());
+    REQUIRE(pool.query_fixed(HeadSet::kVsi, rep.data(), hist, cmd.data(), nq, out.data()).ok());
     REQUIRE(out == ref_fx);
   }
 }

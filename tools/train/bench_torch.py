@@ -29,7 +29,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import torch  # noqa: E402
 
 from cahsor_nets import container  # noqa: E402
-from cahsor_nets.export import folded_tensors, load_folded, random_model  # noqa: E402
+from cahsor_nets.export import file_tensors, load_folded, random_model  # noqa: E402
+from cahsor_nets.metadata import synthetic_metadata  # noqa: E402
+from cahsor_nets.nets import CMD_RAW  # noqa: E402
 
 
 def timeit(fn, repeats: int, min_seconds: float) -> tuple[float, float]:
@@ -58,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         tensors = container.read(args.weights).tensors
         source = args.weights
     else:
-        tensors = folded_tensors(random_model(7))
+        tensors = file_tensors(random_model(7), synthetic_metadata(7))
         source = "random seed 7"
     m = load_folded(tensors, torch.float32).eval()
     g = torch.Generator().manual_seed(0)
@@ -97,8 +99,21 @@ def main(argv: list[str] | None = None) -> int:
                                ("heads_vsi", m.heads_vsi, 1024)):
             for b in query_batches:
                 rep = torch.nn.functional.normalize(torch.randn(b, r, generator=g), dim=-1)
-                cmd = torch.randn(b, 2, generator=g)
+                cmd = torch.randn(b, CMD_RAW, generator=g)  # candidate + 3 history commands
                 row(f"{name}(3 heads)", b, lambda h=heads, rep=rep, cmd=cmd: h(rep, cmd))
+
+        for kind, r in (("vs", 512), ("i", 512), ("vsi", 1024)):
+            nv = {f: torch.from_numpy(tensors[f"novelty_{kind}.{f}"]) for f in
+                  ("mean", "components", "variances", "residual_variances")}
+            psi = torch.nn.functional.normalize(torch.randn(1, r, generator=g), dim=-1)
+
+            def novelty(nv=nv, psi=psi):  # FORMAT.md §3.8, as a trainer would write it
+                d = psi - nv["mean"]
+                p = d @ nv["components"].T
+                e = d - p @ nv["components"]
+                return torch.sqrt((p * p / nv["variances"]).sum(-1) + (e * e / nv["residual_variances"]).sum(-1))
+
+            row(f"novelty_{kind}", 1, novelty)
 
         # Composite cycles, batched the obvious way in PyTorch (each patch encoded once, no
         # algebraic factoring), for side-by-side with the C++ query paths.
@@ -107,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
             new = torch.rand(51, 3, 64, 64, generator=g)
             q = 4400  # 550 samples x 8 steps, speed varying per step
             idx = torch.randint(0, 765, (q,), generator=g)
-            spd, cmd = torch.randn(q, 2, generator=g), torch.randn(q, 2, generator=g)
+            spd, cmd = torch.randn(q, 2, generator=g), torch.randn(q, CMD_RAW, generator=g)
 
             def mppi_cycle():
                 grid_v[:51] = m.vs.vision(new)  # the 51 new patches of this frame
@@ -117,10 +132,11 @@ def main(argv: list[str] | None = None) -> int:
             row("mppi_cycle(51 new, 4400 q)", q, mppi_cycle)
         p1, s1 = torch.rand(1, 3, 64, 64, generator=g), torch.randn(1, 2, generator=g)
         cand = torch.randn(1000, 2, generator=g)
+        hist = torch.randn(1, CMD_RAW - 2, generator=g)
 
         def shared_tick():
             rep = torch.cat([m.vs(p1, s1), m.inertia(a, w)], dim=-1)
-            return m.heads_vsi(rep.expand(1000, -1), cand)
+            return m.heads_vsi(rep.expand(1000, -1), torch.cat([cand, hist.expand(1000, -1)], -1))
 
         row("shared_tick(VSI, 1000 cand)", 1000, shared_tick)
     return 0

@@ -1,4 +1,4 @@
-"""Reader and writer of the cahsor weight-file container, format version 1 (models/FORMAT.md §1).
+"""Reader and writer of the cahsor weight-file container, format version 2 (models/FORMAT.md §1).
 
 numpy only (no torch), so tests and tools that only inspect files stay fast.
 """
@@ -16,7 +16,7 @@ import numpy as np
 
 MAGIC = b"CAHSORWT"
 END_MAGIC = b"CEND"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 HEADER_SIZE = 64
 ENTRY_SIZE = 128
 TRAILER_SIZE = 8
@@ -53,11 +53,63 @@ def _align(n: int) -> int:
     return (n + ALIGN - 1) // ALIGN * ALIGN
 
 
+def _json_default(value):
+    """numpy scalars and arrays in a provenance (e.g. training metrics) as JSON numbers/lists."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"provenance value {value!r} ({type(value).__name__}) is not JSON-serialisable")
+
+
+def _refuse_constant(name: str):
+    raise ValueError(f"{name} is not JSON")
+
+
+def _unique_keys(pairs: list) -> dict:
+    """Duplicate keys are refused (the C++ reader does too): which one counts would be ambiguous."""
+    out = {}
+    for k, v in pairs:
+        if k in out:
+            raise ValueError(f"duplicate key {k!r}")
+        out[k] = v
+    return out
+
+
+JSON_MAX_DEPTH = 64
+
+
+def _depth(value) -> int:
+    if isinstance(value, dict):
+        return 1 + max((_depth(v) for v in value.values()), default=0)
+    if isinstance(value, list):
+        return 1 + max((_depth(v) for v in value), default=0)
+    return 0
+
+
+def check_provenance(provenance, where: str = "provenance") -> None:
+    """The container's rules for the provenance object (FORMAT.md §1.5): a JSON object with a
+    string "kind", nested at most JSON_MAX_DEPTH deep; "format_version", where present, is this
+    format's version."""
+    if not isinstance(provenance, dict):
+        raise WeightFileError(f"{where} is not a JSON object")
+    if _depth(provenance) > JSON_MAX_DEPTH:
+        raise WeightFileError(f"{where} is nested deeper than {JSON_MAX_DEPTH} levels")
+    if not isinstance(provenance.get("kind"), str):
+        raise WeightFileError(f"{where}: key 'kind' missing or not a string")
+    if "format_version" in provenance and provenance["format_version"] != FORMAT_VERSION:
+        raise WeightFileError(f"{where}: format_version {provenance['format_version']!r} differs from "
+                              f"the header's {FORMAT_VERSION}")
+
+
 def encode(tensors: dict[str, np.ndarray], provenance: dict) -> bytes:
     """Serialise tensors (any float array, stored as float32) and a provenance JSON object."""
     if not tensors:
         raise ValueError("a weight file needs at least one tensor")
-    prov = json.dumps(provenance, sort_keys=True, ensure_ascii=False).encode("utf-8")
+    check_provenance(provenance)
+    # allow_nan=False: NaN and Infinity are not JSON; the C++ reader would refuse them.
+    prov = json.dumps(provenance, sort_keys=True, ensure_ascii=False, allow_nan=False,
+                      default=_json_default).encode("utf-8")
     n = len(tensors)
     prov_off = HEADER_SIZE + ENTRY_SIZE * n
     data_off = _align(prov_off + len(prov))
@@ -170,11 +222,14 @@ def decode(data: bytes, where: str = "<bytes>") -> WeightFile:
         raise fail(f"file checksum mismatch at byte {body}: stored {stored:#010x}, computed {got:#010x} "
                    f"(header, table, provenance or padding damaged)")
     try:
-        provenance = json.loads(bytes(data[prov_off:prov_off + prov_size]).decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        provenance = json.loads(bytes(data[prov_off:prov_off + prov_size]).decode("utf-8"),
+                                parse_constant=_refuse_constant, object_pairs_hook=_unique_keys)
+    except (UnicodeDecodeError, json.JSONDecodeError, ValueError) as e:
         raise fail(f"provenance at byte {prov_off} is not UTF-8 JSON: {e}") from None
-    if not isinstance(provenance, dict):
-        raise fail(f"provenance at byte {prov_off} is not a JSON object")
+    try:
+        check_provenance(provenance, f"provenance at byte {prov_off}")
+    except WeightFileError as e:
+        raise fail(str(e)) from None
     tensors = {}
     for name, shape, off, nbytes, _, _ in entries:
         tensors[name] = np.frombuffer(data, dtype="<f4", count=nbytes // 4, offset=off).reshape(shape).copy()

@@ -2,6 +2,7 @@
 
     python3 -m cahsor_nets.golden --out-dir DIR [--seed 7]   # weights_seed7.cahw + vectors_seed7.cahw
     python3 -m cahsor_nets.golden --kernels FILE              # small kernel-level vectors
+    python3 -m cahsor_nets.golden --weights W.cahw --out V.cahw  # vectors for a shipped weight file
 
 References are computed in float64 from the float32 tensors exactly as stored in the files.
 """
@@ -17,9 +18,9 @@ import scipy.signal
 import torch
 import torch.nn.functional as F
 
-from . import container
-from .export import folded_tensors, load_folded, provenance, random_model
-from .nets import FS_HZ, IMU_WINDOW
+from . import container, metadata
+from .export import file_tensors, git_commit, load_folded, provenance, random_model
+from .nets import CMD_HISTORY, FS_HZ, IMU_WINDOW
 
 F64 = torch.float64
 
@@ -55,8 +56,26 @@ def psd_reference(x: np.ndarray) -> np.ndarray:
     return _f32(scipy.signal.periodogram(_f32(x).astype(np.float64), fs=FS_HZ, axis=-2)[1])
 
 
-def commands(rng: np.random.Generator, n: int) -> np.ndarray:
+def candidates(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Candidate commands (v m/s, δ rad) [n, 2] over the Hunter SE's range."""
     return _f32(np.stack([rng.uniform(-1.0, 4.8, n), rng.uniform(-0.51, 0.51, n)], axis=1))
+
+
+def history(rng: np.random.Generator, n: int, newest: np.ndarray | None = None) -> np.ndarray:
+    """Command histories [n, 6] (v₋₁, δ₋₁, v₋₂, δ₋₂, v₋₃, δ₋₃): a random walk back from `newest`
+    (or a random command), in steps of a few cm/s and mrad, like 20 ms apart."""
+    h = np.empty((n, 2 * CMD_HISTORY))
+    cur = candidates(rng, n).astype(np.float64) if newest is None else np.asarray(newest, np.float64)
+    for j in range(CMD_HISTORY):
+        cur = cur + np.stack([rng.normal(0, 0.08, n), rng.normal(0, 0.02, n)], axis=1)
+        h[:, 2 * j:2 * j + 2] = cur
+    return _f32(h)
+
+
+def commands(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Raw command rows [n, 8]: candidate (v, δ), then a history of 3 commands near it."""
+    c = candidates(rng, n)
+    return _f32(np.concatenate([c, history(rng, n, c)], axis=1))
 
 
 def speeds(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -126,12 +145,25 @@ def network_vectors(tensors: dict[str, np.ndarray], seed: int) -> dict[str, np.n
     p = _f32(rng.uniform(0, 1, (1, 3, 64, 64)))
     s = speeds(rng, 1)
     acc, gyr = imu_windows(rng, 1, gravity=True), _f32(0.3 * imu_windows(rng, 1, gravity=False))
-    c = commands(rng, 100)
+    c = candidates(rng, 100)
+    h = history(rng, 1)
     g["golden.shared.in_patch"], g["golden.shared.in_speed"] = p, s
-    g["golden.shared.in_accel"], g["golden.shared.in_gyro"], g["golden.shared.in_cmd"] = acc, gyr, c
+    g["golden.shared.in_accel"], g["golden.shared.in_gyro"] = acc, gyr
+    g["golden.shared.in_cmd"], g["golden.shared.in_history"] = c, h
     rep = torch.cat([m.vs(_t(p), _t(s)), m.inertia(_t(acc), _t(gyr))], dim=-1)
     g["golden.shared.rep"] = _np(rep)
-    g["golden.shared.out"] = _np(m.heads_vsi(rep.expand(100, -1), _t(c)))
+    rows = torch.cat([_t(c), _t(h).expand(100, -1)], dim=-1)
+    g["golden.shared.out"] = _np(m.heads_vsi(rep.expand(100, -1), rows))
+
+    for kind, width in metadata.REP_KINDS.items():
+        stats = {f: tensors[f"novelty_{kind}.{f}"] for f in metadata.NOVELTY_FIELDS}
+        x = unit_rows(rng, 8, width) if kind != "vsi" else np.concatenate(
+            [unit_rows(rng, 8, 512), unit_rows(rng, 8, 512)], 1)
+        x[0] = stats["mean"]  # distance 0 up to rounding
+        x[1] = stats["mean"] + 0.01 * stats["components"][0]  # along the main direction
+        x[2] = 3.0 * x[2]  # far out
+        g[f"golden.novelty_{kind}.in"] = _f32(x)
+        g[f"golden.novelty_{kind}.out"] = _f32(metadata.novelty_distance(stats, _f32(x)))
     return g
 
 
@@ -181,10 +213,13 @@ def kernel_vectors(seed: int = 11) -> dict[str, np.ndarray]:
 
 def write_network_files(out_dir: str, seed: int) -> list[str]:
     os.makedirs(out_dir, exist_ok=True)
-    tensors = folded_tensors(random_model(seed))
+    meta = metadata.synthetic_metadata(seed, git_commit())
+    tensors = file_tensors(random_model(seed), meta)
+    source = {"type": "random", "seed": seed}
+    prov = provenance(source, meta)
     wpath = os.path.join(out_dir, f"weights_seed{seed}.cahw")
     vpath = os.path.join(out_dir, f"vectors_seed{seed}.cahw")
-    container.write(wpath, tensors, provenance({"type": "random", "seed": seed}))
+    container.write(wpath, tensors, prov)
     stored = container.read(wpath).tensors  # the references use exactly what the file holds
     container.write(vpath, network_vectors(stored, seed),
                     provenance({"type": "random", "seed": seed, "weights": os.path.basename(wpath)},
@@ -192,22 +227,46 @@ def write_network_files(out_dir: str, seed: int) -> list[str]:
     written = [wpath, vpath]
     for suffix, bad in bad_weight_sets(tensors).items():
         path = os.path.join(out_dir, f"weights_seed{seed}_{suffix}.cahw")
-        container.write(path, bad, provenance({"type": "random", "seed": seed, "defect": suffix}))
+        container.write(path, bad, dict(prov, source=dict(source, defect=suffix)))
+        written.append(path)
+    for suffix, bad in bad_provenances(prov).items():
+        path = os.path.join(out_dir, f"weights_seed{seed}_{suffix}.cahw")
+        container.write(path, {"stats.quantile_levels": tensors["stats.quantile_levels"]}, bad)
         written.append(path)
     return written
 
 
 def bad_weight_sets(tensors: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
     """Container-valid files the model loader must refuse, naming the tensor (FORMAT.md §5)."""
-    bad_shape = dict(tensors)
-    bad_shape["heads_vsi.bumpiness.fc1.weight"] = tensors["heads_vsi.bumpiness.fc1.weight"][:, :1025]
+    def changed(name: str, fn) -> dict[str, np.ndarray]:
+        t = dict(tensors)
+        t[name] = fn(tensors[name].copy())
+        return t
+
+    def set_at(index, value):
+        def fn(a):
+            a[index] = value
+            return a
+        return fn
+
+    bad_shape = changed("heads_vsi.bumpiness.fc1.weight", lambda a: a[:, :1033])
     missing = {k: v for k, v in tensors.items() if k != "heads_i.roll.fc3.bias"}
     extra = dict(tensors)
     extra["heads_vs.roll.fc4.weight"] = np.ones((1, 1), np.float32)
-    nan = dict(tensors)
-    nan["vs.fc2.bias"] = tensors["vs.fc2.bias"].copy()
-    nan["vs.fc2.bias"][17] = np.nan
-    return {"bad_shape": bad_shape, "missing_tensor": missing, "extra_tensor": extra, "nan": nan}
+    # Defects of the metadata tensors' values are patched into copies of the good file by the C++
+    # tests (test/models/golden_loader.cpp), which keeps the build tree small.
+    return {"bad_shape": bad_shape, "missing_tensor": missing, "extra_tensor": extra,
+            "nan": changed("vs.fc2.bias", set_at(17, np.nan))}
+
+
+def bad_provenances(prov: dict) -> dict[str, dict]:
+    """Weight-file provenances the model loader must refuse, naming the key (FORMAT.md §5). The
+    loader checks the provenance before any tensor, so these files hold one small tensor."""
+    no_commit = dict(prov, training={k: v for k, v in prov["training"].items() if k != "git_commit"})
+    no_variant = {k: v for k, v in prov.items() if k != "variant"}
+    return {"no_commit": no_commit, "no_variant": no_variant,
+            "bad_head_set": dict(prov, head_sets=["vs", "xyz"]),
+            "bad_period": dict(prov, command_period_s=-0.02)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -216,13 +275,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out-dir", help="write weights_seed<S>.cahw and vectors_seed<S>.cahw here")
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--kernels", help="write the kernel-level vectors to this file")
+    ap.add_argument("--weights", help="an existing weight file (e.g. a shipped one): write its vectors to --out")
+    ap.add_argument("--out", help="vectors file for --weights")
     args = ap.parse_args(argv)
-    if not args.out_dir and not args.kernels:
-        ap.error("give --out-dir and/or --kernels")
+    if not args.out_dir and not args.kernels and not args.weights:
+        ap.error("give --out-dir, --kernels and/or --weights with --out")
+    if bool(args.weights) != bool(args.out):
+        ap.error("--weights and --out go together")
     torch.set_num_threads(1)
     if args.out_dir:
         for p in write_network_files(args.out_dir, args.seed):
             print(f"wrote {p}", file=sys.stderr)
+    if args.weights:
+        w = container.read(args.weights)
+        if w.kind != "cahsor-weights":
+            ap.error(f"{args.weights}: kind {w.kind!r} is not a weight file")
+        container.write(args.out, network_vectors(w.tensors, args.seed),
+                        provenance({"type": "file", "seed": args.seed, "weights": os.path.basename(args.weights),
+                                    "variant": w.provenance.get("variant")}, kind="cahsor-golden"))
+        print(f"wrote {args.out}", file=sys.stderr)
     if args.kernels:
         container.write(args.kernels, kernel_vectors(),
                         provenance({"type": "random", "seed": 11}, kind="cahsor-kernels"))

@@ -4,8 +4,14 @@ Architecture from the paper and the authors' code (reference/cahsor_original_cod
 exact op order and the tensor names are the contract in models/FORMAT.md.
 
 Deliberate departures from the original code (its bugs, see the reference §6):
-- The kinodynamic heads take [representation ‖ (v, steering)] as in the paper (u_t = (v, ω), on the
-  Hunter an Ackermann steering angle), not the 6-d command history through a command encoder.
+- The kinodynamic heads take the paper's candidate command u_t = (v, ω) (on the Hunter an Ackermann
+  steering angle) plus the last three commands actually sent and the change against the last one
+  (FORMAT.md §3.6), not the original code's 6-d command history through a command encoder. Roll is
+  an angular acceleration: it depends on how fast the command changes, not only on its value.
+- The heads normalise the representation and the command separately: a LayerNorm on ψ alone and a
+  fixed standardisation of the command features (training mean/std). A LayerNorm over the
+  concatenation [ψ ‖ command] let the few unit-scale command entries set its statistics (ψ is
+  L2-normalised, its entries are ~1/√R), which gated the representation by the command.
 - Each representation has its own head set with the matching input width (VS 512, I 512,
   VSI 1024), so training and deployment cannot disagree on the modality (original bug 1).
 - The TRON loss weights both visual-inertial terms by 0.5 (the paper), not 1.0 and 0.5.
@@ -27,7 +33,20 @@ IMU_WINDOW = 400  # 2 s at 200 Hz
 PSD_BINS = IMU_WINDOW // 2 + 1  # 201 bins, 0..100 Hz in 0.5 Hz steps
 REP = 512
 BN_EPS = 1e-5
+LN_EPS = 1e-5
 LABELS = ("sliding", "roll", "bumpiness")
+CMD_HISTORY = 3  # commands actually sent before the candidate, newest first
+CMD_RAW = 2 * (1 + CMD_HISTORY)  # (v, δ) of the candidate, then of each history command
+CMD_FEATURES = CMD_RAW + 2  # + (Δv, Δδ) of the candidate against the newest history command
+
+
+def command_features(raw: torch.Tensor) -> torch.Tensor:
+    """[..., 8] raw commands (v, δ, v₋₁, δ₋₁, v₋₂, δ₋₂, v₋₃, δ₋₃) -> [..., 10] features: the raw
+    values followed by (v − v₋₁, δ − δ₋₁) (FORMAT.md §3.6). Physical units: m/s and rad."""
+    if raw.shape[-1] != CMD_RAW:
+        raise ValueError(f"command rows need {CMD_RAW} values (candidate + {CMD_HISTORY} history "
+                         f"commands), got {raw.shape[-1]}")
+    return torch.cat([raw, raw[..., 0:2] - raw[..., 2:4]], dim=-1)
 
 
 def periodogram_psd(x: torch.Tensor, fs: float = FS_HZ) -> torch.Tensor:
@@ -227,38 +246,40 @@ def tron_loss(rho_v1s: torch.Tensor, rho_v2s: torch.Tensor, rho_i: torch.Tensor)
 
 
 class Head(nn.Module):
-    """LayerNorm(R+2) -> 256 -> LeakyReLU -> 64 -> LeakyReLU -> 1."""
+    """[LayerNorm_R(ψ) ‖ standardised command features] -> 256 -> LeakyReLU -> 64 -> LeakyReLU -> 1."""
 
-    def __init__(self, width: int):
+    def __init__(self, rep_dim: int):
         super().__init__()
-        self.ln = nn.LayerNorm(width, eps=1e-5)
-        self.fc1 = nn.Linear(width, 256)
+        self.ln = nn.LayerNorm(rep_dim, eps=LN_EPS)
+        self.fc1 = nn.Linear(rep_dim + CMD_FEATURES, 256)
         self.fc2 = nn.Linear(256, 64)
         self.fc3 = nn.Linear(64, 1)
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        h = F.leaky_relu(self.fc1(self.ln(x)), 0.01)
+    def forward(self, rep: torch.Tensor, cmd_std: torch.Tensor) -> torch.Tensor:
+        x = torch.cat([self.ln(rep), cmd_std], dim=-1)
+        h = F.leaky_relu(self.fc1(x), 0.01)
         return self.fc3(F.leaky_relu(self.fc2(h), 0.01))
 
 
 class KinodynamicHeads(nn.Module):
-    """The three independent heads (sliding, roll, bumpiness) on [psi ‖ (v, steering)]."""
+    """The three independent heads (sliding, roll, bumpiness) on ψ and the command features."""
 
     def __init__(self, rep_dim: int):
         super().__init__()
         self.rep_dim = rep_dim
-        self.register_buffer("cmd_mean", torch.zeros(2))
-        self.register_buffer("cmd_std", torch.ones(2))
+        self.register_buffer("cmd_mean", torch.zeros(CMD_FEATURES))
+        self.register_buffer("cmd_std", torch.ones(CMD_FEATURES))
         self.register_buffer("label_mean", torch.zeros(3))
         self.register_buffer("label_std", torch.ones(3))
-        self.sliding = Head(rep_dim + 2)
-        self.roll = Head(rep_dim + 2)
-        self.bumpiness = Head(rep_dim + 2)
+        self.sliding = Head(rep_dim)
+        self.roll = Head(rep_dim)
+        self.bumpiness = Head(rep_dim)
 
     def forward_z(self, rep: torch.Tensor, cmd: torch.Tensor) -> torch.Tensor:
-        """Outputs in normalised label space, [B, 3] (the training target space)."""
-        x = torch.cat([rep, (cmd - self.cmd_mean) / self.cmd_std], dim=-1)
-        return torch.cat([self.sliding(x), self.roll(x), self.bumpiness(x)], dim=-1)
+        """Outputs in normalised label space, [B, 3] (the training target space).
+        rep [B, R]; cmd [B, 8] raw commands (see command_features)."""
+        c = (command_features(cmd) - self.cmd_mean) / self.cmd_std
+        return torch.cat([self.sliding(rep, c), self.roll(rep, c), self.bumpiness(rep, c)], dim=-1)
 
     def normalise_labels(self, y: torch.Tensor) -> torch.Tensor:
         return (y - self.label_mean) / self.label_std
@@ -303,7 +324,8 @@ class CahsorNets(nn.Module):
 
     def set_statistics(self, stats: dict[str, torch.Tensor]) -> None:
         """Install dataset statistics. Keys: speed_mean/std (2), accel_mean/std (3),
-        gyro_mean/std (3), cmd_mean/std (2), label_mean/std (3, order sliding, roll, bumpiness).
+        gyro_mean/std (3), cmd_mean/std (10, the command features of command_features()),
+        label_mean/std (3, order sliding, roll, bumpiness).
         Every std must be > 0 (add the training epsilon before calling)."""
         def put(buf: torch.Tensor, key: str) -> None:
             value = torch.as_tensor(stats[key], dtype=buf.dtype).reshape(buf.shape)
@@ -360,8 +382,10 @@ def randomize_(model: CahsorNets, seed: int) -> CahsorNets:
         "accel_std": u(3, 0.5, 2.0),
         "gyro_mean": nrm(3, 0.02),
         "gyro_std": u(3, 0.2, 1.0),
-        "cmd_mean": nrm(2, 0.3) + torch.tensor([1.5, 0.0], dtype=torch.float64),
-        "cmd_std": u(2, 0.3, 2.0),
+        # v, δ of the candidate and the three history commands, then Δv, Δδ (small).
+        "cmd_mean": nrm(CMD_FEATURES, 0.3) + torch.tensor([1.5, 0.0] * (1 + CMD_HISTORY) + [0.0, 0.0],
+                                                          dtype=torch.float64),
+        "cmd_std": torch.cat([u(CMD_RAW, 0.3, 2.0), u(2, 0.05, 0.3)]),
         "label_mean": nrm(3, 0.3),
         "label_std": u(3, 0.5, 2.0),
     }
@@ -374,8 +398,8 @@ def parameter_count(module: nn.Module) -> int:
 
 
 __all__ = [
-    "BN_EPS", "CahsorNets", "ConvMishBN", "FS_HZ", "Head", "IMU_WINDOW", "InertiaEncoder",
-    "KinodynamicHeads", "LABELS", "PSD_BINS", "Projector", "SkipBlock", "SpeedEncoder",
-    "VisionEncoder", "VisionSpeedEncoder", "barlow_loss", "parameter_count", "periodogram_psd",
-    "randomize_", "tron_loss",
+    "BN_EPS", "CMD_FEATURES", "CMD_HISTORY", "CMD_RAW", "CahsorNets", "ConvMishBN", "FS_HZ", "Head",
+    "IMU_WINDOW", "InertiaEncoder", "KinodynamicHeads", "LABELS", "LN_EPS", "PSD_BINS", "Projector",
+    "SkipBlock", "SpeedEncoder", "VisionEncoder", "VisionSpeedEncoder", "barlow_loss",
+    "command_features", "parameter_count", "periodogram_psd", "randomize_", "tron_loss",
 ]

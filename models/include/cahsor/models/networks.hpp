@@ -1,10 +1,12 @@
 #pragma once
 // The CAHSOR networks on the hand-written kernels (op order: models/FORMAT.md §3).
 //
-// Model::load() reads one weight file, checks the exact tensor set and every shape, and repacks
-// the weights once into the kernels' layouts (folding input normalisation into first layers,
-// BatchNorm into per-channel affines, the 2×2 skip convolutions into dense 256×256 maps). After
-// that nothing allocates: every call works in a Workspace the caller made at start-up.
+// Model::load() reads one weight file, checks its provenance keys and metadata (metadata.hpp),
+// the exact tensor set and every shape, and repacks the weights once into the kernels' layouts
+// (folding input normalisation into first layers, BatchNorm into per-channel affines, the 2×2
+// skip convolutions into dense 256×256 maps, the heads' LayerNorm and command standardisation
+// into their first layers). After that nothing allocates: every call works in a Workspace the
+// caller made at start-up.
 //
 // Workspace API: `Workspace ws(model, max_batch)` sizes one arena for batches of up to
 // max_batch rows (patches, speeds, IMU windows, head rows); a call with a larger batch throws
@@ -14,25 +16,23 @@
 #include <string>
 
 #include "cahsor/models/kernels.hpp"
+#include "cahsor/models/metadata.hpp"
 #include "cahsor/models/weights.hpp"
 
 namespace cahsor::models {
 
 inline constexpr int kPatchSide = 64;
 inline constexpr int kPatchFloats = 3 * kPatchSide * kPatchSide;
-inline constexpr int kRep = 512;
 inline constexpr int kImuWindow = 400;
 inline constexpr int kPsdBins = 201;
 inline constexpr float kImuRateHz = 200.0f;
 inline constexpr int kHeadHidden1 = 256;
 inline constexpr int kHeadHidden2 = 64;
-inline constexpr int kHeadCount = 3;  // sliding, roll, bumpiness (output order)
-
-enum class HeadSet { kVs, kI, kVsi };
-const char* head_set_name(HeadSet h);
-inline constexpr int head_rep_size(HeadSet h) {
-  return h == HeadSet::kVsi ? 2 * kRep : kRep;
-}
+// Command rows (FORMAT.md §3.6): the candidate (v, δ), then the last kCmdHistory commands sent,
+// newest first, kCmdRaw values; the heads' features add (v − v₋₁, δ − δ₋₁).
+inline constexpr int kCmdHistory = 3;
+inline constexpr int kCmdRaw = 2 * (1 + kCmdHistory);
+inline constexpr int kCmdFeatures = kCmdRaw + 2;
 
 class Model;
 
@@ -66,6 +66,9 @@ class Model {
 
   const Kernels& kernels() const { return *k_; }
   const std::string& provenance() const { return provenance_; }
+  // Variant, head sets, training record, label and novelty statistics (FORMAT.md §1.5, §3.8-3.9).
+  const ModelMetadata& metadata() const { return meta_; }
+  const std::string& variant() const { return meta_.variant; }
 
   // patches [n][3][64][64] (CHW, RGB in [0,1]) → ψV [n][512]. trunk (optional) [n][256].
   void vision(const float* patches, int n, float* out, Workspace& ws, float* trunk = nullptr) const;
@@ -87,8 +90,10 @@ class Model {
                float* psd_accel = nullptr, float* psd_gyro = nullptr) const;
   // Barlow Twins projector [n][512] → [n][1024].
   void projector(const float* x, int n, float* out, Workspace& ws) const;
-  // Plain heads: LayerNorm on the concatenation, three MLPs. rep [n][R], cmd (v, δ) [n][2]
-  // → out [n][3] physical (sliding, roll, bumpiness); out_z (optional) normalised.
+  // Plain heads, as FORMAT.md §3.6 writes them: per head LayerNorm on ψ, the standardised command
+  // features beside it, three MLPs. rep [n][R], cmd [n][kCmdRaw] raw command rows (candidate,
+  // then the history) → out [n][3] physical (sliding, roll, bumpiness); out_z (optional)
+  // normalised.
   void heads(HeadSet set, const float* rep, const float* cmd, int n, float* out, Workspace& ws,
              float* out_z = nullptr) const;
 
@@ -98,20 +103,22 @@ class Model {
     AlignedFloats w, scale, shift;
   };
   struct Head {
-    AlignedFloats ln_w, ln_b;  // [D]
-    PackedLinear fc1, fc2;
+    AlignedFloats ln_w, ln_b;  // [R]
+    PackedLinear fc1, fc2;     // fc1 as in the file: R + kCmdFeatures inputs
   };
   struct HeadBlock {
     int rep = 0;
-    float cmd_mean[2] = {}, cmd_inv_std[2] = {};
+    float cmd_mean[kCmdFeatures] = {}, cmd_inv_std[kCmdFeatures] = {};
     AlignedFloats label_mean, label_std;  // [3]
     Head head[kHeadCount];
     PackedLinear fc3;  // stacked last layers: block-diagonal 192 → 3
-    // Factorised first layers of the three heads, stacked (768 columns):
-    // z = (A·ψ + c₀·B₀ + c₁·B₁ − μ·U)/σ + E, [A B] = W·diag(γ), U = W·γ, E = W·β + b.
-    AlignedFloats fa;    // pack_b, K = rep, N = 768
-    AlignedFloats fvec;  // [3][768]: B₀, B₁, U
-    AlignedFloats fe;    // [768]
+    // Factorised first layers of the three heads, stacked (768 columns), FORMAT.md §3.6:
+    // h = (A·ψ − μ_ψ·U)/σ_ψ + W_raw·r + E', A = W_ψ·diag(γ), U = A·1, W_raw the command columns
+    // with the standardisation and the differences folded in, E' = W_ψ·β + b − W_c·(m/s).
+    AlignedFloats fa;     // pack_b, K = rep + kCmdRaw, N = 768: rows [A; W_raw] (K-major)
+    AlignedFloats fu;     // [768] U
+    AlignedFloats fe;     // [768] E'
+    AlignedFloats fcand;  // [2][768] W_raw's candidate columns (v, δ)
   };
   const HeadBlock& head_block(HeadSet s) const { return heads_[static_cast<int>(s)]; }
 
@@ -119,6 +126,7 @@ class Model {
   friend class Workspace;
   friend class QueryEngine;
   Model() = default;
+  void load_heads(const WeightFile& f, HeadSet hs);
   void vision_trunk_one(const float* patch, float* trunk, Workspace& ws) const;
   // The real DFT of m detrended 400-sample rows as one product: spec [m][402] (cos, −sin).
   void dft_rows(const float* rows, int m, float* spec) const;
@@ -131,6 +139,7 @@ class Model {
 
   const Kernels* k_ = nullptr;
   std::string provenance_;
+  ModelMetadata meta_;
   Conv conv_[9];         // block1, skip1×2, block2, skip2×2, block3, skip3×2 (3×3 convs)
   PackedLinear block4_;  // im2col GEMM 800 → 64
   AlignedFloats block4_scale_, block4_shift_;

@@ -1,19 +1,25 @@
 #pragma once
 // The factorised query path: what the shared-control filter and MPPI call every tick.
 //
-// Exact algebra (models/FORMAT.md §3, performance_anchors.md §2.4), every step tested against the
-// plain networks:
+// Exact algebra (models/FORMAT.md §3.6, performance_anchors.md §2.4), every step tested against
+// the plain networks:
 //  - each patch is encoded once into a PatchCache row: pre = W_x·ψV + b₁ + W_v·b_S2, the patch half
 //    of VS fc1 with the speed encoder's last bias folded in;
 //  - VS fc1 over [ψV ‖ ψS] is split: the speed half is (W_v·W_S2)·mish(W_S1'·s + b_S1'), a
 //    512×128 product (input normalisation folded into W_S1'), added to the cached patch row;
-//  - the heads' LayerNorm over [ψ ‖ c] is folded into their first layers through Σ and Σ² of the
-//    parts, so nothing is concatenated: z = (A·ψ + c₀B₀ + c₁B₁ − μU)/σ + E; with ψ = y/‖y‖ the
-//    normalisation is folded too (scale the low-rank terms by ‖y‖, divide once);
-//  - the three heads' first layers are stacked into one GEMM (768 columns), their last layers
-//    into one block-diagonal GEMM whose epilogue de-normalises the labels.
+//  - the heads' LayerNorm over ψ is folded into their first layers through Σψ and Σψ², and with
+//    ψ = y/‖y‖ the L2 normalisation too: h = (A·y − ‖y‖μU)/(‖y‖σ) + W_raw·r + E'. The command rows
+//    ride along as 8 extra inputs of the same product, pre-scaled by ‖y‖σ, so one GEMM of
+//    K = 512 + 8 gives the first layers of all three heads (768 columns);
+//  - for one fixed representation (the shared-control tick) the ψ part and the shared command
+//    history are one vector per tick, and each candidate (v, δ) is a rank-2 update of it;
+//  - the three heads' last layers are one block-diagonal GEMM whose epilogue de-normalises.
 // Queries run in chunks of at most QueryWorkspace::chunk() rows so every intermediate stays in
 // L2; nothing allocates after construction.
+//
+// Thread safety: a QueryEngine is a const view of an immutable Model; any number of threads may
+// call it at once, each with its own QueryWorkspace and FixedRep. A QueryPool belongs to one
+// calling thread at a time.
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -25,12 +31,25 @@
 
 namespace cahsor::models {
 
-// One MPPI-style query: the patch the rollout state reaches, the candidate command (v, δ) and
-// the speed-encoder input (vx, vy) the rollout predicts at that step.
+// A command as the vehicle receives it: speed (m/s, forward +) and Ackermann steering (rad, left
+// +).
+struct Command {
+  float v = 0.0f, steer = 0.0f;
+};
+
+// The last kCmdHistory commands sent, newest first, one control period apart (FORMAT.md §3.6;
+// the period is Model::metadata().command_period_s).
+struct CommandHistory {
+  Command last[kCmdHistory];
+};
+
+// One MPPI-style query: the patch the rollout state reaches, the candidate command (v, δ), the
+// speed-encoder input (vx, vy) the rollout predicts at that step, and the commands before it.
 struct Query {
   std::int32_t patch = 0;
   float v = 0.0f, steer = 0.0f;
   float speed_vx = 0.0f, speed_vy = 0.0f;
+  CommandHistory history;
 };
 
 enum class QueryError : std::uint8_t { kNone, kBadPatchIndex, kNonFiniteInput, kBadCount };
@@ -71,14 +90,13 @@ class QueryWorkspace {
   std::vector<std::int32_t> rows_;
 };
 
-// Precomputed once per representation (e.g. per shared-control tick): A·ψ, Σψ, Σψ².
+// Precomputed once per representation and history (e.g. per shared-control tick): the three
+// heads' first layers with the candidate's (v, δ) at zero, so a candidate adds v·B_v + δ·B_δ.
 struct FixedRep {
   FixedRep();
   HeadSet set = HeadSet::kVsi;
-  // The 4 × 768 matrix [A·ψ; B₀; B₁; U], row-major: per candidate the first layers are the
-  // rank-4 product [1/σ, c₀/σ, c₁/σ, −μ/σ] · this, plus E.
-  AlignedFloats basis;
-  double sum = 0.0, sumsq = 0.0;
+  AlignedFloats h0;   // [768]
+  AlignedFloats row;  // [R + kCmdRaw] the product's input row
 };
 
 class QueryEngine {
@@ -96,16 +114,23 @@ class QueryEngine {
   // VS heads for queries against cached patches: out [n][3] physical (sliding, roll, bumpiness).
   QueryStatus query_vs(const PatchCache& cache, const Query* q, int n, float* out,
                        QueryWorkspace& ws) const;
-  // Heads of `set` on one fixed representation rep [R] for n candidate commands cmd [n][2].
-  QueryStatus query_fixed(HeadSet set, const float* rep, const float* cmd, int n, float* out,
-                          QueryWorkspace& ws, FixedRep& fixed) const;
+  // Heads of `set` on one representation rep [R] (ψVS, ψI or [ψVS ‖ ψI]) for n candidates cand
+  // [n][2] (v, δ) that share one history: out [n][3] physical (sliding, roll, bumpiness).
+  QueryStatus query_fixed(HeadSet set, const float* rep, const CommandHistory& history,
+                          const float* cand, int n, float* out, QueryWorkspace& ws,
+                          FixedRep& fixed) const;
+  // The novelty score of rep [R] for the representation kind `kind` (FORMAT.md §3.8), into
+  // `distance`; compare with model().metadata().novelty_model(kind) quantiles or threshold. No
+  // allocation, no workspace (16 KB of stack), thread-safe.
+  QueryStatus novelty(HeadSet kind, const float* rep, float& distance) const;
 
   // Building blocks (chunk ≤ ws.chunk(); inputs already validated).
   QueryStatus validate(const PatchCache& cache, const Query* q, int n) const;
   void vs_chunk(const PatchCache& cache, const Query* q, int n, float* out,
                 QueryWorkspace& ws) const;
-  QueryStatus prepare_fixed(HeadSet set, const float* rep, FixedRep& fixed) const;
-  void fixed_chunk(const FixedRep& fixed, const float* cmd, int n, float* out,
+  QueryStatus prepare_fixed(HeadSet set, const float* rep, const CommandHistory& history,
+                            FixedRep& fixed) const;
+  void fixed_chunk(const FixedRep& fixed, const float* cand, int n, float* out,
                    QueryWorkspace& ws) const;
 
  private:
@@ -129,13 +154,14 @@ class QueryPool {
   int threads() const { return static_cast<int>(ws_.size()); }
 
   QueryStatus query_vs(const PatchCache& cache, const Query* q, int n, float* out);
-  QueryStatus query_fixed(HeadSet set, const float* rep, const float* cmd, int n, float* out);
+  QueryStatus query_fixed(HeadSet set, const float* rep, const CommandHistory& history,
+                          const float* cand, int n, float* out);
 
  private:
   struct Job {
     const PatchCache* cache = nullptr;
     const Query* q = nullptr;
-    const float* cmd = nullptr;
+    const float* cand = nullptr;
     float* out = nullptr;
     int n = 0;
     bool fixed = false;

@@ -1,8 +1,9 @@
 #pragma once
-// Reader of the weight-file container (models/FORMAT.md, version 1): reads the file once into
+// Reader of the weight-file container (models/FORMAT.md, version 2): reads the file once into
 // 64-byte aligned memory and validates all of it (magic, version, table, names, dtype, shapes,
-// offsets, per-tensor and file CRC-32, end magic) before anything uses it. Every error is a
-// WeightFileError whose message names the file and, where there is one, the tensor.
+// offsets, per-tensor and file CRC-32, end magic, the provenance JSON and its "kind") before
+// anything uses it. Every error is a WeightFileError whose message names the file and, where
+// there is one, the tensor or the byte offset.
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
@@ -13,7 +14,11 @@
 #include <string_view>
 #include <vector>
 
+#include "cahsor/models/json.hpp"
+
 namespace cahsor::models {
+
+inline constexpr std::uint32_t kFormatVersion = 2;
 
 class WeightFileError : public std::runtime_error {
  public:
@@ -48,7 +53,10 @@ struct TensorView {
   std::uint32_t shape[4] = {0, 0, 0, 0};
   const float* data = nullptr;
   std::size_t count = 0;
+  std::uint64_t offset = 0;  // byte offset of the data in the file
   std::string shape_string() const;
+  // "tensor 'NAME' element I (byte B)", for error messages.
+  std::string where(std::size_t element) const;
 };
 
 class WeightFile {
@@ -59,8 +67,12 @@ class WeightFile {
   static WeightFile parse(std::span<const std::byte> bytes, const std::string& label);
 
   const std::string& path() const { return path_; }
+  // The provenance JSON text, and parsed (checked: an object with a string "kind").
   const std::string& provenance() const { return provenance_; }
-  // The provenance "kind" ("cahsor-weights", "cahsor-golden", "cahsor-kernels"), "" if absent.
+  const JsonValue& provenance_json() const { return provenance_json_; }
+  // Byte offset of the provenance text in the file (JSON offsets are relative to it).
+  std::uint64_t provenance_offset() const { return provenance_offset_; }
+  // The provenance "kind" ("cahsor-weights", "cahsor-golden", "cahsor-kernels").
   const std::string& kind() const { return kind_; }
   const std::vector<TensorView>& tensors() const { return tensors_; }
   const TensorView* find(std::string_view name) const;
@@ -70,6 +82,8 @@ class WeightFile {
  private:
   std::string path_;
   std::string provenance_;
+  JsonValue provenance_json_;
+  std::uint64_t provenance_offset_ = 0;
   std::string kind_;
   AlignedFloats storage_;
   std::vector<TensorView> tensors_;

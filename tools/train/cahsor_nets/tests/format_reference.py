@@ -80,17 +80,31 @@ class FileNets:
         return self.lin("projector.fc2", torch.where(h >= 0, h, a * h))
 
     def heads_z(self, p, rep, cmd):
-        c = (cmd - self.t[f"{p}.cmd_mean"]) / self.t[f"{p}.cmd_std"]
-        x = torch.cat([rep, c], -1)
+        # Command features: raw (v, δ, v₋₁, δ₋₁, v₋₂, δ₋₂, v₋₃, δ₋₃), then v − v₋₁, δ − δ₋₁.
+        f = torch.cat([cmd, cmd[:, 0:2] - cmd[:, 2:4]], -1)
+        c = (f - self.t[f"{p}.cmd_mean"]) / self.t[f"{p}.cmd_std"]
+        mu = rep.mean(-1, keepdim=True)
+        var = ((rep - mu) ** 2).mean(-1, keepdim=True)
         outs = []
         for h in ("sliding", "roll", "bumpiness"):
-            mu = x.mean(-1, keepdim=True)
-            var = ((x - mu) ** 2).mean(-1, keepdim=True)
-            y = (x - mu) / torch.sqrt(var + 1e-5) * self.t[f"{p}.{h}.ln.weight"] + self.t[f"{p}.{h}.ln.bias"]
-            y = F.leaky_relu(self.lin(f"{p}.{h}.fc1", y), 0.01)
+            y = (rep - mu) / torch.sqrt(var + 1e-5) * self.t[f"{p}.{h}.ln.weight"] + self.t[f"{p}.{h}.ln.bias"]
+            y = F.leaky_relu(self.lin(f"{p}.{h}.fc1", torch.cat([y, c], -1)), 0.01)
             y = F.leaky_relu(self.lin(f"{p}.{h}.fc2", y), 0.01)
             outs.append(self.lin(f"{p}.{h}.fc3", y))
         return torch.cat(outs, -1)
 
     def heads(self, p, rep, cmd):
         return self.heads_z(p, rep, cmd) * self.t[f"{p}.label_std"] + self.t[f"{p}.label_mean"]
+
+    def novelty(self, kind, psi):
+        """FORMAT.md §3.8, written with an explicit loop over the components."""
+        p = f"novelty_{kind}"
+        d = psi - self.t[f"{p}.mean"]
+        comp, var = self.t[f"{p}.components"], self.t[f"{p}.variances"]
+        q = torch.zeros(psi.shape[0], dtype=torch.float64)
+        r = d.clone()
+        for j in range(comp.shape[0]):
+            pj = (d * comp[j]).sum(-1)
+            q = q + pj * pj / var[j]
+            r = r - pj[:, None] * comp[j]
+        return torch.sqrt(q + (r * r / self.t[f"{p}.residual_variances"]).sum(-1))

@@ -37,7 +37,7 @@ class RoundTripTest(unittest.TestCase):
         self.assertEqual(w.kind, "cahsor-weights")
         # Layout facts the C++ loader relies on.
         magic, version, count, toff, tsize, poff, psize, doff, fsize = struct.unpack_from("<8sIIQQQQQQ", data)
-        self.assertEqual((magic, version, count, toff, tsize), (b"CAHSORWT", 1, 3, 64, 384))
+        self.assertEqual((magic, version, count, toff, tsize), (b"CAHSORWT", 2, 3, 64, 384))
         self.assertEqual(poff, 64 + 384)
         self.assertEqual(json.loads(data[poff:poff + psize].decode("utf-8")), prov)
         self.assertEqual(doff % 64, 0)
@@ -63,13 +63,19 @@ class RoundTripTest(unittest.TestCase):
     def test_writer_refuses_bad_names_and_shapes(self):
         for bad in ("", "x" * 80, "a b", "a/b", "ä"):
             with self.assertRaises((ValueError, UnicodeEncodeError)):
-                container.encode({bad: np.zeros(1)}, {})
+                container.encode({bad: np.zeros(1)}, {"kind": "x"})
         with self.assertRaises(ValueError):
-            container.encode({"x": np.zeros((1, 1, 1, 1, 2))}, {})
+            container.encode({"x": np.zeros((1, 1, 1, 1, 2))}, {"kind": "x"})
         with self.assertRaises(ValueError):
-            container.encode({"x": np.zeros((0, 3))}, {})
+            container.encode({"x": np.zeros((0, 3))}, {"kind": "x"})
         with self.assertRaises(ValueError):
-            container.encode({}, {})
+            container.encode({}, {"kind": "x"})
+
+    def test_writer_refuses_bad_provenance(self):
+        t = small_tensors()
+        for bad in ({}, {"kind": 3}, {"kind": "x", "format_version": 1}, {"kind": "x", "m": float("nan")}):
+            with self.subTest(prov=bad), self.assertRaises(ValueError):
+                container.encode(t, bad)
 
 
 class DamagedFileTest(unittest.TestCase):
@@ -106,7 +112,7 @@ class DamagedFileTest(unittest.TestCase):
 
     def test_messages_name_the_fault(self):
         self.assert_rejected(b"XAHSORWT" + self.data[8:], "bad magic")
-        self.assert_rejected(self.patched(8, "<I", 2), "format version 2")
+        self.assert_rejected(self.patched(8, "<I", 1), "format version 1", "knows 2")
         self.assert_rejected(self.patched(64 + 128 + 80, "<I", 2), "'a.bias'", "dtype 2")
         self.assert_rejected(self.patched(64 + 128 + 88, "<I", 4), "'a.bias'", "nbytes")
         # Damage to the second tensor's data names that tensor.
@@ -118,6 +124,29 @@ class DamagedFileTest(unittest.TestCase):
         d = bytearray(self.data)
         d[64 + 3 * 128 + 2] ^= 0x20
         self.assert_rejected(bytes(d), "file checksum mismatch")
+
+    def test_provenance_rules(self):
+        def with_prov(text: bytes) -> bytes:
+            t = small_tensors()
+            good = container.encode(t, {"kind": "k"})
+            base = container.encode(t, {"kind": "k" + "x" * (len(text) - 13)}) if len(text) > 13 else good
+            poff, psize = struct.unpack_from("<QQ", base, 32)
+            self.assertEqual(psize, len(text))
+            d = bytearray(base)
+            d[poff:poff + psize] = text
+            return bytes(d)
+
+        def refresh(d: bytes) -> bytes:
+            b = bytearray(d)
+            struct.pack_into("<I", b, len(b) - 8, zlib.crc32(bytes(b[:-8])) & 0xFFFFFFFF)
+            return bytes(b)
+
+        for text, frag in ((b'{"kind": "a", "kind": "b"}', "duplicate key"), (b'{"kind": NaN, "x": 1}', "NaN"),
+                           (b'["kind", "xxxxxxxxxxxxx"]', "not a JSON object"),
+                           (b'{"kind": "a", "format_version": 1}', "format_version 1"),
+                           (b'{"kind": "a", "d": ' + b"[" * 64 + b"]" * 64 + b"}", "nested deeper")):
+            with self.subTest(text=text):
+                self.assert_rejected(refresh(with_prov(text)), frag)
 
     def test_duplicate_names_rejected(self):
         d = bytearray(self.data)

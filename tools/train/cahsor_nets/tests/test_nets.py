@@ -4,8 +4,8 @@ import unittest
 
 import torch
 
-from cahsor_nets.nets import (CahsorNets, KinodynamicHeads, barlow_loss, parameter_count,
-                              randomize_, tron_loss)
+from cahsor_nets.nets import (CMD_FEATURES, CMD_RAW, CahsorNets, KinodynamicHeads, barlow_loss,
+                              command_features, parameter_count, randomize_, tron_loss)
 
 
 class ShapesTest(unittest.TestCase):
@@ -38,7 +38,7 @@ class ShapesTest(unittest.TestCase):
             self.assertEqual(tuple(i.shape), (3, 512))
             torch.testing.assert_close(i.norm(dim=-1), torch.ones(3))
             self.assertEqual(tuple(m.projector(vs).shape), (3, 1024))
-            cmd = torch.randn(3, 2)
+            cmd = torch.randn(3, CMD_RAW)
             self.assertEqual(tuple(m.heads_vs(vs, cmd).shape), (3, 3))
             self.assertEqual(tuple(m.heads_i(i, cmd).shape), (3, 3))
             self.assertEqual(tuple(m.heads_vsi(torch.cat([vs, i], -1), cmd).shape), (3, 3))
@@ -46,19 +46,46 @@ class ShapesTest(unittest.TestCase):
     def test_heads_denormalise_and_depend_on_the_command(self):
         h = randomize_(CahsorNets(), 6).heads_vs.eval()
         rep = torch.nn.functional.normalize(torch.randn(4, 512), dim=-1)
-        cmd = torch.randn(4, 2)
+        cmd = torch.randn(4, CMD_RAW)
         with torch.no_grad():
             z = h.forward_z(rep, cmd)
             torch.testing.assert_close(h(rep, cmd), z * h.label_std + h.label_mean)
             torch.testing.assert_close(h.normalise_labels(h(rep, cmd)), z)
             self.assertFalse(torch.allclose(h(rep, cmd), h(rep, cmd + 1.0)))
+            later = cmd.clone()
+            later[:, 2:] += 0.5  # same candidate, other history
+            self.assertFalse(torch.allclose(h(rep, cmd), h(rep, later)))
         self.assertIsInstance(h, KinodynamicHeads)
+
+    def test_command_features(self):
+        raw = torch.arange(2 * CMD_RAW, dtype=torch.float64).reshape(2, CMD_RAW)
+        f = command_features(raw)
+        self.assertEqual(tuple(f.shape), (2, CMD_FEATURES))
+        torch.testing.assert_close(f[:, :CMD_RAW], raw)
+        torch.testing.assert_close(f[:, CMD_RAW:], raw[:, 0:2] - raw[:, 2:4])
+        with self.assertRaisesRegex(ValueError, "8 values"):
+            command_features(torch.zeros(3, 2))
+
+    def test_command_does_not_gate_the_representation(self):
+        """ψ and the command are normalised separately: the first layer's response to a change of
+        ψ is the same whatever the command (with a LayerNorm over [ψ ‖ c] it shrank as |c| grew)."""
+        h = randomize_(CahsorNets(), 7).heads_vsi.eval()
+        psi1 = torch.nn.functional.normalize(torch.randn(1, 1024, dtype=torch.float64), dim=-1)
+        psi2 = torch.nn.functional.normalize(torch.randn(1, 1024, dtype=torch.float64), dim=-1)
+        h = h.double()
+        with torch.no_grad():
+            def pre(psi, cmd):
+                c = (command_features(cmd) - h.cmd_mean) / h.cmd_std
+                return h.roll.fc1(torch.cat([h.roll.ln(psi), c], -1))
+            small, large = torch.zeros(1, CMD_RAW, dtype=torch.float64), torch.full((1, CMD_RAW), 40.0,
+                                                                                      dtype=torch.float64)
+            torch.testing.assert_close(pre(psi1, small) - pre(psi2, small), pre(psi1, large) - pre(psi2, large))
 
     def test_statistics_validated(self):
         m = CahsorNets()
         stats = {k: torch.ones(n) for k, n in [("speed_mean", 2), ("speed_std", 2), ("accel_mean", 3),
                                                  ("accel_std", 3), ("gyro_mean", 3), ("gyro_std", 3),
-                                                 ("cmd_mean", 2), ("cmd_std", 2), ("label_mean", 3),
+                                                 ("cmd_mean", 10), ("cmd_std", 10), ("label_mean", 3),
                                                  ("label_std", 3)]}
         m.set_statistics(stats)
         stats["gyro_std"] = torch.tensor([1.0, 0.0, 1.0])
@@ -75,7 +102,7 @@ class TrainingStepTest(unittest.TestCase):
         acc, gyr = torch.randn(b, 400, 3), torch.randn(b, 400, 3)
         psi_i = m.inertia(acc, gyr)
         loss = tron_loss(m.projector(m.vs(p1, s)), m.projector(m.vs(p2, s)), m.projector(psi_i))
-        cmd, y = torch.randn(b, 2), torch.randn(b, 3)
+        cmd, y = torch.randn(b, CMD_RAW), torch.randn(b, 3)
         rep_vs = m.vs(p1, s).detach()
         for h, rep in ((m.heads_vs, rep_vs), (m.heads_i, psi_i.detach()),
                        (m.heads_vsi, torch.cat([rep_vs, psi_i.detach()], -1))):
@@ -98,7 +125,7 @@ class FreezeTest(unittest.TestCase):
         a, b = m.vs(p, s), m.vs(p, s)
         torch.testing.assert_close(a, b)  # Dropout off
         torch.testing.assert_close(m.vs.vision.block1.bn.running_mean, before)  # BN stats fixed
-        loss = m.heads_vs(a, torch.randn(4, 2)).square().sum()
+        loss = m.heads_vs(a, torch.randn(4, CMD_RAW)).square().sum()
         loss.backward()
         self.assertTrue(all(q.grad is None for q in m.vs.parameters()))
         self.assertIsNotNone(m.heads_vs.roll.fc1.weight.grad)
