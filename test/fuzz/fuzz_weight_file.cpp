@@ -2,8 +2,13 @@
 // WeightFileError naming the label; anything else (another exception, a crash, a sanitizer report,
 // a leak) is a finding. When parse succeeds every view is checked against the raw bytes: its
 // offset and size from the input's own tensor table, its contents, its name and its shape, so a
-// view that points outside its tensor (or the file) is caught. Each input is parsed as given and
-// once more with its CRCs recomputed, so mutations of the structure reach the checks after them.
+// view that points outside its tensor (or the file) is caught; the provenance JSON tree is walked
+// (every value's span inside the text and parsing again on its own), and the model metadata
+// reader (provenance keys, label and novelty tensors, FORMAT.md §1.5, §3.8-3.9) and the model
+// loader run on it: they too either accept or throw WeightFileError naming the label, and accepted
+// novelty models give non-negative scores, never NaN. Each input is parsed as given and once more
+// with its CRCs recomputed, so mutations of the structure reach the checks after them.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -14,6 +19,9 @@
 #include <string_view>
 #include <vector>
 
+#include "cahsor/models/json.hpp"
+#include "cahsor/models/metadata.hpp"
+#include "cahsor/models/networks.hpp"
 #include "cahsor/models/weights.hpp"
 
 namespace models = cahsor::models;
@@ -118,15 +126,63 @@ void walk(const models::WeightFile& wf, const std::uint8_t* data, std::size_t si
   check(wf.find("") == nullptr);
 }
 
+void check_error(const models::WeightFileError& e) {
+  // The message names the file first.
+  const std::string_view what = e.what();
+  check(what.starts_with(kLabel) && what.substr(kLabel.size()).starts_with(": "));
+}
+
+// Every value's [offset, end) lies inside its parent's and the text, and parses on its own.
+void walk_json(const models::JsonValue& v, const std::string& text, std::size_t lo, std::size_t hi,
+               int depth) {
+  check(depth <= models::kJsonMaxDepth + 1);
+  check(lo <= v.offset() && v.offset() < v.end() && v.end() <= hi && hi <= text.size());
+  const models::JsonValue again = models::parse_json(text.substr(v.offset(), v.end() - v.offset()));
+  check(again.type() == v.type());
+  if (v.is(models::JsonValue::Type::kObject)) check(v.keys().size() == v.items().size());
+  if (v.is(models::JsonValue::Type::kNumber)) check(std::isfinite(v.number()));
+  for (const auto& item : v.items())
+    walk_json(item, text, v.offset(), v.end(), depth + 1);
+}
+
+void check_metadata(const models::WeightFile& wf) {
+  try {
+    const models::ModelMetadata md = models::ModelMetadata::from(wf);
+    check(!md.variant.empty() && !md.head_sets.empty());
+    check(md.command_period_s > 0.0 && md.command_period_s < 10.0);
+    for (std::size_t i = 1; i < md.quantile_levels.size(); ++i)
+      check(md.quantile_levels[i] > md.quantile_levels[i - 1]);
+    const models::Kernels& k = models::kernels_for(models::Isa::kScalar);
+    for (models::HeadSet kind : models::kHeadSets) {
+      const models::NoveltyModel& nm = md.novelty_model(kind);
+      check(nm.rep() == models::head_rep_size(kind) && nm.rank() >= 1 && nm.rank() <= nm.rep());
+      check(nm.quantiles().size() == md.quantile_levels.size());
+      std::vector<float> x(static_cast<std::size_t>(nm.rep()), 0.03f);
+      const float d = nm.distance(k, x.data());
+      check(!std::isnan(d) && d >= 0.0f);  // +inf where the score overflows
+    }
+  } catch (const models::WeightFileError& e) {
+    check_error(e);
+  }
+  try {
+    (void)models::Model::from(wf, models::kernels_for(models::Isa::kScalar));
+  } catch (const models::WeightFileError& e) {
+    check_error(e);
+  }
+}
+
 void parse_and_walk(const std::uint8_t* data, std::size_t size) {
   const std::span<const std::byte> bytes(reinterpret_cast<const std::byte*>(data), size);
   try {
     const models::WeightFile wf = models::WeightFile::parse(bytes, std::string(kLabel));
     walk(wf, data, size);
+    const models::JsonValue& prov = wf.provenance_json();
+    check(prov.is(models::JsonValue::Type::kObject));
+    check(prov.find("kind") != nullptr && prov.find("kind")->string() == wf.kind());
+    walk_json(prov, wf.provenance(), 0, wf.provenance().size(), 0);
+    check_metadata(wf);
   } catch (const models::WeightFileError& e) {
-    // The message names the file first.
-    const std::string_view what = e.what();
-    check(what.starts_with(kLabel) && what.substr(kLabel.size()).starts_with(": "));
+    check_error(e);
   }
 }
 
