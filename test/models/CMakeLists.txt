@@ -15,6 +15,16 @@ cahsor_catch_test(test_models ${_models_args} GLOB "test_*.cpp" LABELS unit)
 if(CAHSOR_MODELS_GOLDEN_DIR)
   cahsor_catch_test(test_models_golden ${_models_args} GLOB "golden_*.cpp" LABELS unit
     PROPERTIES FIXTURES_REQUIRED cahsor_models_golden)
+  # The golden tests again on each shipped weight file and its vectors (FORMAT.md §5), with the
+  # hidden [.shipped] checks of a trained file.
+  foreach(_w IN LISTS CAHSOR_SHIPPED_WEIGHTS)
+    get_filename_component(_name ${_w} NAME_WE)
+    add_test(NAME models_golden_${_name}
+      COMMAND test_models_golden "[golden],[factorised],[.shipped]")
+    set_tests_properties(models_golden_${_name} PROPERTIES
+      ENVIRONMENT "CAHSOR_GOLDEN_WEIGHTS=${_w};CAHSOR_GOLDEN_VECTORS=${CAHSOR_MODELS_GOLDEN_DIR}/vectors_${_name}.cahw"
+      FIXTURES_REQUIRED cahsor_models_golden_${_name} LABELS unit TIMEOUT 900)
+  endforeach()
   # QueryPool's threads under ThreadSanitizer (tools/test's tsan stage builds cahsor_tsan_tests).
   cahsor_catch_test(test_models_tsan ${_models_args} GLOB "tsan_*.cpp" LABELS tsan
     PROPERTIES FIXTURES_REQUIRED cahsor_models_golden)

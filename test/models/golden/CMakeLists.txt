@@ -22,6 +22,20 @@ add_test(NAME models_golden_generate
 set_tests_properties(models_golden_generate PROPERTIES
   FIXTURES_SETUP cahsor_models_golden LABELS unit TIMEOUT 300)
 
+# Shipped weight files (models/weights/<name>.cahw, FORMAT.md §5): vectors for each at test time;
+# test/models/CMakeLists.txt runs the golden C++ tests on the pair (models_golden_<name>).
+file(GLOB _shipped CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/models/weights/*.cahw)
+set(CAHSOR_SHIPPED_WEIGHTS ${_shipped} PARENT_SCOPE)
+foreach(_w IN LISTS _shipped)
+  get_filename_component(_name ${_w} NAME_WE)
+  add_test(NAME models_golden_generate_${_name}
+    COMMAND ${CMAKE_COMMAND} -E env ${_py_env}
+      ${CAHSOR_PYTHON} -m cahsor_nets.golden --weights ${_w}
+      --out ${CAHSOR_MODELS_GOLDEN_DIR}/vectors_${_name}.cahw)
+  set_tests_properties(models_golden_generate_${_name} PROPERTIES
+    FIXTURES_SETUP cahsor_models_golden_${_name} LABELS unit TIMEOUT 300)
+endforeach()
+
 add_test(NAME models_python_unittest
   COMMAND ${CMAKE_COMMAND} -E env ${_py_env}
     ${CAHSOR_PYTHON} -m unittest discover -s ${CMAKE_SOURCE_DIR}/tools/train
