@@ -344,7 +344,10 @@ void gemm(const GemmArgs& g) {
       const int ne = imin(g.n, nb + kNC);
       int k0 = 0;
       do {
-        const int kc = imin(kKC, g.k - k0);
+        // A short remainder joins the block before it (K = 512 + 8 for the query path's heads):
+        // a block of its own would cost a full reload and store of the C tile for a few FMAs.
+        int kc = imin(kKC, g.k - k0);
+        if (g.k - k0 - kc <= kKC / 8) kc = g.k - k0;
         const bool first = k0 == 0;
         const bool last = k0 + kc >= g.k;
         for (int m0 = mb; m0 < me; m0 += kMR) {
