@@ -6,7 +6,7 @@
 //   bench_models --weights FILE [--isa avx512|avx2|scalar|neon] [--repeats N] [--quick]
 //
 // The bound uses the peak measured at the start of the same run (independent FMAs in registers,
-// best of several tries), not a nominal figure: on this shared VM the clock and the neighbours
+// best of many short tries), not a nominal figure: on this shared VM the clock and the neighbours
 // change from run to run, and a bound taken at a different moment would flatter or blame the
 // kernels. The nominal peak (performance_anchors.md §1.2: 64 FLOP/cycle with 512-bit FMAs ×
 // 3.59 GHz ≈ 230 GFLOP/s, AVX2 half) is printed beside it. The scalar backend is reported against
@@ -47,11 +47,14 @@ struct Opts {
 
 #if defined(__x86_64__)
 // 12 independent accumulators cover the FMA latency × throughput of current x86 cores.
+// Best of many short tries (~0.1 ms each), the statistic the cases get too (their minimum over
+// many calls): on a shared machine a long try is nearly always preempted, which would lower the
+// peak and flatter every ratio.
 template <typename Body>
 double peak_of(Body body, double flop_per_iter) {
   double best = 0.0;
-  for (int t = 0; t < 7; ++t) {
-    const long iters = 4000000;
+  for (int t = 0; t < 2000; ++t) {
+    const long iters = 50000;
     const auto a = std::chrono::steady_clock::now();
     body(iters);
     const auto b = std::chrono::steady_clock::now();
