@@ -1,11 +1,13 @@
 # PyTorch side of the models tests (owner: models engineer, Python). See models/FORMAT.md §5.
 # - models_golden_generate: writes the full-size golden files (fixed random weights)
-#   (and four container-valid files the model loader must refuse, FORMAT.md §5) into the build
-#   tree at test time, about 125 MB; fixture cahsor_models_golden. C++ golden tests declare
+#   (and eight container-valid files the model loader must refuse, FORMAT.md §5) into the build
+#   tree at test time, about 110 MB; fixture cahsor_models_golden. C++ golden tests declare
 #   FIXTURES_REQUIRED cahsor_models_golden and read ${CAHSOR_MODELS_GOLDEN_DIR}/weights_seed7.cahw
 #   and vectors_seed7.cahw (= CAHSOR_BINARY_DIR "/models_golden/...").
+# - models_golden_generate_<name>: vectors for each shipped models/weights/<name>.cahw.
 # - models_python_unittest: the Python package's own tests (PSD vs scipy, export round trip,
-#   BN folding, FORMAT.md reading vs the modules, damaged files, committed kernel vectors current).
+#   BN folding, FORMAT.md reading vs the modules, damaged files, committed kernel vectors current,
+#   metadata fitting and validation).
 # Debian's interpreter has torch/scipy; the first python3 on PATH may be a pyenv build without them.
 find_program(CAHSOR_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT CAHSOR_PYTHON)
