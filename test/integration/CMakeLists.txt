@@ -9,7 +9,7 @@ target_link_libraries(daemon_integration_tests PRIVATE cahsor_catch_main cahsor_
 target_include_directories(daemon_integration_tests PRIVATE ${CAHSOR_TEST_SUPPORT})
 target_compile_definitions(daemon_integration_tests PRIVATE CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}")
 cahsor_target_warnings(daemon_integration_tests)
-add_dependencies(daemon_integration_tests cahsord cahsor-lcm-decode)
+add_dependencies(daemon_integration_tests cahsord cahsor-lcm-decode cahsor-auth)
 
 set(_cases
   "cahsord is silent until healthy then sends 0x421 once and 0x111 at 50 Hz"

@@ -15,6 +15,7 @@
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <set>
 
@@ -832,8 +833,14 @@ TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator 
   request_fault_clear(wrong);
   REQUIRE(eventually([&] { return r.logged("fault clear request refused: bad MAC"); }));
   CHECK(r.peer.count(hunter::kIdFaultClear) == 0);
-  // The operator asks, at standstill: one 0x441 (SE code 0x00, DLC 8), the latch clears, READY.
-  request_fault_clear(key);
+  // The operator asks, at standstill, with the operator tool: one 0x441 (SE code 0x00, DLC 8),
+  // the latch clears, READY.
+  {
+    const std::string cmd = std::string(CAHSOR_BINARY_DIR) +
+                            "/tools/cahsor-auth/cahsor-auth fault-clear --key " + r.key_path() +
+                            " --requester daemon_it --wait-ms 5000";
+    CHECK(std::system(cmd.c_str()) == 0);
+  }
   REQUIRE(eventually([&] { return r.peer.count(hunter::kIdFaultClear) == 1; }));
   REQUIRE(eventually([&] { return r.logged("after the fault clear"); }));
   // READY again (the first READY was at start); only then does a new engage edge count.
