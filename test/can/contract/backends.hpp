@@ -2,11 +2,16 @@
 // The backends the contract suite runs against. Each gives a pair of ports (a, b) on one bus:
 // what a sends, b receives. A backend that cannot run here says why (-> CAHSOR_SKIP).
 #include <arpa/inet.h>
+#include <linux/can.h>
+#include <net/if.h>
 #include <netinet/in.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -39,9 +44,14 @@ inline std::uint16_t free_udp_port() {
 
 struct UdpBackend {
   static constexpr const char* kName = "udp";
-  // The UDP peer can vanish (its socket closes): InterfaceDown is testable.
-  static constexpr bool kCanTakePeerDown = true;
   static std::optional<std::string> unavailable() { return std::nullopt; }
+  // The UDP peer vanishes when its socket closes: ICMP port unreachable comes back.
+  static std::optional<std::string> cannot_take_down() { return std::nullopt; }
+  static int take_down(PortPair& p) {
+    p.second.reset();
+    return ECONNREFUSED;
+  }
+  static void bring_back() {}
   static PortPair make_pair(const CanPortOptions& oa = {}, const CanPortOptions& ob = {}) {
     const std::uint16_t pa = free_udp_port();
     const std::uint16_t pb = free_udp_port();
@@ -53,9 +63,25 @@ struct UdpBackend {
   }
 };
 
+// Sets the interface's IFF_UP flag (SIOCSIFFLAGS: needs CAP_NET_ADMIN); returns 0 or the errno.
+inline int set_link_up(const std::string& iface, bool up) {
+  const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
+  if (fd < 0) return errno;
+  ifreq ifr{};
+  std::strncpy(ifr.ifr_name, iface.c_str(), IFNAMSIZ - 1);
+  int err = 0;
+  if (::ioctl(fd, SIOCGIFFLAGS, &ifr) != 0) {
+    err = errno;
+  } else {
+    ifr.ifr_flags = static_cast<short>(up ? (ifr.ifr_flags | IFF_UP) : (ifr.ifr_flags & ~IFF_UP));
+    if (::ioctl(fd, SIOCSIFFLAGS, &ifr) != 0) err = errno;
+  }
+  ::close(fd);
+  return err;
+}
+
 struct SocketCanBackend {
   static constexpr const char* kName = "socketcan";
-  static constexpr bool kCanTakePeerDown = false;  // needs CAP_NET_ADMIN to down the interface
   static std::string iface() {
     const char* e = std::getenv("CAHSOR_TEST_CAN_IFACE");  // NOLINT(concurrency-mt-unsafe)
     return e != nullptr ? e : "vcan0";
@@ -73,6 +99,29 @@ struct SocketCanBackend {
     return {bridge::open_can_port("socketcan:" + iface(), oa),
             bridge::open_can_port("socketcan:" + iface(), ob)};
   }
+  // A CAN bus has no peer socket to close: the interface itself goes down (as when the adapter is
+  // unplugged or `ip link set can0 down`). Setting the flag it already has tells whether we may.
+  static std::optional<std::string> cannot_take_down() {
+    if (const int err = set_link_up(iface(), true); err != 0) {
+      return "socketcan: cannot set " + iface() +
+             " down and up (SIOCSIFFLAGS: " + std::strerror(err) + "; needs CAP_NET_ADMIN)";
+    }
+    return std::nullopt;
+  }
+  static int take_down(PortPair&) {
+    if (set_link_up(iface(), false) != 0) throw std::runtime_error("cannot set the link down");
+    return ENETDOWN;
+  }
+  static void bring_back() { (void)set_link_up(iface(), true); }
+};
+
+// Brings the backend's link back at the end of a scope, whatever failed inside it.
+template <typename Backend>
+struct LinkRestorer {
+  LinkRestorer() = default;
+  LinkRestorer(const LinkRestorer&) = delete;
+  LinkRestorer& operator=(const LinkRestorer&) = delete;
+  ~LinkRestorer() { Backend::bring_back(); }
 };
 
 }  // namespace cahsor::test

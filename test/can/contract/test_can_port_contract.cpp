@@ -1,7 +1,9 @@
 // The CanPort contract, run against every backend (TEMPLATE_TEST_CASE over backends.hpp).
 // UDP runs everywhere (loopback, inside tools/netns-run); SocketCAN runs where AF_CAN and vcan0
 // (or $CAHSOR_TEST_CAN_IFACE) exist and reports Skipped otherwise, or fails when
-// CAHSOR_REQUIRE_SOCKETCAN=1.
+// CAHSOR_REQUIRE_SOCKETCAN=1 (tools/vm/ runs it so in a guest with vcan). Taking the interface
+// down needs CAP_NET_ADMIN; without it that case skips, or fails with
+// CAHSOR_REQUIRE_SOCKETCAN_IFDOWN=1.
 #include <poll.h>
 
 #include <atomic>
@@ -177,24 +179,24 @@ TEMPLATE_TEST_CASE("an invalid frame is an Error and is never sent", "[contract]
 TEMPLATE_TEST_CASE("a vanished peer is InterfaceDown, not WouldBlock", "[contract]", UdpBackend,
                    SocketCanBackend) {
   CAHSOR_REQUIRE_BACKEND(TestType);
-  if constexpr (!TestType::kCanTakePeerDown) {
-    // Taking can0/vcan0 down needs CAP_NET_ADMIN; the errno mapping is covered by test_can_unit.
-    CAHSOR_SKIP("CAHSOR_REQUIRE_SOCKETCAN_IFDOWN", "socketcan: cannot take the interface down");
-  } else {
-    auto [a, b] = TestType::make_pair();
-    b.reset();  // the peer's socket closes: ICMP port unreachable comes back
-    bool down = false;
-    for (int i = 0; i < 100 && !down; ++i) {
-      const SendResult r = a->send(CanFrame::standard(0x111));
-      CHECK(r.status != SendStatus::kWouldBlock);
-      CHECK(r.status != SendStatus::kError);
-      down = r.status == SendStatus::kInterfaceDown;
-      if (down) CHECK(r.error_number == ECONNREFUSED);
-      std::this_thread::yield();
-    }
-    CHECK(down);
-    CHECK(a->counters().tx_failed >= 1);
+  if (const auto why = TestType::cannot_take_down()) {
+    CAHSOR_SKIP("CAHSOR_REQUIRE_SOCKETCAN_IFDOWN", *why);
   }
+  auto ports = TestType::make_pair();
+  CanPort* a = ports.first.get();
+  const cahsor::test::LinkRestorer<TestType> restore;
+  const int expected_errno = TestType::take_down(ports);
+  bool down = false;
+  for (int i = 0; i < 100 && !down; ++i) {
+    const SendResult r = a->send(CanFrame::standard(0x111));
+    CHECK(r.status != SendStatus::kWouldBlock);
+    CHECK(r.status != SendStatus::kError);
+    down = r.status == SendStatus::kInterfaceDown;
+    if (down) CHECK(r.error_number == expected_errno);
+    std::this_thread::yield();
+  }
+  CHECK(down);
+  CHECK(a->counters().tx_failed >= 1);
 }
 
 TEMPLATE_TEST_CASE("receive waits at most its timeout and never blocks with zero", "[contract]",
@@ -237,40 +239,55 @@ TEMPLATE_TEST_CASE("fd() polls readable when a frame is waiting", "[contract]", 
   CHECK(b->receive(Duration::zero()).has_value());
 }
 
-TEMPLATE_TEST_CASE("a burst of 1000 frames arrives complete and in order", "[contract]", UdpBackend,
-                   SocketCanBackend) {
+// A virtual bus (vcan, loopback UDP) delivers as fast as the CPU sends, and a reader that falls
+// behind loses frames in the kernel's receive queue: no backend can promise completeness there
+// (a real CAN bus at 500 kbit/s never outruns the reader). What every backend promises is that
+// what arrives is in order and that every loss is counted: received + dropped + sequence gaps =
+// sent. The marker frame after the burst carries the last drop count (the kernel reports it with
+// the next frame it queues; UDP sees the gap in the next datagram's sequence number).
+TEMPLATE_TEST_CASE("a burst of 1000 frames arrives in order and every frame lost is counted",
+                   "[contract]", UdpBackend, SocketCanBackend) {
   CAHSOR_REQUIRE_BACKEND(TestType);
   auto [a, b] = TestType::make_pair();
   constexpr int kBurst = 1000;
-  std::atomic<int> would_block{0};
+  const CanFrame marker = CanFrame::standard(0x7FF);
   std::thread sender([&, port = a.get()] {
-    for (int i = 0; i < kBurst; ++i) {
-      const CanFrame f = CanFrame::standard(
-          0x100 + (i % 0x100), std::array<std::uint8_t, 2>{static_cast<std::uint8_t>(i >> 8),
-                                                           static_cast<std::uint8_t>(i)});
+    for (int i = 0; i <= kBurst; ++i) {
+      const CanFrame f =
+          i == kBurst
+              ? marker
+              : CanFrame::standard(0x100 + (i % 0x100),
+                                   std::array<std::uint8_t, 2>{static_cast<std::uint8_t>(i >> 8),
+                                                               static_cast<std::uint8_t>(i)});
       SendResult r = port->send(f);
-      while (r.status == SendStatus::kWouldBlock) {  // back-pressure is allowed, loss is not
-        would_block.fetch_add(1);
+      while (r.status == SendStatus::kWouldBlock) {  // back-pressure: wait, never skip
         std::this_thread::yield();
         r = port->send(f);
       }
       if (!r.ok()) return;
     }
   });
-  int got = 0;
+  std::uint64_t got = 0;
+  int last_seq = -1;
   bool in_order = true;
-  while (got < kBurst) {
+  bool marker_seen = false;
+  while (!marker_seen) {
     const auto rx = b->receive(kWait);
     if (!rx) break;
+    marker_seen = rx->frame == marker;
+    if (marker_seen) break;
     const int seq = (rx->frame.data[0] << 8) | rx->frame.data[1];
-    in_order = in_order && seq == got;
+    in_order = in_order && seq > last_seq;
+    last_seq = seq;
     ++got;
   }
   sender.join();
-  CHECK(got == kBurst);
+  const CanPortCounters c = b->counters();
+  INFO("received " << got << ", dropped " << c.dropped << ", sequence gaps " << c.sequence_gaps);
+  REQUIRE(marker_seen);
   CHECK(in_order);
-  CHECK(a->counters().tx_frames == static_cast<std::uint64_t>(kBurst));
-  CHECK(b->counters().dropped == 0);
-  CHECK(b->counters().sequence_gaps == 0);
-  CHECK(b->counters().malformed == 0);
+  CHECK(got > 0);
+  CHECK(got + c.dropped + c.sequence_gaps == static_cast<std::uint64_t>(kBurst));
+  CHECK(a->counters().tx_frames == static_cast<std::uint64_t>(kBurst + 1));
+  CHECK(c.malformed == 0);
 }
