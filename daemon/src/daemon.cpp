@@ -256,11 +256,28 @@ struct Daemon::Impl {
         fb.bus_state = static_cast<std::uint8_t>(bridge::bus_state_after(ev->event));
         ch->vehicle.write(fb);
       }
+      ch->can_port.write(port->counters());
       slot->progress(now);
       slot->allocations.store(static_cast<std::int64_t>(thread_allocations() - base),
                               std::memory_order_relaxed);
       maybe_stall("can_rx", now);
     }
+    log_can_counters(port->counters());
+  }
+
+  // What the port saw, once its reader stopped (frames the control thread sends after this are
+  // not in tx).
+  void log_can_counters(const bridge::CanPortCounters& c) const {
+    log_info(
+        "CAN %s: rx %llu frames (%llu error frames), dropped before us %llu, malformed %llu, "
+        "sequence gaps %llu, rx errors %llu; tx %llu, would block %llu, failed %llu",
+        cfg.can_uri.c_str(), static_cast<unsigned long long>(c.rx_frames),
+        static_cast<unsigned long long>(c.rx_error_frames),
+        static_cast<unsigned long long>(c.dropped), static_cast<unsigned long long>(c.malformed),
+        static_cast<unsigned long long>(c.sequence_gaps),
+        static_cast<unsigned long long>(c.rx_failed), static_cast<unsigned long long>(c.tx_frames),
+        static_cast<unsigned long long>(c.tx_would_block),
+        static_cast<unsigned long long>(c.tx_failed));
   }
 
   // IMU and GPS: SerialLink -> parser -> sample ring (serial_sensors.hpp); the raw bytes go to

@@ -112,6 +112,15 @@ void to_lcm(const VehicleFeedback& v, MonoTime t, vehicle_state_t& o) {
   o.bus_off_count = static_cast<std::int64_t>(v.bus_off_count);
 }
 
+void to_lcm(const bridge::CanPortCounters& c, vehicle_state_t& o) {
+  o.rx_frames = static_cast<std::int64_t>(c.rx_frames);
+  o.tx_frames = static_cast<std::int64_t>(c.tx_frames);
+  o.tx_failed = static_cast<std::int64_t>(c.tx_failed);
+  o.transport_lost = static_cast<std::int64_t>(c.sequence_gaps);
+  o.rx_dropped = static_cast<std::int64_t>(c.dropped);
+  o.rx_malformed = static_cast<std::int64_t>(c.malformed);
+}
+
 void to_lcm(const HumanInput& h, human_command_t& o) {
   o.t_ns = ns_or_zero(h.t);
   o.seq = static_cast<std::int64_t>(h.seq);
@@ -208,12 +217,15 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
   filtered_command_t fc;
   supervisor_state_t ss;
   vehicle_state_t vs;
+  bridge::CanPortCounters can_port;
+  m.ch.can_port.read(can_port);
   while (m.ch.ticks_ring.try_pop(m.last_tick)) {
     const TickRecord& r = m.last_tick;
     m.have_tick = true;
     to_lcm(r, "envelope", fc);
     pub("CAHSOR_CMD", fc);
     to_lcm(r.vehicle, r.t, vs);
+    to_lcm(can_port, vs);
     pub("CAHSOR_VEHICLE_STATE", vs);
     if (r.result.state_changed || now >= m.next_supervisor) {
       to_lcm(r, ss);

@@ -74,9 +74,15 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
         char b[512];
         cahsor::vehicle_state_t m{};
         if (!decode(d, n, m)) return false;
-        std::snprintf(b, sizeof b, "v=%.3f steer=%.3f state=%d mode=%d error=0x%04x bus=%d",
+        std::snprintf(b, sizeof b,
+                      "v=%.3f steer=%.3f state=%d mode=%d error=0x%04x bus=%d rx=%lld tx=%lld "
+                      "tx_failed=%lld dropped=%lld malformed=%lld lost=%lld",
                       m.linear_velocity_mps, m.steering_angle_rad, m.vehicle_state, m.control_mode,
-                      static_cast<unsigned>(m.error_code), m.bus_state);
+                      static_cast<unsigned>(m.error_code), m.bus_state,
+                      static_cast<long long>(m.rx_frames), static_cast<long long>(m.tx_frames),
+                      static_cast<long long>(m.tx_failed), static_cast<long long>(m.rx_dropped),
+                      static_cast<long long>(m.rx_malformed),
+                      static_cast<long long>(m.transport_lost));
         o = b;
         return true;
       }};

@@ -14,6 +14,7 @@
 #include <cahsor/perception_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
+#include <cahsor/vehicle_state_t.hpp>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -318,10 +319,20 @@ TEST_CASE("cahsord telemetry recorded by lcm-logger decodes and hot threads neve
   std::map<std::string, int> count;
   cahsor::thread_health_t last_health;
   bool clamp_seen = false;
+  cahsor::vehicle_state_t vs;
+  std::int64_t rx_before = 0, tx_before = 0;
+  bool can_counters_monotonic = true;
   for (const auto& e : read_log(r.dir + "/telemetry.lcmlog")) {
     ++count[e.channel];
     const int n = static_cast<int>(e.data.size());
     if (e.channel == "CAHSOR_HEALTH") REQUIRE(last_health.decode(e.data.data(), 0, n) == n);
+    if (e.channel == "CAHSOR_VEHICLE_STATE") {
+      REQUIRE(vs.decode(e.data.data(), 0, n) == n);
+      can_counters_monotonic =
+          can_counters_monotonic && vs.rx_frames >= rx_before && vs.tx_frames >= tx_before;
+      rx_before = vs.rx_frames;
+      tx_before = vs.tx_frames;
+    }
     if (e.channel == "CAHSOR_CMD") {
       cahsor::filtered_command_t c;
       REQUIRE(c.decode(e.data.data(), 0, n) == n);
@@ -336,6 +347,13 @@ TEST_CASE("cahsord telemetry recorded by lcm-logger decodes and hot threads neve
     CHECK(count[ch] > 0);
   }
   CHECK(count["CAHSOR_CMD"] >= 100);
+  // The port's counters ride on every vehicle state: frames went both ways, none were lost.
+  CHECK(can_counters_monotonic);
+  CHECK(vs.rx_frames > 0);
+  CHECK(vs.tx_frames > 0);
+  CHECK(vs.tx_failed == 0);
+  CHECK(vs.transport_lost == 0);
+  CHECK(vs.rx_malformed == 0);
   CHECK(count["CAHSOR_IMU"] >= 200);
   CHECK(clamp_seen);  // the step to 40 % stick is acceleration-limited, with its reason
   std::set<std::string> hot;

@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "cahsor/bridge/can/can_frame.hpp"
+#include "cahsor/bridge/can/can_port.hpp"
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/bridge/gps/gnss_fix.hpp"
 #include "cahsor/bridge/imu/imu_sample.hpp"
@@ -85,6 +86,7 @@ struct Channels {
   std::atomic<std::uint64_t> ticks{0};
 
   // ---- to telemetry ----
+  Mailbox<bridge::CanPortCounters> can_port;       // writer: CAN rx (its port's counters)
   SpscRing<TickRecord, 64> ticks_ring;             // writer: control
   SpscRing<StampedFrame, 256> can_tx;              // writer: control
   SpscRing<StampedFrame, 1024> can_rx;             // writer: CAN rx

@@ -27,6 +27,7 @@ namespace cahsor::daemon {
 void to_lcm(const TickRecord& r, const std::string& filter_name, filtered_command_t& out);
 void to_lcm(const TickRecord& r, supervisor_state_t& out);
 void to_lcm(const VehicleFeedback& v, MonoTime t, vehicle_state_t& out);
+void to_lcm(const bridge::CanPortCounters& c, vehicle_state_t& out);  // the bus-health counters
 void to_lcm(const HumanInput& h, human_command_t& out);
 void to_lcm(const bridge::imu::ImuSample& s, imu_sample_t& out);
 
