@@ -2,8 +2,9 @@
 //
 //   hunter-sim course  [--driver D] [--duration S] [--csv PATH] [--log PATH]   headless, fast
 //   hunter-sim collect --duration S --log PATH                                  dataset run, fast
-//   hunter-sim hil --can udp:LOCAL:127.0.0.1:PEER [--imu-link PATH] [--gps-link PATH]
+//   hunter-sim hil --can URI [--imu-link PATH] [--gps-link PATH]
 //                  [--lcm URL] [--driver human|replay:CSV|none] [--rc-direct]    real time
+// URI: any CanPort backend (open_can_port): socketcan:IFACE or udp:LOCAL:127.0.0.1:PEER.
 // Common: --seed N --course YAML --vehicle YAML --sensors YAML --scenario YAML --fault SPEC
 //         --realtime / --fast, --recover S (put a rolled-over vehicle back after S seconds)
 // Drivers: human (aggressive, loop waypoints, via RC 0x241), collect (random aggressive, training
@@ -30,8 +31,8 @@ void on_signal(int) {
          "human|collect|replay:CSV|maneuver:SPEC|none]\n"
          "  [--duration S] [--csv PATH] [--log PATH] [--seed N] [--course YAML] [--vehicle YAML]\n"
          "  [--sensors YAML] [--scenario YAML] [--fault KIND:TARGET:START:END[:VALUE]]...\n"
-         "  [--can udp:LOCAL:127.0.0.1:PEER] [--imu-link PATH] [--gps-link PATH] [--lcm URL]\n"
-         "  [--rc-direct] [--realtime|--fast] [--recover S] [--laps N] [--quiet]\n";
+         "  [--can socketcan:IFACE|udp:LOCAL:127.0.0.1:PEER] [--imu-link PATH] [--gps-link PATH]\n"
+         "  [--lcm URL] [--rc-direct] [--realtime|--fast] [--recover S] [--laps N] [--quiet]\n";
   std::exit(2);
 }
 
