@@ -167,6 +167,15 @@ struct Telemetry::Impl {
     if (lcm.good() && !cfg.fault_clear.lcm_channel.empty()) {
       fault_clear_sub = lcm_subscribe(lcm.getUnderlyingLCM(), cfg.fault_clear.lcm_channel.c_str(),
                                       &Impl::on_fault_clear, this);
+      // LCM sets up its receive socket here and runs its self test (a datagram to itself). When
+      // that fails (no multicast route; a firewall or IPAddressAllow= dropping the looped-back
+      // datagram) it has no socket, and handleTimeout() would FD_SET(-1): glibc aborts the daemon.
+      if (fault_clear_sub != nullptr && lcm.getFileno() < 0) {
+        log_error("LCM %s cannot receive (its self test failed): %s is not accepted on LCM",
+                  c.telemetry.lcm_url.c_str(), cfg.fault_clear.lcm_channel.c_str());
+        lcm_unsubscribe(lcm.getUnderlyingLCM(), fault_clear_sub);
+        fault_clear_sub = nullptr;
+      }
     }
   }
   ~Impl() {
@@ -209,7 +218,7 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
   };
 
   // Operator requests (fault clear) waiting on the socket.
-  while (m.lcm.handleTimeout(0) > 0) {
+  while (m.fault_clear_sub != nullptr && m.lcm.handleTimeout(0) > 0) {
   }
 
   // Control ticks: every tick a filtered command and a vehicle state; a supervisor state on every
