@@ -11,6 +11,7 @@
 #include <fcntl.h>
 #include <linux/can.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -36,7 +37,7 @@ void report(const char* check, Outcome got, bool allowed_when_sandboxed) {
   const bool expected = g_sandboxed ? allowed_when_sandboxed : true;
   const bool ok = got.allowed == expected;
   if (!ok) ++g_unexpected;
-  std::printf("probe: %-34s %-7s %-16s %s\n", check, got.allowed ? "allowed" : "denied",
+  std::printf("probe: %-36s %-7s %-16s %s\n", check, got.allowed ? "allowed" : "denied",
               got.allowed ? "" : strerrorname_np(got.err), ok ? "ok" : "UNEXPECTED");
 }
 
@@ -72,6 +73,39 @@ Outcome udp_send(const char* ipv4) {
   const int err = errno;
   ::close(fd);
   return {sent, sent ? 0 : err};
+}
+
+// What LCM does (udpm, ttl=0): join the group, send to it, hear the datagram looped back. The
+// looped-back datagram carries the source address the kernel chose, which is the host's own
+// non-loopback address whenever it has one: IPAddressAllow= must let that in.
+Outcome multicast_loop(const char* group, std::uint16_t port) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return {false, errno};
+  const int one = 1;
+  const unsigned char ttl = 0;
+  ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  ::setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(port);
+  ip_mreq mreq{};
+  ::inet_pton(AF_INET, group, &mreq.imr_multiaddr);
+  int err = 0;
+  if (::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0 ||
+      ::setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mreq, sizeof mreq) != 0) {
+    err = errno;
+  } else {
+    a.sin_addr = mreq.imr_multiaddr;
+    const char byte = 1;
+    if (::sendto(fd, &byte, 1, 0, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 1) {
+      err = errno;
+    } else {
+      pollfd p{fd, POLLIN, 0};
+      if (::poll(&p, 1, 3000) != 1) err = ETIMEDOUT;  // bounds a wait; loopback takes < 1 ms
+    }
+  }
+  ::close(fd);
+  return {err == 0, err};
 }
 
 // A field of /proc/self/status ("NoNewPrivs", "CapEff"), as text.
@@ -125,6 +159,7 @@ int main(int argc, char** argv) {
   report("socket AF_UNIX", open_socket(AF_UNIX, SOCK_DGRAM, 0), true);
   report("udp to 127.0.0.1", udp_send("127.0.0.1"), true);
   report("udp to 239.255.76.67 (LCM)", udp_send("239.255.76.67"), true);
+  report("udp 239.255.76.67 looped back (LCM)", multicast_loop("239.255.76.67", 7699), true);
   report(("udp to " + off_host).c_str(), udp_send(off_host.c_str()), false);
   report("socket AF_INET6", open_socket(AF_INET6, SOCK_DGRAM, 0), false);
   report("socket AF_PACKET", open_socket(AF_PACKET, SOCK_DGRAM, 0), false);

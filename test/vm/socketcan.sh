@@ -5,8 +5,8 @@
 #   contract  the CanPort contract suite and the SocketCAN specifics on vcan0, every case
 #             mandatory (CAHSOR_REQUIRE_SOCKETCAN=1, CAHSOR_REQUIRE_SOCKETCAN_IFDOWN=1), none skipped
 #   interop   can-utils against our tools: cansend -> hunter-can dump, candump -L -> hunter-can decode
-#   hil       cahsord against hunter-sim over socketcan:vcan0 (HIL_SECONDS of simulated time)
-#   flood     the same pair while cangen floods vcan0 at full rate (FLOOD_FRAMES frames): the
+#   hil       cahsord against hunter-sim over socketcan:vcan0 (CAHSOR_VM_HIL_SECONDS of simulated time)
+#   flood     the same pair while cangen floods vcan0 at full rate (CAHSOR_VM_FLOOD_FRAMES frames): the
 #             daemon lives on and its counters tell the truth (received + dropped = sent to it)
 # Every frame on the bus is captured by candump with a receive buffer large enough to lose none
 # (checked against the interface's own TX count), and is the reference the counters are held to.
@@ -18,8 +18,8 @@ shift
 [ "$*" = all ] && set -- contract interop hil flood
 ROOT=$(pwd)
 OUT=${CAHSOR_VM_OUT:-$(mktemp -d)}/socketcan
-HIL_SECONDS=${HIL_SECONDS:-10}
-FLOOD_FRAMES=${FLOOD_FRAMES:-20000}
+CAHSOR_VM_HIL_SECONDS=${CAHSOR_VM_HIL_SECONDS:-10}
+CAHSOR_VM_FLOOD_FRAMES=${CAHSOR_VM_FLOOD_FRAMES:-20000}
 IFACE=vcan0
 HUNTER_CAN=$B/tools/hunter-can/hunter-can
 failures=()
@@ -57,8 +57,8 @@ start_capture() {
   candump -L -d -r 67108864 "$IFACE" >"$1" 2>"$1.err" &
   CAPTURE_PID=$!
   pids+=("$CAPTURE_PID")
-  local i
-  for i in $(seq 100); do
+  local _
+  for _ in $(seq 100); do
     cansend "$IFACE" 7FF#C0FFEE
     grep -q " 7FF#C0FFEE" "$1" 2>/dev/null && return 0
     sleep 0.1
@@ -143,6 +143,7 @@ part_interop() {
   check "every decoded line names $IFACE" \
     test "$(grep -c "\"interface\":\"$IFACE\"" "$d/capture.jsonl")" -eq "${#frames[@]}"
   # candump's times are the kernel's reception times (CLOCK_REALTIME): in order, inside the send.
+  # shellcheck disable=SC2016  # (awk's $1)
   check "kernel timestamps lie in order inside the sending window" awk -v t0="$t0" -v t1="$t1" '
     { t = substr($1, 2, length($1) - 2) + 0; if (t < t0 || t > t1 || t < last) bad = 1; last = t }
     END { exit bad }' "$d/capture.log"
@@ -212,7 +213,7 @@ part_hil() {
   mkdir -p "$d"
   fresh_bus
   start_capture "$d/candump.log" || return
-  start_pair "$d" "$HIL_SECONDS"
+  start_pair "$d" "$CAHSOR_VM_HIL_SECONDS"
   finish_pair "$d"
   check "hunter-sim ran to its end" test "$SIM_RC" -eq 0
   check "cahsord stopped on SIGINT with status 0" test "$DAEMON_RC" -eq 0
@@ -236,9 +237,9 @@ part_flood() {
   # buffer is full, so every frame is sent), then the world runs on for a few seconds.
   wait_for "$d/candump.log" " 111#(0[1-9A-F]|[1-9A-F][0-9A-F])" 120 || say "no non-zero 0x111 before the flood"
   local t0=$SECONDS
-  cangen "$IFACE" -g 0 -p 10 -I 555 -L 8 -D i -n "$FLOOD_FRAMES"
+  cangen "$IFACE" -g 0 -p 10 -I 555 -L 8 -D i -n "$CAHSOR_VM_FLOOD_FRAMES"
   local flood_rc=$? flood_s=$((SECONDS - t0))
-  say "cangen: $FLOOD_FRAMES frames in ${flood_s} s"
+  say "cangen: $CAHSOR_VM_FLOOD_FRAMES frames in ${flood_s} s"
   local before
   before=$(frames_of 111 "$d/candump.log")
   sleep 3
@@ -246,7 +247,7 @@ part_flood() {
   check "cahsord is alive" kill -0 "$DAEMON_PID"
   kill -INT "$SIM_PID"
   finish_pair "$d"
-  check "cangen sent every frame" test "$flood_rc" -eq 0 -a "$(frames_of 555 "$d/candump.log")" -eq "$FLOOD_FRAMES"
+  check "cangen sent every frame" test "$flood_rc" -eq 0 -a "$(frames_of 555 "$d/candump.log")" -eq "$CAHSOR_VM_FLOOD_FRAMES"
   check "cahsord stopped on SIGINT with status 0" test "$DAEMON_RC" -eq 0
   check_counters "$d"
 }

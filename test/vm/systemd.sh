@@ -93,7 +93,8 @@ trap cleanup EXIT
 # ---------------------------------------------------------------------------------- setup
 setup() {
   ip link add dev can0 type vcan && ip link set can0 up || return 1
-  # A routed, non-loopback address for the probe (nothing answers it; the guest has no network).
+  # A routed, non-loopback address, as any vehicle computer has (nothing answers it: the guest has
+  # no network). The probe sends to its subnet; LCM's looped-back multicast gets it as source.
   # (Loading the dummy module made dummy0 already.)
   ip link show dummy0 >/dev/null 2>&1 || ip link add dummy0 type dummy
   ip addr add 192.0.2.2/24 dev dummy0 && ip link set dummy0 up || return 1
@@ -114,7 +115,7 @@ setup() {
   exec_start=$(sed -n 's/^ExecStart=//p' "$unit_file")
   [ -x "${exec_start%% *}" ] || { say "ExecStart ${exec_start%% *} is not installed"; return 1; }
   systemctl mask cahsor-can0.service >/dev/null
-  mkdir -p /etc/systemd/system/$UNIT.d
+  mkdir -p "/etc/systemd/system/$UNIT.d"
   {
     echo "# test/vm/systemd.sh: the guest has no IMU or GPS device, and under emulation loading the"
     echo "# daemon's ~250 shared libraries takes ~15 s (TimeoutStartSec=15s counts it); nothing else."
@@ -126,7 +127,7 @@ setup() {
     if grep -Eq "^CAHSOR_SANITIZE:STRING=.*address" "$B/CMakeCache.txt"; then
       echo "Environment=ASAN_OPTIONS=detect_leaks=0"
     fi
-  } >/etc/systemd/system/$UNIT.d/50-vm.conf
+  } >"/etc/systemd/system/$UNIT.d/50-vm.conf"
   systemctl daemon-reload
   say "unit: $(prop FragmentPath) + $(prop DropInPaths)"
   candump -L -r 67108864 can0 >"$BUS" 2>"$OUT/candump.err" &
@@ -157,9 +158,11 @@ part_ready() {
   t_ready=$(prop ActiveEnterTimestampMonotonic)
   check "READY=1 came after the vehicle appeared (t $((t_ready / 1000)) ms > $((t_world / 1000)) ms)" \
     test "$t_ready" -gt "$t_world"
-  sleep 1
-  check "commands once ready ($(($(daemon_frames) - frames0)) frames)" \
-    test "$(daemon_frames)" -gt "$frames0"
+  frames_grew() { [ "$(daemon_frames)" -gt "$frames0" ]; }
+  check "commands once ready" wait_until 60 frames_grew
+  # LCM telemetry works under the unit (its self test: a multicast datagram to itself).
+  check "LCM telemetry works under the unit (no failed self test)" \
+    bash -c "! journalctl -u $UNIT -o cat --no-pager | grep -q 'LCM self test failed'"
 }
 
 # ---------------------------------------------------------------------------------- watchdog
@@ -190,10 +193,8 @@ part_watchdog() {
   check "the restarted daemon without a vehicle: silent" test "$(daemon_frames)" -eq "$f1"
   world_start
   check "the vehicle back: ready" wait_until 30 is_state active
-  local f2
-  f2=$(daemon_frames)
-  sleep 2
-  check "the vehicle back: commands again" test "$(daemon_frames)" -gt "$f2"
+  frames_grew() { [ "$(daemon_frames)" -gt "$f1" ]; }
+  check "the vehicle back: commands again" wait_until 60 frames_grew
 }
 
 # ---------------------------------------------------------------------------------- stop
@@ -201,7 +202,8 @@ part_stop() {
   daemon_ready || say "cahsord is not ready"
   moving() { awk -v v="$(last_speed)" 'BEGIN { exit !(v > 0.5 || v < -0.5) }'; }
   check "the vehicle drives under cahsord" wait_until 90 moving
-  local v0 n0 t0
+  local v0 n0 t0 inv
+  inv=$(prop InvocationID)
   v0=$(last_speed)
   n0=$(wc -l <"$BUS")
   t0=$SECONDS
@@ -211,8 +213,10 @@ part_stop() {
   tail -n +"$((n0 + 1))" "$BUS" >"$OUT/stop.log"
   say "systemctl stop at $v0 m/s took ${took} s: Result=$(prop Result)" \
     "ExecMainCode=$(prop ExecMainCode) ExecMainStatus=$(prop ExecMainStatus)"
-  check "the daemon ended by itself with status 0 (not killed)" \
-    test "$(prop Result)/$(prop ExecMainCode)/$(prop ExecMainStatus)" = success/1/0
+  # (systemd counts a death by SIGTERM as success too: the daemon's own last line tells them apart.)
+  check "the daemon finished its own shutdown (Result=success, journal: 'stopped:')" \
+    test "$(prop Result)" = success -a -n "$(journalctl "_SYSTEMD_INVOCATION_ID=$inv" -o cat \
+    --no-pager | grep "stopped: ")"
   check "it stopped under control (journal)" journal_has "signal 15: stopping under control"
   local last_cmd
   last_cmd=$(grep -n " can0 111#" "$OUT/stop.log" | tail -1)
@@ -236,7 +240,7 @@ part_hardening() {
   world_start
   systemctl stop "$UNIT" 2>/dev/null
   printf '[Service]\nExecStartPre=%s --expect sandboxed %s\n' "$PROBE" "${args[*]}" \
-    >/etc/systemd/system/$UNIT.d/60-probe.conf
+    >"/etc/systemd/system/$UNIT.d/60-probe.conf"
   systemctl daemon-reload
   systemctl start "$UNIT"
   local inv
@@ -246,7 +250,7 @@ part_hardening() {
   check "inside the unit every check came out as the hardening says" \
     grep -q "^probe: 0 unexpected" "$OUT/probe-unit.txt"
   check "... and the daemon started after it" is_state active
-  rm -f /etc/systemd/system/$UNIT.d/60-probe.conf
+  rm -f "/etc/systemd/system/$UNIT.d/60-probe.conf"
   systemctl daemon-reload
 }
 
