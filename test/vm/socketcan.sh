@@ -18,6 +18,9 @@ shift
 [ "$*" = all ] && set -- contract interop hil flood
 ROOT=$(pwd)
 OUT=${CAHSOR_VM_OUT:-$(mktemp -d)}/socketcan
+# Everything is written to a local tmpfs first and copied to OUT at the end: OUT is a 9p share in
+# the guest, too slow for a capture keeping up with a flood.
+WORK=$(mktemp -d /tmp/cahsor-socketcan.XXXXXX)
 CAHSOR_VM_HIL_SECONDS=${CAHSOR_VM_HIL_SECONDS:-10}
 CAHSOR_VM_FLOOD_FRAMES=${CAHSOR_VM_FLOOD_FRAMES:-20000}
 IFACE=vcan0
@@ -43,6 +46,7 @@ stop_all() {
   for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done
   for p in "${pids[@]}"; do wait "$p" 2>/dev/null; done
   pids=()
+  mkdir -p "$OUT" && cp -R "$WORK"/. "$OUT"/
 }
 trap stop_all EXIT
 
@@ -69,7 +73,7 @@ start_capture() {
 # Stops it once it has logged a last sentinel 7FE#: every frame sent before is in the log.
 stop_capture() {
   cansend "$IFACE" 7FE#E0
-  wait_for "$1" " 7FE#E0" 20 || say "candump missed the last sentinel"
+  wait_for "$1" " 7FE#E0" 60 || say "candump missed the last sentinel"
   kill -INT "$CAPTURE_PID" 2>/dev/null
   wait "$CAPTURE_PID" 2>/dev/null
 }
@@ -81,7 +85,7 @@ DAEMON_IDS='111|421|441|121|4A1'
 
 # ---------------------------------------------------------------------------------- contract
 part_contract() {
-  local d=$OUT/contract bin=$B/test/can/test_can_contract
+  local d=$WORK/contract bin=$B/test/can/test_can_contract
   mkdir -p "$d"
   fresh_bus
   local udp can
@@ -102,7 +106,7 @@ part_contract() {
 
 # ---------------------------------------------------------------------------------- interop
 part_interop() {
-  local d=$OUT/interop
+  local d=$WORK/interop
   mkdir -p "$d"
   fresh_bus
   # cansend -> hunter-can dump
@@ -209,7 +213,7 @@ check_counters() {  # <dir>
 }
 
 part_hil() {
-  local d=$OUT/hil
+  local d=$WORK/hil
   mkdir -p "$d"
   fresh_bus
   start_capture "$d/candump.log" || return
@@ -228,7 +232,7 @@ part_hil() {
 }
 
 part_flood() {
-  local d=$OUT/flood
+  local d=$WORK/flood
   mkdir -p "$d"
   fresh_bus
   start_capture "$d/candump.log" || return
