@@ -243,37 +243,49 @@ TEMPLATE_TEST_CASE("fd() polls readable when a frame is waiting", "[contract]", 
 // behind loses frames in the kernel's receive queue: no backend can promise completeness there
 // (a real CAN bus at 500 kbit/s never outruns the reader). What every backend promises is that
 // what arrives is in order and that every loss is counted: received + dropped + sequence gaps =
-// sent. The marker frame after the burst carries the last drop count (the kernel reports it with
-// the next frame it queues; UDP sees the gap in the next datagram's sequence number).
+// sent. The kernel reports a drop count with the next frame it queues (UDP: the gap shows in the
+// next datagram's sequence number), so once the burst is sent and the queue drained, one marker
+// frame goes out and carries the last count.
 TEMPLATE_TEST_CASE("a burst of 1000 frames arrives in order and every frame lost is counted",
                    "[contract]", UdpBackend, SocketCanBackend) {
   CAHSOR_REQUIRE_BACKEND(TestType);
   auto [a, b] = TestType::make_pair();
   constexpr int kBurst = 1000;
   const CanFrame marker = CanFrame::standard(0x7FF);
+  std::atomic<bool> burst_sent{false};
   std::thread sender([&, port = a.get()] {
-    for (int i = 0; i <= kBurst; ++i) {
-      const CanFrame f =
-          i == kBurst
-              ? marker
-              : CanFrame::standard(0x100 + (i % 0x100),
-                                   std::array<std::uint8_t, 2>{static_cast<std::uint8_t>(i >> 8),
-                                                               static_cast<std::uint8_t>(i)});
+    for (int i = 0; i < kBurst; ++i) {
+      const CanFrame f = CanFrame::standard(
+          0x100 + (i % 0x100), std::array<std::uint8_t, 2>{static_cast<std::uint8_t>(i >> 8),
+                                                           static_cast<std::uint8_t>(i)});
       SendResult r = port->send(f);
       while (r.status == SendStatus::kWouldBlock) {  // back-pressure: wait, never skip
         std::this_thread::yield();
         r = port->send(f);
       }
-      if (!r.ok()) return;
+      if (!r.ok()) break;
     }
+    burst_sent = true;
   });
   std::uint64_t got = 0;
   int last_seq = -1;
   bool in_order = true;
+  bool marker_sent = false;
   bool marker_seen = false;
+  int silent_after_marker = 0;
   while (!marker_seen) {
-    const auto rx = b->receive(kWait);
-    if (!rx) break;
+    // A slice to notice that the queue is empty; not a pass/fail threshold.
+    const auto rx = b->receive(milliseconds(100));
+    if (!rx) {
+      if (burst_sent && !marker_sent) {
+        sender.join();
+        REQUIRE(a->send(marker).ok());  // the queue is drained: this one finds room
+        marker_sent = true;
+      } else if (marker_sent && ++silent_after_marker > 50) {
+        break;  // 5 s without the marker
+      }
+      continue;
+    }
     marker_seen = rx->frame == marker;
     if (marker_seen) break;
     const int seq = (rx->frame.data[0] << 8) | rx->frame.data[1];
@@ -281,7 +293,7 @@ TEMPLATE_TEST_CASE("a burst of 1000 frames arrives in order and every frame lost
     last_seq = seq;
     ++got;
   }
-  sender.join();
+  if (!marker_sent) sender.join();
   const CanPortCounters c = b->counters();
   INFO("received " << got << ", dropped " << c.dropped << ", sequence gaps " << c.sequence_gaps);
   REQUIRE(marker_seen);
