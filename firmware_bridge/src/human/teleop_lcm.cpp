@@ -71,6 +71,14 @@ TeleopLcmSource::TeleopLcmSource(TeleopConfig config, const Clock& clock) {
   }
   impl_->sub = lcm_subscribe(impl_->lcm.getUnderlyingLCM(), impl_->config.channel.c_str(),
                              &Impl::on_message, impl_.get());
+  // LCM opens its receive socket on the first subscription and runs a self test; when that
+  // fails it has no socket (and handleTimeout() would FD_SET(-1)): no source then.
+  if (impl_->sub == nullptr || impl_->lcm.getFileno() < 0) {
+    error_ = "LCM at " + impl_->config.lcm_url + " cannot receive (its self test failed)";
+    if (impl_->sub) lcm_unsubscribe(impl_->lcm.getUnderlyingLCM(), impl_->sub);
+    impl_.reset();
+    return;
+  }
   lcm_subscription_set_queue_capacity(impl_->sub, 100);
 }
 
