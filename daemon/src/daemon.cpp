@@ -99,8 +99,8 @@ struct Daemon::Impl {
   std::unique_ptr<Channels> ch = std::make_unique<Channels>();
   std::unique_ptr<bridge::CanPort> port;
   std::unique_ptr<ControlCore> core;
-  SdNotifier sd = SdNotifier::from_environment();       // supervisor thread: WATCHDOG, STATUS
-  SdNotifier sd_main = SdNotifier::from_environment();  // main thread: READY, STOPPING
+  SdNotifier sd = SdNotifier::from_environment();  // supervisor thread: READY, WATCHDOG, STATUS
+  SdNotifier sd_main = SdNotifier::from_environment();  // main thread: STOPPING
   std::atomic<bool> running{true};
   std::atomic<bool> control_stopped{false};
   std::atomic<bool> watchdog_ok{false};
@@ -425,6 +425,24 @@ struct Daemon::Impl {
     control_stopped.store(true, std::memory_order_release);
   }
 
+  // Type=notify readiness means healthy: READY=1 once the supervisor has been READY (vehicle
+  // feedback and the required sensors fresh) with every critical thread progressing. Until then,
+  // while the threads progress, the start timeout is extended, so a vehicle that powers on late
+  // is waited for but a daemon that hangs at start is still killed. True when READY=1 went out.
+  bool announce_start(Duration check_period) {
+    const auto st = static_cast<State>(ch->state.load(std::memory_order_relaxed));
+    if (st == State::kBoot || st == State::kWaitingForSensors) {
+      char msg[48];
+      const auto us = std::chrono::duration_cast<std::chrono::microseconds>(4 * check_period);
+      std::snprintf(msg, sizeof msg, "EXTEND_TIMEOUT_USEC=%lld",
+                    static_cast<long long>(us.count()));
+      sd.send(msg);
+      return false;
+    }
+    log_info("healthy (%s): READY=1", to_string(st));
+    return sd.ready();
+  }
+
   void supervisor_thread(ThreadSlot* slot) {
     ProgressGate gate(ch->health);
     const Duration wd = sd.watchdog_interval();
@@ -433,6 +451,7 @@ struct Daemon::Impl {
     MonoTime next_check = clock.now() + check_period;
     std::int8_t last_state = -1;
     std::uint32_t last_stalled = 0;
+    bool ready_sent = false;
     while (running.load(std::memory_order_relaxed)) {
       sleep_until(clock.now() + 20ms);
       const MonoTime now = clock.now();
@@ -457,6 +476,7 @@ struct Daemon::Impl {
         if (ok && wd > Duration::zero()) {
           if (sd.watchdog()) watchdog_pings.fetch_add(1, std::memory_order_relaxed);
         }
+        if (!ready_sent && ok) ready_sent = announce_start(check_period);
       }
       const std::int8_t st = ch->state.load(std::memory_order_relaxed);
       if (st != last_state) {
@@ -545,7 +565,6 @@ struct Daemon::Impl {
         cfg.gps.enabled ? cfg.gps.device.c_str() : "off",
         static_cast<long long>(
             std::chrono::duration_cast<std::chrono::milliseconds>(sd.watchdog_interval()).count()));
-    sd_main.ready();
 
     int sig = 0;
     const timespec poll_ts{0, 200 * 1000 * 1000};

@@ -198,11 +198,14 @@ MonoTime stall_time(Rig& r) {
 
 TEST_CASE("cahsord is silent until healthy then sends 0x421 once and 0x111 at 50 Hz") {
   Rig r("enable", {}, /*feedback=*/false);
-  REQUIRE(eventually([&] { return r.got("READY=1"); }));
-  // No vehicle feedback: nothing goes out, whatever the RC says.
+  // No vehicle feedback: alive (the start timeout is extended while every thread progresses) but
+  // not ready, and nothing goes out, whatever the RC says.
+  REQUIRE(eventually([&] { return r.got("EXTEND_TIMEOUT_USEC="); }));
   std::this_thread::sleep_for(600ms);
   CHECK(r.peer.received().empty());
+  CHECK_FALSE(r.got("READY=1"));
   r.peer.feedback_on = true;
+  REQUIRE(eventually([&] { return r.got("READY=1"); }));  // healthy: READY
   REQUIRE(eventually([&] { return r.peer.count(hunter::kIdMotionCommand) >= 150; }));
   const auto rx = r.peer.received();
   CHECK(r.peer.count(hunter::kIdControlMode) == 1);

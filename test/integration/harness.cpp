@@ -13,6 +13,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -296,6 +297,9 @@ std::string write_config(const std::string& dir, const std::string& imu, const s
 }
 
 std::string cahsord_path() {
+  // CAHSOR_ITEST_CAHSORD runs the same tests against another build (e.g. an older commit, to
+  // show that a test fails there).
+  if (const char* other = std::getenv("CAHSOR_ITEST_CAHSORD")) return other;
   return std::string(CAHSOR_BINARY_DIR) + "/daemon/cahsord";
 }
 

@@ -10,13 +10,14 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 sed -E "s#^ExecStart=[^ ]+ --config [^ ]+#ExecStart=$bin --config $cfg#" "$built/cahsord.service" \
   >"$work/cahsord.service"
-cp "$src/cahsor-can0.service" "$work/"
+cp "$src/cahsor-can0.service" "$src/cahsor-lcm-route.service" "$work/"
 grep -q "^ExecStart=$bin --config $cfg" "$work/cahsord.service"
 case $mode in
   verify)
     # The can0 device unit does not exist on a machine without that interface; verify reports
     # dependency problems on stderr and returns non-zero only for real errors in our files.
-    out=$(systemd-analyze verify --man=no "$work/cahsord.service" "$work/cahsor-can0.service" 2>&1) || {
+    out=$(systemd-analyze verify --man=no "$work/cahsord.service" "$work/cahsor-can0.service" \
+      "$work/cahsor-lcm-route.service" 2>&1) || {
       echo "$out"
       exit 1
     }

@@ -7,6 +7,7 @@ function(cahsor_lcm_types target dir)
   if(NOT _lcm)
     add_library(${target} INTERFACE)
     target_link_libraries(${target} INTERFACE PkgConfig::LCM)
+    target_compile_options(${target} INTERFACE -fno-strict-aliasing)
     return()
   endif()
   set(_out ${CMAKE_CURRENT_BINARY_DIR}/${target})
@@ -24,6 +25,11 @@ function(cahsor_lcm_types target dir)
   add_dependencies(${target} ${target}_gen)
   target_include_directories(${target} SYSTEM INTERFACE ${_out}/cpp)
   target_link_libraries(${target} INTERFACE PkgConfig::LCM)
+  # LCM 1.3.1's lcm_coretypes.h (inlined into every generated type) encodes and decodes doubles
+  # and floats through int64_t* / int32_t* casts of the same memory: with strict aliasing, GCC 12
+  # at -O2 drops the decoded values (a {}-initialised message came back all zeros). Every target
+  # that includes generated types compiles without strict-aliasing assumptions.
+  target_compile_options(${target} INTERFACE -fno-strict-aliasing)
   set_property(GLOBAL APPEND PROPERTY CAHSOR_LCM_JAVA_DIRS ${_out}/java)
   set_property(GLOBAL APPEND PROPERTY CAHSOR_LCM_GEN_TARGETS ${target}_gen)
 endfunction()

@@ -192,3 +192,36 @@ TEMPLATE_TEST_CASE(
 
   CHECK(allocations == 0);
 }
+
+TEST_CASE("Defect 12: only accelerometer + gyroscope periods refresh the IMU") {
+  namespace wm = bridge::imu::witmotion;
+  ManualClock clock;
+  AdvancingSleeper sleeper(clock);
+  auto ch = std::make_unique<Channels>();
+  DaemonConfig cfg;
+  const std::string path = temp_path("imu-partial");
+  cfg.imu.device = path;
+  ImuReader reader(cfg, *ch, clock, sleeper);
+  Pty pty(path);
+  for (int i = 0; i < 30 && reader.link().state() != serial::LinkState::kOpen; ++i)
+    reader.step(50);
+  REQUIRE(reader.link().state() == serial::LinkState::kOpen);
+  // A device that only sends angles and magnetometer packets: parsed and published, but the
+  // IMU is not fresh (the supervisor degrades as when it is silent).
+  std::vector<std::uint8_t> partial;
+  const auto an = wm::encode_angle(0.0, 0.0, 0.1);
+  const auto mg = wm::encode_mag({100, -20, 300}, 25.0);
+  for (int k = 0; k < 6; ++k)
+    for (const auto* p : {&an, &mg})
+      partial.insert(partial.end(), p->begin(), p->end());
+  pty.write(partial);
+  for (int i = 0; i < 20 && ch->imu_ring.size_approx() == 0; ++i)
+    reader.step(50);
+  CHECK(ch->imu_ring.size_approx() > 0);
+  CHECK(ch->imu_t_ns.load() == 0);
+  // The full stream: fresh.
+  pty.write(imu_bytes());
+  for (int i = 0; i < 40 && ch->imu_t_ns.load() == 0; ++i)
+    reader.step(50);
+  CHECK(ch->imu_t_ns.load() == to_ns(clock.now()));
+}
