@@ -1,8 +1,10 @@
 // Physical plausibility of hunter-sim on short scripted runs over the test strip
-// (config/sim/course_test.yaml: 16 m cells of pavement, grass, rocks, gravel). Each run is
+// (config/sim/course_test.yaml: 16 m cells of pavement, grass, rocks, gravel). Where a test
+// needs a property (dry pavement), it picks its start from the terrain's ground truth. Each run is
 // deterministic for its seed; the assertions compare physical quantities, never wall time.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -22,6 +24,8 @@ SimConfig test_config(double x, double y, std::uint64_t seed = 7) {
 }
 
 struct RunStats {
+  // sliding: while upright (|roll| < 0.5 rad): the lateral velocity of a vehicle tumbling over
+  // is its rotation, not a slide.
   double sliding = 0, roll = 0, bump = 0, max_abs_roll = 0;
   int min_wheels = 4;
   std::vector<double> xs, ys, yaws;
@@ -34,7 +38,7 @@ RunStats run(double x, double y, const std::string& spec, double t0, double t1,
   ManeuverDriver d(ManeuverDriver::parse(spec));
   sim.ecu().enable_can_mode(0);
   RunStats r;
-  int n = 0;
+  int n = 0, upright = 0;
   while (!d.done(sim.t())) {
     const DriveCommand c = d.command(sim.world().state(), sim.t());
     sim.ecu().command(c.speed, c.steer, sim.t());
@@ -44,7 +48,10 @@ RunStats run(double x, double y, const std::string& spec, double t0, double t1,
     r.ys.push_back(s.pos.y);
     r.yaws.push_back(s.yaw);
     if (sim.t() >= t0 && sim.t() < t1) {
-      r.sliding += sim.metrics().sliding;
+      if (std::abs(s.roll) < 0.5) {
+        r.sliding += sim.metrics().sliding;
+        ++upright;
+      }
       r.roll += sim.metrics().roll;
       r.bump += sim.metrics().bumpiness;
       r.max_abs_roll = std::max(r.max_abs_roll, std::abs(s.roll));
@@ -52,7 +59,7 @@ RunStats run(double x, double y, const std::string& spec, double t0, double t1,
       ++n;
     }
   }
-  r.sliding /= n;
+  r.sliding /= std::max(1, upright);
   r.roll /= n;
   r.bump /= n;
   return r;
@@ -61,11 +68,39 @@ RunStats run(double x, double y, const std::string& spec, double t0, double t1,
 constexpr const char* kFullLock = "2.0:4.8:0,1.5:4.8:0.4";
 constexpr const char* kSlowTurn = "2.0:1.0:0,1.5:1.0:0.4";
 
+// A start on the pavement cell of the test strip whose full-lock turn region (the circle the turn
+// drives: 5..9.5 m ahead, 0.5 m right .. 4.5 m left) is dry, friction above `mu` everywhere:
+// friction varies over the pavement (wet and dusty patches), and rolling over needs grip. The
+// first seed from 7 on whose strip has such a place.
+struct Start {
+  double x, y;
+  std::uint64_t seed;
+};
+Start dry_pavement_start(double mu) {
+  for (std::uint64_t seed = 7; seed < 40; ++seed) {
+    const SimConfig c = test_config(2, 8, seed);
+    const TerrainField f(c.course, seed);
+    for (double y0 = 1.5; y0 <= 11.0; y0 += 0.5) {
+      for (double x0 = 0.5; x0 <= 6.0; x0 += 0.5) {
+        bool dry = true;
+        for (double x = x0 + 5; x <= x0 + 9.5 && dry; x += 0.25) {
+          for (double y = y0 - 0.5; y <= y0 + 4.5 && dry; y += 0.25)
+            dry = f.at(x, y).type == TerrainType::kPavement && f.at(x, y).friction > mu;
+        }
+        if (dry) return {x0, y0, seed};
+      }
+    }
+  }
+  FAIL("no dry pavement on the test strip");
+  return {0, 0, 0};
+}
+
 }  // namespace
 
-TEST_CASE("sim: full-speed full lock on pavement rolls far more than a slow turn", "[sim]") {
-  const RunStats fast = run(2, 8, kFullLock, 2.0, 3.5);
-  const RunStats slow = run(2, 8, kSlowTurn, 2.0, 3.5);
+TEST_CASE("sim: full-speed full lock on dry pavement rolls far more than a slow turn", "[sim]") {
+  const Start p = dry_pavement_start(1.25);
+  const RunStats fast = run(p.x, p.y, kFullLock, 2.0, 3.5, p.seed);
+  const RunStats slow = run(p.x, p.y, kSlowTurn, 2.0, 3.5, p.seed);
   INFO("roll metric fast " << fast.roll << " slow " << slow.roll << ", max |roll| "
                            << fast.max_abs_roll);
   CHECK(fast.roll > 10.0 * slow.roll);
@@ -74,14 +109,17 @@ TEST_CASE("sim: full-speed full lock on pavement rolls far more than a slow turn
   CHECK(slow.min_wheels == 4);
 }
 
-TEST_CASE("sim: the same full-lock turn slides far more on grass than on pavement", "[sim]") {
-  const RunStats pave = run(2, 8, kFullLock, 2.0, 3.5);
+TEST_CASE("sim: the same full-lock turn slides far more on grass than on dry pavement", "[sim]") {
+  const Start p = dry_pavement_start(1.25);
+  const RunStats pave = run(p.x, p.y, kFullLock, 2.0, 3.5, p.seed);
   const RunStats grass = run(18, 8, kFullLock, 2.0, 3.5);
-  INFO("sliding pavement " << pave.sliding << " grass " << grass.sliding);
+  INFO("sliding pavement " << pave.sliding << " grass " << grass.sliding << " (seed " << p.seed
+                           << " at " << p.x << "," << p.y << ")");
   CHECK(grass.sliding > 3.0 * pave.sliding);
   CHECK(grass.sliding > 0.3);
 }
 
+// Pavement has micro-roughness too (about 1 mm RMS), rocks have stones of 4-12 cm.
 TEST_CASE("sim: rocks at speed shake far more than pavement at the same speed", "[sim]") {
   const RunStats pave = run(2, 8, "3.0:3.0:0", 1.5, 3.0);
   const RunStats rocks = run(33, 8, "3.0:3.0:0", 1.5, 3.0);

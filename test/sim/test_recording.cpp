@@ -43,7 +43,7 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
     monotonic = monotonic && ev->timestamp >= prev_ts;
     prev_ts = ev->timestamp;
     if (ev->channel == "CAHSOR_IMU") {
-      cahsor::imu_sample_t m;
+      cahsor::imu_sample_t m{};
       REQUIRE(m.decode(ev->data, 0, ev->datalen) == ev->datalen);
       imu_ok =
           imu_ok && std::abs(m.accel_mps2[2] - 9.81) < 3.0;  // standing or driving on the ground
@@ -127,9 +127,19 @@ TEST_CASE("sim camera: the true pose moves the ground in the image", "[sim]") {
   // Roll: the left and right halves see different ground distances; the image changes.
   s.quat = {std::cos(0.15), std::sin(0.15), 0, 0};
   CHECK(cam.render(s, 0).bgr != level.bgr);
-  // Grass looks greener than pavement.
+  // Wet (lush) grass looks greener than pavement: a view where the truth says it is wet.
   TruthState g;
-  g.pos = {24.0, 8.0, 0.13};
+  double wettest = -1;
+  for (double x = 17; x < 29; x += 0.5) {
+    for (double y = 3; y < 13; y += 0.5) {
+      const double w = terrain.surface_at(x + 1.5, y).wetness;
+      if (w > wettest) {
+        wettest = w;
+        g.pos = {x, y, 0.13};
+      }
+    }
+  }
+  REQUIRE(wettest >= 0.5);
   const Image grass = cam.render(g, 0);
   auto mean_g_minus_r = [](const Image& im) {
     double d = 0;

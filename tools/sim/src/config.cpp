@@ -1,14 +1,16 @@
 #include "cahsor/sim/config.hpp"
 
-#include <yaml-cpp/yaml.h>
-
-#include <set>
+#include "yaml_reader.hpp"
 
 #ifndef CAHSOR_SIM_CONFIG_DIR
 #define CAHSOR_SIM_CONFIG_DIR "config/sim"
 #endif
 
 namespace cahsor::sim {
+
+using yaml::check_positive;
+using yaml::load_file;
+using yaml::Reader;
 
 const char* terrain_name(TerrainType t) {
   switch (t) {
@@ -38,76 +40,6 @@ TerrainType terrain_from_name(const std::string& s, const std::string& where) {
 std::string default_config_dir() {
   return CAHSOR_SIM_CONFIG_DIR;
 }
-
-namespace {
-
-// Reads keys of one YAML map and rejects keys nobody asked for, so a typo is an error, not a
-// silently ignored setting.
-class Reader {
- public:
-  Reader(YAML::Node node, std::string where) : node_(std::move(node)), where_(std::move(where)) {
-    if (node_ && !node_.IsMap()) throw ConfigError(where_ + ": expected a map");
-  }
-  template <typename T>
-  void get(const char* key, T& out) {
-    seen_.insert(key);
-    if (!node_ || !node_[key]) return;
-    try {
-      out = node_[key].template as<T>();
-    } catch (const YAML::Exception& e) {
-      throw ConfigError(where_ + "." + key + ": wrong type (" + e.msg + ")");
-    }
-  }
-  template <typename T, std::size_t N>
-  void get_array(const char* key, std::array<T, N>& out) {
-    seen_.insert(key);
-    if (!node_ || !node_[key]) return;
-    const YAML::Node n = node_[key];
-    if (!n.IsSequence() || n.size() != N) {
-      throw ConfigError(where_ + "." + key + ": expected a list of " + std::to_string(N));
-    }
-    for (std::size_t i = 0; i < N; ++i) {
-      try {
-        out[i] = n[i].template as<T>();
-      } catch (const YAML::Exception& e) {
-        throw ConfigError(where_ + "." + key + "[" + std::to_string(i) + "]: " + e.msg);
-      }
-    }
-  }
-  YAML::Node child(const char* key) {
-    seen_.insert(key);
-    return node_ ? node_[key] : YAML::Node();
-  }
-  void finish() const {
-    if (!node_) return;
-    for (const auto& kv : node_) {
-      const auto k = kv.first.as<std::string>();
-      if (!seen_.count(k)) throw ConfigError(where_ + ": unknown key '" + k + "'");
-    }
-  }
-  const std::string& where() const { return where_; }
-
- private:
-  YAML::Node node_;
-  std::string where_;
-  std::set<std::string> seen_;
-};
-
-YAML::Node load_file(const std::string& path) {
-  try {
-    return YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path + ": cannot open");
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
-}
-
-void check_positive(double v, const std::string& where) {
-  if (!(v > 0.0)) throw ConfigError(where + ": must be > 0");
-}
-
-}  // namespace
 
 VehicleParams load_vehicle(const std::string& path) {
   VehicleParams p;
@@ -161,8 +93,80 @@ VehicleParams load_vehicle(const std::string& path) {
   return p;
 }
 
-CourseParams load_course(const std::string& path) {
+const Palette& TerrainParams::palette(const std::string& season, const std::string& where) const {
+  for (const auto& [name, p] : seasons) {
+    if (name == season) return p;
+  }
+  std::string known;
+  for (const auto& [name, p] : seasons)
+    known += (known.empty() ? "" : ", ") + name;
+  throw ConfigError(where + ": unknown season '" + season + "' (terrain.yaml has " + known + ")");
+}
+
+TerrainParams load_terrain(const std::string& path) {
+  TerrainParams tp;
+  const YAML::Node root = load_file(path);
+  Reader top(root, path);
+  const YAML::Node kinds = top.child("terrain");
+  const YAML::Node seasons = top.child("seasons");
+  top.finish();
+  if (!kinds || !kinds.IsMap()) throw ConfigError(path + ": terrain: expected a map");
+  std::array<bool, kTerrainTypes> have{};
+  for (const auto& kv : kinds) {
+    const auto name = kv.first.as<std::string>();
+    const std::string w = path + ": terrain." + name;
+    TerrainKind k;
+    k.type = terrain_from_name(name, w);
+    Reader t(kv.second, w);
+    t.get("training", k.training);
+    t.get_range("friction", k.friction);
+    t.get_range("rolling_resistance", k.rolling_resistance);
+    t.get_range("roughness_rms", k.roughness_rms);
+    t.get_range("roughness_wavelength", k.roughness_wavelength);
+    t.get_range("contact_timeconst", k.contact_timeconst);
+    t.get_range("contact_dampratio", k.contact_dampratio);
+    t.get_range("stone_height", k.stone_height);
+    t.get_range("stone_spacing", k.stone_spacing);
+    t.finish();
+    check_positive(k.friction.lo, w + ".friction");
+    check_positive(k.roughness_wavelength.lo, w + ".roughness_wavelength");
+    check_positive(k.contact_timeconst.lo, w + ".contact_timeconst");
+    check_positive(k.contact_dampratio.lo, w + ".contact_dampratio");
+    check_positive(k.stone_spacing.lo, w + ".stone_spacing");
+    if (k.roughness_rms.lo < 0 || k.stone_height.lo < 0 || k.rolling_resistance.lo < 0)
+      throw ConfigError(w + ": roughness_rms, stone_height and rolling_resistance must be >= 0");
+    tp.kinds[static_cast<std::size_t>(k.type)] = k;
+    have[static_cast<std::size_t>(k.type)] = true;
+  }
+  for (int i = 0; i < kTerrainTypes; ++i) {
+    if (!have[static_cast<std::size_t>(i)])
+      throw ConfigError(path + ": terrain." + terrain_name(static_cast<TerrainType>(i)) +
+                        ": missing");
+  }
+  if (!seasons || !seasons.IsMap()) throw ConfigError(path + ": seasons: expected a map");
+  for (const auto& kv : seasons) {
+    const auto name = kv.first.as<std::string>();
+    Reader r(kv.second, path + ": seasons." + name);
+    Palette p;
+    r.get_array("pavement", p.pavement);
+    r.get_array("dust", p.dust);
+    r.get_array("grass", p.grass);
+    r.get_array("grass_dry", p.grass_dry);
+    r.get_array("soil", p.soil);
+    r.get_array("stone", p.stone);
+    r.get_array("gravel", p.gravel);
+    r.get_array("mud", p.mud);
+    r.get("tint_variation", p.tint_variation);
+    r.finish();
+    tp.seasons.emplace_back(name, p);
+  }
+  return tp;
+}
+
+CourseParams load_course(const std::string& path, const std::string& terrain_yaml) {
   CourseParams c;
+  c.terrain =
+      load_terrain(terrain_yaml.empty() ? default_config_dir() + "/terrain.yaml" : terrain_yaml);
   const YAML::Node root = load_file(path);
   Reader top(root, path);
   Reader r(top.child("course"), path + ": course");
@@ -174,9 +178,12 @@ CourseParams load_course(const std::string& path) {
   r.get("origin_alt", c.origin_alt);
   r.get("light_min", c.light_min);
   r.get("light_max", c.light_max);
+  r.get_range("sun_elevation_deg", c.sun_elevation_deg);
+  r.get("season", c.season);
   r.get("physics_dt", c.physics_dt);
   r.get_array("start", c.start);
   r.get("rows", c.rows);
+  c.terrain.palette(c.season, path + ": course.season");  // throws on an unknown season
   const YAML::Node legend = r.child("legend");
   if (!legend || !legend.IsMap()) throw ConfigError(path + ": course.legend: expected a map");
   for (const auto& kv : legend) {
@@ -184,25 +191,10 @@ CourseParams load_course(const std::string& path) {
     const std::string w = path + ": course.legend." + key;
     if (key.size() != 1) throw ConfigError(w + ": legend keys are single characters");
     Reader t(kv.second, w);
-    TerrainKind k;
     std::string type;
     t.get("type", type);
-    k.type = terrain_from_name(type, w + ".type");
-    t.get("friction", k.friction);
-    t.get("roughness", k.roughness);
-    t.get("rock_height", k.rock_height);
-    t.get("rock_density", k.rock_density);
-    t.get("rock_radius", k.rock_radius);
-    t.get("solref_timeconst", k.solref_timeconst);
-    t.get("rolling_resistance", k.rolling_resistance);
-    t.get("training", k.training);
-    t.get_array("color", k.color);
-    t.get("color_variation", k.color_variation);
-    t.get("texture_density", k.texture_density);
     t.finish();
-    check_positive(k.friction, w + ".friction");
-    check_positive(k.solref_timeconst, w + ".solref_timeconst");
-    c.legend.emplace_back(key[0], k);
+    c.legend.emplace_back(key[0], terrain_from_name(type, w + ".type"));
   }
   const YAML::Node wps = r.child("waypoints");
   if (wps) {

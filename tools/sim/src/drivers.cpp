@@ -53,6 +53,20 @@ double pursuit_steer(const TruthState& s, double tx, double ty, double wheelbase
   return std::clamp(steer, -max_steer, max_steer);
 }
 
+DriveCommand LineDriver::command(const TruthState& s, double) {
+  if (!started_) {
+    started_ = true;
+    x0_ = s.pos.x;
+    y0_ = s.pos.y;
+    yaw0_ = s.yaw;
+  }
+  // The point 3 m ahead of the vehicle's projection onto the line.
+  const double c = std::cos(yaw0_), sn = std::sin(yaw0_);
+  const double along = (s.pos.x - x0_) * c + (s.pos.y - y0_) * sn + 3.0;
+  return {speed_,
+          pursuit_steer(s, x0_ + along * c, y0_ + along * sn, v_.wheelbase, v_.max_steer_inner)};
+}
+
 // ---------------------------------------------------------------- data collection
 CollectDriver::CollectDriver(const Terrain& terrain, const VehicleParams& v, std::uint64_t seed)
     : terrain_(terrain), v_(v), rng_(hash64(seed ^ 0xC011ull)) {}

@@ -9,6 +9,7 @@
 #include "cahsor/image_t.hpp"
 #include "cahsor/imu_sample_t.hpp"
 #include "cahsor/serial_chunk_t.hpp"
+#include "cahsor/sim_surface_t.hpp"
 #include "cahsor/sim_truth_t.hpp"
 #include "cahsor/vehicle_state_t.hpp"
 
@@ -206,7 +207,27 @@ void Recorder::can(double t, bool tx, const std::vector<bridge::CanFrame>& frame
   put(tx ? "CAHSOR_CAN_TX" : "CAHSOR_CAN_RX", t, b);
 }
 
-void Recorder::truth(double t, const TruthState& s, const Metrics& mt, const TerrainKind& k,
+namespace {
+cahsor::sim_surface_t to_msg(const SurfaceProps& p) {
+  cahsor::sim_surface_t m{};
+  m.terrain_id = static_cast<int8_t>(p.type);
+  m.training = p.training;
+  m.friction = p.friction;
+  m.rolling_resistance = p.rolling_resistance;
+  m.roughness_rms_m = p.roughness_rms;
+  m.roughness_wavelength_m = p.roughness_wavelength;
+  m.contact_timeconst_s = p.contact_timeconst;
+  m.contact_dampratio = p.contact_dampratio;
+  m.stone_height_m = p.stone_height;
+  m.stone_spacing_m = p.stone_spacing;
+  m.wetness = p.wetness;
+  m.density = p.density;
+  m.dust = p.dust;
+  return m;
+}
+}  // namespace
+
+void Recorder::truth(double t, const TruthState& s, const Metrics& mt, const WorldId& world,
                      bool reset) {
   cahsor::sim_truth_t m{};
   m.t_ns = sim_mono_ns(t);
@@ -230,10 +251,18 @@ void Recorder::truth(double t, const TruthState& s, const Metrics& mt, const Ter
   m.sliding_mps = mt.sliding;
   m.roll_metric = mt.roll;
   m.bumpiness = mt.bumpiness;
-  m.terrain = terrain_name(k.type);
-  m.training_terrain = k.training;
+  m.terrain = terrain_name(s.centre_surface.type);
+  m.training_terrain = s.centre_surface.training;
   m.wheels_on_ground = static_cast<int8_t>(s.wheels_on_ground);
   m.reset = reset;
+  m.world_set = world.set;
+  m.world_seed = static_cast<int64_t>(world.seed);
+  m.terrain_id = static_cast<int8_t>(s.centre_surface.type);
+  m.centre = to_msg(s.centre_surface);
+  for (std::size_t w = 0; w < 4; ++w) {
+    m.wheel[w] = to_msg(s.wheel_surface[w]);
+    m.wheel_load_n[w] = s.wheel_load[w];
+  }
   put("CAHSOR_SIM_TRUTH", t, m);
 }
 

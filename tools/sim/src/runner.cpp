@@ -21,6 +21,7 @@
 #include "cahsor/sim/recorder.hpp"
 #include "cahsor/sim/sensors.hpp"
 #include "cahsor/sim/simulation.hpp"
+#include "cahsor/sim/worlds.hpp"
 
 namespace cahsor::sim {
 
@@ -39,13 +40,45 @@ void flip_serial_byte(std::vector<std::uint8_t>& b, std::mt19937_64& rng) {
   b[static_cast<std::size_t>(rng() % b.size())] ^= static_cast<std::uint8_t>(1 + rng() % 255);
 }
 
+double parse_speed(const std::string& s, const VehicleParams& v) {
+  char* end = nullptr;
+  const double x = std::strtod(s.c_str(), &end);
+  if (end == s.c_str() || *end != '\0' || !(std::abs(x) <= v.max_speed))
+    throw ConfigError("driver line:SPEED: '" + s + "' is not a speed within the vehicle's limit");
+  return x;
+}
+
 }  // namespace
 
-RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
+SimConfig run_config(const RunOptions& o) {
   const std::string d = default_config_dir();
-  SimConfig cfg = load_config(o.vehicle.empty() ? d + "/vehicle_hunter_se.yaml" : o.vehicle,
-                              o.course.empty() ? d + "/course_loop.yaml" : o.course,
-                              o.sensors.empty() ? d + "/sensors.yaml" : o.sensors, o.seed);
+  const std::string vehicle = o.vehicle.empty() ? d + "/vehicle_hunter_se.yaml" : o.vehicle;
+  const std::string sensors = o.sensors.empty() ? d + "/sensors.yaml" : o.sensors;
+  SimConfig cfg;
+  std::string world = o.world;
+  // The dataset command records worlds of a set: the training worlds unless told otherwise.
+  if (o.mode == "collect" && world.empty()) {
+    if (!o.course.empty())
+      throw ConfigError("collect records a world of a set (--world SET --seed N), not --course");
+    world = "train";
+  }
+  if (world.empty()) {
+    cfg = load_config(vehicle, o.course.empty() ? d + "/course_loop.yaml" : o.course, sensors,
+                      o.seed, o.terrain);
+  } else {
+    if (!o.course.empty()) throw ConfigError("--world and --course: give one of them");
+    const WorldSets w = load_worlds(o.worlds.empty() ? default_worlds_path() : o.worlds);
+    cfg = load_config(vehicle, w.base_course, sensors, o.seed, o.terrain);
+    cfg.course = world_course(w, world, o.seed, cfg.course);
+  }
+  if (o.start) cfg.course.start = *o.start;
+  return cfg;
+}
+
+RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
+  const SimConfig cfg = run_config(o);
+  const WorldId world_id{cfg.course.world_set, cfg.seed};
+  if (o.csv_every < 1) throw ConfigError("--csv-every: must be >= 1");
   FaultSchedule faults(o.scenario.empty() ? std::vector<Fault>{} : load_faults(o.scenario));
   for (const auto& f : o.faults)
     faults.add(parse_fault(f));
@@ -66,6 +99,9 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     driver = std::make_unique<CollectDriver>(terrain, cfg.vehicle, cfg.seed);
   else if (o.driver.rfind("replay:", 0) == 0)
     driver = std::make_unique<JoystickReplay>(o.driver.substr(7), cfg.vehicle);
+  else if (o.driver.rfind("line:", 0) == 0)
+    driver =
+        std::make_unique<LineDriver>(parse_speed(o.driver.substr(5), cfg.vehicle), cfg.vehicle);
   else if (o.driver.rfind("maneuver:", 0) == 0)
     driver = std::make_unique<ManeuverDriver>(ManeuverDriver::parse(o.driver.substr(9)));
   else if (o.driver != "none")
@@ -97,7 +133,9 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     csv.open(o.csv);
     if (!csv) throw std::runtime_error(o.csv + ": cannot write");
     csv << "t,x,y,z,roll,pitch,yaw,speed,v_lat,cmd_speed,cmd_steer,steer,sliding,roll_metric,"
-           "bumpiness,terrain,training,wheels,mode,error_code,reset\n";
+           "bumpiness,terrain,training,wheels,mode,error_code,reset,mu,rolling_resistance,"
+           "roughness_rms,roughness_wavelength,contact_timeconst,stone_height,stone_spacing,"
+           "wetness,density,dust,wheel_mu_min,wheel_load_min,ax,ay,az,gx,gy,gz\n";
   }
   if (!hil && !via_rc) ecu.enable_can_mode(0);
 
@@ -260,19 +298,28 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     }
     if (rec) {
       if (tick % 4 == 0) rec->vehicle(tn, ecu, s, can_rx, can_tx);
-      rec->truth(tn, s, sim.metrics(), terrain.kind_at(s.pos.x, s.pos.y), reset);
+      rec->truth(tn, s, sim.metrics(), world_id, reset);
     }
-    if (csv.is_open() && (tick % 4 == 0 || reset)) {
+    if (csv.is_open() && (tick % o.csv_every == 0 || reset)) {
       const Metrics& m = sim.metrics();
-      const TerrainKind& k = terrain.kind_at(s.pos.x, s.pos.y);
-      char line[512];
-      std::snprintf(line, sizeof line,
-                    "%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.3f,%.3f,%"
-                    "s,%d,%d,%d,%d,%d\n",
-                    tn, s.pos.x, s.pos.y, s.pos.z, s.roll, s.pitch, s.yaw, s.speed, s.vel_body.y,
-                    cmd.speed, cmd.steer, s.steer_inner, m.sliding, m.roll, m.bumpiness,
-                    terrain_name(k.type), k.training ? 1 : 0, s.wheels_on_ground,
-                    ecu.status().mode_raw, ecu.status().error_code, reset ? 1 : 0);
+      const SurfaceProps& p = s.centre_surface;
+      double mu_min = p.friction, load_min = s.wheel_load[0];
+      for (std::size_t w = 0; w < 4; ++w) {
+        mu_min = std::min(mu_min, s.wheel_surface[w].friction);
+        load_min = std::min(load_min, s.wheel_load[w]);
+      }
+      char line[1024];
+      std::snprintf(
+          line, sizeof line,
+          "%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.3f,%.3f,%"
+          "s,%d,%d,%d,%d,%d,%.4f,%.4f,%.5f,%.3f,%.4f,%.4f,%.3f,%.3f,%.3f,%.3f,%.4f,%.1f,"
+          "%.4f,%.4f,%.4f,%.5f,%.5f,%.5f\n",
+          tn, s.pos.x, s.pos.y, s.pos.z, s.roll, s.pitch, s.yaw, s.speed, s.vel_body.y, cmd.speed,
+          cmd.steer, s.steer_inner, m.sliding, m.roll, m.bumpiness, terrain_name(p.type),
+          p.training ? 1 : 0, s.wheels_on_ground, ecu.status().mode_raw, ecu.status().error_code,
+          reset ? 1 : 0, p.friction, p.rolling_resistance, p.roughness_rms, p.roughness_wavelength,
+          p.contact_timeconst, p.stone_height, p.stone_spacing, p.wetness, p.density, p.dust,
+          mu_min, load_min, ir.accel.x, ir.accel.y, ir.accel.z, ir.gyro.x, ir.gyro.y, ir.gyro.z);
       csv << line;
     }
     // ---- pacing
@@ -289,6 +336,8 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     }
   }
   RunResult res;
+  res.world_set = world_id.set;
+  res.seed = world_id.seed;
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   res.sim_s = sim.t();
   res.resets = sim.resets();

@@ -209,46 +209,66 @@ std::vector<std::uint8_t> GpsModel::encode(const GpsReading& r, bool with_nmea) 
 // ---------------------------------------------------------------- camera
 Camera::Camera(const CameraParams& p, const Terrain& terrain) : p_(p), terrain_(terrain) {}
 
-Image Camera::render(const TruthState& s, double t) const {
-  Image img;
-  img.width = p_.width;
-  img.height = p_.height;
-  img.bgr.resize(static_cast<std::size_t>(p_.width * p_.height * 3));
+Camera::Pose Camera::pose(const TruthState& s) const {
+  Pose c;
   // World <- body rotation from the quaternion.
   const double w = s.quat[0], x = s.quat[1], y = s.quat[2], z = s.quat[3];
   const double R[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
                           {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)},
                           {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}};
-  const double cam_b[3] = {p_.mount[0], p_.mount[1], p_.mount[2]};
-  double origin[3];
+  const double pos[3] = {s.pos.x, s.pos.y, s.pos.z};
   for (int i = 0; i < 3; ++i) {
-    origin[i] = R[i][0] * cam_b[0] + R[i][1] * cam_b[1] + R[i][2] * cam_b[2];
+    c.origin[i] = pos[i] + R[i][0] * p_.mount[0] + R[i][1] * p_.mount[1] + R[i][2] * p_.mount[2];
+    for (int k = 0; k < 3; ++k)
+      c.R[i][k] = R[i][k];
   }
-  origin[0] += s.pos.x;
-  origin[1] += s.pos.y;
-  origin[2] += s.pos.z;
-  const double f = (p_.width / 2.0) / std::tan(p_.hfov_deg * M_PI / 360.0);
-  const double tilt = p_.pitch_deg * M_PI / 180.0, ct = std::cos(tilt), st = std::sin(tilt);
+  c.f = (p_.width / 2.0) / std::tan(p_.hfov_deg * M_PI / 360.0);
+  const double tilt = p_.pitch_deg * M_PI / 180.0;
+  c.ct = std::cos(tilt);
+  c.st = std::sin(tilt);
+  return c;
+}
+
+bool Camera::hit(const Pose& c, int u, int v, double& gx, double& gy) const {
+  const double left = -(u + 0.5 - p_.width / 2.0) / c.f, up = -(v + 0.5 - p_.height / 2.0) / c.f;
+  // Direction in the body frame: camera forward (cos, 0, -sin), up (sin, 0, cos), left y.
+  const double bx = c.ct + c.st * up, by = left, bz = -c.st + c.ct * up;
+  double dw[3];
+  for (int i = 0; i < 3; ++i)
+    dw[i] = c.R[i][0] * bx + c.R[i][1] * by + c.R[i][2] * bz;
+  if (dw[2] > -1e-6) return false;  // above the horizon
+  const double k = -c.origin[2] / dw[2];
+  gx = c.origin[0] + k * dw[0];
+  gy = c.origin[1] + k * dw[1];
+  return true;
+}
+
+std::optional<std::array<double, 2>> Camera::ground_point(const TruthState& s, int u, int v) const {
+  double x = 0, y = 0;
+  if (!hit(pose(s), u, v, x, y)) return std::nullopt;
+  return std::array<double, 2>{x, y};
+}
+
+Image Camera::render(const TruthState& s, double t) const {
+  Image img;
+  img.width = p_.width;
+  img.height = p_.height;
+  img.bgr.resize(static_cast<std::size_t>(p_.width * p_.height * 3));
+  const Pose c = pose(s);
   for (int v = 0; v < p_.height; ++v) {
     for (int u = 0; u < p_.width; ++u) {
-      const double left = -(u + 0.5 - p_.width / 2.0) / f, up = -(v + 0.5 - p_.height / 2.0) / f;
-      // Direction in the body frame: camera forward (cos, 0, -sin), up (sin, 0, cos), left y.
-      const double bx = ct * 1.0 + st * up, by = left, bz = -st * 1.0 + ct * up;
-      double dw[3];
-      for (int i = 0; i < 3; ++i)
-        dw[i] = R[i][0] * bx + R[i][1] * by + R[i][2] * bz;
       std::uint8_t* px = &img.bgr[static_cast<std::size_t>((v * p_.width + u) * 3)];
-      if (dw[2] > -1e-6) {  // above the horizon
+      double gx = 0, gy = 0;
+      if (!hit(c, u, v, gx, gy)) {  // sky
         px[0] = 235;
         px[1] = 200;
         px[2] = 170;
         continue;
       }
-      const double k = -origin[2] / dw[2];
-      const Rgb c = terrain_.color_at(origin[0] + k * dw[0], origin[1] + k * dw[1], t);
-      px[0] = static_cast<std::uint8_t>(c.b * 255.0f);
-      px[1] = static_cast<std::uint8_t>(c.g * 255.0f);
-      px[2] = static_cast<std::uint8_t>(c.r * 255.0f);
+      const Rgb col = terrain_.color_at(gx, gy, t);
+      px[0] = static_cast<std::uint8_t>(col.b * 255.0f);
+      px[1] = static_cast<std::uint8_t>(col.g * 255.0f);
+      px[2] = static_cast<std::uint8_t>(col.r * 255.0f);
     }
   }
   return img;

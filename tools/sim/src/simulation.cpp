@@ -2,13 +2,16 @@
 
 #include <cmath>
 
+#include "cahsor/sim/worlds.hpp"
+
 namespace cahsor::sim {
 
 SimConfig load_config(const std::string& vehicle_yaml, const std::string& course_yaml,
-                      const std::string& sensors_yaml, std::uint64_t seed) {
+                      const std::string& sensors_yaml, std::uint64_t seed,
+                      const std::string& terrain_yaml) {
   SimConfig c;
   c.vehicle = load_vehicle(vehicle_yaml);
-  c.course = load_course(course_yaml);
+  c.course = load_course(course_yaml, terrain_yaml);
   c.sensors = load_sensors(sensors_yaml);
   c.seed = seed;
   return c;
@@ -19,6 +22,14 @@ SimConfig load_default_config(std::uint64_t seed, const std::string& course_yaml
   return load_config(d + "/vehicle_hunter_se.yaml",
                      course_yaml.empty() ? d + "/course_loop.yaml" : course_yaml,
                      d + "/sensors.yaml", seed);
+}
+
+SimConfig load_world_config(const std::string& set, std::uint64_t seed,
+                            const std::string& worlds_yaml) {
+  const WorldSets w = load_worlds(worlds_yaml.empty() ? default_worlds_path() : worlds_yaml);
+  SimConfig c = load_default_config(seed, w.base_course);
+  c.course = world_course(w, set, seed, c.course);
+  return c;
 }
 
 Simulation::Simulation(const SimConfig& cfg) : cfg_(cfg) {

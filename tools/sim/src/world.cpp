@@ -11,6 +11,12 @@ namespace cahsor::sim {
 namespace {
 
 constexpr double kGravity = 9.81;
+// The catch plane under the course (a vehicle that left it): plain soil.
+constexpr double kCatchFriction = 0.8, kCatchRollingResistance = 0.02;
+// The ground under a wheel is looked up again once the wheel has moved this far: the fields vary
+// over decimetres and more, a tick moves a wheel 2.4 cm at most.
+constexpr double kSurfaceRefresh = 0.02;
+constexpr double kSettleS = 0.3;  // s at rest before t = 0
 const char* const kWheelNames[4] = {"fl", "fr", "rl", "rr"};
 
 std::string fmt(double v) {
@@ -34,30 +40,25 @@ std::string mjcf_for(const VehicleParams& v, const Terrain& terrain, double dt,
     << "  <size nconmax=\"100\" njmax=\"600\"/>\n"
     << "  <asset>\n";
   const double half = c.cell_size / 2.0;
-  for (int cell = 0; cell < terrain.rows() * terrain.cols(); ++cell) {
-    if (!terrain.has_hfield(cell)) continue;
+  const int ncell = terrain.rows() * terrain.cols();
+  for (int cell = 0; cell < ncell; ++cell) {
     x << "    <hfield name=\"hf" << cell << "\" nrow=\"" << terrain.hfield_n() << "\" ncol=\""
       << terrain.hfield_n() << "\" size=\"" << fmt(half) << ' ' << fmt(half) << ' '
-      << fmt(terrain.hfield_top(cell)) << " 0.05\"/>\n";
+      << fmt(terrain.hfield_range(cell)) << " 0.05\"/>\n";
   }
   x << "  </asset>\n  <worldbody>\n"
     // Terrain geoms: contype 2 / conaffinity 1; vehicle geoms: contype 1 / conaffinity 2, so
     // terrain touches vehicle but neither touches itself.
     << "    <geom name=\"catch\" type=\"plane\" pos=\"0 0 -0.3\" size=\"0 0 1\" friction=\"0.8\" "
        "contype=\"2\" conaffinity=\"1\"/>\n";
-  for (int cell = 0; cell < terrain.rows() * terrain.cols(); ++cell) {
-    const TerrainKind& k = terrain.kind_of_cell(cell);
+  // Every cell is a heightfield: micro-roughness everywhere, stones on rocks and gravel. Its
+  // elevation runs from hfield_base (the geom's z) up by hfield_range.
+  for (int cell = 0; cell < ncell; ++cell) {
     const double cx = (cell % terrain.cols()) * c.cell_size + half;
     const double cy = (cell / terrain.cols()) * c.cell_size + half;
-    const std::string common = " friction=\"" + fmt(k.friction) + " 0.005 0.0001\" solref=\"" +
-                               fmt(k.solref_timeconst) + " 1\" contype=\"2\" conaffinity=\"1\"";
-    if (terrain.has_hfield(cell)) {
-      x << "    <geom name=\"cell" << cell << "\" type=\"hfield\" hfield=\"hf" << cell
-        << "\" pos=\"" << fmt(cx) << ' ' << fmt(cy) << " 0\"" << common << "/>\n";
-    } else {
-      x << "    <geom name=\"cell" << cell << "\" type=\"box\" pos=\"" << fmt(cx) << ' ' << fmt(cy)
-        << " -0.05\" size=\"" << fmt(half) << ' ' << fmt(half) << " 0.05\"" << common << "/>\n";
-    }
+    x << "    <geom name=\"cell" << cell << "\" type=\"hfield\" hfield=\"hf" << cell << "\" pos=\""
+      << fmt(cx) << ' ' << fmt(cy) << ' ' << fmt(terrain.hfield_base(cell))
+      << "\" friction=\"0.8 0.005 0.0001\" contype=\"2\" conaffinity=\"1\"/>\n";
   }
   const double r = v.wheel_radius;
   const double m_unsprung_parts = 0.3;  // suspension link + steering knuckle
@@ -117,15 +118,20 @@ std::string mjcf_for(const VehicleParams& v, const Terrain& terrain, double dt,
     if (front) x << "        </body>\n";
     x << "      </body>\n";
   }
-  x << "    </body>\n  </worldbody>\n  <contact>\n";
-  // Wheel-ground: normal force only (condim 1); World::step adds the tyre's slip forces.
+  x << "    </body>\n";
   for (int w = 0; w < 4; ++w) {
-    for (int cell = -1; cell < terrain.rows() * terrain.cols(); ++cell) {
-      const double tc = cell < 0 ? 0.02 : terrain.kind_of_cell(cell).solref_timeconst;
-      x << "    <pair geom1=\"tyre_" << kWheelNames[w] << "\" geom2=\""
-        << (cell < 0 ? std::string("catch") : "cell" + std::to_string(cell))
-        << "\" condim=\"1\" solref=\"" << fmt(tc) << " 1\"/>\n";
-    }
+    x << "    <body name=\"road_" << kWheelNames[w] << "\" mocap=\"true\" pos=\"" << fmt(start[0])
+      << ' ' << fmt(start[1]) << " -1\">\n      <geom name=\"road_" << kWheelNames[w]
+      << "\" type=\"plane\" size=\"0 0 1\" contype=\"0\" conaffinity=\"0\"/>\n    </body>\n";
+  }
+  x << "  </worldbody>\n  <contact>\n";
+  // Wheel-ground: normal force only (condim 1), between each tyre and its own road plate: a
+  // mocap plane that World::place_roads puts at the terrain point nearest the wheel, tangent to
+  // the surface there (Terrain::wheel_contact). World::step adds the tyre's slip forces and sets
+  // the pair's solref (the compliance) from the ground under the wheel.
+  for (int w = 0; w < 4; ++w) {
+    x << "    <pair geom1=\"tyre_" << kWheelNames[w] << "\" geom2=\"road_" << kWheelNames[w]
+      << "\" condim=\"1\" solref=\"0.02 1\"/>\n";
   }
   x << "  </contact>\n  <actuator>\n"
     << "    <motor name=\"drive_rl\" joint=\"spin_rl\" ctrlrange=\"" << fmt(-v.wheel_torque_max)
@@ -166,19 +172,6 @@ World::World(const SimConfig& cfg, const Terrain& terrain) : v_(cfg.vehicle), te
     std::copy(src.begin(), src.end(), model_->hfield_data + model_->hfield_adr[h]);
   }
   data_ = mj_makeData(model_);
-  geom_mu_.assign(static_cast<std::size_t>(model_->ngeom), 0.0);
-  geom_rr_.assign(static_cast<std::size_t>(model_->ngeom), 0.0);
-  for (int g = 0; g < model_->ngeom; ++g) {
-    const char* gname = model_->names + model_->name_geomadr[g];
-    if (std::strncmp(gname, "cell", 4) == 0) {
-      const TerrainKind& k = terrain_.kind_of_cell(std::atoi(gname + 4));
-      geom_mu_[static_cast<std::size_t>(g)] = k.friction;
-      geom_rr_[static_cast<std::size_t>(g)] = k.rolling_resistance;
-    } else if (std::strcmp(gname, "catch") == 0) {
-      geom_mu_[static_cast<std::size_t>(g)] = 0.8;
-      geom_rr_[static_cast<std::size_t>(g)] = 0.02;
-    }
-  }
   // Initial heading: rotate the free joint's quaternion about z.
   const double yaw = start[2];
   data_->qpos[3] = std::cos(yaw / 2);
@@ -207,8 +200,34 @@ World::World(const SimConfig& cfg, const Terrain& terrain) : v_(cfg.vehicle), te
   act_rr_ = id(mjOBJ_ACTUATOR, "drive_rr");
   act_sl_ = id(mjOBJ_ACTUATOR, "steer_l");
   act_sr_ = id(mjOBJ_ACTUATOR, "steer_r");
+  for (int w = 0; w < 4; ++w) {
+    const std::string road = std::string("road_") + kWheelNames[w];
+    road_geom_[w] = id(mjOBJ_GEOM, road);
+    road_mocap_[w] = model_->body_mocapid[id(mjOBJ_BODY, road)];
+    wheel_pair_[w] = -1;
+    for (int p = 0; p < model_->npair; ++p) {  // the compiler may have swapped geom1 and geom2
+      const int g1 = model_->pair_geom1[p], g2 = model_->pair_geom2[p];
+      if ((g1 == wheel_geom_[w] && g2 == road_geom_[w]) ||
+          (g2 == wheel_geom_[w] && g1 == road_geom_[w]))
+        wheel_pair_[w] = p;
+    }
+    if (road_mocap_[w] < 0 || wheel_pair_[w] < 0)
+      throw std::runtime_error("mujoco: road plate of wheel " + road + " missing");
+  }
   s_acc_ = model_->sensor_adr[id(mjOBJ_SENSOR, "acc")];
   s_gyro_ = model_->sensor_adr[id(mjOBJ_SENSOR, "gyro")];
+  mj_forward(model_, data_);
+  refresh_surfaces(true);
+  place_roads();
+  mj_forward(model_, data_);
+  // Settle on the ground before the clock starts: on rough ground the four wheels do not all
+  // touch at the nominal start height, and the run would begin with a drop.
+  brake_ = true;
+  for (double t = 0; t < kSettleS; t += model_->opt.timestep)
+    step();
+  brake_ = false;
+  data_->time = 0;
+  truth_.odometer = {0, 0};
   mj_forward(model_, data_);
   update_truth();
 }
@@ -262,12 +281,59 @@ void World::step() {
   data_->ctrl[act_rl_] = std::clamp(v_.drive_kv * (wl - data_->qvel[v_spin_rl_]), -tmax, tmax);
   data_->ctrl[act_rr_] = std::clamp(v_.drive_kv * (wr - data_->qvel[v_spin_rr_]), -tmax, tmax);
 
+  refresh_surfaces(false);
+  place_roads();
   apply_tyre_forces();
   mj_step(model_, data_);
   const double om_l = data_->qvel[v_spin_rl_], om_r = data_->qvel[v_spin_rr_];
   truth_.odometer[0] += om_l * r * dt;
   truth_.odometer[1] += om_r * r * dt;
   update_truth();
+}
+
+void World::refresh_surfaces(bool force) {
+  for (int w = 0; w < 4; ++w) {
+    const mjtNum* c = data_->xpos + 3 * wheel_body_[w];
+    auto& last = wheel_probe_[w];
+    if (!force && std::hypot(c[0] - last[0], c[1] - last[1]) < kSurfaceRefresh) continue;
+    last = {c[0], c[1]};
+    const SurfaceProps& p = wheel_surface_[w] = terrain_.surface_at(c[0], c[1]);
+    // Compliance: the contact's time constant and damping ratio follow the ground under it.
+    model_->pair_solref[mjNREF * wheel_pair_[w]] = p.contact_timeconst;
+    model_->pair_solref[mjNREF * wheel_pair_[w] + 1] = p.contact_dampratio;
+  }
+  const mjtNum* b = data_->xpos + 3 * chassis_body_;
+  if (force || std::hypot(b[0] - centre_probe_[0], b[1] - centre_probe_[1]) >= kSurfaceRefresh) {
+    centre_probe_ = {b[0], b[1]};
+    centre_surface_ = terrain_.surface_at(b[0], b[1]);
+  }
+}
+
+void World::place_roads() {
+  // Wheel centres of the last step (0.5 ms, at most 2.4 mm, behind): the plate is a plane, the
+  // lag only moves the point where it touches the surface.
+  for (int w = 0; w < 4; ++w) {
+    const mjtNum* c = data_->xpos + 3 * wheel_body_[w];
+    const GroundContact g = terrain_.wheel_contact(c[0], c[1], c[2], v_.wheel_radius);
+    on_course_[w] = g.on_course;
+    mjtNum* pos = data_->mocap_pos + 3 * road_mocap_[w];
+    mjtNum* quat = data_->mocap_quat + 4 * road_mocap_[w];
+    for (int k = 0; k < 3; ++k)
+      pos[k] = g.point[static_cast<std::size_t>(k)];
+    // The rotation taking z to the normal: about z x n by acos(n_z).
+    const double nx = g.normal[0], ny = g.normal[1], nz = g.normal[2];
+    const double s = std::hypot(nx, ny);
+    if (s < 1e-12) {
+      quat[0] = 1;
+      quat[1] = quat[2] = quat[3] = 0;
+      continue;
+    }
+    const double half = 0.5 * std::atan2(s, nz);
+    quat[0] = std::cos(half);
+    quat[1] = -ny / s * std::sin(half);
+    quat[2] = nx / s * std::sin(half);
+    quat[3] = 0;
+  }
 }
 
 void World::apply_tyre_forces() {
@@ -310,7 +376,9 @@ void World::apply_tyre_forces() {
     // Saturating slip curve: linear (cornering / slip stiffness) for small slip, mu N when sliding.
     const double speed = mju_norm3(vel + 3);
     const double v0 = std::max(v_.tyre_slip_min, v_.tyre_slip_ratio * speed);
-    const double mu = geom_mu_[static_cast<std::size_t>(ground)];
+    if (ground != road_geom_[w]) continue;
+    const bool terrain = on_course_[w];
+    const double mu = terrain ? wheel_surface_[w].friction : kCatchFriction;
     const double scale = -mu * normal / std::sqrt(mju_dot3(slip, slip) + v0 * v0);
     mjtNum force[3] = {scale * slip[0], scale * slip[1], scale * slip[2]};
     // Rolling resistance against the wheel's heading, at the hub.
@@ -321,7 +389,8 @@ void World::apply_tyre_forces() {
       fwd[k] -= fn * n[k];
     mju_normalize3(fwd);
     const double vf = mju_dot3(vel + 3, fwd);
-    const double rr = -geom_rr_[static_cast<std::size_t>(ground)] * normal * std::tanh(vf / 0.1);
+    const double crr = terrain ? wheel_surface_[w].rolling_resistance : kCatchRollingResistance;
+    const double rr = -crr * normal * std::tanh(vf / 0.1);
     mjtNum zero[3] = {0, 0, 0};
     mj_applyFT(model_, data_, force, zero, c.pos, body, data_->qfrc_applied);
     mjtNum frr[3] = {rr * fwd[0], rr * fwd[1], rr * fwd[2]};
@@ -341,6 +410,9 @@ void World::reset(double x, double y, double yaw) {
   data_->qpos[4] = data_->qpos[5] = 0;
   data_->qpos[6] = std::sin(yaw / 2);
   v_ref_ = steer_ref_ = v_target_ = steer_target_ = 0;
+  mj_forward(model_, data_);
+  refresh_surfaces(true);
+  place_roads();
   mj_forward(model_, data_);
   update_truth();
 }
@@ -381,8 +453,15 @@ void World::update_truth() {
   s.steer_inner = std::abs(sl) >= std::abs(sr) ? sl : sr;
   int on = 0;
   bool chassis = false;
+  s.wheel_load = {0, 0, 0, 0};
   for (int i = 0; i < data_->ncon; ++i) {
     const mjContact& c = data_->contact[i];
+    for (int wg = 0; wg < 4; ++wg) {
+      if (c.geom1 != wheel_geom_[wg] && c.geom2 != wheel_geom_[wg]) continue;
+      mjtNum f6[6];
+      mj_contactForce(model_, data_, i, f6);
+      s.wheel_load[static_cast<std::size_t>(wg)] += std::max(0.0, f6[0]);
+    }
     if (c.dist > 0.003) continue;
     for (int wg = 0; wg < 4; ++wg) {
       if (c.geom1 == wheel_geom_[wg] || c.geom2 == wheel_geom_[wg]) on |= 1 << wg;
@@ -391,6 +470,8 @@ void World::update_truth() {
   }
   for (int k = 0; k < 4; ++k)
     s.susp[k] = data_->qpos[q_susp_[k]];
+  s.wheel_surface = wheel_surface_;
+  s.centre_surface = centre_surface_;
   s.wheel_contact_mask = on;
   s.wheels_on_ground = __builtin_popcount(static_cast<unsigned>(on));
   s.chassis_contact = chassis;

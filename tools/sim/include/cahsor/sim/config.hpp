@@ -54,37 +54,70 @@ struct VehicleParams {
 };
 
 enum class TerrainType : std::uint8_t { kPavement, kGrass, kRocks, kGravel, kMud };
+constexpr int kTerrainTypes = 5;
 const char* terrain_name(TerrainType t);
 TerrainType terrain_from_name(const std::string& s, const std::string& where);
 
+// A closed interval of a physical property; lo == hi is a constant.
+struct Range {
+  double lo = 0, hi = 0;
+  double at(double u) const { return lo + (hi - lo) * u; }  // u in 0..1
+};
+
+// One terrain type's physics (config/sim/terrain.yaml). Every property is a range: where a point
+// lies inside it follows the visible state of the ground there (wetness, density, dust, stones;
+// TerrainField and tools/sim/README.md give the mapping per type).
 struct TerrainKind {
   TerrainType type = TerrainType::kPavement;
-  double friction = 1.0;              // sliding friction (MuJoCo takes the max with the tyre's)
-  double roughness = 0.0;             // fine height noise amplitude, m (heightfield terrains)
-  double rock_height = 0.0;           // rock bump height max, m
-  double rock_density = 0.0;          // rocks per m²
-  double rock_radius = 0.2;           // mean rock radius, m
-  double solref_timeconst = 0.02;     // contact softness (mud sinks)
-  double rolling_resistance = 0.015;  // coefficient × normal force, against rolling
-  bool training = true;               // false: kept out of the training set (unseen terrain)
-  std::array<double, 3> color{0.5, 0.5, 0.5};  // base colour, RGB 0..1
-  double color_variation = 0.1;                // per-cell tint spread
-  double texture_density = 0.5;  // 0..1 (grass blades, gravel stones, pavement cracks)
+  bool training = true;                    // false: kept out of the training set (unseen terrain)
+  Range friction{1.0, 1.0};                // tyre-ground mu of the slip curve
+  Range rolling_resistance{0.015, 0.015};  // coefficient x normal force, against rolling
+  Range roughness_rms{0, 0};               // micro-roughness RMS height, m
+  Range roughness_wavelength{0.5, 0.5};    // corner wavelength of its spectrum, m
+  Range contact_timeconst{0.02, 0.02};     // MuJoCo solref time constant: compliance, s
+  Range contact_dampratio{1.0, 1.0};       // MuJoCo solref damping ratio
+  Range stone_height{0, 0};                // rocks/gravel: stone height, m (0: no stones)
+  Range stone_spacing{1, 1};               // rocks/gravel: mean distance between stones, m
+};
+
+using Color = std::array<double, 3>;  // RGB 0..1
+
+// Base colours of a season (config/sim/terrain.yaml seasons:): the same physics looks different
+// in another season, which is part of what a "new location" changes.
+struct Palette {
+  Color pavement{0.46, 0.46, 0.47}, dust{0.70, 0.64, 0.52}, grass{0.22, 0.48, 0.16},
+      grass_dry{0.55, 0.55, 0.25}, soil{0.36, 0.27, 0.16}, stone{0.58, 0.58, 0.60},
+      gravel{0.58, 0.54, 0.48}, mud{0.33, 0.24, 0.15};
+  double tint_variation = 0.06;  // per-cell nuisance tint, fraction
+};
+
+struct TerrainParams {
+  std::array<TerrainKind, kTerrainTypes> kinds;  // indexed by TerrainType
+  std::vector<std::pair<std::string, Palette>> seasons;
+  const TerrainKind& kind(TerrainType t) const { return kinds[static_cast<std::size_t>(t)]; }
+  const Palette& palette(const std::string& season, const std::string& where) const;
 };
 
 struct CourseParams {
   double cell_size = 12.0;          // m
   double hfield_resolution = 0.05;  // m between heightfield samples
   std::vector<std::string> rows;    // rows[0] is the southern row (y = 0); chars map to legend
-  std::vector<std::pair<char, TerrainKind>> legend;
+  std::vector<std::pair<char, TerrainType>> legend;
   std::vector<std::array<double, 2>> waypoints;  // loop course, ENU metres
   std::array<double, 3> start{6.0, 6.0, 0.0};    // x, y, yaw
   double origin_lat = 38.8300000;                // deg, ENU origin for GPS
   double origin_lon = -77.3074000;
   double origin_alt = 92.2;  // m above ellipsoid
-  double light_min = 0.7;    // sun intensity range over cells / time
+  double light_min = 0.7;    // sun intensity range over time
   double light_max = 1.15;
+  Range sun_elevation_deg{35, 65};  // drawn once per seed
+  std::string season = "spring";
   double physics_dt = 0.0005;  // s
+  TerrainParams terrain;       // physics per type and season palettes (terrain.yaml)
+  // Which world this is: a set of config/sim/worlds.yaml ("" for a course file's fixed layout).
+  // The set's name salts every generated field, so the same seed in two sets is two worlds.
+  std::string world_set;
+  std::uint64_t world_salt = 0;
 };
 
 struct ImuNoise {
@@ -136,7 +169,9 @@ struct SimConfig {
 // Each loader reads one YAML file; a missing key keeps the default, a key of the wrong type or an
 // unknown key throws ConfigError naming the file and key.
 VehicleParams load_vehicle(const std::string& path);
-CourseParams load_course(const std::string& path);
+TerrainParams load_terrain(const std::string& path);
+// A course file's layout with the terrain physics of terrain_yaml (empty: the shipped one).
+CourseParams load_course(const std::string& path, const std::string& terrain_yaml = "");
 SensorParams load_sensors(const std::string& path);
 
 // The directory that holds the shipped YAML files (config/sim in the source tree).

@@ -44,6 +44,22 @@ class ManeuverDriver : public Driver {
   std::vector<Segment> segs_;
 };
 
+// Straight along the heading it starts with, at one speed, holding the line by pure pursuit
+// (what a test of the ride at constant speed needs: an open-loop zero steer drifts on rough
+// ground). "line:3.0".
+class LineDriver : public Driver {
+ public:
+  LineDriver(double speed, const VehicleParams& v) : speed_(speed), v_(v) {}
+  DriveCommand command(const TruthState& s, double t) override;
+  std::string name() const override { return "line"; }
+
+ private:
+  double speed_;
+  VehicleParams v_;
+  bool started_ = false;
+  double x0_ = 0, y0_ = 0, yaw0_ = 0;
+};
+
 // Pure pursuit towards a point; shared by the waypoint drivers.
 double pursuit_steer(const TruthState& s, double tx, double ty, double wheelbase, double max_steer);
 

@@ -20,6 +20,12 @@
 
 namespace cahsor::sim {
 
+// Which world a run is in (config/sim/worlds.yaml); set "" for a course file's fixed layout.
+struct WorldId {
+  std::string set;
+  std::uint64_t seed = 0;
+};
+
 // Monotonic timestamps of a simulated run: sim time + 1000 s, in ns.
 inline std::int64_t sim_mono_ns(double t) {
   return static_cast<std::int64_t>((t + 1000.0) * 1e9 + 0.5);
@@ -40,7 +46,7 @@ class Recorder {
                std::int64_t tx);
   void command(double t, std::int64_t tick, std::int8_t source, const DriveCommand& c, bool sent);
   void can(double t, bool tx, const std::vector<bridge::CanFrame>& frames);
-  void truth(double t, const TruthState& s, const Metrics& m, const TerrainKind& k, bool reset);
+  void truth(double t, const TruthState& s, const Metrics& m, const WorldId& world, bool reset);
   std::uint64_t events() const { return events_; }
   std::uint64_t bytes() const { return bytes_; }
 

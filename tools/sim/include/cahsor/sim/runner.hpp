@@ -4,8 +4,10 @@
 // simulation tick by tick, in real time or as fast as it goes. hunter-sim (main.cpp) and
 // hunter-sim-bench both call run().
 
+#include <array>
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,7 +19,14 @@ struct RunOptions {
   double duration = 60;
   std::string csv, log, can_uri, imu_link, gps_link, lcm_url;
   std::string course, vehicle, sensors, scenario;  // empty: the shipped config/sim files
-  std::vector<std::string> faults;                 // KIND:TARGET:START:END[:VALUE]
+  std::string terrain;                             // terrain physics (empty: terrain.yaml)
+  // A world of config/sim/worlds.yaml (train, val, heldout_location) with `seed`, instead of a
+  // course file's fixed layout; `worlds` overrides the file. Mode collect always records a
+  // world of a set: `train` when none is given.
+  std::string world, worlds;
+  std::optional<std::array<double, 3>> start;  // x, y, yaw instead of the course's start
+  int csv_every = 4;                           // CSV row every N ticks (1: 200 Hz)
+  std::vector<std::string> faults;             // KIND:TARGET:START:END[:VALUE]
   std::uint64_t seed = 1;
   bool realtime = false;
   bool rc_direct =
@@ -27,6 +36,8 @@ struct RunOptions {
 };
 
 struct RunResult {
+  std::string world_set;  // "" for a course file
+  std::uint64_t seed = 0;
   double sim_s = 0, wall_s = 0;
   double real_time_factor() const { return wall_s > 0 ? sim_s / wall_s : 0; }
   int resets = 0;
@@ -34,6 +45,10 @@ struct RunResult {
   std::int64_t can_rx = 0, can_tx = 0, imu_packets = 0, gps_messages = 0, camera_frames = 0;
   std::uint64_t serial_bytes_dropped = 0;  // pty writes nobody drained (reader absent or slow)
 };
+
+// The configuration a run uses: the course file, or the world (set, seed). Throws ConfigError.
+struct SimConfig;
+SimConfig run_config(const RunOptions& o);
 
 // Throws ConfigError / std::runtime_error naming what was wrong. `stop` ends the run early.
 RunResult run(const RunOptions& o, const std::atomic<bool>* stop = nullptr);

@@ -89,10 +89,19 @@ class Camera {
   // Pinhole: each pixel's ray leaves the camera at its true pose (roll and pitch included) and
   // meets the ground plane z = 0; the texture there is the pixel colour. Above the horizon: sky.
   Image render(const TruthState& s, double t) const;
+  // Where pixel (u, v)'s ray meets the ground plane; nothing above the horizon.
+  std::optional<std::array<double, 2>> ground_point(const TruthState& s, int u, int v) const;
   static std::vector<std::uint8_t> jpeg(const Image& img, int quality);
   const CameraParams& params() const { return p_; }
 
  private:
+  struct Pose {
+    double R[3][3];    // world <- body
+    double origin[3];  // camera centre, world
+    double f, ct, st;  // focal length (px), cos / sin of the down-tilt
+  };
+  Pose pose(const TruthState& s) const;
+  bool hit(const Pose& c, int u, int v, double& gx, double& gy) const;
   CameraParams p_;
   const Terrain& terrain_;
 };

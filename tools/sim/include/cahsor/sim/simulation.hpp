@@ -14,10 +14,16 @@
 
 namespace cahsor::sim {
 
-// Loads vehicle_hunter_se.yaml, the course file and sensors.yaml (paths may be overridden).
+// Loads vehicle_hunter_se.yaml, the course file, sensors.yaml and terrain.yaml (paths may be
+// overridden; an empty terrain_yaml is the shipped one).
 SimConfig load_config(const std::string& vehicle_yaml, const std::string& course_yaml,
-                      const std::string& sensors_yaml, std::uint64_t seed);
+                      const std::string& sensors_yaml, std::uint64_t seed,
+                      const std::string& terrain_yaml = "");
 SimConfig load_default_config(std::uint64_t seed, const std::string& course_yaml = "");
+// World `seed` of world set `set` (worlds.yaml; empty: the shipped one) with the shipped vehicle,
+// sensors and terrain. Throws ConfigError when the seed is not in the set.
+SimConfig load_world_config(const std::string& set, std::uint64_t seed,
+                            const std::string& worlds_yaml = "");
 
 class Simulation {
  public:

@@ -1,14 +1,17 @@
 #pragma once
-// The course: a grid of square cells, each one terrain kind from the legend. Heightfield cells
-// (rocks, gravel, mud) carry generated elevation; every cell has its own procedural texture with
-// per-cell variation of colour, density and lighting. Everything is a pure function of the
-// course parameters and the seed, so a seed reproduces the same world.
+// The course as MuJoCo and the camera see it, built from its TerrainField: one heightfield per
+// cell (micro-roughness everywhere, stones on rocks and gravel cells) and a procedural texture
+// drawn from the same fields as the physics (wet ground darker, dust lighter, grass density as
+// soil showing through, the heightfield's own stones), in the season's palette, lit by the
+// world's sun (elevation and azimuth per seed, intensity drifting in time, cloud shadows).
+// Everything is a pure function of the course, its world set and the seed.
 
 #include <array>
 #include <cstdint>
 #include <vector>
 
 #include "cahsor/sim/config.hpp"
+#include "cahsor/sim/terrain_field.hpp"
 
 namespace cahsor::sim {
 
@@ -16,49 +19,69 @@ struct Rgb {
   float r = 0, g = 0, b = 0;
 };
 
+// Where a wheel meets the ground (Terrain::wheel_contact).
+struct GroundContact {
+  std::array<double, 3> point{0, 0, 0};   // on the surface, world
+  std::array<double, 3> normal{0, 0, 1};  // unit, up
+  bool on_course = true;                  // false: outside the course, on the catch plane
+};
+
 class Terrain {
  public:
   Terrain(const CourseParams& course, std::uint64_t seed);
 
-  int cols() const { return cols_; }
-  int rows() const { return rows_; }
-  double cell_size() const { return course_.cell_size; }
-  double width() const { return cols_ * course_.cell_size; }
-  double depth() const { return rows_ * course_.cell_size; }
-  const CourseParams& course() const { return course_; }
+  const TerrainField& field() const { return field_; }
+  int cols() const { return field_.cols(); }
+  int rows() const { return field_.rows(); }
+  double cell_size() const { return field_.cell_size(); }
+  double width() const { return field_.width(); }
+  double depth() const { return field_.depth(); }
+  const CourseParams& course() const { return field_.course(); }
 
   // Cell index (row-major, row 0 south) at a point, -1 outside the course.
-  int cell_at(double x, double y) const;
-  const TerrainKind& kind_of_cell(int cell) const { return kinds_[cell_kind_[cell]]; }
+  int cell_at(double x, double y) const { return field_.cell_at(x, y); }
+  const TerrainKind& kind_of_cell(int cell) const { return field_.kind(field_.type_of_cell(cell)); }
   // Kind at a point; outside the course the nearest border cell.
-  const TerrainKind& kind_at(double x, double y) const;
-  // Surface height (bilinear in the heightfield), 0 on flat cells.
+  const TerrainKind& kind_at(double x, double y) const { return field_.kind(field_.type_at(x, y)); }
+  SurfaceProps surface_at(double x, double y) const { return field_.at(x, y); }
+  // Surface height (bilinear in the heightfield); 0 outside the course.
   double height_at(double x, double y) const;
+  // The wheel's contact: the surface point nearest the centre (cx, cy, cz) of a wheel of radius
+  // r, with the normal there. One contact per wheel however rough the ground: MuJoCo's
+  // sphere-heightfield collision returns one per touched triangle, and as their number changes
+  // while the wheel rolls the contact stiffness jumps (a jerk even on flat ground). Outside the
+  // course: the catch plane at kCatchZ.
+  GroundContact wheel_contact(double cx, double cy, double cz, double r) const;
+  static constexpr double kCatchZ = -0.3;
   // Texture colour seen from above at (x, y) with the scene's light at time t.
   Rgb color_at(double x, double y, double t) const;
 
-  // Heightfield of a cell, normalised to 0..1 of hfield_top(cell); empty for flat cells.
-  bool has_hfield(int cell) const { return !hfields_[cell].empty(); }
-  const std::vector<float>& hfield(int cell) const { return hfields_[cell]; }
-  int hfield_n() const { return hn_; }  // samples per side
-  double hfield_top(int cell) const { return htop_[cell]; }
+  // Heightfield of a cell: hfield_n() x hfield_n() samples (row 0 south), normalised to 0..1 of
+  // hfield_range(cell) above hfield_base(cell).
+  const std::vector<float>& hfield(int cell) const {
+    return hfields_[static_cast<std::size_t>(cell)];
+  }
+  int hfield_n() const { return hn_; }
+  double hfield_base(int cell) const { return hbase_[static_cast<std::size_t>(cell)]; }
+  double hfield_range(int cell) const { return hrange_[static_cast<std::size_t>(cell)]; }
+  double sun_elevation() const { return sun_el_; }  // rad
+  double sun_azimuth() const { return sun_az_; }    // rad, from east, counter-clockwise
 
  private:
-  double cell_noise(int cell, std::uint64_t salt) const;  // uniform 0..1 per cell
+  double sample(const std::vector<float>& h, int cell, double x, double y) const;
+  // Height and its gradient (bilinear) at (x, y) inside `cell`.
+  double surface(int cell, double x, double y, double& hx, double& hy) const;
+  double stone_height_at(double x, double y) const;  // stones only, m
   double light(double x, double y, double t) const;
+  double shade(double x, double y) const;  // sun on the relief, 1 on flat ground at 50°
 
-  CourseParams course_;
+  TerrainField field_;
+  const Palette* palette_ = nullptr;
   std::uint64_t seed_;
-  int cols_ = 0, rows_ = 0, hn_ = 0;
-  std::vector<TerrainKind> kinds_;
-  std::vector<int> cell_kind_;
-  std::vector<std::vector<float>> hfields_;
-  std::vector<double> htop_;
+  int hn_ = 0;
+  std::vector<std::vector<float>> hfields_, stones_;  // stones_: metres, empty if none
+  std::vector<double> hbase_, hrange_;
+  double sun_el_ = 0.8, sun_az_ = 0;
 };
-
-// Deterministic value noise in 0..1 (hash of lattice corners, smooth interpolation).
-double value_noise(double x, double y, std::uint64_t seed);
-double fbm(double x, double y, std::uint64_t seed, int octaves);
-std::uint64_t hash64(std::uint64_t x);
 
 }  // namespace cahsor::sim

@@ -1,6 +1,8 @@
 #pragma once
 // The physical world: a MuJoCo model of the Hunter SE (chassis, four suspended wheels, Ackermann
-// front steering, rear drive) on the course's terrain. The MJCF is generated from the YAML
+// front steering, rear drive) on the course's terrain (one heightfield per cell). The tyre
+// friction, rolling resistance and contact compliance under each wheel come from the terrain's
+// fields at the wheel (TerrainField), looked up as it moves. The MJCF is generated from the YAML
 // parameters (mjcf_for). World::step() advances physics by one timestep with the vehicle's own
 // low-level loops: speed ramp (acceleration limit), steering slew (rate limit), Ackermann split,
 // electronic differential and wheel-speed servo with a torque limit.
@@ -42,9 +44,14 @@ struct TruthState {
   double steer_torque = 0;
   std::array<double, 2> odometer{0, 0};  // m rolled, left, right rear
   int wheels_on_ground = 4;
-  int wheel_contact_mask = 0xF;            // bit i: wheel fl, fr, rl, rr touches the ground
-  std::array<double, 4> susp{0, 0, 0, 0};  // suspension compression, m (fl fr rl rr)
-  bool chassis_contact = false;            // body touches the ground (rolled over / bottomed out)
+  int wheel_contact_mask = 0xF;                  // bit i: wheel fl, fr, rl, rr touches the ground
+  std::array<double, 4> susp{0, 0, 0, 0};        // suspension compression, m (fl fr rl rr)
+  std::array<double, 4> wheel_load{0, 0, 0, 0};  // normal force on each tyre, N (fl fr rl rr)
+  // Ground truth under each wheel (fl fr rl rr) and under the chassis origin; refreshed every
+  // 2 cm of travel.
+  std::array<SurfaceProps, 4> wheel_surface{};
+  SurfaceProps centre_surface;
+  bool chassis_contact = false;  // body touches the ground (rolled over / bottomed out)
 };
 
 class World {
@@ -72,6 +79,8 @@ class World {
 
  private:
   void update_truth();
+  void refresh_surfaces(bool force);
+  void place_roads();
   void apply_tyre_forces();
 
   VehicleParams v_;
@@ -84,7 +93,12 @@ class World {
   std::array<int, 4> wheel_geom_{};
   std::array<int, 4> q_susp_{};
   std::array<int, 4> wheel_body_{};
-  std::vector<double> geom_mu_, geom_rr_;  // terrain friction / rolling resistance per geom id
+  std::array<int, 4> road_geom_{}, road_mocap_{}, wheel_pair_{};  // each wheel's road plate
+  std::array<bool, 4> on_course_{true, true, true, true};
+  std::array<SurfaceProps, 4> wheel_surface_{};
+  std::array<std::array<double, 2>, 4> wheel_probe_{};  // where each was looked up
+  SurfaceProps centre_surface_;
+  std::array<double, 2> centre_probe_{};
   int q_steer_l_ = 0, q_steer_r_ = 0, v_steer_l_ = 0, v_steer_r_ = 0;
   int v_spin_rl_ = 0, v_spin_rr_ = 0;
   int act_rl_ = 0, act_rr_ = 0, act_sl_ = 0, act_sr_ = 0;
