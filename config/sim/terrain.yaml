@@ -28,10 +28,10 @@ terrain:
     training: true
     friction: [0.30, 0.60]
     rolling_resistance: [0.035, 0.080]
-    roughness_rms: [0.003, 0.008]
+    roughness_rms: [0.0025, 0.007]
     roughness_wavelength: [0.4, 1.5]
-    contact_timeconst: [0.022, 0.040]
-    contact_dampratio: [1.2, 1.8]
+    contact_timeconst: [0.025, 0.045]
+    contact_dampratio: [1.3, 2.0]
   rocks:
     training: true
     friction: [0.60, 0.90]
@@ -40,7 +40,7 @@ terrain:
     roughness_wavelength: [0.3, 0.8]
     contact_timeconst: 0.015
     contact_dampratio: 1.0
-    stone_height: [0.04, 0.12]
+    stone_height: [0.03, 0.09]
     stone_spacing: [0.5, 1.4]
   gravel:
     training: false

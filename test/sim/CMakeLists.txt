@@ -5,8 +5,10 @@ if(NOT TARGET cahsor_sim)
   return()
 endif()
 cahsor_catch_test(test_sim ${CMAKE_CURRENT_SOURCE_DIR} LIBS cahsor_sim LABELS unit)
-# The recording test decodes JPEG frames and the daemon's LCM types.
+# The recording test decodes JPEG frames and the daemon's LCM types (LCM's generated decoders
+# need -fno-strict-aliasing: see tools/sim/CMakeLists.txt).
 target_link_libraries(test_sim PRIVATE ${OpenCV_LIBS})
+target_compile_options(test_sim PRIVATE -fno-strict-aliasing)
 
 file(GLOB _proto_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/protocol/*.cpp)
 add_executable(test_sim_protocol ${_proto_srcs})

@@ -36,6 +36,8 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
   REQUIRE(log.good());
   std::map<std::string, int> count;
   std::int64_t prev_ts = 0;
+  double az_sum = 0;
+  int az_n = 0;
   bool monotonic = true, imu_ok = true, raw_ok = true, pvt_ok = false, motion_seen = false,
        jpeg_ok = false;
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
@@ -45,8 +47,10 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
     if (ev->channel == "CAHSOR_IMU") {
       cahsor::imu_sample_t m{};
       REQUIRE(m.decode(ev->data, 0, ev->datalen) == ev->datalen);
-      imu_ok =
-          imu_ok && std::abs(m.accel_mps2[2] - 9.81) < 3.0;  // standing or driving on the ground
+      // On the ground: gravity on average, bumps (rocks) but no blow-up.
+      imu_ok = imu_ok && std::abs(m.accel_mps2[2] - 9.81) < 40.0;
+      az_sum += m.accel_mps2[2];
+      ++az_n;
     } else if (ev->channel == "CAHSOR_IMU_RAW") {
       cahsor::serial_chunk_t c;
       REQUIRE(c.decode(ev->data, 0, ev->datalen) == ev->datalen);
@@ -87,6 +91,8 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
   }
   CHECK(monotonic);
   CHECK(imu_ok);
+  INFO("mean acc z " << az_sum / az_n << " over " << az_n);
+  CHECK(az_sum / az_n == Approx(9.81).margin(0.5));
   CHECK(raw_ok);
   CHECK(pvt_ok);
   CHECK(motion_seen);

@@ -22,6 +22,11 @@ target_link_libraries(cahsor_sim PUBLIC mujoco::mujoco yaml-cpp Eigen3::Eigen Th
   cahsor_daemon_lcmtypes cahsor_sim_lcmtypes ${OpenCV_LIBS} util)
 target_compile_definitions(cahsor_sim PRIVATE
   CAHSOR_SIM_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config/sim")
+# LCM 1.3.1's generated (de)coders move doubles through int64_t pointers (lcm_coretypes.h
+# __double_decode_array), which breaks strict aliasing: GCC 12 at -O2 then decodes every double
+# of a value-initialised message as 0 (test/sim/test_recording.cpp catches it). Code that
+# encodes or decodes LCM messages is compiled without that assumption.
+target_compile_options(cahsor_sim PRIVATE -fno-strict-aliasing)
 cahsor_target_warnings(cahsor_sim)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)

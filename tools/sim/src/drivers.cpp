@@ -71,23 +71,44 @@ DriveCommand LineDriver::command(const TruthState& s, double) {
 CollectDriver::CollectDriver(const Terrain& terrain, const VehicleParams& v, std::uint64_t seed)
     : terrain_(terrain), v_(v), rng_(hash64(seed ^ 0xC011ull)) {}
 
+bool CollectDriver::route_clear(double x0, double y0, double x1, double y1) const {
+  const double d = std::hypot(x1 - x0, y1 - y0);
+  for (double f = 0; f <= 1.0; f += 0.5 / std::max(d, 0.5)) {
+    if (!terrain_.kind_at(x0 + f * (x1 - x0), y0 + f * (y1 - y0)).training) return false;
+  }
+  return true;
+}
+
+void CollectDriver::nearest_training_cell(const TruthState& s, double& x, double& y) const {
+  const double cs = terrain_.cell_size();
+  double best = 1e18;
+  for (int cell = 0; cell < terrain_.rows() * terrain_.cols(); ++cell) {
+    if (!terrain_.kind_of_cell(cell).training) continue;
+    const double cx = (cell % terrain_.cols() + 0.5) * cs, cy = (cell / terrain_.cols() + 0.5) * cs;
+    const double d = std::hypot(cx - s.pos.x, cy - s.pos.y);
+    if (d < best) {
+      best = d;
+      x = cx;
+      y = cy;
+    }
+  }
+}
+
 void CollectDriver::pick_target(const TruthState& s) {
   std::uniform_real_distribution<double> ux(2.0, terrain_.width() - 2.0),
       uy(2.0, terrain_.depth() - 2.0);
-  for (int attempt = 0; attempt < 64; ++attempt) {
+  // A target on training terrain at least 6 m away whose straight route stays on training
+  // terrain; failing that (cornered by held-out cells), the nearest training cell's centre.
+  bool found = false;
+  for (int attempt = 0; attempt < 200 && !found; ++attempt) {
     const double x = ux(rng_), y = uy(rng_);
-    if (!terrain_.kind_at(x, y).training) continue;
-    const double d = std::hypot(x - s.pos.x, y - s.pos.y);
-    if (d < 6.0) continue;
-    bool clear = true;  // the straight route must stay on training terrain
-    for (double f = 0; f <= 1.0 && clear; f += 0.5 / d) {
-      clear = terrain_.kind_at(s.pos.x + f * (x - s.pos.x), s.pos.y + f * (y - s.pos.y)).training;
-    }
-    if (!clear && attempt < 60) continue;
+    if (std::hypot(x - s.pos.x, y - s.pos.y) < 6.0 || !route_clear(s.pos.x, s.pos.y, x, y))
+      continue;
     tx_ = x;
     ty_ = y;
-    break;
+    found = true;
   }
+  if (!found) nearest_training_cell(s, tx_, ty_);
   std::uniform_real_distribution<double> sp(1.5, v_.max_speed);
   cruise_ = sp(rng_);
 }
@@ -107,18 +128,75 @@ void CollectDriver::pick_manoeuvre(double t) {
   cruise_ = sp(rng_);
 }
 
+double CollectDriver::held_out_ahead(const TruthState& s) const {
+  // Straight on and 45 degrees either way (where a hard turn or a slide would go), farther at
+  // speed.
+  const double look = 1.5 + 0.7 * std::abs(s.speed);
+  double out_at = 1e9;
+  for (const double off : {0.0, 0.8, -0.8}) {
+    for (double d = 0.5; d <= look && d < out_at; d += 0.5) {
+      if (!terrain_
+               .kind_at(s.pos.x + d * std::cos(s.yaw + off), s.pos.y + d * std::sin(s.yaw + off))
+               .training)
+        out_at = d;
+    }
+  }
+  return out_at;
+}
+
+DriveCommand CollectDriver::leave_held_out(const TruthState& s) {
+  // Out the shortest way, to 2 m inside the nearest training ground, at walking pace; backing
+  // out straight when that is behind (it drove in head first), as a driver would.
+  double best = 1e9;
+  for (int k = 0; k < 16; ++k) {
+    const double a = k * M_PI / 8;
+    for (double d = 0.5; d < best && d < 20; d += 0.5) {
+      const double x = s.pos.x + d * std::cos(a), y = s.pos.y + d * std::sin(a);
+      if (terrain_.cell_at(x, y) >= 0 && terrain_.kind_at(x, y).training) {
+        best = d;
+        tx_ = s.pos.x + (d + 2) * std::cos(a);
+        ty_ = s.pos.y + (d + 2) * std::sin(a);
+      }
+    }
+  }
+  if (best >= 1e9) nearest_training_cell(s, tx_, ty_);
+  if (behind(s, tx_, ty_)) return {-1.0, 0.0};
+  return {1.5, pursuit_steer(s, tx_, ty_, v_.wheelbase, v_.max_steer_inner)};
+}
+
+bool CollectDriver::behind(const TruthState& s, double x, double y) {
+  const double b = std::atan2(y - s.pos.y, x - s.pos.x) - s.yaw;
+  return std::abs(std::atan2(std::sin(b), std::cos(b))) > 1.75;
+}
+
 DriveCommand CollectDriver::command(const TruthState& s, double t) {
   if (t >= m_end_) pick_manoeuvre(t);
-  if (std::hypot(tx_ - s.pos.x, ty_ - s.pos.y) < 3.0 || (tx_ == 0 && ty_ == 0)) pick_target(s);
-  const double margin = 4.0;  // near the border or on held-out terrain: head for the target
+  // On held-out terrain or off the course (a slide carried it there): leave it first, then a
+  // fresh target.
+  if (!terrain_.kind_at(s.pos.x, s.pos.y).training || terrain_.cell_at(s.pos.x, s.pos.y) < 0) {
+    leaving_ = true;
+    return leave_held_out(s);
+  }
+  if (leaving_ || std::hypot(tx_ - s.pos.x, ty_ - s.pos.y) < 3.0 || (tx_ == 0 && ty_ == 0)) {
+    leaving_ = false;
+    pick_target(s);
+  }
+  const double margin = 4.0;  // near the border: head for the target
   const bool unsafe = s.pos.x < margin || s.pos.y < margin || s.pos.x > terrain_.width() - margin ||
                       s.pos.y > terrain_.depth() - margin;
-  // Look 2 m ahead: a manoeuvre that would carry the vehicle onto held-out terrain is cut short.
-  const double ax = s.pos.x + 2.0 * std::cos(s.yaw), ay = s.pos.y + 2.0 * std::sin(s.yaw);
-  const bool heading_out =
-      !terrain_.kind_at(ax, ay).training || !terrain_.kind_at(s.pos.x, s.pos.y).training;
+  // Held-out ground ahead: the manoeuvre is cut short; the vehicle brakes (to a crawl a metre
+  // off it) and steers for a target whose route is clear, backing away first when the target
+  // is behind and the held-out ground close.
+  const double out_at = held_out_ahead(s);
+  if (out_at < 1e9) {
+    if (!route_clear(s.pos.x, s.pos.y, tx_, ty_)) pick_target(s);
+    if (out_at <= 1.5 && behind(s, tx_, ty_)) return {-1.0, 0.0};
+    const double brake = std::sqrt(2.0 * 0.75 * v_.max_decel * std::max(0.0, out_at - 1.0));
+    return {std::clamp(brake, 0.5, std::min(cruise_, 2.0)),
+            pursuit_steer(s, tx_, ty_, v_.wheelbase, v_.max_steer_inner)};
+  }
   const double track = pursuit_steer(s, tx_, ty_, v_.wheelbase, v_.max_steer_inner);
-  if (unsafe || heading_out || kind_ == 0) return {cruise_, track};
+  if (unsafe || kind_ == 0) return {cruise_, track};
   switch (kind_) {
     case 1:
       return {cruise_, m_dir_ * v_.max_steer_inner};

@@ -154,6 +154,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
   double next_cam = 1.0 / cfg.sensors.camera.rate_hz, next_cmd = 0, stuck_since = -1.0,
          released_at = -1.0;
   bool bus_off = false;
+  double progress_t = 0, progress_x = cfg.course.start[0], progress_y = cfg.course.start[1];
   const auto wall0 = std::chrono::steady_clock::now();
   timespec ts0{};
   clock_gettime(CLOCK_MONOTONIC, &ts0);
@@ -240,8 +241,24 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
           if (terrain.kind_at(rx, ry).training) break;
         }
       }
-      reset = sim.recover_if_rolled(o.recover_s, std::clamp(rx, 2.0, terrain.width() - 2.0),
-                                    std::clamp(ry, 2.0, terrain.depth() - 2.0), uyaw(reset_rng));
+      rx = std::clamp(rx, 2.0, terrain.width() - 2.0);
+      ry = std::clamp(ry, 2.0, terrain.depth() - 2.0);
+      const double ryaw = uyaw(reset_rng);
+      reset = sim.recover_if_rolled(o.recover_s, rx, ry, ryaw);
+      // A collection run that wedges the vehicle between stones or high-centres it on one would
+      // record minutes of standing still: after 5 s with under 1 m of progress it is carried
+      // off, like one that rolled over.
+      if (driver && driver->name() == "collect" && tn - progress_t >= 5.0) {
+        const auto& p = world.state().pos;
+        const bool stuck = !reset && std::hypot(p.x - progress_x, p.y - progress_y) < 1.0;
+        if (stuck) {
+          sim.put_back(rx, ry, ryaw);
+          reset = true;
+        }
+        progress_t = tn;
+        progress_x = world.state().pos.x;
+        progress_y = world.state().pos.y;
+      }
     }
     const TruthState& s = world.state();
     // ---- IMU

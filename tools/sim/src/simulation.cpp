@@ -57,11 +57,15 @@ bool Simulation::recover_if_rolled(double after_s, double x, double y, double ya
   }
   if (rolled_since_ < 0) rolled_since_ = s.t;
   if (s.t - rolled_since_ < after_s) return false;
+  put_back(x, y, yaw);
+  return true;
+}
+
+void Simulation::put_back(double x, double y, double yaw) {
   world_->reset(x, y, yaw);
   tracker_.reset();
   rolled_since_ = -1;
   ++resets_;
-  return true;
 }
 
 }  // namespace cahsor::sim

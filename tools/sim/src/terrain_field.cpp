@@ -120,9 +120,9 @@ SurfaceProps TerrainField::at(double x, double y) const {
     case TerrainType::kPavement: {
       // Dark wet patches (damp to puddled) and light dusty patches on dry aggregate.
       // About a sixth of the ground in each kind of patch (soft edges included).
-      const double patch = smoothstep(0.80, 0.88, latent(x, y, kWetPatch));
+      const double patch = smoothstep(0.78, 0.90, latent(x, y, kWetPatch));
       p.wetness = patch * (0.55 + 0.45 * wet);
-      p.dust = smoothstep(0.82, 0.90, latent(x, y, kDustPatch)) * (1.0 - patch);
+      p.dust = smoothstep(0.80, 0.92, latent(x, y, kDustPatch)) * (1.0 - patch);
       p.density = dens;  // coarseness of the visible grain
       p.friction = k.friction.at((1.0 - p.wetness) * (1.0 - 0.6 * p.dust) * (0.9 + 0.1 * dens));
       p.rolling_resistance = k.rolling_resistance.at(p.dust);
@@ -187,7 +187,7 @@ double TerrainField::micro_height(double x, double y, const SurfaceProps& p) con
   // Octave k has wavelength 4 / 2^k m. Its amplitude follows sqrt(S(n) n) (n = 1/wavelength,
   // octaves are bands of width ~n) for S(n) = 1 / (1 + (n lambda_c)^2): flat below the corner,
   // n^-2 above it.
-  constexpr int kOctaves = 5;
+  constexpr int kOctaves = 6;
   double h = 0, norm = 0;
   for (int o = 0; o < kOctaves; ++o) {
     const double lambda = 4.0 / static_cast<double>(1 << o), n = 1.0 / lambda;

@@ -64,7 +64,9 @@ class LineDriver : public Driver {
 double pursuit_steer(const TruthState& s, double tx, double ty, double wheelbase, double max_steer);
 
 // The paper's data collection: random aggressive manoeuvres (full-lock turns, slaloms, speed
-// steps up to full speed) over every *training* terrain; routes avoid held-out cells.
+// steps up to full speed) over every *training* terrain; routes avoid held-out cells, and a
+// manoeuvre that would carry the vehicle onto one is cut short (it slows and steers for a
+// target whose route is clear).
 class CollectDriver : public Driver {
  public:
   CollectDriver(const Terrain& terrain, const VehicleParams& v, std::uint64_t seed);
@@ -74,11 +76,17 @@ class CollectDriver : public Driver {
  private:
   void pick_target(const TruthState& s);
   void pick_manoeuvre(double t);
+  bool route_clear(double x0, double y0, double x1, double y1) const;  // all training terrain
+  void nearest_training_cell(const TruthState& s, double& x, double& y) const;
+  double held_out_ahead(const TruthState& s) const;  // m to held-out ground ahead (1e9: none)
+  DriveCommand leave_held_out(const TruthState& s);
+  static bool behind(const TruthState& s, double x, double y);
   const Terrain& terrain_;
   VehicleParams v_;
   std::mt19937_64 rng_;
   double tx_ = 0, ty_ = 0, cruise_ = 2.0;
-  int kind_ = 0;  // 0 cruise to target, 1 hard turn, 2 slalom, 3 brake-and-go
+  int kind_ = 0;          // 0 cruise to target, 1 hard turn, 2 slalom, 3 brake-and-go
+  bool leaving_ = false;  // was on held-out terrain
   double m_end_ = 0, m_dir_ = 1, m_freq_ = 0.5;
 };
 

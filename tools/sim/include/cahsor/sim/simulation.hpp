@@ -34,6 +34,8 @@ class Simulation {
   // Put a rolled-over vehicle back on its wheels after `after_s` upside down / on its side, as a
   // person would. Returns true on the tick it happened.
   bool recover_if_rolled(double after_s, double x, double y, double yaw);
+  // Put the vehicle down at (x, y) with heading yaw, at rest (counted as a reset).
+  void put_back(double x, double y, double yaw);
   const SimConfig& config() const { return cfg_; }
   Terrain& terrain() { return *terrain_; }
   World& world() { return *world_; }
