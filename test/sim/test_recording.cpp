@@ -17,6 +17,7 @@
 #include "cahsor/sim/runner.hpp"
 #include "cahsor/sim/sensors.hpp"
 #include "cahsor/sim/simulation.hpp"
+#include "cahsor/sim_truth_t.hpp"
 #include "cahsor/vehicle_state_t.hpp"
 
 using namespace cahsor::sim;
@@ -36,8 +37,11 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
   REQUIRE(log.good());
   std::map<std::string, int> count;
   std::int64_t prev_ts = 0;
-  double az_sum = 0;
-  int az_n = 0;
+  double az_sum = 0, load_sum = 0, max_mu_err = 0;
+  int az_n = 0, truth_n = 0;
+  bool truth_ok = true;
+  const SimConfig world = run_config(o);
+  const TerrainField field(world.course, world.seed);
   bool monotonic = true, imu_ok = true, raw_ok = true, pvt_ok = false, motion_seen = false,
        jpeg_ok = false;
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
@@ -81,6 +85,25 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
         REQUIRE(d.ok());
         motion_seen = motion_seen || std::holds_alternative<hunter::MotionState>(*d.message);
       }
+    } else if (ev->channel == "CAHSOR_SIM_TRUTH") {
+      // The world it is in, and the ground truth under the vehicle: the field at its position
+      // (looked up every 2 cm of travel), the terrain id naming the same type.
+      cahsor::sim_truth_t m{};
+      REQUIRE(m.decode(ev->data, 0, ev->datalen) == ev->datalen);
+      truth_ok = truth_ok && m.world_set == "train" && m.world_seed == 1 &&
+                 m.terrain == terrain_name(static_cast<TerrainType>(m.terrain_id)) &&
+                 m.centre.terrain_id == m.terrain_id;
+      const SurfaceProps p = field.at(m.pos_enu_m[0], m.pos_enu_m[1]);
+      if (p.type == static_cast<TerrainType>(m.centre.terrain_id))
+        max_mu_err =
+            std::max(max_mu_err, std::abs(p.friction - static_cast<double>(m.centre.friction)));
+      double load = 0;
+      for (int w = 0; w < 4; ++w) {
+        load += m.wheel_load_n[w];
+        truth_ok = truth_ok && m.wheel[w].friction > 0 && m.wheel[w].contact_timeconst_s > 0;
+      }
+      load_sum += load;
+      ++truth_n;
     } else if (ev->channel == "CAHSOR_CAMERA") {
       cahsor::image_t im;
       REQUIRE(im.decode(ev->data, 0, ev->datalen) == ev->datalen);
@@ -91,6 +114,10 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
   }
   CHECK(monotonic);
   CHECK(imu_ok);
+  CHECK(truth_ok);
+  CHECK(max_mu_err < 0.05);
+  // The tyres carry the vehicle's weight on average.
+  CHECK(load_sum / truth_n == Approx(world.vehicle.mass * 9.81).epsilon(0.1));
   INFO("mean acc z " << az_sum / az_n << " over " << az_n);
   CHECK(az_sum / az_n == Approx(9.81).margin(0.5));
   CHECK(raw_ok);

@@ -3,6 +3,7 @@
 
   tools/sim/run_course.py --out build/sim-plots/human --driver human -- --laps 2
   tools/sim/run_course.py --out build/sim-plots/collect --driver collect --duration 300
+  tools/sim/run_course.py --out build/sim-plots/heldout --driver human --world heldout_location --seed 901
   tools/sim/run_course.py --out build/sim-plots/failure --preset failure-modes
   tools/sim/run_course.py --out build/sim-plots/hil --plot-csv hil_sim.csv
 
@@ -47,9 +48,9 @@ def find_sim(explicit):
     return cands[0]
 
 
-def run_sim(sim, csv_path, driver, duration, course, seed, extra):
+def run_sim(sim, csv_path, driver, duration, course, seed, extra, world=None):
     cmd = [sim, "course", "--driver", driver, "--duration", str(duration), "--csv", csv_path,
-           "--seed", str(seed), "--course", course] + extra
+           "--seed", str(seed)] + (["--world", world] if world else ["--course", course]) + extra
     print("+", " ".join(cmd), flush=True)
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     print(out.strip())
@@ -68,12 +69,36 @@ def load_csv(path):
     return cols
 
 
+def terrain_training():
+    """Which terrain types are training terrain (config/sim/terrain.yaml)."""
+    with open(os.path.join(ROOT, "config", "sim", "terrain.yaml")) as f:
+        return {k: v.get("training", True) for k, v in yaml.safe_load(f)["terrain"].items()}
+
+
 def course_cells(course_yaml):
-    with open(course_yaml) as f:
-        c = yaml.safe_load(f)["course"]
-    legend = {k: v["type"] for k, v in c["legend"].items()}
-    training = {k: v.get("training", True) for k, v in c["legend"].items()}
-    return c["cell_size"], c["rows"], legend, training, c.get("waypoints", [])
+    """Cell size, rows (south first), legend char -> type, char -> training, waypoints: of a course
+    file, or of a generated world given as a `hunter-sim world` directory (its world.txt)."""
+    if os.path.isdir(course_yaml):
+        rows, wps, size = {}, [], 12.0
+        for line in open(os.path.join(course_yaml, "world.txt")):
+            k, _, v = line.strip().partition(" ")
+            if k == "row":
+                i, r = v.split()
+                rows[int(i)] = r
+            elif k == "waypoint":
+                wps.append([float(x) for x in v.split()])
+            elif k == "cell_size":
+                size = float(v)
+        legend = {"P": "pavement", "G": "grass", "R": "rocks", "X": "gravel", "M": "mud"}
+        rows = [rows[i] for i in sorted(rows)]
+    else:
+        with open(course_yaml) as f:
+            c = yaml.safe_load(f)["course"]
+        legend = {k: v["type"] for k, v in c["legend"].items()}
+        rows, wps, size = c["rows"], c.get("waypoints", []), c["cell_size"]
+    tr = terrain_training()
+    training = {k: tr.get(t, True) for k, t in legend.items()}
+    return size, rows, legend, training, wps
 
 
 def shade_terrain(ax, d):
@@ -168,19 +193,38 @@ FAILURE_RUNS = [
 ]
 
 
+def dry_pavement_start(sim, out):
+    """A start on the test strip's pavement whose full-lock turn circle (5..9.5 m ahead, 0.5 m
+    right .. 4.5 m left) has friction above 1.25 everywhere (wet and dusty patches grip less),
+    from the terrain truth (hunter-sim world), the first seed from 7 on: as test_plausibility."""
+    course = os.path.join(ROOT, "config", "sim", "course_test.yaml")
+    for seed in range(7, 40):
+        d = os.path.join(out, "strip_seed%d" % seed)
+        subprocess.run([sim, "world", "--course", course, "--seed", str(seed), "--out", d,
+                        "--grid", "0.25", "--views", "0"], check=True)
+        f = load_csv(os.path.join(d, "field.csv"))
+        dry = {(round(x, 3), round(y, 3)) for x, y, t, mu in zip(f["x"], f["y"], f["terrain"], f["friction"])
+               if t == "pavement" and mu > 1.25}
+        for y0 in np.arange(1.5, 11.01, 0.5):
+            for x0 in np.arange(0.5, 6.01, 0.5):
+                pts = [(round(x, 3), round(y, 3)) for x in np.arange(x0 + 5.125, x0 + 9.5, 0.25)
+                       for y in np.arange(y0 - 0.375, y0 + 4.5, 0.25)]
+                if all(p in dry for p in pts):
+                    return seed, x0, y0
+    sys.exit("run_course.py: no dry pavement on the test strip")
+
+
 def failure_modes(sim, out, seed):
     course = os.path.join(ROOT, "config", "sim", "course_test.yaml")
+    dry_seed, dx, dy = dry_pavement_start(sim, out)
+    print("dry pavement: seed %d start %.1f, %.1f" % (dry_seed, dx, dy))
     data = {}
     for name, x, spec, _ in FAILURE_RUNS:
         path = os.path.join(out, name.replace(" ", "_").replace("/", "") + ".csv")
-        # The test strip's start is overridden per run through a copy of the course file.
-        with open(course) as f:
-            c = yaml.safe_load(f)
-        c["course"]["start"] = [float(x), 8.0, 0.0]
-        cpath = os.path.join(out, "course_x%d.yaml" % x)
-        with open(cpath, "w") as f:
-            yaml.safe_dump(c, f)
-        run_sim(sim, path, "maneuver:" + spec, 10, cpath, seed, ["--recover", "0"])
+        on_pavement = name.startswith("pavement")
+        start = "%g,%g,0" % ((dx, dy) if on_pavement else (x, 8.0))
+        run_sim(sim, path, "maneuver:" + spec, 10, course, dry_seed if on_pavement else seed,
+                ["--recover", "0", "--start", start])
         data[name] = load_csv(path)
     fig, axs = plt.subplots(1, 3, figsize=(15, 4))
     pairs = [(axs[0], "roll_metric", ["pavement full lock 4.8 m/s", "pavement slow turn 1.0 m/s"],
@@ -207,13 +251,14 @@ def failure_modes(sim, out, seed):
     with open(os.path.join(out, "failure_modes.csv"), "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["run", "window_s", "mean_sliding", "mean_roll", "mean_bumpiness", "max_abs_roll_deg",
-                    "min_wheels_on_ground"])
+                    "min_wheels_on_ground", "mean_mu"])
         for name, _, _, (t0, t1) in FAILURE_RUNS:
             d = data[name]
             m = (d["t"] >= t0) & (d["t"] < t1)
             w.writerow([name, "%.1f-%.1f" % (t0, t1), round(d["sliding"][m].mean(), 3),
                         round(d["roll_metric"][m].mean(), 3), round(d["bumpiness"][m].mean(), 3),
-                        round(np.degrees(np.abs(d["roll"][m]).max()), 1), int(d["wheels"][m].min())])
+                        round(np.degrees(np.abs(d["roll"][m]).max()), 1), int(d["wheels"][m].min()),
+                        round(d["mu"][m].mean(), 3)])
     print(open(os.path.join(out, "failure_modes.csv")).read())
 
 
@@ -225,6 +270,7 @@ def main():
     ap.add_argument("--duration", type=float, default=120)
     ap.add_argument("--course", default=os.path.join(ROOT, "config", "sim", "course_loop.yaml"))
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--world", help="a world set of config/sim/worlds.yaml instead of --course")
     ap.add_argument("--preset", choices=["failure-modes"])
     ap.add_argument("--plot-csv", help="only plot an existing run CSV (e.g. hunter-sim hil --csv)")
     ap.add_argument("extra", nargs="*", help="more hunter-sim options after --")
@@ -238,8 +284,13 @@ def main():
         failure_modes(sim, a.out, a.seed)
         return
     path = os.path.join(a.out, "run.csv")
-    run_sim(sim, path, a.driver, a.duration, a.course, a.seed, a.extra)
-    plot_run(load_csv(path), a.course, a.out, "hunter-sim " + a.driver.split(":")[0])
+    run_sim(sim, path, a.driver, a.duration, a.course, a.seed, a.extra, a.world)
+    layout = a.course
+    if a.world:  # the generated layout, as hunter-sim world writes it
+        layout = os.path.join(a.out, "world")
+        subprocess.run([sim, "world", "--world", a.world, "--seed", str(a.seed), "--out", layout,
+                        "--grid", "1000", "--views", "0"], check=True)
+    plot_run(load_csv(path), layout, a.out, "hunter-sim " + a.driver.split(":")[0])
 
 
 if __name__ == "__main__":

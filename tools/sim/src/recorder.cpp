@@ -212,17 +212,17 @@ cahsor::sim_surface_t to_msg(const SurfaceProps& p) {
   cahsor::sim_surface_t m{};
   m.terrain_id = static_cast<int8_t>(p.type);
   m.training = p.training;
-  m.friction = p.friction;
-  m.rolling_resistance = p.rolling_resistance;
-  m.roughness_rms_m = p.roughness_rms;
-  m.roughness_wavelength_m = p.roughness_wavelength;
-  m.contact_timeconst_s = p.contact_timeconst;
-  m.contact_dampratio = p.contact_dampratio;
-  m.stone_height_m = p.stone_height;
-  m.stone_spacing_m = p.stone_spacing;
-  m.wetness = p.wetness;
-  m.density = p.density;
-  m.dust = p.dust;
+  m.friction = static_cast<float>(p.friction);
+  m.rolling_resistance = static_cast<float>(p.rolling_resistance);
+  m.roughness_rms_m = static_cast<float>(p.roughness_rms);
+  m.roughness_wavelength_m = static_cast<float>(p.roughness_wavelength);
+  m.contact_timeconst_s = static_cast<float>(p.contact_timeconst);
+  m.contact_dampratio = static_cast<float>(p.contact_dampratio);
+  m.stone_height_m = static_cast<float>(p.stone_height);
+  m.stone_spacing_m = static_cast<float>(p.stone_spacing);
+  m.wetness = static_cast<float>(p.wetness);
+  m.density = static_cast<float>(p.density);
+  m.dust = static_cast<float>(p.dust);
   return m;
 }
 }  // namespace
