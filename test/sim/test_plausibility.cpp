@@ -212,7 +212,7 @@ TEST_CASE("sim: injected driver fault stops the vehicle and is reported in 0x211
 
 TEST_CASE("sim: the loop course's six waypoints cross every terrain", "[sim]") {
   const SimConfig c = load_default_config(1);
-  Terrain t(c.course, 1);
+  const TerrainField t(c.course, 1, false);
   REQUIRE(c.course.waypoints.size() == 6);
   std::vector<bool> seen(5, false);
   for (std::size_t i = 0; i < 6; ++i) {
@@ -220,7 +220,7 @@ TEST_CASE("sim: the loop course's six waypoints cross every terrain", "[sim]") {
     const auto& b = c.course.waypoints[(i + 1) % 6];
     for (double f = 0; f <= 1.0; f += 0.01) {
       seen[static_cast<std::size_t>(
-          t.kind_at(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])).type)] = true;
+          t.type_at(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])))] = true;
     }
   }
   for (int k = 0; k < 5; ++k) {

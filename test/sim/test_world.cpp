@@ -414,7 +414,7 @@ TEST_CASE("sim worlds: a world is a pure function of (set, seed); new locations 
   for (const auto& set : {"train", "val", "heldout_location"}) {
     for (const auto s : w.set(set).seeds) {
       const CourseParams c = world_course(w, set, s, base);
-      const Terrain t(c, s);
+      const TerrainField t(c, s, false);
       const bool heldout = std::string(set) == "heldout_location";
       INFO(set << " seed " << s);
       CHECK(c.world_set == set);
@@ -432,11 +432,11 @@ TEST_CASE("sim worlds: a world is a pure function of (set, seed); new locations 
         const auto& q = wp[(i + 1) % wp.size()];
         for (double f = 0; f <= 1.0; f += 0.01)
           seen[static_cast<std::size_t>(
-              t.field().type_at(p[0] + f * (q[0] - p[0]), p[1] + f * (q[1] - p[1])))] = true;
+              t.type_at(p[0] + f * (q[0] - p[0]), p[1] + f * (q[1] - p[1])))] = true;
       }
       for (int k = 0; k < kTerrainTypes; ++k)
         CHECK(seen[static_cast<std::size_t>(k)]);
-      CHECK(t.kind_at(c.start[0], c.start[1]).training);
+      CHECK(t.kind(t.type_at(c.start[0], c.start[1])).training);
     }
   }
   CHECK(heldout_sun_max < train_sun_min);  // per style: 12-28 vs 35-65 degrees

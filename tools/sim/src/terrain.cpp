@@ -25,8 +25,8 @@ Color scale(const Color& a, double m) {
 Terrain::Terrain(const CourseParams& course, std::uint64_t seed)
     : field_(course, seed), seed_(field_.seed()) {
   palette_ = &field_.course().terrain.palette(course.season, "course.season");
-  sun_el_ = course.sun_elevation_deg.at(unit_hash(seed_ ^ 0x5E1Eull)) * M_PI / 180.0;
-  sun_az_ = 2.0 * M_PI * unit_hash(seed_ ^ 0xA21Bull);
+  sun_el_ = field_.sun_elevation();
+  sun_az_ = field_.sun_azimuth();
   const double cs = field_.cell_size();
   hn_ = static_cast<int>(std::lround(cs / course.hfield_resolution)) + 1;
   const double res = cs / (hn_ - 1);

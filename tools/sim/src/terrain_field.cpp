@@ -232,6 +232,14 @@ std::vector<Stone> TerrainField::stones(int cell) const {
   return out;
 }
 
+double TerrainField::sun_elevation() const {
+  return course_.sun_elevation_deg.at(unit_hash(seed_ ^ 0x5E1Eull)) * M_PI / 180.0;
+}
+
+double TerrainField::sun_azimuth() const {
+  return 2.0 * M_PI * unit_hash(seed_ ^ 0xA21Bull);
+}
+
 SurfaceProps surface_at(const CourseParams& course, std::uint64_t seed, double x, double y) {
   return TerrainField(course, seed, false).at(x, y);
 }

@@ -71,6 +71,10 @@ class TerrainField {
   // The stones of a rocks/gravel cell (empty for other types): intensity 1/stone_spacing^2 and
   // heights 0.6..1 x stone_height where the fields say so (jittered grid, thinned).
   std::vector<Stone> stones(int cell) const;
+  // The world's sun (rad): elevation drawn from the course's range, azimuth from east,
+  // counter-clockwise.
+  double sun_elevation() const;
+  double sun_azimuth() const;
   // Stone radius per unit of height (rounded stones), by type.
   static double stone_aspect(TerrainType t) { return t == TerrainType::kGravel ? 2.0 : 1.8; }
 
