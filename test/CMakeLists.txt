@@ -9,7 +9,6 @@
 #   contract, integration (spawns processes), tsan, netns.
 set(CAHSOR_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(CAHSOR_TEST_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support)
-get_filename_component(CAHSOR_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
 
 # Our own Catch2 main (not libCatch2WithMain.a), so cross builds link too.
 if(CAHSOR_TESTS)  # a fuzz-only tree (CAHSOR_TESTS=OFF) has no Catch2
@@ -29,7 +28,7 @@ function(cahsor_catch_test name dir)
   target_link_libraries(${name} PRIVATE cahsor_catch_main ${ARG_LIBS})
   target_include_directories(${name} PRIVATE ${CAHSOR_TEST_SUPPORT})
   target_compile_definitions(${name} PRIVATE
-    CAHSOR_TEST_DATA="${CAHSOR_TEST_DATA}" CAHSOR_SHARED_DIR="${CAHSOR_SHARED_DIR}"
+    CAHSOR_TEST_DATA="${CAHSOR_TEST_DATA}"
     CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}" ${ARG_DEFINES})
   cahsor_target_warnings(${name})
   if(NOT ARG_LABELS)

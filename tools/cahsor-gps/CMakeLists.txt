@@ -4,7 +4,7 @@ cahsor_target_warnings(cahsor-gps)
 install(TARGETS cahsor-gps RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(CAHSOR_TESTS)
-  get_filename_component(_captures ${CMAKE_SOURCE_DIR}/../shared/data/gpsd-captures ABSOLUTE)
+  set(_captures ${CMAKE_SOURCE_DIR}/test/data/gpsd-captures)
   # Decodes real receiver captures and checks the JSON against gpsd's expected output
   # (check_decode.py compares every fix with the .chk TPV records).
   foreach(_log ublox-neo-m8p ublox-zed-f9p-rtk ublox-zed-f9p-hp ublox-neo-m8n ublox-lea-m8f

@@ -8,13 +8,13 @@ UTC time (to the millisecond) must exist and agree: lat/lon within 1e-7 deg (gps
 decimals; the high-precision NAV-HPPOSLLH that gpsd merges in adds < 1e-7 deg), fix mode
 (2D/3D), status (gpsd: 1 normal, 2 DGPS, 3 RTK fixed, 4 RTK float, 5 DR, 6 GNSS+DR, 7 time)
 and speed within 0.0015 m/s (gpsd prints 3 decimals) where gpsd reports them. The number of
-NAV-PVT frames is checked against the table in gpsd-captures/README.md.
+NAV-PVT frames is checked against the table in test/data/gpsd-captures/README.md.
 """
 import json
 import subprocess
 import sys
 
-NAV_PVT = {  # gpsd-captures/README.md, "NAV-PVT" column
+NAV_PVT = {  # test/data/gpsd-captures/README.md, "NAV-PVT" column
     "ublox-neo-m8p.log": 59, "ublox-zed-f9p-rtk.log": 10, "ublox-zed-f9p-hp.log": 29,
     "ublox-neo-m8n.log": 24, "ublox-lea-m8f.log": 28, "ublox-neo-f9v.log": 4,
     "ublox-zed-f9t-ubx_nmea_l5.log": 9, "nmea-rtk.log": 0, "ublox-zed-f9p-nmea.log": 0,

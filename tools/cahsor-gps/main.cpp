@@ -155,8 +155,8 @@ void summary(const GnssDecoder& d, const GnssFramer& fr, const JsonOut& o) {
                (unsigned long long)s.decode_errors);
 }
 
-// gpsd regression logs start with '#' comment lines (gpsd-captures/README.md): strip exactly the
-// leading run of lines whose first byte is '#'.
+// gpsd regression logs start with '#' comment lines (test/data/gpsd-captures/README.md): strip
+// exactly the leading run of lines whose first byte is '#'.
 std::size_t gpsd_header_length(const std::vector<std::uint8_t>& d) {
   std::size_t i = 0;
   while (i < d.size() && d[i] == '#') {

@@ -1,11 +1,10 @@
-// Real receiver captures from gpsd's regression suite (../shared/data/gpsd-captures): every
-// NAV-PVT / GGA is found (counts from the README table), and every gpsd TPV record with lat/lon
-// has a fix of ours at the same UTC time that agrees within 1e-7 deg, with the same status
+// Real receiver captures from gpsd's regression suite (test/data/gpsd-captures): every
+// NAV-PVT / GGA is found (counts from the table in its README.md), and every gpsd TPV record with
+// lat/lon has a fix of ours at the same UTC time that agrees within 1e-7 deg, with the same status
 // (gpsd: 1 normal, 2 DGPS, 3 RTK fixed, 4 RTK float, 7 time) where gpsd reports one.
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <filesystem>
 #include <fstream>
 #include <map>
 #include <optional>
@@ -13,14 +12,13 @@
 #include <string>
 
 #include "cahsor/bridge/gps/gnss_fix.hpp"
-#include "skip.hpp"
 #include "test_util.hpp"
 
 using namespace cahsor::bridge::gps;
 
 namespace {
 
-const std::string kDir = std::string(CAHSOR_SHARED_DIR) + "/data/gpsd-captures/";
+const std::string kDir = std::string(CAHSOR_TEST_DATA) + "/gpsd-captures/";
 
 struct Fixes final : FixListener {
   std::vector<GnssFix> fixes;
@@ -30,6 +28,8 @@ struct Fixes final : FixListener {
 // Strips the leading '#' comment lines exactly as the README says.
 std::vector<std::uint8_t> payload(const std::string& file) {
   auto d = sensors_test::read_file(kDir + file);
+  INFO("capture " << kDir + file);
+  REQUIRE(!d.empty());
   std::size_t i = 0;
   while (i < d.size() && d[i] == '#') {
     while (i < d.size() && d[i] != '\n')
@@ -55,6 +55,8 @@ std::optional<double> field(const std::string& line, const std::string& key) {
 
 std::vector<Tpv> tpvs(const std::string& file) {
   std::ifstream in(kDir + file + ".chk");
+  INFO("gpsd output " << kDir + file + ".chk");
+  REQUIRE(in.is_open());
   std::vector<Tpv> out;
   std::string line;
   std::regex time_re("\"time\":\"[0-9-]+T([0-9]+):([0-9]+):([0-9.]+)Z\"");
@@ -106,9 +108,6 @@ struct Expect {
 }  // namespace
 
 TEST_CASE("gpsd captures: frame counts and every TPV position, status and speed") {
-  if (!std::filesystem::exists(kDir)) {
-    CAHSOR_SKIP("CAHSOR_REQUIRE_GPSD_CAPTURES", "no gpsd captures at " + kDir);
-  }
   const Expect expect[] = {
       {"ublox-neo-m8p.log", 59, 0, 58, false},           {"ublox-zed-f9p-rtk.log", 10, 0, 9, false},
       {"ublox-zed-f9p-hp.log", 29, 0, 28, false},        {"ublox-neo-m8n.log", 24, 0, 22, false},
@@ -173,9 +172,6 @@ TEST_CASE("gpsd captures: frame counts and every TPV position, status and speed"
 }
 
 TEST_CASE("gpsd captures: RTK float from the ZED-F9P, DGPS and RTK fixed from NMEA") {
-  if (!std::filesystem::exists(kDir)) {
-    CAHSOR_SKIP("CAHSOR_REQUIRE_GPSD_CAPTURES", "no gpsd captures at " + kDir);
-  }
   {
     Fixes out;
     GnssDecoder dec(out);
