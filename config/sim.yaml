@@ -5,7 +5,7 @@ can:
   uri: udp:20001:127.0.0.1:20000  # we bind 20001, hunter-sim listens on 20000
 
 control:
-  rate_hz: 50                  # 0x111 period 20 ms (hunter_se_can.md §2.2)
+  rate_hz: 50                  # 0x111 period 20 ms (Hunter SE user manual, CAN protocol)
   realtime_priority: 0         # no SCHED_FIFO in simulation
   lock_memory: false
   cpu: -1

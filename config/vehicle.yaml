@@ -4,7 +4,7 @@ can:
   uri: socketcan:can0          # 500 kbit/s, brought up by cahsor-can0.service
 
 control:
-  rate_hz: 50                  # 0x111 period 20 ms (hunter_se_can.md §2.2)
+  rate_hz: 50                  # 0x111 period 20 ms (Hunter SE user manual, CAN protocol)
   realtime_priority: 80        # SCHED_FIFO; the unit grants LimitRTPRIO
   lock_memory: true
   cpu: -1

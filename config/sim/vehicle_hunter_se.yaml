@@ -1,4 +1,7 @@
-# AgileX Hunter SE, physical parameters for hunter-sim (reference/hunter_se_can.md §4).
+# AgileX Hunter SE, physical parameters for hunter-sim. Sources: SE-MAN = AgileX "HUNTER SE User
+# Manual" v2.1.0 (2024-05-13), specifications; URDF = agilexrobotics/ugv_gazebo_sim (branch
+# humble), hunter_se model; FORK-LRZ = liruizhe1997/hunter_ros2 (branch dev), its Hunter SE
+# parameters; issue #30 = agilexrobotics/hunter_ros2 issue 30 (wheelbase l = 0.55 m on the SE).
 # Figures marked "assumed" are not published; they are chosen to be plausible for a 42 kg,
 # 820 × 640 × 310 mm Ackermann UGV with 2 × 350 W rear hub drives and a 150 W steering motor.
 vehicle:

@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
   run("50 Hz", 20ms, t50);
   run("1 kHz", 1ms, t1k);
   std::printf(
-      "note: shared 2-core VM without PREEMPT_RT: no tail-latency claim (performance_anchors.md "
-      "7.3).\n");
+      "note: shared 2-core VM without PREEMPT_RT: no tail-latency claim (the vehicle's figure is "
+      "cyclictest on its own PREEMPT_RT kernel, as OSADL's QA Farm measures it).\n");
   return 0;
 }

@@ -213,6 +213,6 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "note: shared 2-core VM without PREEMPT_RT: medians are meaningful, tails (p99, max) are\n"
-      "      not a claim about the vehicle (performance_anchors.md 6.3, 7.3).\n");
+      "      not a claim about the vehicle (no RT kernel, no isolated CPU).\n");
   return 0;
 }

@@ -160,7 +160,7 @@ int main(int argc, char** argv) {
   row(OursTag{});  // again, to show run-to-run spread on a shared machine
   row(MoodyTag{});
   std::printf(
-      "note: this VM's cross-core line transfer is ~600 ns (performance_anchors.md 6.3);\n"
+      "note: a cross-core cache-line transfer took ~600 ns on the 2-core development VM;\n"
       "      the daemon moves 1e2-1e3 items/s per queue, far below either figure.\n");
   return 0;
 }

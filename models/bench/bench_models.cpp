@@ -8,7 +8,7 @@
 // The bound uses the peak measured at the start of the same run (independent FMAs in registers,
 // best of several tries), not a nominal figure: on this shared VM the clock and the neighbours
 // change from run to run, and a bound taken at a different moment would flatter or blame the
-// kernels. The nominal peak (performance_anchors.md §1.2: 64 FLOP/cycle with 512-bit FMAs ×
+// kernels. The nominal peak (on the development VM: 64 FLOP/cycle with 512-bit FMAs ×
 // 3.59 GHz ≈ 230 GFLOP/s, AVX2 half) is printed beside it. The scalar backend is reported against
 // the AVX-512 peak (it is the reference, not a contender).
 #if defined(__x86_64__)

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Feed a WitMotion byte stream (the reference packets of sensors_serial_lcm.md §9, repeated as
-200 Hz periods, with garbage and a corrupted packet inserted) to `cahsor-imu decode -` and check
-the JSON: one sample per period with the documented values, bad bytes reported at their offsets.
+"""Feed a WitMotion byte stream (the packets of test/sensors/unit/test_witmotion.cpp, constructed
+from the WT901 protocol document, repeated as 200 Hz periods, with garbage and a corrupted packet
+inserted) to `cahsor-imu decode -` and check the JSON: one sample per period with the documented
+values, bad bytes reported at their offsets.
 
 usage: check_decode.py CAHSOR_IMU
 """

@@ -1,7 +1,7 @@
 # cahsor_lcm_types(<target> <dir>): generate C++ headers (and Java classes for lcm-spy) from every
 # .lcm file in <dir> with lcm-gen at build time. <target> is an INTERFACE library whose include
 # directory holds the generated headers; <target>_java is the list of generated .java files.
-# Debian's LCM 1.3.1 ships no CMake package, hence this helper (reference: sensors_serial_lcm.md).
+# Debian's LCM 1.3.1 ships no CMake package config (only pkg-config `lcm`), hence this helper.
 function(cahsor_lcm_types target dir)
   file(GLOB _lcm CONFIGURE_DEPENDS ${dir}/*.lcm)
   if(NOT _lcm)

@@ -61,7 +61,8 @@ bool VideoCaptureSource::open() {
         ok = impl_->cap.open(config_.uri, cv::CAP_GSTREAMER);
         break;
       case CameraSourceKind::kFile:
-        // FFMPEG explicitly: CAP_ANY tries GStreamer first (reference §4).
+        // FFMPEG explicitly: CAP_ANY tries GStreamer first (Debian's OpenCV 4.6 has a GStreamer
+        // backend that fails on plain files, with warnings).
         ok = impl_->cap.open(config_.uri, cv::CAP_FFMPEG);
         break;
       case CameraSourceKind::kLcm:

@@ -1,6 +1,7 @@
-// HunterCodec: byte-exact vectors from ../shared/reference/hunter_se_can.md §6 (reproduced there
-// by compiling the SDK's own parser), derived vectors for every frame, round-trip properties over
-// the whole value range, every out-of-range and wrong-length case.
+// HunterCodec: byte-exact vectors of the AgileX ugv_sdk's own protocol-V2 parser
+// (src/protocol_v2/agilex_msg_parser_v2.c, compiled and run on these inputs: "sdk vector" below),
+// frames from the Hunter 2.0 CAN protocol table, derived vectors for every frame, round-trip
+// properties over the whole value range, every out-of-range and wrong-length case.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -38,50 +39,50 @@ std::string encoded(const HunterMessage& m) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-// Reference §6 vectors
+// ugv_sdk vectors (the SDK's encoder and decoder on the inputs named in each test)
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("ref6 #1 motion 1.2 m/s 0.3 rad", "[codec][vector]") {
+TEST_CASE("sdk vector #1 motion 1.2 m/s 0.3 rad", "[codec][vector]") {
   const auto r = HunterCodec::encode(MotionCommand{1.2, 0.3});
   CHECK(format_candump(r.frame) == "111#04B000000000012C");
   CHECK(r.frame.dlc == 8);
   CHECK_FALSE(r.clamped);
 }
 
-TEST_CASE("ref6 #2 motion reversing right turn", "[codec][vector]") {
+TEST_CASE("sdk vector #2 motion reversing right turn", "[codec][vector]") {
   const auto r = HunterCodec::encode(MotionCommand{-0.5, -0.25});
   CHECK(format_candump(r.frame) == "111#FE0C00000000FF06");
   CHECK_FALSE(r.clamped);
 }
 
-TEST_CASE("ref6 #3 motion at the SE maxima", "[codec][vector]") {
+TEST_CASE("sdk vector #3 motion at the SE maxima", "[codec][vector]") {
   const auto r = HunterCodec::encode(MotionCommand{4.8, 0.384});
   CHECK(format_candump(r.frame) == "111#12C0000000000180");
   CHECK_FALSE(r.clamped);
 }
 
-TEST_CASE("ref6 #4 truncation trap: we round, the SDK truncates", "[codec][vector]") {
+TEST_CASE("sdk vector #4 truncation trap: we round, the SDK truncates", "[codec][vector]") {
   // The SDK computes (int16_t)(0.251f * 1000) = (int16_t)250.99998 = 250 = 0x00FA. We round to
   // nearest, so 0.251 rad is 251 mrad = 0x00FB. This vector deliberately differs from the SDK's.
   const auto r = HunterCodec::encode(MotionCommand{0.0, 0.251});
   CHECK(format_candump(r.frame) == "111#00000000000000FB");
-  // Likewise 1.004 m/s: SDK 1003, ours 1004 (reference §5.3 item 5).
+  // Likewise 1.004 m/s: SDK 1003 (float product truncated), ours 1004.
   CHECK(format_candump(HunterCodec::encode(MotionCommand{1.004, 0.0}).frame) ==
         "111#03EC000000000000");
 }
 
-TEST_CASE("ref6 #5 enable commanded mode, DLC 8 as the SDK sends", "[codec][vector]") {
+TEST_CASE("sdk vector #5 enable commanded mode, DLC 8 as the SDK sends", "[codec][vector]") {
   const auto r = HunterCodec::encode(ControlModeCommand{kControlModeCan});
   CHECK(format_candump(r.frame) == "421#0100000000000000");
   CHECK(r.frame.dlc == 8);
 }
 
-TEST_CASE("ref6 #6 motion state 0x221", "[codec][vector]") {
+TEST_CASE("sdk vector #6 motion state 0x221", "[codec][vector]") {
   const auto m = decode_as<MotionState>("221#04B000000000012C");
   CHECK(m.speed_mps == 1.2);
   CHECK(m.steer_rad == 0.3);
 }
 
-TEST_CASE("ref6 #7 system state 0x211 with SE error bits", "[codec][vector]") {
+TEST_CASE("sdk vector #7 system state 0x211 with SE error bits", "[codec][vector]") {
   const auto s = decode_as<SystemState>("211#020300F301140007");
   CHECK(s.vehicle_state == VehicleState::kException);
   CHECK(s.vehicle_state_raw == 2);
@@ -96,7 +97,7 @@ TEST_CASE("ref6 #7 system state 0x211 with SE error bits", "[codec][vector]") {
         std::vector<std::string>{"rc_comm_lost", "rear_right_driver_comm", "motor_over_temp"});
 }
 
-TEST_CASE("ref6 #8 BMS basic 0x361 (0.01 V voltage)", "[codec][vector]") {
+TEST_CASE("sdk vector #8 BMS basic 0x361 (0.01 V voltage)", "[codec][vector]") {
   const auto b = decode_as<BmsBasic>("361#50640A5AFFEC010E");
   CHECK(b.soc_pct == 80);
   CHECK(b.soh_pct == 100);
@@ -105,7 +106,7 @@ TEST_CASE("ref6 #8 BMS basic 0x361 (0.01 V voltage)", "[codec][vector]") {
   CHECK(b.temperature_c == Approx(27.0).margin(1e-12));
 }
 
-TEST_CASE("ref6 more: actuator HS 0x252", "[codec][vector]") {
+TEST_CASE("sdk vector: actuator HS 0x252", "[codec][vector]") {
   const auto a = decode_as<ActuatorHs>("252#0BB8FFCE000186A0");
   CHECK(a.motor == kMotorRearRight);  // SDK motor_id 1 = our motor 2
   CHECK(a.speed_rpm == 3000);
@@ -113,7 +114,7 @@ TEST_CASE("ref6 more: actuator HS 0x252", "[codec][vector]") {
   CHECK(a.position_pulses == 100000);
 }
 
-TEST_CASE("ref6 more: actuator LS 0x263", "[codec][vector]") {
+TEST_CASE("sdk vector: actuator LS 0x263", "[codec][vector]") {
   const auto a = decode_as<ActuatorLs>("263#010600232D400000");
   CHECK(a.motor == kMotorRearLeft);
   CHECK(a.driver_voltage_v == Approx(26.2).margin(1e-12));
@@ -123,13 +124,13 @@ TEST_CASE("ref6 more: actuator LS 0x263", "[codec][vector]") {
   CHECK((a.driver_state & kDriverFaultMask) == 0);  // bit6 is the enable bit, not a fault
 }
 
-TEST_CASE("ref6 more: odometry 0x311", "[codec][vector]") {
+TEST_CASE("sdk vector: odometry 0x311", "[codec][vector]") {
   const auto o = decode_as<Odometry>("311#00003039FFFFFF9C");
   CHECK(o.left_m == Approx(12.345).margin(1e-12));
   CHECK(o.right_m == Approx(-0.100).margin(1e-12));
 }
 
-TEST_CASE("ref6 more: RC state 0x241", "[codec][vector]") {
+TEST_CASE("sdk vector: RC state 0x241", "[codec][vector]") {
   const auto rc = decode_as<RcState>("241#B610F0649C000005");
   CHECK(rc.swa == SwitchPos::kUp);
   CHECK(rc.swb == SwitchPos::kMiddle);
@@ -143,14 +144,15 @@ TEST_CASE("ref6 more: RC state 0x241", "[codec][vector]") {
   CHECK(rc.count == 5);
 }
 
-TEST_CASE("ref6 more: Hunter 2.0 xlsx samples", "[codec][vector]") {
+TEST_CASE("Hunter 2.0 protocol table samples", "[codec][vector]") {
   CHECK(encoded(MotionCommand{0.15, 0.0}) == "111#0096000000000000");
   CHECK(encoded(MotionCommand{0.0, 0.2}) == "111#00000000000000C8");
 }
 
-TEST_CASE("ref6 more: ROS2 mapping frame, rounded", "[codec][vector]") {
-  // The reference gives 03E8 0000 0000 016D for phi_i = 0.36569 rad after the SDK's truncation
-  // (365.69 -> 365). Rounded to nearest it is 366 = 0x016E.
+TEST_CASE("sdk vector: ROS2 mapping frame, rounded", "[codec][vector]") {
+  // hunter_ros2's cmd_vel mapping (v 1.0, w 0.5, HunterV2Params) gives phi_i = 0.36569 rad, which
+  // the SDK sends as 03E8 0000 0000 016D (365.69 truncated to 365). Rounded to nearest it is
+  // 366 = 0x016E.
   CHECK(encoded(MotionCommand{1.0, 0.36569}) == "111#03E800000000016E");
 }
 

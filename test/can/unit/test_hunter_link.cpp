@@ -221,7 +221,7 @@ TEST_CASE("fault decoding: vehicle state, SE error bits, driver states, BMS", "[
   cfg.timeout.fill(Duration::zero());
   HunterLink link(port, clock, cfg);
   CHECK_FALSE(link.faults().any());
-  link.on_frame(rx("211#020300F301140007", clock.now()));  // reference §6 #7
+  link.on_frame(rx("211#020300F301140007", clock.now()));  // sdk vector #7 (test_hunter_codec)
   link.on_frame(rx("262#00F600230A4C0000", clock.now()));  // over-current + over-temp + enable
   link.on_frame(rx("263#010600232D400000", clock.now()));  // enable bit only: no fault
   link.on_frame(rx("362#04000000", clock.now()));          // under-voltage alarm

@@ -31,7 +31,7 @@ TEST_CASE("human: deadband is continuous and saturates") {
 
 TEST_CASE("human: RC 0x241 reference frame maps to speed, steering and deadman") {
   // B6 10 F0 64 9C 00 00 05: SWA up, SWB middle, SWC down, SWD up; right-H +16, right-V -16,
-  // left-V +100, left-H -100 (hunter_se_can.md §6).
+  // left-V +100, left-H -100 (as the ugv_sdk protocol-V2 parser decodes it).
   auto rc = decode_rc("B6 10 F0 64 9C 00 00 05");
   CHECK(rc.swc == hunter::SwitchPos::kDown);
   RcMapping m;

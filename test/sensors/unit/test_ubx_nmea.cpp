@@ -1,6 +1,7 @@
-// UBX and NMEA codecs against the reference vectors (sensors_serial_lcm.md §9): checksums,
-// the constructed 100-byte NAV-PVT, NAV-RELPOSNED, the NMEA classics and the ZED-F9P set; the
-// encoders reproduce the vectors byte for byte.
+// UBX and NMEA codecs against known vectors: the UBX poll frames every u-blox tool sends, the
+// classic NMEA examples quoted everywhere, and a 100-byte NAV-PVT, a NAV-RELPOSNED and a ZED-F9P
+// style NMEA set constructed from the u-blox Interface Description (checksums computed
+// independently, in Python); the encoders reproduce the vectors byte for byte.
 #include <catch2/catch.hpp>
 
 #include <cmath>

@@ -1,6 +1,6 @@
-// WitMotion protocol: the reference vectors (sensors_serial_lcm.md §9), encoders byte-exact,
-// parser under every chunking, garbage, 0x55 inside payloads, wrong checksums, the two-packet
-// sync rule, configuration commands.
+// WitMotion protocol: packets constructed from the WT901 protocol document (checksums computed
+// independently), encoders byte-exact, parser under every chunking, garbage, 0x55 inside
+// payloads, wrong checksums, the two-packet sync rule, configuration commands.
 #include <catch2/catch.hpp>
 
 #include <cmath>

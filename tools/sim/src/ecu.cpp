@@ -9,7 +9,7 @@ using bridge::CanFrame;
 using hunter::HunterCodec;
 
 namespace {
-constexpr double kCommandTimeout = 0.5;  // s, 0x111 RX timeout (§3.1)
+constexpr double kCommandTimeout = 0.5;  // s, 0x111 RX timeout (SE-MAN, H2-XLSX)
 constexpr std::uint16_t kStopFaults =
     hunter::kSeErrSteerDriverComm | hunter::kSeErrRearRightDriverComm |
     hunter::kSeErrRearLeftDriverComm | hunter::kSeErrEStop | hunter::kSeErrMotorOverTemp |

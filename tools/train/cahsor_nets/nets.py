@@ -1,19 +1,24 @@
 """The CAHSOR networks: the single definition used by training, export and the golden vectors.
 
-Architecture from the paper and the authors' code (reference/cahsor_original_code.md §2); the
-exact op order and the tensor names are the contract in models/FORMAT.md.
+Architecture from the paper (Pokhrel et al., "CAHSOR: Competence-Aware High-Speed Off-Road Ground
+Navigation in SE(3)", IEEE RA-L 2024) and the authors' code (github.com/AnujPokhrel/CAHSOR:
+TRON/model/tron_model.py, model.py); the exact op order and the tensor names are the contract in
+models/FORMAT.md.
 
-Deliberate departures from the original code (its bugs, see the reference §6):
+Deliberate departures from the original code (some of them fix its bugs):
 - The kinodynamic heads take [representation ‖ (v, steering)] as in the paper (u_t = (v, ω), on the
   Hunter an Ackermann steering angle), not the 6-d command history through a command encoder.
 - Each representation has its own head set with the matching input width (VS 512, I 512,
-  VSI 1024), so training and deployment cannot disagree on the modality (original bug 1).
+  VSI 1024), so training and deployment cannot disagree on the modality (the original trains VS
+  heads and deploys VSI ones, which do not load).
 - The TRON loss weights both visual-inertial terms by 0.5 (the paper), not 1.0 and 0.5.
 - The Barlow loss standardises each dimension over the batch with an epsilon, so a constant
   dimension does not produce NaN.
-- freeze_encoders_() keeps the encoders in eval mode through train() (original bug 9).
+- freeze_encoders_() keeps the encoders in eval mode through train() (the original's train() put
+  its "frozen" encoders back into train mode).
 - Normalisation statistics are buffers of the modules, so every network takes physical inputs and
-  the heads return physical outputs; nothing is re-normalised in a loop (original bug 5).
+  the heads return physical outputs; nothing is re-normalised in a loop (the original's MPPI
+  z-scores its inputs again at every horizon step).
 """
 
 from __future__ import annotations
@@ -221,7 +226,7 @@ def barlow_loss(z1: torch.Tensor, z2: torch.Tensor, gamma: float = 0.0051,
 
 
 def tron_loss(rho_v1s: torch.Tensor, rho_v2s: torch.Tensor, rho_i: torch.Tensor) -> torch.Tensor:
-    """L_TRON = BL(V1S, V2S) + 0.5·BL(V1S, I) + 0.5·BL(V2S, I) (paper eq. / DESIGN.md)."""
+    """L_TRON = BL(V1S, V2S) + 0.5·BL(V1S, I) + 0.5·BL(V2S, I) (the paper's TRON loss)."""
     return (barlow_loss(rho_v1s, rho_v2s) + 0.5 * barlow_loss(rho_v1s, rho_i)
             + 0.5 * barlow_loss(rho_v2s, rho_i))
 
@@ -284,7 +289,7 @@ class CahsorNets(nn.Module):
 
     def freeze_encoders_(self) -> "CahsorNets":
         """For the downstream (heads) stage: encoders and projector get no gradients and stay in
-        eval mode even when train() is called (original bug 9: .train() re-enabled their Dropout
+        eval mode even when train() is called (in the original, .train() re-enabled their Dropout
         and BatchNorm statistics updates)."""
         self.encoders_frozen = True
         for mod in (self.vs, self.inertia, self.projector):

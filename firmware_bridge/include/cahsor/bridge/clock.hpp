@@ -1,7 +1,8 @@
 #pragma once
-// Time is injected everywhere (DESIGN.md: "Time and I/O are injected"). Every sample carries a
-// MonoTime taken at reception on CLOCK_MONOTONIC; staleness is judged by comparing MonoTimes.
-// Production code uses SteadyClock; unit tests drive a ManualClock so that timeouts are exact.
+// Time is injected everywhere (daemon/README.md, "Time and I/O are injected"). Every sample
+// carries a MonoTime taken at reception on CLOCK_MONOTONIC; staleness is judged by comparing
+// MonoTimes. Production code uses SteadyClock; unit tests drive a ManualClock so that timeouts are
+// exact.
 
 #include <atomic>
 #include <chrono>

@@ -1,7 +1,7 @@
 #pragma once
 // The factorised query path: what the shared-control filter and MPPI call every tick.
 //
-// Exact algebra (models/FORMAT.md §3, performance_anchors.md §2.4), every step tested against the
+// Exact algebra (models/FORMAT.md §3), every step tested against the
 // plain networks:
 //  - each patch is encoded once into a PatchCache row: pre = W_x·ψV + b₁ + W_v·b_S2, the patch half
 //    of VS fc1 with the speed encoder's last bias folded in;

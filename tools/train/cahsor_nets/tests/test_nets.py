@@ -1,4 +1,4 @@
-"""Network shapes and sizes (reference/cahsor_original_code.md §2), heads, Barlow loss."""
+"""Network shapes and sizes (the paper; the authors' TRON/model/tron_model.py), heads, Barlow loss."""
 
 import unittest
 

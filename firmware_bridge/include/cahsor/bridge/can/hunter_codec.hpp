@@ -1,8 +1,13 @@
 #pragma once
 // HunterCodec: pure encode and decode of every AgileX protocol-V2 frame a Hunter SE uses, in both
-// directions (the daemon plays the host, the simulator plays the vehicle). Facts and section
-// numbers: ../shared/reference/hunter_se_can.md. All multi-byte fields are big-endian; every id
-// is an 11-bit standard id; values are SI (m, m/s, rad, V, A, degC) unless a name says otherwise.
+// directions (the daemon plays the host, the simulator plays the vehicle). Sources, by the tags
+// used below: SE-MAN = AgileX "HUNTER SE User Manual" v2.1.0 (2024-05-13), its CAN protocol
+// chapter (frame list, periods, error bits); H2-XLSX = AgileX's Hunter 2.0 CAN protocol table
+// v2.1, the spreadsheet in ugv_sdk's docs/protocol_v2/; SDK = AgileX ugv_sdk
+// (github.com/westonrobot/ugv_sdk), protocol V2: agilex_protocol_v2.h and
+// src/protocol_v2/agilex_msg_parser_v2.c, driven as HunterRobot(ProtocolVersion::AGX_V2).
+// All multi-byte fields are big-endian; every id is an 11-bit standard id; values are SI (m, m/s,
+// rad, V, A, degC) unless a name says otherwise.
 //
 // Decisions taken here (and why):
 //  - 0x111 encode rounds to nearest (the SDK truncates: 0.251 rad -> 250 there, 251 here) and
@@ -38,7 +43,7 @@
 
 namespace cahsor::bridge::hunter {
 
-// ---- Frame ids (§2.1) ----
+// ---- Frame ids (SE-MAN frame list; SDK agilex_protocol_v2.h) ----
 inline constexpr std::uint32_t kIdMotionCommand = 0x111;
 inline constexpr std::uint32_t kIdLightCommand = 0x121;
 inline constexpr std::uint32_t kIdControlMode = 0x421;
@@ -56,13 +61,14 @@ inline constexpr std::uint32_t kIdBmsBasic = 0x361;
 inline constexpr std::uint32_t kIdBmsStatus = 0x362;
 inline constexpr std::uint32_t kIdV1SystemState = 0x151;  // protocol V1 only; detection
 
-// ---- Hunter SE command limits (§4, §7) ----
+// ---- Hunter SE command limits (SE-MAN: the CAN ranges of 0x111) ----
 inline constexpr std::int32_t kMaxSpeedMmps = 4800;
 inline constexpr std::int32_t kMaxSteerMrad = 400;
 inline constexpr double kMaxSpeedMps = 4.8;
 inline constexpr double kMaxSteerRad = 0.4;
 
-// Motor numbering (§2.1): 1 steering, 2 rear-right drive, 3 rear-left drive.
+// Motor numbering (SE-MAN, 0x251..0x253 and 0x261..0x263): 1 steering, 2 rear-right drive,
+// 3 rear-left drive.
 inline constexpr std::uint8_t kMotorSteering = 1;
 inline constexpr std::uint8_t kMotorRearRight = 2;
 inline constexpr std::uint8_t kMotorRearLeft = 3;
@@ -84,7 +90,7 @@ struct ControlModeCommand {  // 0x421
 inline constexpr std::uint8_t kControlModeStandby = 0x00;
 inline constexpr std::uint8_t kControlModeCan = 0x01;
 
-// 0x441 B0 codes (§2.6; SE-MAN and H2-XLSX).
+// 0x441 B0 codes (SE-MAN and H2-XLSX; the SDK's own 0x441 encoder is unfinished).
 inline constexpr std::uint8_t kFaultClearAllSe = 0x00;  // SE: all non-critical faults
 inline constexpr std::uint8_t kFaultClearBatteryUnderVoltage = 0x01;
 inline constexpr std::uint8_t kFaultClearSteerDriverComm = 0x04;
@@ -124,7 +130,7 @@ struct VersionChunk {  // 0x4A1 DLC 8: 8 raw bytes of the version text
 enum class VehicleState : std::uint8_t { kNormal, kEStop, kException, kUnknown };
 const char* to_string(VehicleState s);
 
-// 0x211 error_code bits, Hunter SE meanings (SE-MAN, §2.7). Bit = (B4 << 8) | B5.
+// 0x211 error_code bits, Hunter SE meanings (SE-MAN's 0x211 table). Bit = (B4 << 8) | B5.
 inline constexpr std::uint16_t kSeErrBatteryUnderVoltage = 0x0001;
 inline constexpr std::uint16_t kSeErrSteerZeroSetting = 0x0002;
 inline constexpr std::uint16_t kSeErrRcCommLost = 0x0004;
@@ -165,7 +171,7 @@ struct RcState {                   // 0x241
   SwitchPos swc = SwitchPos::kUp;  // 3-way
   SwitchPos swd = SwitchPos::kUp;  // 2-way
   std::uint8_t switches_raw = 0;   // B0 as received
-  std::int8_t right_h = 0;         // sticks: s8 as sent, -100..100 seen (unscaled, §2.13)
+  std::int8_t right_h = 0;         // sticks: s8 as sent, -100..100 seen (unscaled, as in the SDK)
   std::int8_t right_v = 0;
   std::int8_t left_v = 0;
   std::int8_t left_h = 0;
@@ -182,7 +188,7 @@ struct ActuatorHs {        // 0x251..0x253
   friend bool operator==(const ActuatorHs&, const ActuatorHs&) = default;
 };
 
-// 0x261..0x263 B5 driver_state bits (§2.10).
+// 0x261..0x263 B5 driver_state bits (SE-MAN, H2-XLSX, SDK DRIVER_STATE_* masks).
 inline constexpr std::uint8_t kDriverSupplyLow = 0x01;
 inline constexpr std::uint8_t kDriverMotorOverTemp = 0x02;
 inline constexpr std::uint8_t kDriverOverCurrent = 0x04;
@@ -209,13 +215,13 @@ struct Odometry {  // 0x311: s32 mm each side, here in metres
 struct BmsBasic {  // 0x361
   std::uint8_t soc_pct = 0;
   std::uint8_t soh_pct = 0;
-  double voltage_v = 0.0;      // u16 x 0.01 V (SE-MAN; the SDK's net scaling, §2.14)
+  double voltage_v = 0.0;      // u16 x 0.01 V (SE-MAN; the SDK's net scaling: 0.1 x 0.1)
   double current_a = 0.0;      // s16 x 0.1 A
   double temperature_c = 0.0;  // s16 x 0.1 degC
   friend bool operator==(const BmsBasic&, const BmsBasic&) = default;
 };
 
-// 0x362 bits (SE-MAN, §2.14). alarm1/warning1: B0/B2; alarm2/warning2: B1/B3.
+// 0x362 bits (SE-MAN). alarm1/warning1: B0/B2; alarm2/warning2: B1/B3.
 inline constexpr std::uint8_t kBms1OverVoltage = 0x02;
 inline constexpr std::uint8_t kBms1UnderVoltage = 0x04;
 inline constexpr std::uint8_t kBms1HighTemp = 0x08;

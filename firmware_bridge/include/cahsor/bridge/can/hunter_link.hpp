@@ -65,8 +65,8 @@ std::optional<Feedback> feedback_for_id(std::uint32_t id);
 
 struct HunterLinkConfig {
   // Age beyond which a frame counts as missing; Duration::zero() = not expected, never stale.
-  // Defaults: 5 nominal periods (§2.1) for the frames the SE documents, so one or two lost frames
-  // never trip it; RC and BMS status are not expected by default.
+  // Defaults: 5 nominal periods (SE-MAN frame list) for the frames the SE documents, so one or two
+  // lost frames never trip it; RC and BMS status are not expected by default.
   std::array<Duration, kFeedbackCount> timeout = default_timeouts();
   // From request_command_mode() until a 0x211 in CAN mode must have arrived.
   Duration enable_timeout = std::chrono::milliseconds(1000);

@@ -78,7 +78,9 @@ struct GnssFix {
 };
 static_assert(std::is_trivially_copyable_v<GnssFix>);
 
-// Mapping of the protocol fields to FixStatus (reference §7.2 classification).
+// Mapping of the protocol fields to FixStatus: NAV-PVT fixType, flags (gnssFixOK, diffSoln,
+// carrSoln) and flags3.invalidLlh (u-blox Interface Description); GGA quality and RMC/VTG posMode
+// (NMEA 0183).
 FixStatus status_from_nav_pvt(const ubx::NavPvt& m);
 FixStatus status_from_gga_quality(int quality);
 FixStatus status_from_pos_mode(char mode);  // RMC/VTG posMode

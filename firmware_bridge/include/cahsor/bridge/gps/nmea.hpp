@@ -1,7 +1,8 @@
 #pragma once
 // NMEA 0183: $ttSSS,fields*hh\r\n, hh = XOR of the bytes between $ and *. GGA, RMC, VTG and GST
 // decoders (any talker: GP, GN, GL, ...) and encoders that produce sentences with correct
-// checksums. Reference: reference/sensors_serial_lcm.md §7.1, §9.
+// checksums. References: the NMEA 0183 standard and the NMEA section of the u-blox ZED-F9P
+// Interface Description (what an F9P sends: the GN talker, more digits in high-precision mode).
 // Empty fields decode as "absent" (std::optional) rather than as zero.
 
 #include <cstdint>

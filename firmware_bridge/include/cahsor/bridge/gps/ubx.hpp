@@ -1,7 +1,9 @@
 #pragma once
 // u-blox UBX: B5 62 | class | id | length u16 LE | payload | CK_A CK_B (8-bit Fletcher over
 // class..payload). NAV-PVT (01 07, 92 bytes) and NAV-RELPOSNED (01 3C, 40 bytes v0 / 64 bytes v1)
-// decoders and byte-exact encoders. Reference: reference/sensors_serial_lcm.md §7.2, §9.
+// decoders and byte-exact encoders. Reference: u-blox ZED-F9P Interface Description (UBX frame
+// structure and checksum, UBX-NAV-PVT, UBX-NAV-RELPOSNED); the v0 NAV-RELPOSNED layout is the
+// M8P's (u-blox 8 / M8 Receiver Description).
 
 #include <array>
 #include <cstddef>
@@ -40,7 +42,8 @@ inline std::vector<std::uint8_t> encode_poll(std::uint8_t cls, std::uint8_t id) 
   return encode_frame(cls, id, {});
 }
 
-// NAV-PVT, every field in the receiver's integer units (see the offsets table in §7.2).
+// NAV-PVT, every field in the receiver's integer units (payload offsets as in the Interface
+// Description's UBX-NAV-PVT table).
 struct NavPvt {
   std::uint32_t itow_ms = 0;
   std::uint16_t year = 0;

@@ -2,7 +2,9 @@
 // WitMotion "WIT standard protocol" (WT901/HWT905/Yahboom 10-axis class), UART 8N1.
 // Output packet: 55 | type | D0..D7 (four int16 LE) | SUM = (sum of bytes 0..9) & 0xFF.
 // Config writes: FF AA reg dataL dataH (no checksum, no ACK; newer firmware needs the unlock).
-// Reference: reference/sensors_serial_lcm.md §8.1 and §9.
+// References: WitMotion's WT901 communication protocol document ("WIT standard protocol") and
+// its C SDK (wit_c_sdk, WitStandardProtocol_JY901); ElettraSciComp/witmotion_IMU_QT's
+// doc/protocol.md.
 //
 // Everything here is pure: the parser takes bytes in any chunking (down to one byte at a time)
 // and reports packets and skipped bytes; the encoders build byte-exact packets (the simulator

@@ -1,7 +1,7 @@
 #pragma once
 // One serial-port layer for every serial sensor (IMU, GPS). Plain termios + poll, no exceptions:
 // libserial throws from Close() and from its destructor once the device has vanished, which would
-// reach std::terminate on an unplug (reference/sensors_serial_lcm.md §3). Nothing here throws.
+// reach std::terminate on an unplug (seen with Debian's libserial 1.0.0). Nothing here throws.
 //
 // SerialPort is one open file descriptor. SerialLink wraps it with the policy-free recovery every
 // sensor needs: hang-up detection (POLLHUP/POLLERR, read() == 0, EIO), a "lost" state, and reopen

@@ -15,8 +15,9 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Hunter SE figures (reference/hunter_se_can.md §4). Positions are in the chassis frame: x forward,
-// y left, z up, origin at the middle of the wheelbase on the ground.
+// Hunter SE figures (config/sim/vehicle_hunter_se.yaml says where each comes from). Positions are
+// in the chassis frame: x forward, y left, z up, origin at the middle of the wheelbase on the
+// ground.
 struct VehicleParams {
   double mass = 42.0;       // kerb weight, kg
   double wheel_mass = 1.5;  // per wheel incl. hub, kg (part of mass)

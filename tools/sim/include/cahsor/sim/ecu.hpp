@@ -1,5 +1,6 @@
 #pragma once
-// The Hunter SE's own firmware as the host sees it over CAN (reference/hunter_se_can.md §1-§3):
+// The Hunter SE's own firmware as the host sees it over CAN (AgileX Hunter SE user manual, CAN
+// protocol chapter; SE-MAN and the other tags as in bridge/can/hunter_codec.hpp):
 //  - power-on standby: only 0x421 = 0x01 enters CAN command mode;
 //  - 0x111 is obeyed in CAN mode, clamped to ±4.8 m/s and ±0.4 rad;
 //  - 500 ms without 0x111: the vehicle stops, reports standby and exception with error bit
@@ -58,7 +59,7 @@ class VehicleEcu {
   void set_injected_faults(std::uint16_t bits) { injected_ = bits; }
   // Apply mode logic at time t and set the world's motor targets. Call before world.step().
   void update(double t);
-  // Append the feedback frames due at time t (periods per §2.1) to out.
+  // Append the feedback frames due at time t (periods of the manual's frame list) to out.
   void feedback(double t, std::vector<bridge::CanFrame>& out);
   const EcuStatus& status() const { return st_; }
   // Direct command path for runs without a CAN bus (data collection): behaves as an accepted
