@@ -1,5 +1,5 @@
 #pragma once
-// Everything the threads share, allocated once before any thread starts (DESIGN.md data flow):
+// Everything the threads share, allocated once before any thread starts (daemon/README.md):
 // latest-value mailboxes into the control thread, SPSC rings from every thread to telemetry.
 // One writer per mailbox and per ring (the owning thread named in the comment).
 

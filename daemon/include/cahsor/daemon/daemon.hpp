@@ -1,5 +1,5 @@
 #pragma once
-// cahsord: the threads of DESIGN.md "Data flow inside the daemon" around one ControlCore.
+// cahsord: the threads of daemon/README.md "Threads and data flow" around one ControlCore.
 //   can_rx     CAN receive: Hunter feedback -> vehicle mailbox; RC 0x241 -> human mailbox (rc)
 //   imu, gps   serial sensors -> sample rings + last-reception times
 //   human      gamepad or LCM teleop -> human mailbox (absent for the RC source)

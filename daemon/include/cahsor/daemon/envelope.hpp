@@ -1,5 +1,5 @@
 #pragma once
-// The classic safety envelope (DESIGN.md "Safety envelope"; panda lateral.h and Autoware
+// The classic safety envelope (daemon/README.md "Safety"; panda lateral.h and Autoware
 // vehicle_cmd_filter for the shape): absolute speed and steering limits, a speed cap from the
 // supervisor, acceleration and jerk limits on the speed, and a steering-rate limit, all per frame
 // against the last command sent. A pure function of (limits, last output, input): no I/O, no time

@@ -54,7 +54,8 @@ class HealthRegistry {
 };
 
 // The systemd watchdog gate: WATCHDOG=1 may be sent only when every critical thread advanced its
-// loop counter since the previous check (reference B5). Pure; the supervisor thread owns it.
+// loop counter since the previous check (sd_watchdog_enabled(3): a ping must mean the service is
+// healthy, not just that one thread runs). Pure; the supervisor thread owns it.
 class ProgressGate {
  public:
   explicit ProgressGate(const HealthRegistry& reg) : reg_(reg) {}

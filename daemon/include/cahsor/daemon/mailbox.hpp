@@ -1,6 +1,6 @@
 #pragma once
-// Single-writer latest-value cell (DESIGN.md "mailbox"): a seqlock. The writer never waits; a
-// reader retries only while a write is in flight (a few hundred ns). The payload is stored as
+// Single-writer latest-value cell (daemon/README.md "mailbox"): a seqlock. The writer never waits;
+// a reader retries only while a write is in flight (a few hundred ns). The payload is stored as
 // atomic words, so a torn read is detected by the sequence check and is never a C++ data race
 // (ThreadSanitizer-clean, unlike a memcpy seqlock). T must be trivially copyable.
 // Ordering without stand-alone fences (which ThreadSanitizer does not model, and g++ refuses under

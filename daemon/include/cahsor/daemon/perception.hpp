@@ -1,6 +1,6 @@
 #pragma once
-// Perception, the deterministic part (DESIGN.md data flow: camera -> frame cell -> perception ->
-// representation mailbox). Every camera frame becomes the ground patches the learned model
+// Perception, the deterministic part (daemon/README.md: camera -> frame cell -> perception ->
+// patch cell). Every camera frame becomes the ground patches the learned model
 // consumes (models/networks.hpp: [3][64][64] CHW, RGB in [0,1]):
 //   - the grid for MPPI: perception.grid_rows x grid_cols footprints on the ground ahead,
 //   - the shared-control patch: the footprint on the centre line vehicle_patch_ahead_m ahead.

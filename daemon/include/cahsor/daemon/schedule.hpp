@@ -1,7 +1,8 @@
 #pragma once
 // Fixed-rate schedule with absolute deadlines (clock_nanosleep TIMER_ABSTIME in the thread that
 // uses it). On an overrun the deadline jumps ahead to the next period boundary in the future and
-// the missed periods are counted, instead of running catch-up cycles (ros2_control, reference A4):
+// the missed periods are counted, instead of running catch-up cycles (as ros2_control's
+// controller_manager loop does):
 // a late 0x111 is better than a burst of stale ones.
 
 #include <cstdint>

@@ -1,9 +1,9 @@
 #pragma once
 // The systemd notify protocol, implemented directly (no libsystemd): one datagram per message to
 // the AF_UNIX socket named by $NOTIFY_SOCKET ("@..." = abstract namespace). See sd_notify(3) and
-// reference B5. READY=1 once start-up is done, STATUS=<text> for `systemctl status`, WATCHDOG=1
-// at most every WATCHDOG_USEC/2 and only while every critical thread makes progress, STOPPING=1.
-// Without $NOTIFY_SOCKET every call is a successful no-op (running outside systemd).
+// sd_watchdog_enabled(3). READY=1 once start-up is done, STATUS=<text> for `systemctl status`,
+// WATCHDOG=1 at most every WATCHDOG_USEC/2 and only while every critical thread makes progress,
+// STOPPING=1. Without $NOTIFY_SOCKET every call is a successful no-op (running outside systemd).
 // Sends never block. One instance per thread (error() is not synchronised).
 
 #include <chrono>

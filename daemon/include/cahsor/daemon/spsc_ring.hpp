@@ -1,9 +1,9 @@
 #pragma once
-// Bounded single-producer single-consumer ring (DESIGN.md "queue"). Storage is inline (no heap),
-// the capacity is a compile-time power of two, and push/pop are wait-free. Head and tail live on
-// separate cache lines and each side caches the other side's index, re-reading the shared one only
-// when its copy says full/empty (rigtorp SPSCQueue, reference/performance_anchors.md §6.2).
-// A full ring refuses the push and counts a drop: a hot thread never waits for a slow consumer.
+// Bounded single-producer single-consumer ring (daemon/README.md "ring"). Storage is inline (no
+// heap), the capacity is a compile-time power of two, and push/pop are wait-free. Head and tail
+// live on separate cache lines and each side caches the other side's index, re-reading the shared
+// one only when its copy says full/empty (the technique of rigtorp/SPSCQueue on GitHub). A full
+// ring refuses the push and counts a drop: a hot thread never waits for a slow consumer.
 
 #include <array>
 #include <atomic>

@@ -1,9 +1,9 @@
 #pragma once
 // The supervisor: a pure state machine (no threads, no I/O, time passed in) that owns the safety
-// envelope (DESIGN.md). The control thread calls tick() once per 50 Hz period and does what the
+// envelope (daemon/README.md). The control thread calls tick() once per period and does what the
 // result says: send 0x421 (enable CAN command mode) and/or one 0x111 motion frame.
 //
-// Structure (PX4 failsafe framework, reference B3): detection sets flags (detect()), each with a
+// Structure (PX4's failsafe framework): detection sets flags (detect()), each with a
 // reason; a fixed policy table maps each flag to an action ordered by severity; the most severe
 // active action drives the state machine. Engagement needs a rising edge of the human's engage
 // input (panda): after any stop or fault, engage must be seen released before it counts again.
