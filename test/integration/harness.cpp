@@ -125,6 +125,10 @@ PtySensor::PtySensor(Kind kind) : kind_(kind) {
     cfmakeraw(&t);
     tcsetattr(fd, TCSANOW, &t);
   }
+  // Non-blocking writes: once the daemon stops reading (a stalled thread, or it has exited while
+  // we hold the slave open) the pty buffer fills, and a blocking write() would never return, so
+  // the destructor's join() would hang.
+  ::fcntl(master_, F_SETFL, ::fcntl(master_, F_GETFL) | O_NONBLOCK);
   path_ = name;
   thread_ = std::thread([this] { loop(); });
 }
