@@ -31,7 +31,9 @@ def main():
     name = log.rsplit("/", 1)[-1]
     mixed = name == "ublox-zed-f9t-ubx_nmea_l5.log"
     args = [exe, "decode", "--gpsd-log"] + (["--all"] if mixed else []) + [log]
-    run = subprocess.run(args, capture_output=True, text=True, check=True)
+    run = subprocess.run(args, capture_output=True, text=True, check=False)
+    if run.returncode != 0:
+        sys.exit(f"check_decode: {' '.join(args)} exited with {run.returncode}:\n{run.stderr}")
     summary = json.loads(run.stderr.strip().splitlines()[-1])
     fixes = [json.loads(l) for l in run.stdout.splitlines()]
     fixes = [f for f in fixes if f["type"] == "fix"]
