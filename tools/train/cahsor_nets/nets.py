@@ -1,9 +1,11 @@
 """The CAHSOR networks: the single definition used by training, export and the golden vectors.
 
-Architecture from the paper and the authors' code (reference/cahsor_original_code.md §2); the
-exact op order and the tensor names are the contract in models/FORMAT.md.
+Architecture from the paper (Pokhrel et al., "CAHSOR: Competence-Aware High-Speed Off-Road Ground
+Navigation in SE(3)", IEEE RA-L 2024) and the authors' code (github.com/AnujPokhrel/CAHSOR:
+TRON/model/tron_model.py, model.py); the exact op order and the tensor names are the contract in
+models/FORMAT.md.
 
-Deliberate departures from the original code (its bugs, see the reference §6):
+Deliberate departures from the original code (some of them fix its bugs):
 - The kinodynamic heads take the paper's candidate command u_t = (v, ω) (on the Hunter an Ackermann
   steering angle) plus the last three commands actually sent and the change against the last one
   (FORMAT.md §3.6), not the original code's 6-d command history through a command encoder. Roll is
@@ -13,13 +15,16 @@ Deliberate departures from the original code (its bugs, see the reference §6):
   concatenation [ψ ‖ command] let the few unit-scale command entries set its statistics (ψ is
   L2-normalised, its entries are ~1/√R), which gated the representation by the command.
 - Each representation has its own head set with the matching input width (VS 512, I 512,
-  VSI 1024), so training and deployment cannot disagree on the modality (original bug 1).
+  VSI 1024), so training and deployment cannot disagree on the modality (the original trains VS
+  heads and deploys VSI ones, which do not load).
 - The TRON loss weights both visual-inertial terms by 0.5 (the paper), not 1.0 and 0.5.
 - The Barlow loss standardises each dimension over the batch with an epsilon, so a constant
   dimension does not produce NaN.
-- freeze_encoders_() keeps the encoders in eval mode through train() (original bug 9).
+- freeze_encoders_() keeps the encoders in eval mode through train() (the original's train() put
+  its "frozen" encoders back into train mode).
 - Normalisation statistics are buffers of the modules, so every network takes physical inputs and
-  the heads return physical outputs; nothing is re-normalised in a loop (original bug 5).
+  the heads return physical outputs; nothing is re-normalised in a loop (the original's MPPI
+  z-scores its inputs again at every horizon step).
 """
 
 from __future__ import annotations
@@ -240,7 +245,7 @@ def barlow_loss(z1: torch.Tensor, z2: torch.Tensor, gamma: float = 0.0051,
 
 
 def tron_loss(rho_v1s: torch.Tensor, rho_v2s: torch.Tensor, rho_i: torch.Tensor) -> torch.Tensor:
-    """L_TRON = BL(V1S, V2S) + 0.5·BL(V1S, I) + 0.5·BL(V2S, I) (paper eq. / DESIGN.md)."""
+    """L_TRON = BL(V1S, V2S) + 0.5·BL(V1S, I) + 0.5·BL(V2S, I) (the paper's TRON loss)."""
     return (barlow_loss(rho_v1s, rho_v2s) + 0.5 * barlow_loss(rho_v1s, rho_i)
             + 0.5 * barlow_loss(rho_v2s, rho_i))
 
@@ -305,7 +310,7 @@ class CahsorNets(nn.Module):
 
     def freeze_encoders_(self) -> "CahsorNets":
         """For the downstream (heads) stage: encoders and projector get no gradients and stay in
-        eval mode even when train() is called (original bug 9: .train() re-enabled their Dropout
+        eval mode even when train() is called (in the original, .train() re-enabled their Dropout
         and BatchNorm statistics updates)."""
         self.encoders_frozen = True
         for mod in (self.vs, self.inertia, self.projector):

@@ -1,6 +1,6 @@
 #pragma once
 // The supervisor: a pure state machine (no threads, no I/O, time passed in) that owns the safety
-// envelope. The control thread calls tick() once per period, writes what the result asks for
+// envelope (daemon/README.md). The control thread calls tick() once per period, writes what the result asks for
 // (0x421 enable, 0x441 fault clear, one 0x111) through the final transmit check (tx_check.hpp),
 // and reports back with on_transmit() what really went out.
 //
