@@ -70,8 +70,8 @@ int fault_clear(int argc, char** argv) {
     return 1;
   }
   std::printf("fault clear requested on %s (epoch %lld, session %lld, counter %lld)\n",
-              channel.c_str(), static_cast<long long>(m.epoch),
-              static_cast<long long>(m.session), static_cast<long long>(m.counter));
+              channel.c_str(), static_cast<long long>(m.epoch), static_cast<long long>(m.session),
+              static_cast<long long>(m.counter));
   return 0;
 }
 

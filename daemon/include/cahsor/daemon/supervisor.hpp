@@ -1,8 +1,8 @@
 #pragma once
 // The supervisor: a pure state machine (no threads, no I/O, time passed in) that owns the safety
-// envelope (daemon/README.md). The control thread calls tick() once per period, writes what the result asks for
-// (0x421 enable, 0x441 fault clear, one 0x111) through the final transmit check (tx_check.hpp),
-// and reports back with on_transmit() what really went out.
+// envelope (daemon/README.md). The control thread calls tick() once per period, writes what the
+// result asks for (0x421 enable, 0x441 fault clear, one 0x111) through the final transmit check
+// (tx_check.hpp), and reports back with on_transmit() what really went out.
 //
 // Structure (PX4 failsafe framework): detection sets flags (detect()), each with a reason; a fixed
 // policy table maps each flag to an action ordered by severity; the most severe active action
