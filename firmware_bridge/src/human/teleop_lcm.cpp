@@ -11,50 +11,50 @@
 
 namespace cahsor::bridge::human {
 
+TeleopReceiver::TeleopReceiver(const TeleopConfig& config)
+    : max_speed_mps_(config.max_speed_mps),
+      max_steer_rad_(config.max_steer_rad),
+      verifier_(config.key, config.channel, config.epoch) {}
+
+std::optional<HumanCommand> TeleopReceiver::handle(const void* data, unsigned size, MonoTime now) {
+  cahsor::teleop_cmd_t m;
+  if (auth::verify_lcm(verifier_, data, size, m) != auth::Verdict::kOk) return std::nullopt;
+  ++counters_.received;
+  HumanCommand c;
+  c.stamp = now;
+  c.seq = ++seq_;
+  c.source = HumanSource::kLcm;
+  auto limit = [&](double v, double lim) {
+    if (!std::isfinite(v)) {
+      ++counters_.clamped;
+      return 0.0;
+    }
+    const double r = std::clamp(v, -lim, lim);
+    if (r != v) ++counters_.clamped;
+    return r;
+  };
+  c.speed_mps = limit(m.speed_mps, max_speed_mps_);
+  c.steer_rad = limit(m.steering_rad, max_steer_rad_);
+  c.enabled = m.enabled;
+  return c;
+}
+
 struct TeleopLcmSource::Impl {
   TeleopConfig config;
   const Clock* clock;
   lcm::LCM lcm;
   lcm_subscription_t* sub = nullptr;
-  TeleopCounters counters;
-  auth::Verifier verifier;
+  TeleopReceiver receiver;
   std::optional<HumanCommand> latest;
-  std::uint64_t seq = 0;
 
   Impl(TeleopConfig c, const Clock& clk)
-      : config(std::move(c)),
-        clock(&clk),
-        lcm(config.lcm_url),
-        verifier(config.key, config.channel, config.epoch) {}
+      : config(std::move(c)), clock(&clk), lcm(config.lcm_url), receiver(config) {}
 
   // The C API directly: lcm-cpp's member-function subscription trips UBSan's vptr check
   // (a false positive in LCM 1.3.1's header), and this is all it would do.
   static void on_message(const lcm_recv_buf_t* rbuf, const char*, void* self) {
-    static_cast<Impl*>(self)->handle(rbuf->data, rbuf->data_size);
-  }
-
-  void handle(const void* data, unsigned size) {
-    const MonoTime now = clock->now();
-    cahsor::teleop_cmd_t m;
-    if (auth::verify_lcm(verifier, data, size, m) != auth::Verdict::kOk) return;  // counted
-    ++counters.received;
-    HumanCommand c;
-    c.stamp = now;
-    c.seq = ++seq;
-    c.source = HumanSource::kLcm;
-    auto limit = [&](double v, double lim) {
-      if (!std::isfinite(v)) {
-        ++counters.clamped;
-        return 0.0;
-      }
-      const double r = std::clamp(v, -lim, lim);
-      if (r != v) ++counters.clamped;
-      return r;
-    };
-    c.speed_mps = limit(m.speed_mps, config.max_speed_mps);
-    c.steer_rad = limit(m.steering_rad, config.max_steer_rad);
-    c.enabled = m.enabled;
-    latest = c;
+    auto* m = static_cast<Impl*>(self);
+    if (auto c = m->receiver.handle(rbuf->data, rbuf->data_size, m->clock->now())) m->latest = c;
   }
 };
 
@@ -97,12 +97,12 @@ std::optional<HumanCommand> TeleopLcmSource::poll(int timeout_ms) {
 
 const TeleopCounters& TeleopLcmSource::counters() const {
   static const TeleopCounters kNone{};
-  return impl_ ? impl_->counters : kNone;
+  return impl_ ? impl_->receiver.counters() : kNone;
 }
 
 const auth::AuthCounters& TeleopLcmSource::auth_counters() const {
   static const auth::AuthCounters kNone{};
-  return impl_ ? impl_->verifier.counters() : kNone;
+  return impl_ ? impl_->receiver.auth_counters() : kNone;
 }
 
 struct TeleopPublisher::Impl {

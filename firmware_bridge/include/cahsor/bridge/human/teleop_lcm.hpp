@@ -33,6 +33,25 @@ struct TeleopCounters {
   std::uint64_t clamped = 0;   // non-finite or out-of-range values limited
 };
 
+// The receiving side without any I/O: one message exactly as it came off the socket is decoded,
+// authenticated (auth::verify_lcm) and its values limited. TeleopLcmSource feeds it from LCM; a
+// test or the fuzzer (test/fuzz/fuzz_teleop_lcm.cpp) feeds it bytes directly.
+class TeleopReceiver {
+ public:
+  explicit TeleopReceiver(const TeleopConfig& config);
+  // The command `data` carries, stamped `now`; nullopt when refused (counted in auth_counters()).
+  std::optional<HumanCommand> handle(const void* data, unsigned size, MonoTime now);
+  const TeleopCounters& counters() const { return counters_; }
+  const auth::AuthCounters& auth_counters() const { return verifier_.counters(); }
+
+ private:
+  double max_speed_mps_;
+  double max_steer_rad_;
+  auth::Verifier verifier_;
+  TeleopCounters counters_;
+  std::uint64_t seq_ = 0;
+};
+
 class TeleopLcmSource {
  public:
   explicit TeleopLcmSource(TeleopConfig config, const Clock& clock = SteadyClock::instance());
