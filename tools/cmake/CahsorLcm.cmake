@@ -2,6 +2,8 @@
 # .lcm file in <dir> with lcm-gen at build time. <target> is an INTERFACE library whose include
 # directory holds the generated headers; <target>_java is the list of generated .java files.
 # Debian's LCM 1.3.1 ships no CMake package, hence this helper (reference: sensors_serial_lcm.md).
+# The C++ decoders are hardened after generation (lcm_harden.cmake: length fields bounded).
+set(CAHSOR_LCM_HARDEN ${CMAKE_CURRENT_LIST_DIR}/lcm_harden.cmake)
 function(cahsor_lcm_types target dir)
   file(GLOB _lcm CONFIGURE_DEPENDS ${dir}/*.lcm)
   if(NOT _lcm)
@@ -11,13 +13,15 @@ function(cahsor_lcm_types target dir)
   endif()
   set(_out ${CMAKE_CURRENT_BINARY_DIR}/${target})
   set(_stamp ${_out}/.stamp)
+  set(_harden ${CAHSOR_LCM_HARDEN})
   add_custom_command(OUTPUT ${_stamp}
     COMMAND ${CMAKE_COMMAND} -E remove_directory ${_out}/cpp ${_out}/java
     COMMAND ${CMAKE_COMMAND} -E make_directory ${_out}/cpp ${_out}/java
     COMMAND ${LCM_GEN} --cpp --cpp-std c++11 --cpp-hpath ${_out}/cpp ${_lcm}
+    COMMAND ${CMAKE_COMMAND} -DDIR=${_out}/cpp -P ${_harden}
     COMMAND ${LCM_GEN} --java --jpath ${_out}/java ${_lcm}
     COMMAND ${CMAKE_COMMAND} -E touch ${_stamp}
-    DEPENDS ${_lcm}
+    DEPENDS ${_lcm} ${_harden}
     COMMENT "lcm-gen ${target}")
   add_custom_target(${target}_gen DEPENDS ${_stamp})
   add_library(${target} INTERFACE)

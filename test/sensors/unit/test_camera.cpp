@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
@@ -142,4 +143,53 @@ TEST_CASE("camera: calibration projection through intrinsics, distortion and ext
   CHECK(k(0, 0) == 500.0);
   CHECK(k(1, 2) == 240.0);
   CHECK(distortion_vector(c.distortion).at<double>(0, 0) == -0.2);
+}
+
+namespace {
+void put_be32(std::vector<std::uint8_t>& b, std::size_t at, std::int32_t v) {
+  const auto u = static_cast<std::uint32_t>(v);
+  for (int i = 0; i < 4; ++i)
+    b[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(u >> (24 - 8 * i));
+}
+}  // namespace
+
+// Found by fuzzing (tools/cmake/lcm_harden.cmake): LCM's generated decoder threw std::length_error
+// on a string or array length field below 1 (inside an LCM callback, that ends the process), read
+// 2 GiB past the datagram for a string length of INT32_MIN, and resized the data to the size field
+// before checking that so many bytes followed.
+TEST_CASE("camera: an image_t whose length fields lie is refused, never thrown") {
+  cahsor::image_t m;
+  m.t_ns = 1;
+  m.seq = 2;
+  m.frame_id = "front";
+  m.width = 2;
+  m.height = 1;
+  m.encoding = cahsor::image_t::ENCODING_RAW_BGR8;
+  m.data = {1, 2, 3, 4, 5, 6};
+  m.size = 6;
+  std::vector<std::uint8_t> buf(static_cast<std::size_t>(m.getEncodedSize()));
+  REQUIRE(m.encode(buf.data(), 0, static_cast<int>(buf.size())) == static_cast<int>(buf.size()));
+  auto decodes = [](const std::vector<std::uint8_t>& b, std::size_t n, cahsor::image_t& out) {
+    return out.decode(b.data(), 0, static_cast<int>(n)) >= 0;  // must not throw
+  };
+  cahsor::image_t out;
+  REQUIRE(decodes(buf, buf.size(), out));
+  CHECK(out.frame_id == "front");
+  CHECK(out.data == m.data);
+
+  constexpr std::size_t kIdLen = 24, kSize = 24 + 4 + 6 + 9;  // "front" and its NUL: 6 bytes
+  for (std::int32_t lie : {0, -1, INT32_MIN}) {
+    INFO("frame_id length " << lie);
+    auto b = buf;
+    put_be32(b, kIdLen, lie);
+    CHECK_FALSE(decodes(b, b.size(), out));
+  }
+  for (std::int32_t lie : {-1, INT32_MIN, 7, INT32_MAX}) {
+    INFO("data size " << lie);
+    auto b = buf;
+    put_be32(b, kSize, lie);
+    CHECK_FALSE(decodes(b, b.size(), out));
+  }
+  for (std::size_t n = 0; n < buf.size(); ++n)
+    CHECK_FALSE(decodes(buf, n, out));
 }

@@ -65,3 +65,26 @@ TEST_CASE("teleop receiver: authenticated bytes give a clamped command stamped a
   CHECK_FALSE(rx.handle(other_epoch.data(), static_cast<unsigned>(other_epoch.size()), from_ns(1)));
   CHECK(rx.auth_counters().wrong_epoch == 1);
 }
+
+// Found by test/fuzz/fuzz_teleop_lcm (fixed in tools/cmake/lcm_harden.cmake): LCM's generated
+// decoder threw std::length_error from inside the LCM callback (ending the daemon) for a string
+// length field <= 0, and read 2 GiB past the datagram for INT32_MIN, before any MAC was checked.
+TEST_CASE("teleop receiver: a string length field <= 0 is malformed, not an exception") {
+  auth::Key k;
+  k.bytes.fill(7);
+  human::TeleopReceiver rx(config(k));
+  Sender s(k);
+  std::uint64_t malformed = 0;
+  for (std::int32_t lie : {0, -1, INT32_MIN}) {
+    INFO("sender length " << lie);
+    auto b = s.message(0.2, 0.0, 42);
+    const auto u = static_cast<std::uint32_t>(lie);
+    for (int i = 0; i < 4; ++i)  // after the type hash and t_ns, big-endian
+      b[16 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(u >> (24 - 8 * i));
+    s.signer.sign(b);  // only the length lies: the MAC is right
+    CHECK_FALSE(rx.handle(b.data(), static_cast<unsigned>(b.size()), from_ns(1)));
+    CHECK(rx.auth_counters().malformed == ++malformed);
+  }
+  const auto good = s.message(0.2, 0.0, 42);
+  CHECK(rx.handle(good.data(), static_cast<unsigned>(good.size()), from_ns(2)).has_value());
+}
