@@ -1,6 +1,7 @@
 # libFuzzer harnesses: every fuzz_<name>.cpp here becomes the binary fuzz_<name>, linked against
-# the bridge libraries (fuzz_weight_file also against the models library). Seed corpora live in
-# corpus/<name>/. tools/test runs each briefly; run one longer with:
+# the bridge libraries (some also against the models library, the daemon's configuration or its
+# LCM types, below). Seed corpora live in corpus/<name>/. tools/test runs each briefly;
+# tools/fuzz-long runs them for hours on a persistent corpus, or one by hand:
 #   build/fuzz/test/fuzz/fuzz_<name> -max_total_time=600 test/fuzz/corpus/<name>
 add_custom_target(cahsor_fuzzers)
 file(GLOB _fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
@@ -14,3 +15,5 @@ foreach(_src IN LISTS _fuzzers)
   add_dependencies(cahsor_fuzzers ${_name})
 endforeach()
 target_link_libraries(fuzz_weight_file PRIVATE cahsor_models)
+target_link_libraries(fuzz_config PRIVATE cahsor_daemon_core)
+target_link_libraries(fuzz_fault_clear PRIVATE cahsor_daemon_lcmtypes)

@@ -1,0 +1,55 @@
+# cahsord on the bench: the Hunter on blocks (wheels off the ground), reached through a stock
+# cannelloni bridge (`cannelloni -I can0 -R 127.0.0.1 -r 20001 -l 20000` on the bench host), a
+# gamepad as the human, the IMU on USB, no GPS and no camera. Slow limits: nobody stands next to a
+# fast wheel.
+can:
+  uri: udp:20001:127.0.0.1:20000
+
+control:
+  rate_hz: 50
+  realtime_priority: 80
+  lock_memory: true
+  cpu: -1
+
+human:
+  source: gamepad
+  timeout_ms: 100
+  gamepad_device: /dev/input/js0
+
+imu:
+  enabled: true
+  required: true
+  device: /dev/ttyUSB0
+  baud: 115200
+  timeout_ms: 50
+
+gps:
+  enabled: false
+
+camera:
+  enabled: false
+
+vehicle:
+  motion_feedback_timeout_ms: 100
+  system_feedback_timeout_ms: 500
+  fault_mask: 0x07FB
+
+limits:
+  max_speed_fwd_mps: 0.5
+  max_speed_rev_mps: 0.3
+  max_steer_rad: 0.3
+  max_accel_mps2: 0.5
+  max_decel_mps2: 1.5
+  max_jerk_mps3: 5.0
+  max_steer_rate_radps: 0.5
+  stop_decel_mps2: 1.5
+
+degradation:
+  imu_stale_cap_mps: 0.3
+  no_representation_cap_mps: 0.3
+
+telemetry:
+  lcm_url: udpm://239.255.76.67:7667?ttl=0
+
+watchdog:
+  stall_timeout_ms: 200

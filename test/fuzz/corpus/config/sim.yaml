@@ -1,0 +1,112 @@
+# cahsord against hunter-sim (tools/sim) or the scripted test peer, all on loopback: CAN over UDP
+# (cannelloni format), IMU and GPS on ptys, camera and teleop on LCM. Run inside tools/netns-run.
+# Checked exactly like vehicle.yaml.
+can:
+  uri: udp:20001:127.0.0.1:20000  # we bind 20001, hunter-sim listens on 20000
+
+control:
+  rate_hz: 50                  # 0x111 period 20 ms (hunter_se_can.md §2.2)
+  realtime_priority: 0         # no SCHED_FIFO in simulation
+  lock_memory: false
+  cpu: -1
+
+human:
+  source: rc                   # hunter-sim scripts the RC sticks on 0x241
+  timeout_ms: 100              # stale human input -> controlled stop (20..250)
+  gamepad_device: /dev/input/js0
+  lcm_channel: CAHSOR_TELEOP
+  lcm_max_speed_mps: 1.5
+  rc:
+    enable_switch: swa         # deadman: SWA down = engaged
+    enable_position: down
+    deadband: 0.05
+    max_steer_rad: 0.4
+
+imu:
+  enabled: true
+  required: true
+  device: /tmp/cahsor-sim/imu   # pty (link) made by hunter-sim
+  baud: 115200
+  timeout_ms: 100              # 20 samples: the simulator shares a loaded CI machine
+
+gps:
+  enabled: true
+  required: false
+  device: /tmp/cahsor-sim/gps   # pty (link) made by hunter-sim
+  baud: 115200
+  timeout_ms: 500
+
+camera:
+  enabled: false               # true: camera + perception threads (patches for the CAHSOR filter)
+  required: false
+  source: lcm                  # hunter-sim renders image_t on CAHSOR_CAMERA
+  device: ""
+  channel: CAHSOR_CAMERA
+  timeout_ms: 300
+  calibration:                 # hunter-sim's pinhole (config/sim/sensors.yaml camera:)
+    width: 160
+    height: 120
+    fx: 80.0                   # (width / 2) / tan(hfov 90 deg / 2)
+    fy: 80.0
+    cx: 79.5                   # pixel centres at (u + 0.5): the optical axis between 79 and 80
+    cy: 59.5
+    x_m: 0.625                 # mount x 0.35 ahead of the wheelbase middle + 0.275 to the rear axle
+    y_m: 0.0
+    z_m: 0.58                  # mount z 0.45 above the wheel centre + 0.13 wheel radius
+    pitch_deg: 30.0
+
+perception:                    # ground patches cut from each frame (daemon/.../perception.hpp)
+  grid_rows: 15                # MPPI grid: 15 x 51 footprints ahead
+  grid_cols: 51
+  grid_near_m: 1.5             # nearest row centre ahead of the rear axle
+  grid_row_step_m: 0.25
+  grid_col_step_m: 0.1         # 51 columns: -2.5 .. +2.5 m (the original CAHSOR's lateral strip)
+  patch_length_m: 1.0          # the original CAHSOR footprint, 1.00 m x 0.66 m
+  patch_width_m: 0.66
+  vehicle_patch_ahead_m: 1.5   # shared control: the footprint the vehicle reaches next
+
+vehicle:
+  motion_feedback_timeout_ms: 100   # 0x221 every 20 ms
+  system_feedback_timeout_ms: 500   # 0x211 every 100 ms
+  fault_mask: 0x07FB                # 0x211 error bits that stop the vehicle (not RC-lost 0x0004)
+  enable_retry_ms: 1000
+  mode_grace_ms: 1000
+
+limits:
+  max_speed_fwd_mps: 3.0
+  max_speed_rev_mps: 1.0
+  max_steer_rad: 0.38               # inner wheel; CAN limit 0.400
+  max_accel_mps2: 1.5
+  max_decel_mps2: 3.0
+  max_jerk_mps3: 15.0
+  max_steer_rate_radps: 1.2
+  stop_decel_mps2: 3.0
+  standstill_mps: 0.05
+
+degradation:
+  imu_stale_cap_mps: 1.5            # VSI -> VS
+  camera_stale_cap_mps: 1.5         # VSI -> I
+  gps_stale_cap_mps: 0              # shared control does not use GPS: warn only
+  no_representation_cap_mps: 0.8
+  fault_clear_hold_ms: 1000
+
+telemetry:
+  lcm_url: udpm://239.255.76.67:7667?ttl=0
+  health_period_ms: 1000
+  supervisor_period_ms: 100
+  raw_can: true
+  raw_serial: true
+
+auth:                          # operator messages on LCM (teleop, fault clear) are authenticated
+  key_file: ""                 # 64 hex digits, mode 0600 (cahsor-auth keygen FILE); "" = none
+
+fault_clear:                   # operator fault clear: one 0x441 (daemon/.../vehicle_protocols.hpp)
+  lcm_channel: ""                   # fault_clear_request_t channel; "" = not accepted on LCM
+                                    # (set e.g. CAHSOR_FAULT_CLEAR together with auth.key_file)
+  rc_switch: none                   # none | swb | swc | swd (not the engage switch): the gesture
+  rc_position: up                   # ... is moving that switch into this position
+  retry_ms: 1000                    # no second 0x441 before the vehicle answered or this passed
+  code: 0x00                        # 0x441 B0: SE "clear all non-critical faults"
+
+watchdog:
+  stall_timeout_ms: 200
