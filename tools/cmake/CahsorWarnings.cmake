@@ -30,3 +30,32 @@ function(cahsor_glob_library name dir)
   endif()
   cahsor_target_warnings(${name})
 endfunction()
+
+# cahsor_known_false_positives(): GCC 12's optimisers report three warnings inside libstdc++ at
+# call sites in our code that are correct; they are GCC bugs. Each warning is switched off only
+# for the one source file where it fires, only with GCC < 13 (the only GCC this project is built
+# with; the bug reports list later releases too: check there before widening the range), and only
+# in optimised configurations (the warnings need inlining; a Debug build never reports them).
+#   models/src/networks.cpp      -Wrestrict: `(d ? "," : "") + std::to_string(...)` is
+#                                std::string::insert of a literal into an rvalue: GCC bug 105651
+#   tools/hunter-can/main.cpp    -Wrestrict: `o[k] = "1"` assigns a one-character literal:
+#                                GCC bug 105329
+#   tools/sim/src/recorder.cpp   -Wnull-dereference: std::vector<can_frame_t>::resize of an empty
+#                                vector (default-append): GCC bug 108860
+# Called once from the top-level CMakeLists.txt, after every target exists.
+function(cahsor_known_false_positives)
+  set(_gcc12_opt
+      "$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>,$<NOT:$<CONFIG:Debug>>>")
+  foreach(_case IN ITEMS "cahsor_models|models/src/networks.cpp|restrict"
+                         "hunter-can|tools/hunter-can/main.cpp|restrict"
+                         "cahsor_sim|tools/sim/src/recorder.cpp|null-dereference")
+    string(REPLACE "|" ";" _case "${_case}")
+    list(GET _case 0 _target)
+    list(GET _case 1 _file)
+    list(GET _case 2 _warning)
+    if(TARGET ${_target})
+      set_property(SOURCE ${CMAKE_SOURCE_DIR}/${_file} TARGET_DIRECTORY ${_target}
+        APPEND PROPERTY COMPILE_OPTIONS "$<${_gcc12_opt}:-Wno-${_warning}>")
+    endif()
+  endforeach()
+endfunction()
