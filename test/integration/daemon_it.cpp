@@ -11,11 +11,14 @@
 #include <cahsor/can_frame_batch_t.hpp>
 #include <cahsor/fault_clear_request_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
+#include <cahsor/human_command_t.hpp>
 #include <cahsor/perception_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
+#include <cahsor/vehicle_state_t.hpp>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "cahsor/bridge/auth/lcm_auth.hpp"
@@ -60,10 +63,11 @@ struct Rig {
     peer.feedback_on = feedback;
     peer.rc_engage = false;
     peer.start();
-    logger =
-        std::make_unique<Process>(std::vector<std::string>{"lcm-logger", "-q", "-c", "CAHSOR_.*",
-                                                           "-f", dir + "/telemetry.lcmlog"},
-                                  std::vector<std::string>{}, dir + "/logger.log");
+    logger = std::make_unique<Process>(
+        std::vector<std::string>{"lcm-logger", "-q", "-c", "CAHSOR_.*",
+                                 std::string("--lcm-url=") + kRecordingLcmUrl, "-f",
+                                 dir + "/telemetry.lcmlog"},
+        std::vector<std::string>{}, dir + "/logger.log");
     std::vector<std::string> e = {"NOTIFY_SOCKET=" + notify.path(), "WATCHDOG_USEC=1000000"};
     e.insert(e.end(), env.begin(), env.end());
     started = SteadyClock::instance().now();
@@ -119,11 +123,12 @@ struct Rig {
     return v.empty() ? -1.0 : v.back();
   }
   // Engage on the RC with a rising edge and drive at the stick value.
+  // (30 s limits: a daemon under ASan on a loaded machine can take seconds to start.)
   void engage_and_drive(int stick) {
-    REQUIRE(eventually([&] { return peer.count(hunter::kIdMotionCommand) > 10; }));
+    REQUIRE(eventually([&] { return peer.count(hunter::kIdMotionCommand) > 10; }, 30s));
     peer.rc_speed_stick = stick;
     peer.rc_engage = true;
-    REQUIRE(eventually([&] { return peer.speed() > 0.5; }));
+    REQUIRE(eventually([&] { return peer.speed() > 0.5; }, 30s));
   }
   // Stops daemon and logger; returns the daemon's exit status.
   int finish() {
@@ -661,7 +666,11 @@ class CameraPeer {
     running_ = false;
     thread_.join();
   }
-  std::atomic<bool> streaming{true};
+  // After stream(false) returns, no further frame goes out.
+  void stream(bool on) {
+    std::lock_guard<std::mutex> l(mu_);
+    streaming_ = on;
+  }
   std::vector<Sent> sent() const {
     std::lock_guard<std::mutex> l(mu_);
     return sent_;
@@ -672,16 +681,17 @@ class CameraPeer {
     MonoTime next = SteadyClock::instance().now();
     int k = 0;
     while (running_) {
-      if (streaming) {
-        // Distinct, JPEG-friendly solid colours (chroma subsampling keeps a flat field flat).
-        const int r = 40 + (k * 37) % 180, g = 40 + (k * 71) % 180, b = 40 + (k * 13) % 180;
-        const cv::Mat img(120, 160, CV_8UC3, cv::Scalar(b, g, r));
-        const MonoTime t = SteadyClock::instance().now();
-        if (pub_.publish(img, t)) {
-          std::lock_guard<std::mutex> l(mu_);
-          sent_.push_back({to_ns(t), cv::Vec3d(r / 255.0, g / 255.0, b / 255.0)});
+      {
+        std::lock_guard<std::mutex> l(mu_);
+        if (streaming_) {
+          // Distinct, JPEG-friendly solid colours (chroma subsampling keeps a flat field flat).
+          const int r = 40 + (k * 37) % 180, g = 40 + (k * 71) % 180, b = 40 + (k * 13) % 180;
+          const cv::Mat img(120, 160, CV_8UC3, cv::Scalar(b, g, r));
+          const MonoTime t = SteadyClock::instance().now();
+          if (pub_.publish(img, t))
+            sent_.push_back({to_ns(t), cv::Vec3d(r / 255.0, g / 255.0, b / 255.0)});
+          ++k;
         }
-        ++k;
       }
       next += 100ms;  // 10 Hz, hunter-sim's camera rate
       std::this_thread::sleep_until(next);
@@ -690,44 +700,72 @@ class CameraPeer {
   bridge::camera::LcmImagePublisher pub_;
   std::atomic<bool> running_{true};
   mutable std::mutex mu_;
+  bool streaming_ = true;
   std::vector<Sent> sent_;
   std::thread thread_;
 };
 
-std::vector<cahsor::perception_t> perception_records(const std::string& dir) {
-  std::vector<cahsor::perception_t> out;
-  for (const auto& e : read_log(dir + "/telemetry.lcmlog")) {
-    if (e.channel != "CAHSOR_PERCEPTION") continue;
-    cahsor::perception_t m;
-    const int n = static_cast<int>(e.data.size());
-    REQUIRE(m.decode(e.data.data(), 0, n) == n);
-    out.push_back(m);
-  }
-  return out;
+// The newest message on `channel`, if any.
+template <typename Msg>
+std::optional<Msg> newest(const TelemetryWatch& w, const std::string& channel) {
+  const std::size_t n = w.count(channel);
+  if (n == 0) return std::nullopt;
+  auto v = w.decoded<Msg>(channel, n - 1);
+  if (v.empty()) return std::nullopt;
+  return v.back();
 }
+
+// supervisor_state_t.flags: bit (reason code - 20) per active detection flag.
+constexpr std::int64_t kCameraStaleFlag = std::int64_t{1} << (23 - 20);
 
 }  // namespace
 
+// Each step waits for the daemon's own account of it (its telemetry as published), never for a
+// wall-clock gap: a loaded machine makes the test slower, not flaky. The limits only bound a hung
+// daemon.
 TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on camera loss") {
   CameraPeer camera;
+  TelemetryWatch watch({"CAHSOR_PERCEPTION", "CAHSOR_HEALTH", "CAHSOR_SUPERVISOR"});
   Rig r("camera", {}, true, kCameraConfig);
   r.engage_and_drive(60);
-  // Frames fresh: ACTIVE (not degraded). Then the camera stops, and comes back.
-  std::this_thread::sleep_for(1500ms);
+  auto supervisor = [&] { return newest<cahsor::supervisor_state_t>(watch, "CAHSOR_SUPERVISOR"); };
+  auto active_fresh = [&] {
+    const auto s = supervisor();
+    return s && s->state == cahsor::supervisor_state_t::STATE_ACTIVE &&
+           (s->flags & kCameraStaleFlag) == 0;
+  };
+  // Frames fresh: ACTIVE (not degraded), patch sets coming. Then the camera stops: the daemon
+  // flags the camera stale (after camera.timeout_ms) and degrades; it comes back, and so does
+  // ACTIVE.
+  REQUIRE(eventually([&] { return active_fresh() && watch.count("CAHSOR_PERCEPTION") >= 3; }, 30s));
   const std::size_t sent_before_gap = camera.sent().size();
-  camera.streaming = false;
-  std::this_thread::sleep_for(1000ms);  // > camera.timeout_ms 300
-  camera.streaming = true;
-  std::this_thread::sleep_for(1500ms);
-  camera.streaming = false;
-  std::this_thread::sleep_for(1200ms);  // perception takes the last frame; a health report
-  CHECK(r.finish() == 0);
+  camera.stream(false);
+  REQUIRE(eventually(
+      [&] {
+        const auto s = supervisor();
+        return s && s->state == cahsor::supervisor_state_t::STATE_DEGRADED &&
+               (s->flags & kCameraStaleFlag) != 0;
+      },
+      30s));
+  camera.stream(true);
+  REQUIRE(eventually(active_fresh, 30s));
+  // The camera stops for good: perception takes the last frame published, and a health report
+  // comes after that patch set.
+  camera.stream(false);
   const auto sent = camera.sent();
   REQUIRE(sent.size() > sent_before_gap);
+  REQUIRE(eventually(
+      [&] {
+        const auto p = newest<cahsor::perception_t>(watch, "CAHSOR_PERCEPTION");
+        const auto h = newest<cahsor::thread_health_t>(watch, "CAHSOR_HEALTH");
+        return p && h && p->sender_t_ns == sent.back().t_ns && h->t_ns > p->t_ns;
+      },
+      30s));
+  CHECK(r.finish() == 0);
 
   // Perception: one record per patch set, each cut from a published frame, in order; the
   // shared-control patch has that frame's colour; the last frame published is the last cut.
-  const auto recs = perception_records(r.dir);
+  const auto recs = watch.decoded<cahsor::perception_t>("CAHSOR_PERCEPTION");
   REQUIRE(recs.size() >= 3);
   std::map<std::int64_t, cv::Vec3d> colour;
   for (const auto& s : sent)
@@ -751,7 +789,7 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
   CHECK(recs.back().sender_t_ns == sent.back().t_ns);
 
   // Health: camera and perception ran; perception allocates nothing after start.
-  const auto hs = r.health();
+  const auto hs = watch.decoded<cahsor::thread_health_t>("CAHSOR_HEALTH");
   REQUIRE(!hs.empty());
   const auto* cam = thread(hs.back(), "camera");
   const auto* per = thread(hs.back(), "perception");
@@ -773,7 +811,9 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
 
   // Camera loss while driving: ACTIVE -> DEGRADED (camera frame stale, representation VSI -> I,
   // speed capped), and back to ACTIVE when frames return, each with its reason.
-  const auto ts = r.transitions();
+  std::vector<cahsor::supervisor_state_t> ts;
+  for (const auto& m : watch.decoded<cahsor::supervisor_state_t>("CAHSOR_SUPERVISOR"))
+    if (m.reason.code != 0) ts.push_back(m);
   CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_ACTIVE, 42));
   bool degraded = false, recovered = false;
   for (const auto& t : ts) {
@@ -806,9 +846,30 @@ std::size_t reason_index(const std::vector<cahsor::supervisor_state_t>& ts, int 
     if (ts[i].reason.code == code) return i;
   return ts.size();
 }
+
+// True when the daemon received an RC frame (CAHSOR_CAN_RX, batches from index `from` on) after
+// `after` with SWD in `pos`.
+bool rc_swd_seen(const TelemetryWatch& w, std::size_t from, MonoTime after, hunter::SwitchPos pos) {
+  for (const auto& b : w.decoded<cahsor::can_frame_batch_t>("CAHSOR_CAN_RX", from)) {
+    for (const auto& f : b.frames) {
+      if (f.id != static_cast<std::int32_t>(hunter::kIdRcState) || f.t_ns <= to_ns(after)) continue;
+      std::array<std::uint8_t, 8> d{};
+      for (int i = 0; i < 8; ++i)
+        d[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(f.data[i]);
+      const auto n = static_cast<std::size_t>(std::clamp<int>(f.dlc, 0, 8));
+      const auto m = hunter::HunterCodec::decode_frame(bridge::CanFrame::standard(
+          hunter::kIdRcState, std::span<const std::uint8_t>(d.data(), n)));
+      if (m.ok() && std::get<hunter::RcState>(*m.message).swd == pos) return true;
+    }
+  }
+  return false;
+}
 }  // namespace
 
+// Every pause waits for the daemon's own account (its telemetry as published) of what the next
+// step needs it to have seen, never for a wall-clock gap.
 TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator request") {
+  TelemetryWatch watch({"CAHSOR_VEHICLE_STATE", "CAHSOR_HUMAN_CMD", "CAHSOR_CAN_RX"});
   Rig r("fault-clear", {}, true,
         "auth:\n  key_file: @KEY@\n"
         "fault_clear:\n  lcm_channel: CAHSOR_FAULT_CLEAR\n  rc_switch: swd\n"
@@ -823,7 +884,15 @@ TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator 
   r.peer.error_code = hunter::kSeErrSteerDriverComm;
   REQUIRE(eventually([&] { return r.last_speed() == 0.0 && r.peer.speed() < 0.01; }));
   r.peer.error_code = 0;
-  std::this_thread::sleep_for(1500ms);  // > fault_clear_hold 500 ms: a latch does not clear alone
+  // The daemon runs on, with fresh feedback still reporting the latched bit, for longer than
+  // fault_clear_hold (500 ms) by its own clock: a latch does not clear alone.
+  const MonoTime cause_gone = SteadyClock::instance().now();
+  REQUIRE(eventually(
+      [&] {
+        const auto v = newest<cahsor::vehicle_state_t>(watch, "CAHSOR_VEHICLE_STATE");
+        return v && v->system_t_ns > to_ns(cause_gone + 1500ms);
+      },
+      30s));
   CHECK(r.last_speed() == 0.0);
   CHECK(r.peer.count(hunter::kIdFaultClear) == 0);
   // Somebody without the key asks: refused before the supervisor ever sees it.
@@ -838,8 +907,14 @@ TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator 
   REQUIRE(eventually([&] { return r.logged("after the fault clear"); }));
   // READY again (the first READY was at start); only then does a new engage edge count.
   REQUIRE(eventually([&] { return r.times_logged("waiting_for_sensors -> ready") == 2; }));
-  r.peer.rc_engage = false;  // a new engage edge drives again
-  std::this_thread::sleep_for(100ms);
+  r.peer.rc_engage = false;  // a new engage edge drives again, once the daemon saw the release
+  const MonoTime released = SteadyClock::instance().now();
+  REQUIRE(eventually(
+      [&] {
+        const auto h = newest<cahsor::human_command_t>(watch, "CAHSOR_HUMAN_CMD");
+        return h && h->t_ns > to_ns(released) && !h->engage;
+      },
+      30s));
   r.peer.rc_engage = true;
   REQUIRE(eventually([&] { return r.last_speed() > 0.2; }));
 
@@ -853,7 +928,10 @@ TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator 
   }));
   r.peer.rc_swd_down = false;
   r.peer.error_code = 0;
-  std::this_thread::sleep_for(200ms);
+  const std::size_t batches = watch.count("CAHSOR_CAN_RX");
+  const MonoTime swd_up = SteadyClock::instance().now();
+  REQUIRE(
+      eventually([&] { return rc_swd_seen(watch, batches, swd_up, hunter::SwitchPos::kUp); }, 30s));
   r.peer.rc_swd_down = true;  // second gesture, cause gone
   REQUIRE(eventually([&] { return r.peer.count(hunter::kIdFaultClear) == 3; }));
   REQUIRE(eventually([&] {  // the vehicle's answer (its next 0x211) to the third one

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -137,6 +138,9 @@ PtySensor::PtySensor(Kind kind) : kind_(kind) {
     cfmakeraw(&t);
     tcsetattr(fd, TCSANOW, &t);
   }
+  // Non-blocking: while nobody reads (the daemon not started yet, or stopped) the pty buffer
+  // fills, and a blocking write would stall this thread, and the destructor's join with it.
+  ::fcntl(master_, F_SETFL, ::fcntl(master_, F_GETFL) | O_NONBLOCK);
   path_ = name;
   thread_ = std::thread([this] { loop(); });
 }
@@ -297,6 +301,57 @@ std::string write_config(const std::string& dir, const std::string& imu, const s
 
 std::string cahsord_path() {
   return std::string(CAHSOR_BINARY_DIR) + "/daemon/cahsord";
+}
+
+// ------------------------------------------------------------------ TelemetryWatch
+struct TelemetryWatch::Impl {
+  lcm::LCM lcm{kRecordingLcmUrl};
+  std::vector<lcm_subscription_t*> subs;
+  mutable std::mutex mu;
+  std::map<std::string, std::vector<std::vector<std::uint8_t>>> got;
+  std::atomic<bool> running{true};
+  std::thread thread;
+
+  // The C API directly: lcm-cpp's member-function subscription trips UBSan's vptr check.
+  static void on_message(const lcm_recv_buf_t* rbuf, const char* channel, void* self) {
+    auto* m = static_cast<Impl*>(self);
+    const auto* p = static_cast<const std::uint8_t*>(rbuf->data);
+    std::lock_guard<std::mutex> l(m->mu);
+    m->got[channel].emplace_back(p, p + rbuf->data_size);
+  }
+};
+
+TelemetryWatch::TelemetryWatch(std::vector<std::string> channels)
+    : impl_(std::make_unique<Impl>()) {
+  if (!impl_->lcm.good()) throw std::runtime_error("TelemetryWatch: LCM did not open");
+  for (const auto& c : channels) {
+    lcm_subscription_t* s =
+        lcm_subscribe(impl_->lcm.getUnderlyingLCM(), c.c_str(), &Impl::on_message, impl_.get());
+    lcm_subscription_set_queue_capacity(s, 10000);
+    impl_->subs.push_back(s);
+  }
+  impl_->thread = std::thread([m = impl_.get()] {
+    while (m->running)
+      m->lcm.handleTimeout(50);
+  });
+}
+TelemetryWatch::~TelemetryWatch() {
+  impl_->running = false;
+  impl_->thread.join();
+  for (auto* s : impl_->subs)
+    lcm_unsubscribe(impl_->lcm.getUnderlyingLCM(), s);
+}
+std::size_t TelemetryWatch::count(const std::string& channel) const {
+  std::lock_guard<std::mutex> l(impl_->mu);
+  const auto it = impl_->got.find(channel);
+  return it == impl_->got.end() ? 0 : it->second.size();
+}
+std::vector<std::vector<std::uint8_t>> TelemetryWatch::raw(const std::string& channel,
+                                                           std::size_t from) const {
+  std::lock_guard<std::mutex> l(impl_->mu);
+  const auto it = impl_->got.find(channel);
+  if (it == impl_->got.end() || from >= it->second.size()) return {};
+  return {it->second.begin() + static_cast<std::ptrdiff_t>(from), it->second.end()};
 }
 
 std::vector<LogEvent> read_log(const std::string& path) {

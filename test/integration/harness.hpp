@@ -153,6 +153,39 @@ bool eventually(Pred pred, Duration limit = 10s) {
   return pred();
 }
 
+// The tests' LCM URL for receivers that must not lose a message (lcm-logger, TelemetryWatch): a
+// 4 MiB socket buffer. Every receiver gets every channel of the group, camera frames included, and
+// the kernel's default 208 KiB overflowed on a loaded machine (a perception record went missing).
+inline constexpr const char* kRecordingLcmUrl =
+    "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
+
+// The daemon's telemetry as it is published: tests wait on the daemon's own messages, never on
+// wall-clock gaps. Subscribes (in the constructor) to the given channels on the tests' LCM URL
+// and keeps every message received, in order; construct it before the daemon starts to see all.
+class TelemetryWatch {
+ public:
+  explicit TelemetryWatch(std::vector<std::string> channels);
+  ~TelemetryWatch();
+  TelemetryWatch(const TelemetryWatch&) = delete;
+  TelemetryWatch& operator=(const TelemetryWatch&) = delete;
+  std::size_t count(const std::string& channel) const;
+  // The messages received on `channel` from index `from` on, decoded as Msg.
+  template <typename Msg>
+  std::vector<Msg> decoded(const std::string& channel, std::size_t from = 0) const {
+    std::vector<Msg> out;
+    for (const auto& bytes : raw(channel, from)) {
+      Msg m;
+      if (m.decode(bytes.data(), 0, static_cast<int>(bytes.size())) >= 0) out.push_back(m);
+    }
+    return out;
+  }
+
+ private:
+  std::vector<std::vector<std::uint8_t>> raw(const std::string& channel, std::size_t from) const;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // Decoded lcm-logger output.
 struct LogEvent {
   std::string channel;
