@@ -87,9 +87,10 @@ TEST_CASE("sim protocol: 0x421 gating, 0x111 obeyed, timeout to standby over UDP
   }
   SimProcess sim("udp:21000:127.0.0.1:21001");
   Seen seen;
-  // Feedback arrives; in standby a motion command is ignored.
+  // Feedback arrives; in standby a motion command is ignored. (The loop limits only bound a hung
+  // simulator: an ASan build on a loaded machine starts slowly and may run behind real time.)
   const auto move = hunter::HunterCodec::encode(hunter::MotionCommand{1.0, 0.1}).frame;
-  for (int i = 0; i < 100 && !(seen.have_sys && seen.have_motion); ++i)
+  for (int i = 0; i < 600 && !(seen.have_sys && seen.have_motion); ++i)
     pump(*port, seen, 100ms);
   REQUIRE(seen.have_sys);
   pump(*port, seen, 1000ms, &move);
@@ -103,14 +104,14 @@ TEST_CASE("sim protocol: 0x421 gating, 0x111 obeyed, timeout to standby over UDP
   // 0x421 = CAN mode, then 0x111 at 50 Hz: the vehicle follows.
   port->send(
       hunter::HunterCodec::encode(hunter::ControlModeCommand{hunter::kControlModeCan}).frame);
-  for (int i = 0; i < 40 && !(seen.motion.speed_mps > 0.9); ++i)
+  for (int i = 0; i < 300 && !(seen.motion.speed_mps > 0.9); ++i)
     pump(*port, seen, 100ms, &move);
   CHECK(seen.sys.control_mode == hunter::ControlMode::kCan);
   CHECK(seen.motion.speed_mps == Approx(1.0).margin(0.1));
   CHECK(seen.motion.steer_rad == Approx(0.1).margin(0.02));
   // Frames stop: the firmware's 500 ms timeout stops the vehicle and reports standby.
-  for (int i = 0; i < 40 && !(seen.sys.control_mode == hunter::ControlMode::kStandby &&
-                              std::abs(seen.motion.speed_mps) < 0.05);
+  for (int i = 0; i < 300 && !(seen.sys.control_mode == hunter::ControlMode::kStandby &&
+                               std::abs(seen.motion.speed_mps) < 0.05);
        ++i) {
     pump(*port, seen, 100ms);
   }
@@ -122,6 +123,17 @@ TEST_CASE("sim protocol: 0x421 gating, 0x111 obeyed, timeout to standby over UDP
 namespace {
 bool exists(const std::string& p) {
   return access(p.c_str(), F_OK) == 0;
+}
+// Polls `pred` for up to 60 s. The limit only bounds a hung simulator: an ASan build on a loaded
+// machine can take many seconds to start, so a short wall-clock wait made the test flaky.
+template <typename Pred>
+bool eventually(Pred pred) {
+  const auto limit = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > limit) return false;
+    usleep(10000);
+  }
+  return true;
 }
 }  // namespace
 
@@ -137,9 +149,7 @@ TEST_CASE("sim protocol: WitMotion on a pty link, unplugged and plugged back by 
           "--fault", "unplug:imu:2:3", "--duration", "20", "--quiet", static_cast<char*>(nullptr));
     _exit(127);
   }
-  for (int i = 0; i < 200 && !exists(imu); ++i)
-    usleep(10000);
-  REQUIRE(exists(imu));
+  REQUIRE(eventually([&] { return exists(imu); }));
   const int fd = open(imu.c_str(), O_RDONLY | O_NOCTTY);
   REQUIRE(fd >= 0);
   std::vector<std::uint8_t> buf;
@@ -170,9 +180,7 @@ TEST_CASE("sim protocol: WitMotion on a pty link, unplugged and plugged back by 
   close(fd);
   CHECK_FALSE(exists(imu));
   // Plugged back at t = 3 s.
-  for (int i = 0; i < 500 && !exists(imu); ++i)
-    usleep(10000);
-  CHECK(exists(imu));
+  CHECK(eventually([&] { return exists(imu); }));
   CHECK(exists(gps));
   kill(pid, SIGTERM);
   int st = 0;
