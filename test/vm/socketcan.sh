@@ -156,10 +156,11 @@ part_interop() {
 # ---------------------------------------------------------------------------------- hil
 # cahsord (config/sim.yaml on socketcan:vcan0) and hunter-sim (the scripted human on RC 0x241,
 # IMU and GPS on ptys). The guest is emulated (TCG: the simulator runs slower than real time,
-# see tools/vm/README.md), so the daemon's staleness limits are 4 x the profile's: a slow world
-# is not a stale one; everything else is config/sim.yaml.
+# see tools/vm/README.md), so the daemon's staleness limits are 4 x the profile's (the human's
+# 250 ms, the most the configuration accepts): a slow world is not a stale one; everything else is
+# config/sim.yaml.
 SLOW_WORLD=(--set vehicle.motion_feedback_timeout_ms=400 --set vehicle.system_feedback_timeout_ms=2000
-  --set human.timeout_ms=400 --set imu.timeout_ms=400 --set gps.timeout_ms=2000)
+  --set human.timeout_ms=250 --set imu.timeout_ms=400 --set gps.timeout_ms=2000)
 start_pair() {  # <dir>: daemon first (its socket is open before any vehicle frame), then the world
   local d=$1
   mkdir -p /tmp/cahsor-sim
@@ -167,7 +168,7 @@ start_pair() {  # <dir>: daemon first (its socket is open before any vehicle fra
     >"$d/daemon.txt" 2>&1 &
   DAEMON_PID=$!
   pids+=("$DAEMON_PID")
-  wait_for "$d/daemon.txt" "running: " 60 || say "cahsord did not start"
+  wait_for "$d/daemon.txt" "running: " 60 || { say "cahsord did not start:"; tail -20 "$d/daemon.txt"; }
   "$B/tools/sim/hunter-sim" hil --can "socketcan:$IFACE" --imu-link /tmp/cahsor-sim/imu \
     --gps-link /tmp/cahsor-sim/gps --driver human --laps 100 --duration "$2" \
     --csv "$d/sim.csv" >"$d/sim.txt" 2>&1 &
