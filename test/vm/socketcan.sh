@@ -230,6 +230,14 @@ part_hil() {
   local top
   top=$(awk -F, 'NR > 1 && $8 > m { m = $8 } END { printf "%.2f", m }' "$d/sim.csv")
   check "the simulated vehicle moved (top speed $top m/s)" awk -v v="$top" 'BEGIN { exit !(v > 0.3) }'
+  # The RC sends 0x241 every 20 ms of world time; below 0.08 x real time that is more than the
+  # daemon's 250 ms human limit (the most it accepts), so it stops by design: say so.
+  local rtf
+  rtf=$(sed -nE 's/.*real-time factor ([0-9.]+).*/\1/p' "$d/sim.txt")
+  if awk -v r="${rtf:-0}" 'BEGIN { exit !(r < 0.08) }'; then
+    say "note: the world ran at ${rtf:-?} x real time, slower than the human limit allows (0.08 x):" \
+      "a host this loaded cannot show driving in the guest"
+  fi
 }
 
 part_flood() {
