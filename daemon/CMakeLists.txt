@@ -13,7 +13,7 @@ cahsor_glob_library(cahsor_daemon_core ${CMAKE_CURRENT_SOURCE_DIR}/src/core
   DEPS cahsor_safety cahsor_bridge_common yaml-cpp)
 cahsor_glob_library(cahsor_daemon ${CMAKE_CURRENT_SOURCE_DIR}/src
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
-  DEPS cahsor_daemon_core cahsor_bridge cahsor_models cahsor_daemon_lcmtypes
+  DEPS cahsor_daemon_core cahsor_bridge cahsor_models cahsor_features cahsor_daemon_lcmtypes
        cahsor_bridge_lcmtypes yaml-cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   add_executable(cahsord ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)

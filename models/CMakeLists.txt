@@ -29,3 +29,12 @@ cahsor_target_warnings(cahsor_models)
 if(CAHSOR_BENCH AND NOT CMAKE_CROSSCOMPILING AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
+
+# cahsor_features: the feature pipeline the daemon and the dataset builder (tools/dataset) share:
+# the attitude-aware ground camera, patch cutting and the paper's labels. It needs the bridge's
+# camera calibration and OpenCV, so a models-only (cross) build has no feature library.
+if(NOT CAHSOR_MODELS_ONLY)
+  cahsor_glob_library(cahsor_features ${CMAKE_CURRENT_SOURCE_DIR}/features/src
+    INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/features/include
+    DEPS cahsor_bridge_camera Eigen3::Eigen)
+endif()

@@ -1,9 +1,6 @@
 #include "cahsor/daemon/perception.hpp"
 
-#include <algorithm>
 #include <cmath>
-
-#include "cahsor/bridge/camera/undistort.hpp"
 
 namespace cahsor::daemon {
 
@@ -40,38 +37,18 @@ bridge::camera::CameraCalibration to_calibration(const CameraCalibrationConfig& 
 PatchExtractor::PatchExtractor(const CameraCalibrationConfig& calibration,
                                const PerceptionConfig& perception)
     : cfg_(perception), size_(calibration.width, calibration.height) {
-  const bridge::camera::CameraCalibration cal = to_calibration(calibration);
+  const features::GroundCamera camera(to_calibration(calibration));
   const int n = patches();
-  const auto taps = static_cast<std::size_t>(n) * kPatchSide * kPatchSide;
-  taps_.assign(taps, Tap{});
-  visible_.assign(static_cast<std::size_t>(n), 0.0f);
-  const double len = cfg_.patch_length_m, wid = cfg_.patch_width_m;
-  const int w = size_.width, h = size_.height;
+  maps_.resize(static_cast<std::size_t>(n));
   for (int p = 0; p < n; ++p) {
     const bool vehicle = p == n - 1;
-    const double gx = vehicle ? cfg_.vehicle_patch_ahead_m : centre_x(p / cfg_.grid_cols);
-    const double gy = vehicle ? 0.0 : centre_y(p % cfg_.grid_cols);
-    int inside = 0;
-    for (int v = 0; v < kPatchSide; ++v) {
-      for (int u = 0; u < kPatchSide; ++u) {
-        // Row 0 = far edge, column 0 = left edge: a bird's-eye view looking forward.
-        const double x = gx + len / 2 - (v + 0.5) * len / kPatchSide;
-        const double y = gy + wid / 2 - (u + 0.5) * wid / kPatchSide;
-        cv::Point2d px;
-        const bool front = bridge::camera::project_vehicle_point(cal, {x, y, 0.0}, px);
-        Tap& t = taps_[(static_cast<std::size_t>(p) * kPatchSide + v) * kPatchSide + u];
-        if (!front || px.x < 0 || px.y < 0 || px.x > w - 1 || px.y > h - 1) continue;  // black
-        ++inside;
-        // Bilinear taps (x0, y0) .. (x0 + 1, y0 + 1), kept inside the image.
-        const int x0 = std::min(static_cast<int>(px.x), w - 2);
-        const int y0 = std::min(static_cast<int>(px.y), h - 2);
-        t.offset = (y0 * w + x0) * 3;
-        t.ax = static_cast<float>(px.x - x0);
-        t.ay = static_cast<float>(px.y - y0);
-      }
-    }
-    visible_[static_cast<std::size_t>(p)] =
-        static_cast<float>(inside) / static_cast<float>(kPatchSide * kPatchSide);
+    features::Footprint f;
+    f.x_m = vehicle ? cfg_.vehicle_patch_ahead_m : centre_x(p / cfg_.grid_cols);
+    f.y_m = vehicle ? 0.0 : centre_y(p % cfg_.grid_cols);
+    f.length_m = cfg_.patch_length_m;
+    f.width_m = cfg_.patch_width_m;
+    // The body level: the daemon does not feed the IMU attitude to perception yet.
+    maps_[static_cast<std::size_t>(p)].build(camera, features::Attitude{}, f);
   }
 }
 
@@ -91,37 +68,16 @@ void PatchExtractor::init(PatchSet& out) const {
   out.vehicle.assign(kPatchFloats, 0.0f);
 }
 
-void PatchExtractor::cut(const cv::Mat& bgr, int patch, float* out) const {
-  constexpr float kScale = 1.0f / 255.0f;
-  constexpr int kPlane = kPatchSide * kPatchSide;
-  const std::uint8_t* img = bgr.ptr<std::uint8_t>(0);
-  const int row = size_.width * 3;
-  const Tap* taps = taps_.data() + static_cast<std::size_t>(patch) * kPlane;
-  for (int i = 0; i < kPlane; ++i) {
-    const Tap& t = taps[i];
-    if (t.offset < 0) {
-      out[i] = out[kPlane + i] = out[2 * kPlane + i] = 0.0f;
-      continue;
-    }
-    const std::uint8_t* p00 = img + t.offset;
-    const std::uint8_t* p10 = p00 + row;
-    const float w00 = (1.0f - t.ax) * (1.0f - t.ay), w01 = t.ax * (1.0f - t.ay);
-    const float w10 = (1.0f - t.ax) * t.ay, w11 = t.ax * t.ay;
-    for (int c = 0; c < 3; ++c) {
-      const float v = w00 * p00[c] + w01 * p00[3 + c] + w10 * p10[c] + w11 * p10[3 + c];
-      out[(2 - c) * kPlane + i] = std::min(v * kScale, 1.0f);  // BGR in, RGB planes out
-    }
-  }
-}
-
 void PatchExtractor::extract(const cv::Mat& bgr, PatchSet& out) const {
   const int g = cfg_.grid_rows * cfg_.grid_cols;
   for (int p = 0; p < g; ++p) {
-    cut(bgr, p, out.grid.data() + static_cast<std::size_t>(p) * kPatchFloats);
-    out.grid_visible[static_cast<std::size_t>(p)] = visible_[static_cast<std::size_t>(p)];
+    const features::PatchMap& m = maps_[static_cast<std::size_t>(p)];
+    m.cut(bgr, out.grid.data() + static_cast<std::size_t>(p) * kPatchFloats);
+    out.grid_visible[static_cast<std::size_t>(p)] = m.visible();
   }
-  cut(bgr, g, out.vehicle.data());
-  out.vehicle_visible = visible_[static_cast<std::size_t>(g)];
+  const features::PatchMap& v = maps_[static_cast<std::size_t>(g)];
+  v.cut(bgr, out.vehicle.data());
+  out.vehicle_visible = v.visible();
 }
 
 }  // namespace cahsor::daemon

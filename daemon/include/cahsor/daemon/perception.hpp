@@ -5,14 +5,16 @@
 //   - the grid for MPPI: perception.grid_rows x grid_cols footprints on the ground ahead,
 //   - the shared-control patch: the footprint on the centre line vehicle_patch_ahead_m ahead.
 // Each patch is a bird's-eye view of its footprint through the camera calibration (pinhole +
-// distortion + mounting, flat ground): patch row 0 is the far edge, column 0 the left edge.
-// The bilinear taps of every patch pixel are computed once at start; per frame each patch pixel
-// is four taps of the frame written straight into preallocated float buffers, no allocation
-// (cv::remap allocates scratch per call, so the sampling is done here).
+// distortion + mounting), cut by the shared patch code (models/features: features::PatchMap, the
+// same code the dataset builder cuts its training patches with): patch row 0 is the far edge,
+// column 0 the left edge. The bilinear taps of every patch pixel are computed once at start; per
+// frame each patch pixel is four taps of the frame written straight into preallocated float
+// buffers, no allocation (cv::remap allocates scratch per call, so the sampling is done there).
 //
-// What is not here yet, on purpose: attitude-aware homography (the IMU's roll/pitch), the
-// original's rolling time history of grid rows and the under-vehicle patch from past frames (both
-// need odometry poses), and any model inference (the CAHSOR filter consumes PatchSet later).
+// What is not here yet, on purpose: the body attitude (the patch code takes the IMU's roll and
+// pitch; the daemon still cuts with the body level, taps fixed at start), the original's rolling
+// time history of grid rows and the under-vehicle patch from past frames (both need odometry
+// poses), and any model inference (the CAHSOR filter consumes PatchSet later).
 
 #include <cstdint>
 #include <vector>
@@ -22,11 +24,12 @@
 #include "cahsor/bridge/camera/camera_config.hpp"
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/daemon/config.hpp"
+#include "cahsor/features/patch.hpp"
 
 namespace cahsor::daemon {
 
-inline constexpr int kPatchSide = 64;
-inline constexpr int kPatchFloats = 3 * kPatchSide * kPatchSide;
+inline constexpr int kPatchSide = features::kPatchSide;
+inline constexpr int kPatchFloats = features::kPatchFloats;
 
 // The camera thread's output: the newest frame, resized to the calibration's image size, BGR.
 struct CameraImage {
@@ -71,18 +74,9 @@ class PatchExtractor {
   void extract(const cv::Mat& bgr, PatchSet& out) const;
 
  private:
-  // One patch pixel: the frame's pixel (x0, y0) as a byte offset (-1: not visible, black) and
-  // the bilinear weights towards (x0 + 1, y0 + 1).
-  struct Tap {
-    std::int32_t offset = -1;
-    float ax = 0.0f, ay = 0.0f;
-  };
-  void cut(const cv::Mat& bgr, int patch, float* out) const;
-
   PerceptionConfig cfg_;
   cv::Size size_;
-  std::vector<Tap> taps_;       // [patches][64][64]
-  std::vector<float> visible_;  // per patch
+  std::vector<features::PatchMap> maps_;  // grid patches row-major, then the vehicle patch
 };
 
 }  // namespace cahsor::daemon
