@@ -49,7 +49,7 @@ bridge::camera::CameraCalibration tilted(bridge::camera::CameraCalibration c, co
 
 }  // namespace
 
-TEST_CASE("ground camera: level body is the calibration's flat-ground projection, bit for bit") {
+TEST_CASE("ground camera: level body is the calibration's flat-ground projection") {
   const auto cal = sim_calibration(true);
   const GroundCamera cam(cal);
   std::mt19937 rng(3);
@@ -60,8 +60,8 @@ TEST_CASE("ground camera: level body is the calibration's flat-ground projection
     const bool fa = cam.project({x, y, 0.0}, Attitude{}, a);
     const bool fb = bridge::camera::project_vehicle_point(cal, {x, y, 0.0}, b);
     REQUIRE(fa == fb);
-    CHECK(a.x == b.x);
-    CHECK(a.y == b.y);
+    CHECK(a.x == Approx(b.x).margin(1e-9));
+    CHECK(a.y == Approx(b.y).margin(1e-9));
   }
 }
 

@@ -35,6 +35,11 @@ bool project_vehicle_point(const CameraCalibration& c, const std::array<double, 
   const cv::Vec3d d(p_vehicle[0] - c.extrinsics.t_vc_m[0], p_vehicle[1] - c.extrinsics.t_vc_m[1],
                     p_vehicle[2] - c.extrinsics.t_vc_m[2]);
   const cv::Vec3d pc = r.t() * d;
+  return project_camera_point(c, {pc[0], pc[1], pc[2]}, pixel);
+}
+
+bool project_camera_point(const CameraCalibration& c, const std::array<double, 3>& pc,
+                          cv::Point2d& pixel) {
   if (pc[2] <= 1e-9) return false;
   const double x = pc[0] / pc[2], y = pc[1] / pc[2];
   const auto& k = c.distortion.coeffs;  // k1 k2 p1 p2 k3 (OpenCV plumb bob)

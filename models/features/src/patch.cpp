@@ -5,18 +5,27 @@
 
 namespace cahsor::features {
 
-void footprint_point(const Footprint& f, int v, int u, double& x, double& y) {
-  // Offsets in the footprint's own axes: forward (row 0 = far edge), left (column 0 = left).
-  const double a = f.length_m / 2 - (v + 0.5) * f.length_m / kPatchSide;
-  const double b = f.width_m / 2 - (u + 0.5) * f.width_m / kPatchSide;
-  if (f.yaw_rad == 0.0) {
-    x = f.x_m + a;
-    y = f.y_m + b;
-    return;
+namespace {
+// Patch pixel -> ground point for one footprint, its heading's sine and cosine taken once.
+struct FootprintAxes {
+  explicit FootprintAxes(const Footprint& f)
+      : f_(f), c_(std::cos(f.yaw_rad)), s_(std::sin(f.yaw_rad)) {}
+  void point(int v, int u, double& x, double& y) const {
+    // Offsets in the footprint's own axes: forward (row 0 = far edge), left (column 0 = left).
+    const double a = f_.length_m / 2 - (v + 0.5) * f_.length_m / kPatchSide;
+    const double b = f_.width_m / 2 - (u + 0.5) * f_.width_m / kPatchSide;
+    x = f_.x_m + c_ * a - s_ * b;
+    y = f_.y_m + s_ * a + c_ * b;
   }
-  const double c = std::cos(f.yaw_rad), s = std::sin(f.yaw_rad);
-  x = f.x_m + c * a - s * b;
-  y = f.y_m + s * a + c * b;
+
+ private:
+  const Footprint& f_;
+  double c_, s_;
+};
+}  // namespace
+
+void footprint_point(const Footprint& f, int v, int u, double& x, double& y) {
+  FootprintAxes(f).point(v, u, x, y);
 }
 
 PatchMap::PatchMap() : taps_(static_cast<std::size_t>(kPatchPlane)) {}
@@ -32,15 +41,17 @@ float PatchMap::build(const GroundCamera& camera, const Attitude& attitude,
   const cv::Size size = camera.image_size();
   const int w = size.width, h = size.height;
   width_ = w;
+  const GroundCamera::View view = camera.view(attitude);
+  const FootprintAxes axes(footprint);
   int visible = 0;
   for (int v = 0; v < kPatchSide; ++v) {
     for (int u = 0; u < kPatchSide; ++u) {
       Tap& t = taps_[static_cast<std::size_t>(v * kPatchSide + u)];
       t = Tap{};
       double x = 0, y = 0;
-      footprint_point(footprint, v, u, x, y);
+      axes.point(v, u, x, y);
       cv::Point2d px;
-      if (!camera.project({x, y, 0.0}, attitude, px) || !inside(px, size)) continue;  // black
+      if (!camera.project(view, {x, y, 0.0}, px) || !inside(px, size)) continue;  // black
       ++visible;
       // Bilinear taps (x0, y0) .. (x0 + 1, y0 + 1), kept inside the image.
       const int x0 = std::min(static_cast<int>(px.x), w - 2);
@@ -57,14 +68,16 @@ float PatchMap::build(const GroundCamera& camera, const Attitude& attitude,
 float PatchMap::estimate_visible(const GroundCamera& camera, const Attitude& attitude,
                                  const Footprint& footprint, int step) {
   const cv::Size size = camera.image_size();
+  const GroundCamera::View view = camera.view(attitude);
+  const FootprintAxes axes(footprint);
   int visible = 0, total = 0;
   for (int v = step / 2; v < kPatchSide; v += step) {
     for (int u = step / 2; u < kPatchSide; u += step) {
       double x = 0, y = 0;
-      footprint_point(footprint, v, u, x, y);
+      axes.point(v, u, x, y);
       cv::Point2d px;
       ++total;
-      if (camera.project({x, y, 0.0}, attitude, px) && inside(px, size)) ++visible;
+      if (camera.project(view, {x, y, 0.0}, px) && inside(px, size)) ++visible;
     }
   }
   return total == 0 ? 0.0f : static_cast<float>(visible) / static_cast<float>(total);

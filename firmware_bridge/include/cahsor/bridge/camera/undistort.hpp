@@ -17,5 +17,8 @@ cv::Matx33d rotation_vc(const Extrinsics& e);    // from the quaternion (normali
 // Returns false when the point is behind the camera.
 bool project_vehicle_point(const CameraCalibration& c, const std::array<double, 3>& p_vehicle,
                            cv::Point2d& pixel);
+// The same from a point already in the camera frame (x right, y down, z forward).
+bool project_camera_point(const CameraCalibration& c, const std::array<double, 3>& p_camera,
+                          cv::Point2d& pixel);
 
 }  // namespace cahsor::bridge::camera
