@@ -11,7 +11,7 @@
 #include <map>
 #include <sstream>
 
-#include "cahsor/dataset/config.hpp"
+#include "cahsor/dataset/load_config.hpp"
 #include "cahsor/dataset/dataset.hpp"
 #include "cahsor/dataset/npy.hpp"
 #include "cahsor/dataset/samples.hpp"

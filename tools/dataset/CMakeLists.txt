@@ -1,20 +1,22 @@
 # cahsor-dataset: recordings (lcm-logger logs of the CAHSOR_* channels, from the vehicle or the
 # simulator) -> training shards (README.md). cahsor_dataset is the library (the tests and the fuzz
-# harness use it); cahsor-dataset a thin program on it.
+# harness use it), cahsor_dataset_load reads the configuration (the vehicle's through cahsord's
+# own loader), cahsor-dataset is a thin program on both.
 cahsor_glob_library(cahsor_dataset ${CMAKE_CURRENT_SOURCE_DIR}/src
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
   DEPS cahsor_features cahsor_bridge_can cahsor_bridge_imu cahsor_bridge_gps cahsor_bridge_camera
-       cahsor_daemon cahsor_daemon_lcmtypes cahsor_bridge_lcmtypes Eigen3::Eigen yaml-cpp
-       PkgConfig::SODIUM)
+       cahsor_daemon_lcmtypes cahsor_bridge_lcmtypes Eigen3::Eigen PkgConfig::SODIUM)
 # LCM 1.3's generated decoders store doubles through int64_t pointers (lcm_coretypes.h
 # __double_decode_array): with strict aliasing GCC may keep a field's previous value (seen here:
 # a value-initialised gps_fix_t decoded to latitude 0). Every target here that decodes LCM
 # messages is built without the aliasing assumption.
 target_compile_options(cahsor_dataset PRIVATE -fno-strict-aliasing)
+cahsor_glob_library(cahsor_dataset_load ${CMAKE_CURRENT_SOURCE_DIR}/load
+  INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/load/include DEPS cahsor_dataset cahsor_daemon yaml-cpp)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   add_executable(cahsor-dataset ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
-  target_link_libraries(cahsor-dataset PRIVATE cahsor_dataset)
+  target_link_libraries(cahsor-dataset PRIVATE cahsor_dataset_load)
   target_compile_definitions(cahsor-dataset PRIVATE CAHSOR_VERSION="${PROJECT_VERSION}")
   cahsor_target_warnings(cahsor-dataset)
   install(TARGETS cahsor-dataset RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

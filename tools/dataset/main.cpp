@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "cahsor/dataset/config.hpp"
+#include "cahsor/dataset/load_config.hpp"
 #include "cahsor/dataset/dataset.hpp"
 #include "cahsor/dataset/strip.hpp"
 

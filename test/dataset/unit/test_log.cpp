@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "cahsor/dataset/lcm_log.hpp"
+#include "cahsor/dataset/recording.hpp"
+#include "cahsor/serial_chunk_t.hpp"
 
 using namespace cahsor::dataset;
 
@@ -139,4 +141,26 @@ TEST_CASE("log reader: a log cut inside an event keeps every event before the cu
 
 TEST_CASE("log file: an unreadable path throws naming it") {
   CHECK_THROWS_WITH(LogFile("/nonexistent/x.lcmlog"), Catch::Contains("/nonexistent/x.lcmlog"));
+}
+
+TEST_CASE("recording: a message whose length fields lie is an error, not an allocation") {
+  cahsor::serial_chunk_t c;
+  c.t_ns = 1'000'000'000;
+  c.device = "/dev/ttyUSB0";
+  c.offset = 0;
+  c.data = {1, 2, 3, 4};
+  c.num_bytes = 4;
+  std::vector<std::uint8_t> msg(static_cast<std::size_t>(c.getEncodedSize()));
+  c.encode(msg.data(), 0, static_cast<int>(msg.size()));
+  std::vector<std::uint8_t> b;
+  event(b, "CAHSOR_IMU_RAW", msg, 0);
+  // num_bytes (the 4 bytes before the data) claims 2 GB.
+  const std::uint64_t at = event(b, "CAHSOR_IMU_RAW", msg, 1);
+  b[at + kLcmEventHeader + 14 + msg.size() - 4 - 4] = 0x7F;
+  event(b, "CAHSOR_IMU_RAW", msg, 2);
+  LogParser p(b, "lying.lcmlog");
+  const Recording r = read_recording(p, RecordingOptions{});
+  REQUIRE(r.errors.size() == 1);
+  CHECK(r.errors[0].offset == at);
+  CHECK(r.errors[0].what.find("CAHSOR_IMU_RAW: not a valid serial_chunk_t") != std::string::npos);
 }

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <random>
 
-#include "cahsor/dataset/config.hpp"
+#include "cahsor/dataset/load_config.hpp"
 #include "cahsor/dataset/npy.hpp"
 #include "cahsor/dataset/recording.hpp"
 

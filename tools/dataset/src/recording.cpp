@@ -27,6 +27,45 @@ double seconds(std::int64_t ns) {
   return static_cast<double>(ns) * 1e-9;
 }
 
+// LCM's generated decoders size their arrays and strings from the message's own length fields
+// before checking them against the bytes there are (a damaged field asks for gigabytes, or throws
+// length_error). So the length fields of the variable-size types read here are checked first,
+// against the event's size: the message must be exactly its fields.
+std::int64_t be_int(std::span<const std::uint8_t> b, std::size_t at, int n) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < n; ++i)
+    v = (v << 8) | b[at + static_cast<std::size_t>(i)];
+  if (n == 4) return static_cast<std::int32_t>(static_cast<std::uint32_t>(v));
+  if (n == 2) return static_cast<std::int16_t>(static_cast<std::uint16_t>(v));
+  return static_cast<std::int64_t>(v);
+}
+// Skips an LCM string at `at` (int32 length with the NUL, then the bytes); false if it does not
+// fit.
+bool skip_string(std::span<const std::uint8_t> b, std::size_t& at) {
+  if (at + 4 > b.size()) return false;
+  const std::int64_t n = be_int(b, at, 4);
+  if (n < 1 || static_cast<std::uint64_t>(n) > b.size() - at - 4) return false;
+  at += 4 + static_cast<std::size_t>(n);
+  return true;
+}
+bool lengths_fit(const serial_chunk_t*, std::span<const std::uint8_t> b) {
+  std::size_t at = 16;  // hash, t_ns
+  if (!skip_string(b, at) || at + 12 > b.size()) return false;
+  const std::int64_t n = be_int(b, at + 8, 4);
+  return n >= 0 && at + 12 + static_cast<std::uint64_t>(n) == b.size();
+}
+bool lengths_fit(const image_t*, std::span<const std::uint8_t> b) {
+  std::size_t at = 24;  // hash, t_ns, seq
+  if (!skip_string(b, at) || at + 13 > b.size()) return false;
+  const std::int64_t n = be_int(b, at + 9, 4);
+  return n >= 0 && at + 13 + static_cast<std::uint64_t>(n) == b.size();
+}
+bool lengths_fit(const can_frame_batch_t*, std::span<const std::uint8_t> b) {
+  if (b.size() < 27) return false;  // hash, t_ns, direction, dropped, num_frames
+  const std::int64_t n = be_int(b, 25, 2);
+  return n >= 0 && 27 + 21 * static_cast<std::uint64_t>(n) == b.size();
+}
+
 // Maps positions in a serial stream back to the log event that carried them, for messages.
 class ChunkIndex {
  public:
@@ -123,7 +162,14 @@ struct Decoder {
 
   template <typename Msg>
   bool decode(const LogEvent& ev, Msg& m, const char* type) {
-    const int n = m.decode(ev.data.data(), 0, static_cast<int>(ev.data.size()));
+    int n = -1;
+    if (lengths_fit(static_cast<const Msg*>(nullptr), ev.data)) {
+      try {
+        n = m.decode(ev.data.data(), 0, static_cast<int>(ev.data.size()));
+      } catch (const std::exception&) {
+        n = -1;
+      }
+    }
     if (n == static_cast<int>(ev.data.size())) return true;
     error(ev.offset, std::string(ev.channel) + ": not a valid " + type + " message (" +
                          std::to_string(ev.data.size()) + " bytes; LCM decode " +

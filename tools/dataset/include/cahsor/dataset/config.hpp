@@ -1,8 +1,8 @@
 #pragma once
 // What the builder needs to know: the vehicle's own configuration (the cahsord YAML the drive was
 // made with: camera.calibration, perception.patch_length_m / patch_width_m, imu.mounting) and the
-// dataset's parameters (a YAML file of its own, tools/dataset/README.md; every key has a default
-// and an unknown key is an error naming the file, line and key).
+// dataset's parameters (a YAML file of its own, tools/dataset/README.md). load_config.hpp reads
+// both from their files.
 
 #include <array>
 #include <optional>
@@ -64,15 +64,5 @@ struct DatasetConfig {
   // ---- output
   int shard_samples = 1024;
 };
-
-class DatasetConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-// Reads the vehicle configuration (cahsord's loader, so it is checked exactly as the daemon
-// checks it) and the dataset file ("" = defaults only). Throws DatasetConfigError naming the file
-// and key.
-DatasetConfig load_dataset_config(const std::string& vehicle_yaml, const std::string& dataset_yaml);
 
 }  // namespace cahsor::dataset

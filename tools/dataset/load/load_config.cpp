@@ -1,4 +1,4 @@
-#include "cahsor/dataset/config.hpp"
+#include "cahsor/dataset/load_config.hpp"
 
 #include <yaml-cpp/yaml.h>
 
