@@ -1,6 +1,7 @@
 # libFuzzer harnesses: every fuzz_<name>.cpp here becomes the binary fuzz_<name>, linked against
-# the bridge libraries (fuzz_weight_file also against the models library). Seed corpora live in
-# corpus/<name>/. tools/test runs each briefly; run one longer with:
+# the bridge libraries (fuzz_weight_file also against the models library, fuzz_lcm_log against
+# the dataset library). Seed corpora live in corpus/<name>/. tools/test runs each briefly; run
+# one longer with:
 #   build/fuzz/test/fuzz/fuzz_<name> -max_total_time=600 test/fuzz/corpus/<name>
 add_custom_target(cahsor_fuzzers)
 file(GLOB _fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
@@ -14,3 +15,4 @@ foreach(_src IN LISTS _fuzzers)
   add_dependencies(cahsor_fuzzers ${_name})
 endforeach()
 target_link_libraries(fuzz_weight_file PRIVATE cahsor_models)
+target_link_libraries(fuzz_lcm_log PRIVATE cahsor_dataset)
