@@ -128,6 +128,7 @@ void CanRx::step(Duration timeout) {
     fb_.bus_state = bridge::bus_state_after(ev->event);
     ch_.vehicle.write(fb_);
   }
+  ch_.can_port.write(port_.counters());
 }
 
 }  // namespace cahsor::daemon

@@ -113,6 +113,15 @@ void to_lcm(const VehicleFeedback& v, MonoTime t, vehicle_state_t& o) {
   o.bus_off_count = static_cast<std::int64_t>(v.bus_off_count);
 }
 
+void to_lcm(const bridge::CanPortCounters& c, vehicle_state_t& o) {
+  o.rx_frames = static_cast<std::int64_t>(c.rx_frames);
+  o.tx_frames = static_cast<std::int64_t>(c.tx_frames);
+  o.tx_failed = static_cast<std::int64_t>(c.tx_failed);
+  o.transport_lost = static_cast<std::int64_t>(c.sequence_gaps);
+  o.rx_dropped = static_cast<std::int64_t>(c.dropped);
+  o.rx_malformed = static_cast<std::int64_t>(c.malformed);
+}
+
 void to_lcm(const HumanCommand& h, human_command_t& o) {
   o.t_ns = ns_or_zero(h.stamp);
   o.seq = static_cast<std::int64_t>(h.seq);
@@ -164,6 +173,15 @@ struct Telemetry::Impl {
       fault_clear_auth.emplace(*auth.key, cfg.fault_clear.lcm_channel, auth.epoch);
       fault_clear_sub = lcm_subscribe(lcm.getUnderlyingLCM(), cfg.fault_clear.lcm_channel.c_str(),
                                       &Impl::on_fault_clear, this);
+      // LCM sets up its receive socket here and runs its self test (a datagram to itself). When
+      // that fails (no multicast route; a firewall or IPAddressAllow= dropping the looped-back
+      // datagram) it has no socket, and handleTimeout() would FD_SET(-1): glibc aborts the daemon.
+      if (fault_clear_sub != nullptr && lcm.getFileno() < 0) {
+        log_error("LCM %s cannot receive (its self test failed): %s is not accepted on LCM",
+                  c.telemetry.lcm_url.c_str(), cfg.fault_clear.lcm_channel.c_str());
+        lcm_unsubscribe(lcm.getUnderlyingLCM(), fault_clear_sub);
+        fault_clear_sub = nullptr;
+      }
     }
   }
   ~Impl() {
@@ -209,7 +227,7 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
   };
 
   // Operator requests (fault clear) waiting on the socket.
-  while (m.lcm.handleTimeout(0) > 0) {
+  while (m.fault_clear_sub != nullptr && m.lcm.handleTimeout(0) > 0) {
   }
 
   // Control ticks: every tick a filtered command and a vehicle state; a supervisor state on every
@@ -217,12 +235,15 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
   filtered_command_t fc;
   supervisor_state_t ss;
   vehicle_state_t vs;
+  bridge::CanPortCounters can_port;
+  m.ch.can_port.read(can_port);
   while (m.ch.ticks_ring.try_pop(m.last_tick)) {
     const TickRecord& r = m.last_tick;
     m.have_tick = true;
     to_lcm(r, "envelope", fc);
     pub("CAHSOR_CMD", fc);
     to_lcm(r.vehicle, r.t, vs);
+    to_lcm(can_port, vs);
     pub("CAHSOR_VEHICLE_STATE", vs);
     if (r.result.state_changed || now >= m.next_supervisor) {
       to_lcm(r, ss);

@@ -17,6 +17,7 @@
 #include "cahsor/sim/runner.hpp"
 #include "cahsor/sim/sensors.hpp"
 #include "cahsor/sim/simulation.hpp"
+#include "cahsor/sim_truth_t.hpp"
 #include "cahsor/vehicle_state_t.hpp"
 
 using namespace cahsor::sim;
@@ -36,6 +37,11 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
   REQUIRE(log.good());
   std::map<std::string, int> count;
   std::int64_t prev_ts = 0;
+  double az_sum = 0, load_sum = 0, max_mu_err = 0;
+  int az_n = 0, truth_n = 0;
+  bool truth_ok = true;
+  const SimConfig world = run_config(o);
+  const TerrainField field(world.course, world.seed);
   bool monotonic = true, imu_ok = true, raw_ok = true, pvt_ok = false, motion_seen = false,
        jpeg_ok = false;
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
@@ -43,10 +49,12 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
     monotonic = monotonic && ev->timestamp >= prev_ts;
     prev_ts = ev->timestamp;
     if (ev->channel == "CAHSOR_IMU") {
-      cahsor::imu_sample_t m;
+      cahsor::imu_sample_t m{};
       REQUIRE(m.decode(ev->data, 0, ev->datalen) == ev->datalen);
-      imu_ok =
-          imu_ok && std::abs(m.accel_mps2[2] - 9.81) < 3.0;  // standing or driving on the ground
+      // On the ground: gravity on average, bumps (rocks) but no blow-up.
+      imu_ok = imu_ok && std::abs(m.accel_mps2[2] - 9.81) < 40.0;
+      az_sum += m.accel_mps2[2];
+      ++az_n;
     } else if (ev->channel == "CAHSOR_IMU_RAW") {
       cahsor::serial_chunk_t c;
       REQUIRE(c.decode(ev->data, 0, ev->datalen) == ev->datalen);
@@ -77,6 +85,25 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
         REQUIRE(d.ok());
         motion_seen = motion_seen || std::holds_alternative<hunter::MotionState>(*d.message);
       }
+    } else if (ev->channel == "CAHSOR_SIM_TRUTH") {
+      // The world it is in, and the ground truth under the vehicle: the field at its position
+      // (looked up every 2 cm of travel), the terrain id naming the same type.
+      cahsor::sim_truth_t m{};
+      REQUIRE(m.decode(ev->data, 0, ev->datalen) == ev->datalen);
+      truth_ok = truth_ok && m.world_set == "train" && m.world_seed == 1 &&
+                 m.terrain == terrain_name(static_cast<TerrainType>(m.terrain_id)) &&
+                 m.centre.terrain_id == m.terrain_id;
+      const SurfaceProps p = field.at(m.pos_enu_m[0], m.pos_enu_m[1]);
+      if (p.type == static_cast<TerrainType>(m.centre.terrain_id))
+        max_mu_err =
+            std::max(max_mu_err, std::abs(p.friction - static_cast<double>(m.centre.friction)));
+      double load = 0;
+      for (int w = 0; w < 4; ++w) {
+        load += m.wheel_load_n[w];
+        truth_ok = truth_ok && m.wheel[w].friction > 0 && m.wheel[w].contact_timeconst_s > 0;
+      }
+      load_sum += load;
+      ++truth_n;
     } else if (ev->channel == "CAHSOR_CAMERA") {
       cahsor::image_t im;
       REQUIRE(im.decode(ev->data, 0, ev->datalen) == ev->datalen);
@@ -87,6 +114,12 @@ TEST_CASE("sim recording: collect writes the daemon's channels, raw bytes re-par
   }
   CHECK(monotonic);
   CHECK(imu_ok);
+  CHECK(truth_ok);
+  CHECK(max_mu_err < 0.05);
+  // The tyres carry the vehicle's weight on average.
+  CHECK(load_sum / truth_n == Approx(world.vehicle.mass * 9.81).epsilon(0.1));
+  INFO("mean acc z " << az_sum / az_n << " over " << az_n);
+  CHECK(az_sum / az_n == Approx(9.81).margin(0.5));
   CHECK(raw_ok);
   CHECK(pvt_ok);
   CHECK(motion_seen);
@@ -127,9 +160,19 @@ TEST_CASE("sim camera: the true pose moves the ground in the image", "[sim]") {
   // Roll: the left and right halves see different ground distances; the image changes.
   s.quat = {std::cos(0.15), std::sin(0.15), 0, 0};
   CHECK(cam.render(s, 0).bgr != level.bgr);
-  // Grass looks greener than pavement.
+  // Wet (lush) grass looks greener than pavement: a view where the truth says it is wet.
   TruthState g;
-  g.pos = {24.0, 8.0, 0.13};
+  double wettest = -1;
+  for (double x = 17; x < 29; x += 0.5) {
+    for (double y = 3; y < 13; y += 0.5) {
+      const double w = terrain.surface_at(x + 1.5, y).wetness;
+      if (w > wettest) {
+        wettest = w;
+        g.pos = {x, y, 0.13};
+      }
+    }
+  }
+  REQUIRE(wettest >= 0.5);
   const Image grass = cam.render(g, 0);
   auto mean_g_minus_r = [](const Image& im) {
     double d = 0;

@@ -1,8 +1,9 @@
 #pragma once
-// The classic safety envelope (panda lateral.h and Autoware vehicle_cmd_filter for the shape):
-// absolute speed and steering limits, a speed cap from the supervisor, acceleration and jerk
-// limits on the speed, and a steering-rate limit, all per frame against the last command that
-// went out. A pure function of (limits, last output, input): no I/O, no time source.
+// The classic safety envelope (daemon/README.md "Safety"; panda lateral.h and Autoware
+// vehicle_cmd_filter for the shape): absolute speed and steering limits, a speed cap from the
+// supervisor, acceleration and jerk limits on the speed, and a steering-rate limit, all per frame
+// against the last command that went out. A pure function of (limits, last output, input): no
+// I/O, no time source.
 //
 // filter() only proposes the next command; commit() says it was written to the bus. A frame that
 // did not go out (queue full, refused by the final check) leaves the envelope where the vehicle

@@ -44,11 +44,29 @@ class ManeuverDriver : public Driver {
   std::vector<Segment> segs_;
 };
 
+// Straight along the heading it starts with, at one speed, holding the line by pure pursuit
+// (what a test of the ride at constant speed needs: an open-loop zero steer drifts on rough
+// ground). "line:3.0".
+class LineDriver : public Driver {
+ public:
+  LineDriver(double speed, const VehicleParams& v) : speed_(speed), v_(v) {}
+  DriveCommand command(const TruthState& s, double t) override;
+  std::string name() const override { return "line"; }
+
+ private:
+  double speed_;
+  VehicleParams v_;
+  bool started_ = false;
+  double x0_ = 0, y0_ = 0, yaw0_ = 0;
+};
+
 // Pure pursuit towards a point; shared by the waypoint drivers.
 double pursuit_steer(const TruthState& s, double tx, double ty, double wheelbase, double max_steer);
 
 // The paper's data collection: random aggressive manoeuvres (full-lock turns, slaloms, speed
-// steps up to full speed) over every *training* terrain; routes avoid held-out cells.
+// steps up to full speed) over every *training* terrain; routes avoid held-out cells, and a
+// manoeuvre that would carry the vehicle onto one is cut short (it slows and steers for a
+// target whose route is clear).
 class CollectDriver : public Driver {
  public:
   CollectDriver(const Terrain& terrain, const VehicleParams& v, std::uint64_t seed);
@@ -58,11 +76,17 @@ class CollectDriver : public Driver {
  private:
   void pick_target(const TruthState& s);
   void pick_manoeuvre(double t);
+  bool route_clear(double x0, double y0, double x1, double y1) const;  // all training terrain
+  void nearest_training_cell(const TruthState& s, double& x, double& y) const;
+  double held_out_ahead(const TruthState& s) const;  // m to held-out ground ahead (1e9: none)
+  DriveCommand leave_held_out(const TruthState& s);
+  static bool behind(const TruthState& s, double x, double y);
   const Terrain& terrain_;
   VehicleParams v_;
   std::mt19937_64 rng_;
   double tx_ = 0, ty_ = 0, cruise_ = 2.0;
-  int kind_ = 0;  // 0 cruise to target, 1 hard turn, 2 slalom, 3 brake-and-go
+  int kind_ = 0;          // 0 cruise to target, 1 hard turn, 2 slalom, 3 brake-and-go
+  bool leaving_ = false;  // was on held-out terrain
   double m_end_ = 0, m_dir_ = 1, m_freq_ = 0.5;
 };
 
