@@ -11,8 +11,8 @@
 #include <map>
 #include <sstream>
 
-#include "cahsor/dataset/load_config.hpp"
 #include "cahsor/dataset/dataset.hpp"
+#include "cahsor/dataset/load_config.hpp"
 #include "cahsor/dataset/npy.hpp"
 #include "cahsor/dataset/samples.hpp"
 #include "cahsor/features/patch.hpp"

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "cahsor/dataset/load_config.hpp"
 #include "cahsor/dataset/dataset.hpp"
+#include "cahsor/dataset/load_config.hpp"
 #include "cahsor/dataset/strip.hpp"
 
 using namespace cahsor::dataset;

@@ -389,7 +389,8 @@ BuildResult build_dataset(const DatasetConfig& cfg, const BuildOptions& o) {
     LogParser& p = log.parser();
     rep.bytes = p.size();
     progress("read " + rep.file, 0, p.size());
-    Recording rec = read_recording(p, cfg.recording);
+    Recording rec = read_recording(
+        p, cfg.recording, [&](std::uint64_t at) { progress("read " + rep.file, at, p.size()); });
     progress("read " + rep.file, p.size(), p.size());
     rep.errors = rec.errors;
     rep.warnings = rec.warnings;

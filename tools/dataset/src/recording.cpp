@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <functional>
 #include <map>
 
 #include "cahsor/bridge/gps/gnss_framer.hpp"
@@ -459,13 +460,20 @@ std::vector<double> regularise_times(const std::vector<double>& rx, double nomin
   return out;
 }
 
-Recording read_recording(LogParser& log, const RecordingOptions& options) {
+Recording read_recording(LogParser& log, const RecordingOptions& options,
+                         const std::function<void(std::uint64_t)>& progress) {
   Recording rec;
   rec.path = log.name();
   rec.bytes = log.size();
   Decoder dec(rec, options);
   LogEvent ev;
+  constexpr std::uint64_t kProgressBytes = std::uint64_t{1} << 20;
+  std::uint64_t reported = 0;
   while (log.next(ev)) {
+    if (progress && ev.offset >= reported + kProgressBytes) {
+      reported = ev.offset;
+      progress(reported);
+    }
     dec.event = ev.offset;
     dec.count(ev.channel);
     if (ev.channel == kChannelImuRaw)

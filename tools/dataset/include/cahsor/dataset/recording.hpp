@@ -19,6 +19,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -112,7 +113,9 @@ struct Recording {
 };
 
 // Reads the whole log. Never throws for damage inside the log (it lands in errors/warnings).
-Recording read_recording(LogParser& log, const RecordingOptions& options);
+// `progress` (optional) is called with the byte offset reached, about every MiB.
+Recording read_recording(LogParser& log, const RecordingOptions& options,
+                         const std::function<void(std::uint64_t)>& progress = {});
 
 // The raw channels the builder decodes (and the only ones it reads).
 inline constexpr const char* kChannelCanRx = "CAHSOR_CAN_RX";
