@@ -168,7 +168,11 @@ TEST_CASE("dataset: pose track and labels agree with the simulator's truth", "[d
   const TruthReport r = check_against_truth(kLogs + "/collect_a", kLogs + "/collect_truth.lcmlog",
                                             c.horizon_s, c.label_window_s);
   INFO(r.describe());
-  REQUIRE(r.compared >= 200);
+  // Compared: samples the truth calls on all four wheels (in this world two wheels leave the
+  // rocks now and then for up to 0.4 s: about a third of the 30 s log's windows hold such a tick).
+  REQUIRE(r.compared >= 150);
+  // The wheels-off flag is rarely raised where no wheel left the ground.
+  CHECK(r.airborne.flagged_false * 10 <= r.airborne.flagged);
   // The pose track: the receiver's positions (RTK fixed: 1.5 cm; float: decimetres, which the
   // track cannot beat), the heading corrected only where the wheels roll without sliding.
   CHECK(r.position_m.mae < 0.15);
@@ -184,14 +188,18 @@ TEST_CASE("dataset: pose track and labels agree with the simulator's truth", "[d
   CHECK(r.sliding_mps.max_abs < 0.25);
   CHECK(r.sliding_mps.correlation > 0.98);
   // Roll and bumpiness are the truth's statistic on the recorded IMU: they follow the truth,
-  // above it by the sensor's noise floor where the truth is small.
+  // above it by at most the sensor's noise floor. Zero-mean noise only adds to a mean absolute
+  // rate (E|x + n| >= |x|): the whole floor where the truth is near zero, less where the truth's
+  // rates are large against the noise (this world's rough ground).
   const double roll_floor = noise_floor(0.0035), bump_floor = noise_floor(0.025);
   CHECK(r.roll_radps2.correlation > 0.85);
-  CHECK(r.roll_radps2.bias > 0.5 * roll_floor);
+  CHECK(r.roll_radps2.bias > 0.0);
   CHECK(r.roll_radps2.bias < 1.2 * roll_floor);
+  CHECK(r.roll_radps2.mae < 1.2 * roll_floor);
   CHECK(r.bumpiness_mps3.correlation > 0.75);
-  CHECK(r.bumpiness_mps3.bias > 0.5 * bump_floor);
+  CHECK(r.bumpiness_mps3.bias > 0.0);
   CHECK(r.bumpiness_mps3.bias < 1.2 * bump_floor);
+  CHECK(r.bumpiness_mps3.mae < 1.2 * bump_floor);
 }
 
 TEST_CASE("dataset: views are distinct past frames above the visibility threshold", "[dataset]") {
@@ -267,80 +275,124 @@ TEST_CASE("dataset: views are distinct past frames above the visibility threshol
   CHECK(ncc_same / pairs > ncc_other / pairs + 0.3);
 }
 
-TEST_CASE(
-    "dataset: rollover, wheels off the ground and held-out ground are flagged, nothing dropped",
-    "[dataset]") {
+namespace {
+
+// The simulator's truth of a log, for the checks only.
+struct Truth {
+  double t, x, y, tilt_cos;
+  int wheels;
+  bool reset;
+};
+
+std::vector<Truth> read_truth(const std::string& path) {
+  std::vector<Truth> truth;
+  LogFile log(path);
+  LogEvent ev;
+  while (log.parser().next(ev)) {
+    if (ev.channel != "CAHSOR_SIM_TRUTH") continue;
+    cahsor::sim_truth_t m;
+    REQUIRE(m.decode(ev.data.data(), 0, static_cast<int>(ev.data.size())) ==
+            static_cast<int>(ev.data.size()));
+    truth.push_back({static_cast<double>(m.t_ns) * 1e-9, m.pos_enu_m[0], m.pos_enu_m[1],
+                     std::cos(m.rpy_rad[0]) * std::cos(m.rpy_rad[1]), m.wheels_on_ground,
+                     m.reset != 0});
+  }
+  return truth;
+}
+
+template <typename Pred>
+bool any(const std::vector<Truth>& truth, double t0, double t1, Pred pred) {
+  for (const Truth& s : truth)
+    if (s.t >= t0 && s.t <= t1 && pred(s)) return true;
+  return false;
+}
+
+// Some run of ticks in [t0, t1] on which pred holds for at least min_s.
+template <typename Pred>
+bool held(const std::vector<Truth>& truth, double t0, double t1, double min_s, Pred pred) {
+  double since = -1;
+  for (const Truth& s : truth) {
+    if (s.t < t0 || s.t > t1 || !pred(s)) {
+      since = -1;
+      continue;
+    }
+    if (since < 0) since = s.t;
+    if (s.t - since >= min_s - 1e-9) return true;
+  }
+  return false;
+}
+
+const Truth& truth_at(const std::vector<Truth>& truth, double t) {
+  return *std::min_element(truth.begin(), truth.end(), [&](const Truth& a, const Truth& b) {
+    return std::abs(a.t - t) < std::abs(b.t - t);
+  });
+}
+
+}  // namespace
+
+TEST_CASE("dataset: rollover and wheels off the ground are flagged, nothing dropped", "[dataset]") {
   const std::string dir = kLogs + "/maneuver";
   const DatasetConfig c = sim_config();
   const auto t = concat<double>(dir, "time_s");
   const auto flags = concat<std::uint32_t>(dir, "flags");
-  // Every sample time of the run is there, flagged or not.
-  REQUIRE(t.size() > 100);
+  // Every sample time of the run is there, flagged or not: 8 s less the IMU window and Δ.
+  REQUIRE(t.size() >= 50);
   for (std::size_t i = 1; i < t.size(); ++i)
     CHECK(t[i] - t[i - 1] == Approx(0.1).margin(0.021));
-  // The truth, for the check only.
-  struct Truth {
-    double t, x, y, tilt_cos;
-    int wheels;
-    bool reset;
-  };
-  std::vector<Truth> truth;
-  {
-    LogFile log(kLogs + "/maneuver_truth.lcmlog");
-    LogEvent ev;
-    while (log.parser().next(ev)) {
-      if (ev.channel != "CAHSOR_SIM_TRUTH") continue;
-      cahsor::sim_truth_t m;
-      REQUIRE(m.decode(ev.data.data(), 0, static_cast<int>(ev.data.size())) ==
-              static_cast<int>(ev.data.size()));
-      truth.push_back({static_cast<double>(m.t_ns) * 1e-9, m.pos_enu_m[0], m.pos_enu_m[1],
-                       std::cos(m.rpy_rad[0]) * std::cos(m.rpy_rad[1]), m.wheels_on_ground,
-                       m.reset != 0});
-    }
-  }
-  auto any = [&](double t0, double t1, auto pred) {
-    for (const Truth& s : truth)
-      if (s.t >= t0 && s.t <= t1 && pred(s)) return true;
-    return false;
-  };
-  auto at = [&](double tt) -> const Truth& {
-    return *std::min_element(truth.begin(), truth.end(), [&](const Truth& a, const Truth& b) {
-      return std::abs(a.t - tt) < std::abs(b.t - tt);
-    });
-  };
+  const std::vector<Truth> truth = read_truth(kLogs + "/maneuver_truth.lcmlog");
   const double window = c.imu_window / c.recording.imu_rate_hz;
-  std::size_t rolled = 0, lifted = 0, held = 0;
+  std::size_t rolled = 0, lifted = 0;
   for (std::size_t i = 0; i < t.size(); ++i) {
     const double tau = t[i] + c.horizon_s;
     INFO("sample at " << t[i] << " flags " << flags[i]);
     // Rolled over (tilted past 45 degrees, or put back) in the sample's window: flagged; and a
     // sample flagged for it is within the settle time of such a state.
     const auto over = [](const Truth& s) { return s.tilt_cos < std::cos(0.785) || s.reset; };
-    const bool truth_rolled = any(t[i] - window, tau, over);
-    const bool near_roll = any(t[i] - window - c.upright_settle_s - 0.05, tau, over);
+    const bool truth_rolled = any(truth, t[i] - window, tau, over);
+    const bool near_roll = any(truth, t[i] - window - c.upright_settle_s - 0.05, tau, over);
     const bool f_roll = (flags[i] & flag::kRollover) != 0;
     if (truth_rolled) CHECK(f_roll);
     if (f_roll) CHECK(near_roll);
     rolled += f_roll;
-    // Two or more wheels off the ground between t and t + Δ before the rollover (the inside
-    // wheels lifting in the full-lock turn): flagged. A flag is never without a wheel off.
+    // Two or more wheels off the ground between t and t + Δ for at least lift_min_s before the
+    // rollover (the inside wheels lifting in the full-lock turn): flagged. A flag is never
+    // without a wheel off. (Two wheels hopping for a few milliseconds is the ground's roughness;
+    // the builder leaves it to the bumpiness label.)
     const bool f_lift = (flags[i] & flag::kAirborne) != 0;
-    const bool truth_lift = any(t[i], tau, [](const Truth& s) { return s.wheels <= 2; });
-    if (truth_lift && !truth_rolled) CHECK(f_lift);
-    if (f_lift) CHECK(any(t[i] - 0.05, tau + 0.05, [](const Truth& s) { return s.wheels < 4; }));
+    const auto off = [](const Truth& s) { return s.wheels <= 2; };
+    if (held(truth, t[i], tau, c.lift_min_s, off) && !truth_rolled) CHECK(f_lift);
+    if (f_lift)
+      CHECK(any(truth, t[i] - 0.05, tau + 0.05, [](const Truth& s) { return s.wheels < 4; }));
     lifted += f_lift;
-    // Held out: the footprint centre at t + Δ (the chassis origin the truth reports) in the
-    // grass cell declared held out (x 16..32, y 0..16 in the simulator's frame).
-    const Truth& s = at(tau);
-    const bool inside = s.x > 16.0 && s.x < 32.0 && s.y > 0.0 && s.y < 16.0;
-    const bool edge = std::abs(s.x - 16.0) < 0.1 || std::abs(s.x - 32.0) < 0.1;
-    if (!edge && (flags[i] & flag::kPoseInvalid) == 0)
-      CHECK(((flags[i] & flag::kHeldOut) != 0) == inside);
-    held += (flags[i] & flag::kHeldOut) != 0;
   }
   CHECK(rolled >= 10);
   CHECK(lifted >= 5);
-  CHECK(held >= 5);
+}
+
+TEST_CASE("dataset: footprints on held-out ground are flagged, nothing dropped", "[dataset]") {
+  const std::string dir = kLogs + "/straight";
+  const DatasetConfig c = sim_config();
+  const auto t = concat<double>(dir, "time_s");
+  const auto flags = concat<std::uint32_t>(dir, "flags");
+  REQUIRE(t.size() >= 80);  // 11 s less the IMU window and Δ
+  for (std::size_t i = 1; i < t.size(); ++i)
+    CHECK(t[i] - t[i - 1] == Approx(0.1).margin(0.021));
+  const std::vector<Truth> truth = read_truth(kLogs + "/straight_truth.lcmlog");
+  std::size_t held_out = 0, kept = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    INFO("sample at " << t[i] << " flags " << flags[i]);
+    // Held out: the footprint centre at t + Δ (the chassis origin the truth reports) in the
+    // grass cell declared held out (x 16..32, y 0..16 in the simulator's frame).
+    const Truth& s = truth_at(truth, t[i] + c.horizon_s);
+    const bool inside = s.x > 16.0 && s.x < 32.0 && s.y > 0.0 && s.y < 16.0;
+    const bool edge = std::abs(s.x - 16.0) < 0.1 || std::abs(s.x - 32.0) < 0.1;
+    const bool f_held = (flags[i] & flag::kHeldOut) != 0;
+    if (!edge && (flags[i] & flag::kPoseInvalid) == 0) CHECK(f_held == inside);
+    held_out += f_held;
+    kept += !f_held;
+  }
+  CHECK(held_out >= 20);
+  CHECK(kept >= 20);
 }
 
 namespace {
