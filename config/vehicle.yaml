@@ -46,6 +46,7 @@ camera:
   device: /dev/video0
   channel: CAHSOR_CAMERA
   timeout_ms: 300
+  record_hz: 10                # frames republished on CAHSOR_CAMERA for the recording (dataset)
 
 vehicle:
   motion_feedback_timeout_ms: 100   # 0x221 every 20 ms

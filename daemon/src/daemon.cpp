@@ -269,27 +269,42 @@ struct Daemon::Impl {
     }
   }
 
-  // Camera: the newest frame, converted to BGR at the calibration's size, into the frame cell.
-  // Not a hot thread: the JPEG decoder allocates per frame (reported, not asserted).
-  void camera_thread(ThreadSlot* slot) {
+  std::unique_ptr<bridge::camera::FrameSource> open_camera() {
     bridge::camera::CameraConfig cc;
-    std::unique_ptr<bridge::camera::FrameSource> src;
     if (cfg.camera.source == "video") {
       cc.kind = cfg.camera.device.starts_with("/dev/") ? bridge::camera::CameraSourceKind::kV4l2
                                                        : bridge::camera::CameraSourceKind::kFile;
       cc.uri = cfg.camera.device;
-      src = std::make_unique<bridge::camera::VideoCaptureSource>(cc, clock);
-    } else {
-      cc.kind = bridge::camera::CameraSourceKind::kLcm;
-      cc.uri = cfg.telemetry.lcm_url;
-      cc.channel = cfg.camera.channel;
-      src = std::make_unique<bridge::camera::LcmImageSource>(cc, clock);
+      return std::make_unique<bridge::camera::VideoCaptureSource>(cc, clock);
     }
+    cc.kind = bridge::camera::CameraSourceKind::kLcm;
+    cc.uri = cfg.telemetry.lcm_url;
+    cc.channel = cfg.camera.channel;
+    return std::make_unique<bridge::camera::LcmImageSource>(cc, clock);
+  }
+
+  // Camera: the newest frame, converted to BGR at the calibration's size, into the frame cell;
+  // with camera.record_hz, that image also goes out as JPEG on the camera channel for the
+  // recording (a V4L2 or file camera is otherwise seen by nobody else).
+  // Not a hot thread: the JPEG codecs allocate per frame (reported, not asserted).
+  void camera_thread(ThreadSlot* slot) {
+    const std::unique_ptr<bridge::camera::FrameSource> src = open_camera();
+    std::unique_ptr<bridge::camera::LcmImagePublisher> recorder;
+    if (cfg.camera.record_hz > 0)
+      recorder = std::make_unique<bridge::camera::LcmImagePublisher>(cfg.telemetry.lcm_url,
+                                                                     cfg.camera.channel);
+    const auto record_period = std::chrono::duration_cast<Duration>(
+        std::chrono::duration<double>(cfg.camera.record_hz > 0 ? 1.0 / cfg.camera.record_hz : 0));
+    MonoTime next_record{};
     bridge::camera::CameraFrame frame;
-    cv::Mat color(vision->extractor.image_size(), CV_8UC3);
+    cv::Mat color(vision->extractor.image_size(), CV_8UC3), recorded;
     const std::uint64_t base = thread_allocations();
     while (running.load(std::memory_order_relaxed)) {
-      if (src->grab(frame, 100) == bridge::camera::GrabStatus::kFrame && !frame.image.empty()) {
+      const bridge::camera::GrabStatus got = src->grab(frame, 100);
+      if (got == bridge::camera::GrabStatus::kLost ||
+          got == bridge::camera::GrabStatus::kEndOfStream)
+        sleep_until(clock.now() + 100ms);  // these return at once: no spinning on a lost camera
+      if (got == bridge::camera::GrabStatus::kFrame && !frame.image.empty()) {
         CameraImage& img = vision->frames.back();
         const cv::Mat* in = &frame.image;
         if (in->type() == CV_8UC1) {
@@ -303,8 +318,14 @@ struct Daemon::Impl {
         img.stamp = frame.stamp;
         img.sender_t_ns = frame.sender_t_ns;
         img.seq = frame.seq;
+        const bool record = recorder && frame.stamp >= next_record;
+        if (record) img.bgr.copyTo(recorded);  // encoded after perception has the frame
         vision->frames.publish();
         ch->camera_t_ns.store(to_ns(frame.stamp), std::memory_order_release);
+        if (record) {
+          recorder->publish(recorded, frame.stamp);
+          next_record = frame.stamp + record_period;
+        }
       }
       const MonoTime now = clock.now();
       slot->progress(now);

@@ -12,6 +12,7 @@
 #include <cahsor/fault_clear_request_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/human_command_t.hpp>
+#include <cahsor/image_t.hpp>
 #include <cahsor/perception_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
@@ -19,6 +20,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 #include <optional>
 #include <set>
 
@@ -848,6 +851,43 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
   }
   CHECK(degraded);
   CHECK(recovered);
+}
+
+// A V4L2 or file camera is seen by nobody but the daemon: with camera.record_hz its frames go
+// out on CAHSOR_CAMERA (JPEG, the calibration's size, the capture time), so that a drive's
+// recording carries the views the dataset builder cuts.
+TEST_CASE("cahsord republishes a video camera's frames for the recording (camera.record_hz)") {
+  const std::string video = make_workdir("camera-video") + "/front.avi";
+  {
+    cv::VideoWriter w(video, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10.0,
+                      cv::Size(320, 240));
+    REQUIRE(w.isOpened());
+    for (int k = 0; k < 300; ++k)  // read unpaced: typically several 200 ms periods' worth
+      w.write(cv::Mat(240, 320, CV_8UC3, cv::Scalar(40 + k % 200, 90, 160)));
+  }
+  std::string config = kCameraConfig;
+  config.replace(config.find("source: lcm"), 11, "source: video\n  device: " + video);
+  config.replace(config.find("timeout_ms: 300"), 15, "timeout_ms: 300\n  record_hz: 5");
+  TelemetryWatch watch({"CAHSOR_CAMERA"});
+  const MonoTime t0 = SteadyClock::instance().now();
+  Rig r("camera-record", {}, true, config);
+  REQUIRE(eventually([&] { return watch.count("CAHSOR_CAMERA") >= 1; }, 30s));
+  CHECK(r.finish() == 0);
+  const auto images = watch.decoded<cahsor::image_t>("CAHSOR_CAMERA");
+  REQUIRE(!images.empty());
+  for (const auto& m : images) {
+    CHECK(m.width == 160);
+    CHECK(m.height == 120);
+    CHECK(m.t_ns > to_ns(t0));
+    REQUIRE(m.encoding == cahsor::image_t::ENCODING_JPEG);
+    const std::vector<std::uint8_t> jpeg(m.data.begin(), m.data.end());
+    const cv::Mat img = cv::imdecode(jpeg, cv::IMREAD_COLOR);
+    REQUIRE(!img.empty());
+    CHECK(img.size() == cv::Size(160, 120));
+  }
+  // The file is read faster than real time: at most one frame per 200 ms of capture time.
+  for (std::size_t i = 1; i < images.size(); ++i)
+    CHECK(images[i].t_ns - images[i - 1].t_ns >= 200'000'000 - 1'000'000);
 }
 
 namespace {

@@ -273,6 +273,11 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     c.camera.source = cam.text("source", "lcm", false, {"lcm", "video"});
     c.camera.device = cam.text("device", "", c.camera.enabled && c.camera.source == "video");
     c.camera.channel = cam.text("channel", c.camera.channel);
+    c.camera.record_hz = cam.number<double>("record_hz", 0.0, 0.0, 30.0);
+    if (c.camera.record_hz > 0 && c.camera.source != "video") {
+      cam.fail(YAML::Mark::null_mark(), "record_hz",
+               "only for camera.source video (an LCM camera's frames are on the bus already)");
+    }
     s.camera.enabled = c.camera.enabled;
     s.camera.required = cam.boolean("required", false);
     s.camera.timeout = cam.millis("timeout_ms", milliseconds{300}, 5, 10000);

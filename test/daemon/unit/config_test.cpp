@@ -227,7 +227,16 @@ TEST_CASE("Defect 11 / 5: bounds that keep the daemon inside the vehicle's own t
              Contains("human.timeout_ms: 2000 is out of range [20, 250]"));
   CHECK_THAT(error_of(kMinimal, {"human.timeout_ms=50", "human.gamepad_republish_ms=60"}),
              Contains("human.gamepad_republish_ms: must be shorter than human.timeout_ms"));
+  // Republishing camera frames is for a V4L2 / file camera; an LCM camera is on the bus already.
+  CHECK_THAT(error_of(kMinimal, {"camera.record_hz=5"}),
+             Contains("camera.record_hz: only for camera.source video"));
+  CHECK_THAT(error_of(kMinimal, {"camera.source=video", "camera.record_hz=31"}),
+             Contains("camera.record_hz: 31 is out of range [0, 30]"));
+  CHECK(
+      parse_config(kMinimal, "t", {"camera.source=video", "camera.record_hz=5"}).camera.record_hz ==
+      5.0);
   const DaemonConfig d = parse_config(kMinimal, "t");
+  CHECK(d.camera.record_hz == 0.0);
   CHECK(d.control.shutdown_timeout == std::chrono::seconds{3});
   CHECK(d.human.gamepad_republish == std::chrono::milliseconds{20});
   CHECK(d.rolling_count_max_step == 3);

@@ -84,6 +84,9 @@ struct CameraConfig {
   std::string source = "lcm";  // lcm (images on an LCM channel) | video (V4L2 device / file)
   std::string device;          // video: /dev/video0 or a file
   std::string channel = "CAHSOR_CAMERA";
+  // video: frames republished as JPEG image_t on `channel` at most this often (0 = never), at the
+  // calibration's size, so that a drive's recording carries the views the dataset builder cuts.
+  double record_hz = 0.0;
   CameraCalibrationConfig calibration;
 };
 
