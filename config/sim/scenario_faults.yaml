@@ -11,3 +11,7 @@ faults:
   - {kind: busoff, target: can, start: 44, end: 46}
   - {kind: vehicle, target: vehicle, start: 50, end: 52, value: 16}  # rear-right driver comm fault
   - {kind: unplug, target: gps, start: 55, end: 58}
+  - {kind: freeze, target: rc, start: 60, end: 61}                   # RC receiver stuck on one 0x241
+  - {kind: unplug, target: rc, start: 64, end: 66}                   # RC transmitter out of range
+  - {kind: commander, target: can, start: 69, end: 70, value: 0}     # a second node sends 0x111
+  - {kind: unplug, target: camera, start: 73, end: 75}               # camera cable pulled

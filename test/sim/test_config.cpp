@@ -57,6 +57,43 @@ TEST_CASE("sim faults: CLI and YAML forms", "[sim]") {
   CHECK(*s.active(FaultKind::kVehicle, FaultTarget::kVehicle, 3.5) == Approx(16));
 }
 
+TEST_CASE("sim faults: camera and RC loss, a frozen RC, a second commander", "[sim]") {
+  const Fault cam = parse_fault("unplug:camera:2:3");
+  CHECK(cam.kind == FaultKind::kUnplug);
+  CHECK(cam.target == FaultTarget::kCamera);
+  CHECK(parse_fault("unplug:rc:2:3").target == FaultTarget::kRc);
+  const Fault frozen = parse_fault("freeze:rc:4:5");
+  CHECK(frozen.kind == FaultKind::kFreeze);
+  CHECK(frozen.target == FaultTarget::kRc);
+  const Fault cmd = parse_fault("commander:can:5:6:0.5");
+  CHECK(cmd.kind == FaultKind::kCommander);
+  CHECK(cmd.target == FaultTarget::kCan);
+  CHECK(cmd.value == Approx(0.5));
+  CHECK_THROWS_WITH(parse_fault("commander:imu:5:6:0"), Catch::Contains("does not apply"));
+  CHECK_THROWS_WITH(parse_fault("commander:can:5:6:9"), Catch::Contains("within ±4.8 m/s"));
+  CHECK_THROWS_WITH(parse_fault("freeze:gps:1:2"), Catch::Contains("does not apply"));
+  CHECK_THROWS_WITH(parse_fault("unplug:vehicle:1:2"), Catch::Contains("does not apply"));
+  CHECK_THROWS_WITH(parse_fault("drop:rc:1:2:1"), Catch::Contains("does not apply"));
+  CHECK_THROWS_WITH(parse_fault("stall:rc:1:2"), Catch::Contains("unknown fault kind 'stall'"));
+  CHECK_THROWS_WITH(parse_fault("freeze:lidar:1:2"),
+                    Catch::Contains("unknown fault target 'lidar'"));
+  const auto p = write_tmp("sim_faults_new.yaml",
+                           "faults:\n  - {kind: commander, target: can, start: 1, end: 2, "
+                           "value: 0}\n  - {kind: freeze, target: rc, start: 3, end: 4}\n");
+  const auto list = load_faults(p);
+  REQUIRE(list.size() == 2);
+  CHECK(list[0].kind == FaultKind::kCommander);
+  CHECK(list[0].value == Approx(0.0));
+  CHECK(list[1].target == FaultTarget::kRc);
+}
+
+TEST_CASE("sim faults: to_string gives the CLI form back", "[sim]") {
+  for (const char* spec : {"drop:can:5:8:0.5", "unplug:camera:2:3:1", "freeze:rc:4.5:6:1",
+                           "commander:can:1:2:-0.25", "vehicle:vehicle:3:4:16", "fix:gps:1:9:0"}) {
+    CHECK(to_string(parse_fault(spec)) == spec);
+  }
+}
+
 TEST_CASE("sim faults: a channel drops, duplicates and delays by schedule", "[sim]") {
   FaultSchedule s;
   s.add(parse_fault("drop:imu:0:1:1.0"));

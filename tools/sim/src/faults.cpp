@@ -2,6 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
+#include <iterator>
 #include <sstream>
 
 #include "cahsor/sim/config.hpp"
@@ -9,32 +11,27 @@
 namespace cahsor::sim {
 
 namespace {
+constexpr double kCommanderMaxSpeed = 4.8;  // the Hunter SE's 0x111 range
+
+constexpr const char* kKindNames[] = {"drop",   "delay",   "duplicate", "corrupt", "unplug",
+                                      "busoff", "vehicle", "freeze",    "fix",     "commander"};
+constexpr const char* kTargetNames[] = {"can", "imu", "gps", "camera", "vehicle", "rc"};
+static_assert(std::size(kKindNames) == static_cast<std::size_t>(FaultKind::kCommander) + 1);
+static_assert(std::size(kTargetNames) == static_cast<std::size_t>(FaultTarget::kRc) + 1);
+
+// The names, in the order of the enums (one table each way).
 FaultKind kind_from(const std::string& s, const std::string& where) {
-  static const std::pair<const char*, FaultKind> k[] = {{"drop", FaultKind::kDrop},
-                                                        {"delay", FaultKind::kDelay},
-                                                        {"duplicate", FaultKind::kDuplicate},
-                                                        {"corrupt", FaultKind::kCorrupt},
-                                                        {"unplug", FaultKind::kUnplug},
-                                                        {"busoff", FaultKind::kBusOff},
-                                                        {"vehicle", FaultKind::kVehicle},
-                                                        {"freeze", FaultKind::kFreeze},
-                                                        {"fix", FaultKind::kFix}};
-  for (const auto& [n, v] : k) {
-    if (s == n) return v;
+  for (std::size_t i = 0; i < std::size(kKindNames); ++i) {
+    if (s == kKindNames[i]) return static_cast<FaultKind>(i);
   }
   throw ConfigError(where + ": unknown fault kind '" + s +
-                    "' (drop delay duplicate corrupt unplug busoff vehicle freeze fix)");
+                    "' (drop delay duplicate corrupt unplug busoff vehicle freeze fix commander)");
 }
 FaultTarget target_from(const std::string& s, const std::string& where) {
-  static const std::pair<const char*, FaultTarget> k[] = {{"can", FaultTarget::kCan},
-                                                          {"imu", FaultTarget::kImu},
-                                                          {"gps", FaultTarget::kGps},
-                                                          {"camera", FaultTarget::kCamera},
-                                                          {"vehicle", FaultTarget::kVehicle}};
-  for (const auto& [n, v] : k) {
-    if (s == n) return v;
+  for (std::size_t i = 0; i < std::size(kTargetNames); ++i) {
+    if (s == kTargetNames[i]) return static_cast<FaultTarget>(i);
   }
-  throw ConfigError(where + ": unknown fault target '" + s + "' (can imu gps camera vehicle)");
+  throw ConfigError(where + ": unknown fault target '" + s + "' (can imu gps camera vehicle rc)");
 }
 void check(const Fault& f, const std::string& where) {
   if (!(f.end > f.start)) throw ConfigError(where + ": end must be after start");
@@ -49,7 +46,8 @@ void check(const Fault& f, const std::string& where) {
       ok = stream;
       break;
     case FaultKind::kUnplug:
-      ok = f.target == FaultTarget::kImu || f.target == FaultTarget::kGps;
+      ok = f.target == FaultTarget::kImu || f.target == FaultTarget::kGps ||
+           f.target == FaultTarget::kCamera || f.target == FaultTarget::kRc;
       break;
     case FaultKind::kBusOff:
       ok = f.target == FaultTarget::kCan;
@@ -58,15 +56,28 @@ void check(const Fault& f, const std::string& where) {
       ok = f.target == FaultTarget::kVehicle;
       break;
     case FaultKind::kFreeze:
-      ok = f.target == FaultTarget::kCamera;
+      ok = f.target == FaultTarget::kCamera || f.target == FaultTarget::kRc;
       break;
     case FaultKind::kFix:
       ok = f.target == FaultTarget::kGps;
+      break;
+    case FaultKind::kCommander:
+      ok = f.target == FaultTarget::kCan;
+      if (ok && !(std::abs(f.value) <= kCommanderMaxSpeed))
+        throw ConfigError(where + ": a commander's speed (VALUE) must be within ±4.8 m/s");
       break;
   }
   if (!ok) throw ConfigError(where + ": this fault kind does not apply to that target");
 }
 }  // namespace
+
+std::string to_string(const Fault& f) {
+  std::ostringstream o;
+  o << kKindNames[static_cast<std::size_t>(f.kind)] << ':'
+    << kTargetNames[static_cast<std::size_t>(f.target)] << ':' << f.start << ':' << f.end << ':'
+    << f.value;
+  return o.str();
+}
 
 Fault parse_fault(const std::string& spec) {
   std::vector<std::string> parts;

@@ -9,6 +9,7 @@
 #include "cahsor/image_t.hpp"
 #include "cahsor/imu_sample_t.hpp"
 #include "cahsor/serial_chunk_t.hpp"
+#include "cahsor/sim_fault_event_t.hpp"
 #include "cahsor/sim_surface_t.hpp"
 #include "cahsor/sim_truth_t.hpp"
 #include "cahsor/vehicle_state_t.hpp"
@@ -264,6 +265,15 @@ void Recorder::truth(double t, const TruthState& s, const Metrics& mt, const Wor
     m.wheel_load_n[w] = s.wheel_load[w];
   }
   put("CAHSOR_SIM_TRUTH", t, m);
+}
+
+void Recorder::fault(double t, std::int64_t t_ns, const std::string& spec, bool active) {
+  cahsor::sim_fault_event_t m{};
+  m.t_ns = t_ns;
+  m.sim_t = t;
+  m.spec = spec;
+  m.active = active;
+  put("CAHSOR_SIM_FAULT", t, m);
 }
 
 }  // namespace cahsor::sim

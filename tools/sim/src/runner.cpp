@@ -154,6 +154,9 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
   double next_cam = 1.0 / cfg.sensors.camera.rate_hz, next_cmd = 0, stuck_since = -1.0,
          released_at = -1.0;
   bool bus_off = false;
+  std::vector<bool> fault_on(faults.all().size(), false);
+  std::optional<bridge::CanFrame> held_rc;  // the 0x241 a frozen RC receiver repeats
+  double next_foreign = 0;                  // the second commander's next 0x111
   double progress_t = 0, progress_x = cfg.course.start[0], progress_y = cfg.course.start[1];
   const auto wall0 = std::chrono::steady_clock::now();
   timespec ts0{};
@@ -163,6 +166,18 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
   const auto total_ticks = static_cast<std::int64_t>(std::llround(o.duration / sim.tick_s()));
   while (!(stop != nullptr && *stop) && tick < total_ticks && !(driver && driver->done(sim.t()))) {
     const double t = sim.t();
+    // ---- faults starting or ending now, announced on LCM with the host's monotonic time (the
+    // daemon's clock) so that a recording times injection -> detection
+    for (std::size_t i = 0; i < fault_on.size(); ++i) {
+      const Fault& f = faults.all()[i];
+      const bool on = t >= f.start && t < f.end;
+      if (on == fault_on[i]) continue;
+      fault_on[i] = on;
+      timespec now{};
+      clock_gettime(CLOCK_MONOTONIC, &now);
+      if (rec) rec->fault(t, sim_mono_ns(t), to_string(f), on);
+      if (live) live->fault(t, now.tv_sec * 1000000000LL + now.tv_nsec, to_string(f), on);
+    }
     // ---- CAN from the host
     const bool off_now = faults.active(FaultKind::kBusOff, FaultTarget::kCan, t).has_value();
     if (port) {
@@ -178,6 +193,15 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
         host_rx.push_back(f->frame);
       }
       if (rec) rec->can(t, true, host_rx);
+      // A second commander on the bus: the vehicle and the host both receive its 0x111.
+      const auto foreign = faults.active(FaultKind::kCommander, FaultTarget::kCan, t);
+      if (foreign && !bus_off && t + 1e-9 >= next_foreign) {
+        next_foreign = t + 0.02;
+        const bridge::CanFrame f =
+            hunter::HunterCodec::encode(hunter::MotionCommand{*foreign, 0.0}).frame;
+        ecu.on_frame(f, t);
+        port->send(f);
+      }
     }
     // ---- driver, every 20 ms
     if (driver && t + 1e-9 >= next_cmd) {
@@ -215,7 +239,12 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
             !via_rc);
       }
     }
-    // ---- injected faults on the vehicle and the receiver
+    // ---- injected faults on the vehicle, the RC link and the receiver
+    if (via_rc) {
+      RcInput rc = ecu.rc();
+      rc.connected = !faults.active(FaultKind::kUnplug, FaultTarget::kRc, t).has_value();
+      ecu.set_rc(rc);
+    }
     ecu.set_injected_faults(static_cast<std::uint16_t>(
         faults.active(FaultKind::kVehicle, FaultTarget::kVehicle, t).value_or(0)));
     if (auto f = faults.active(FaultKind::kFix, FaultTarget::kGps, t)) {
@@ -291,6 +320,14 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     // ---- CAN feedback
     fb.clear();
     ecu.feedback(tn, fb);
+    const bool rc_frozen = faults.active(FaultKind::kFreeze, FaultTarget::kRc, tn).has_value();
+    for (auto& f : fb) {
+      if (f.can_id != hunter::kIdRcState) continue;
+      if (rc_frozen && held_rc)
+        f = *held_rc;
+      else
+        held_rc = f;
+    }
     if (rec) rec->can(tn, false, fb);
     if (port) {
       for (auto& f : fb)
@@ -302,8 +339,10 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     }
     can_rx += static_cast<std::int64_t>(host_rx.size());
     // ---- camera
-    if ((rec || live) && tn + 1e-9 >= next_cam) {
-      next_cam += 1.0 / cfg.sensors.camera.rate_hz;
+    const bool cam_due = (rec || live) && tn + 1e-9 >= next_cam;
+    if (cam_due) next_cam += 1.0 / cfg.sensors.camera.rate_hz;
+    // An unplugged camera sends nothing; a frozen one repeats its last frame.
+    if (cam_due && !faults.active(FaultKind::kUnplug, FaultTarget::kCamera, tn)) {
       if (!faults.active(FaultKind::kFreeze, FaultTarget::kCamera, tn) || last_jpeg.empty()) {
         last_jpeg = Camera::jpeg(camera.render(s, tn), cfg.sensors.camera.jpeg_quality);
       }

@@ -6,10 +6,16 @@
 //   duplicate  CAN|IMU|GPS   value = probability it is sent twice
 //   corrupt    CAN|IMU|GPS   value = probability one bit (CAN data) / one byte (serial) flips
 //   unplug     IMU|GPS       the pty master is closed and the link removed; reopened at `end`
+//   unplug     CAMERA        the camera sends no frames (cable pulled)
+//   unplug     RC            the transmitter's link is lost: no 0x241, the vehicle reports RC
+//                            comm lost (0x211 bit 0x0004) and stops by itself, like the real one
 //   busoff     CAN           a bus-off error frame at start, "restarted" at end; no frames between
 //   vehicle    VEHICLE       value = 0x211 error bits forced on (e.g. 16 = rear-right driver comm)
 //   freeze     CAMERA        the camera repeats its last frame
+//   freeze     RC            the RC receiver repeats its last 0x241 (rolling count included)
 //   fix        GPS           value = forced fix: 0 none, 1 autonomous, 2 RTK float
+//   commander  CAN           a second node on the bus sends 0x111 every 20 ms, value = its speed
+//                            (m/s, wheel centred); the vehicle and the host both receive it
 // CLI form: KIND:TARGET:START:END[:VALUE], e.g. "drop:can:5:8:0.5".
 
 #include <cstdint>
@@ -29,9 +35,10 @@ enum class FaultKind : std::uint8_t {
   kBusOff,
   kVehicle,
   kFreeze,
-  kFix
+  kFix,
+  kCommander
 };
-enum class FaultTarget : std::uint8_t { kCan, kImu, kGps, kCamera, kVehicle };
+enum class FaultTarget : std::uint8_t { kCan, kImu, kGps, kCamera, kVehicle, kRc };
 
 struct Fault {
   FaultKind kind;
@@ -40,6 +47,7 @@ struct Fault {
 };
 
 Fault parse_fault(const std::string& spec);                    // throws ConfigError
+std::string to_string(const Fault& f);                         // the CLI form, VALUE included
 std::vector<Fault> load_faults(const std::string& yaml_path);  // key `faults:` list
 
 class FaultSchedule {

@@ -47,6 +47,8 @@ class Recorder {
   void command(double t, std::int64_t tick, std::int8_t source, const DriveCommand& c, bool sent);
   void can(double t, bool tx, const std::vector<bridge::CanFrame>& frames);
   void truth(double t, const TruthState& s, const Metrics& m, const WorldId& world, bool reset);
+  // A fault starting or ending (CAHSOR_SIM_FAULT); t_ns is the stamp it carries.
+  void fault(double t, std::int64_t t_ns, const std::string& spec, bool active);
   std::uint64_t events() const { return events_; }
   std::uint64_t bytes() const { return bytes_; }
 
