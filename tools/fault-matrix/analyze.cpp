@@ -179,6 +179,10 @@ void completeness(const Recording& r, const Row& row, Result& out) {
   out.complete = !r.ticks.empty() && tick_gaps == 0 && std::llabs(veh_diff) <= 2 && sup_gaps == 0 &&
                  r.human_gaps == 0 && imu_gaps == 0 && can_drops == 0 && ring_drops == 0 &&
                  pub_failed == 0 && r.undecodable == 0 && r.end > r.inject;
+  // Where a message went missing: the daemon counts what its rings refused and what LCM would
+  // not send; a sequence gap with neither was lost on the way to the logger's file.
+  const bool gaps = tick_gaps + sup_gaps + r.human_gaps + imu_gaps > 0 || std::llabs(veh_diff) > 2;
+  out.loss_after_publish = gaps && ring_drops == 0 && pub_failed == 0 && can_drops == 0;
 }
 
 void note(Result& out, const std::string& s) {
@@ -291,12 +295,16 @@ Result analyze(const Row& row, const std::string& log_path) {
   out.recorded = true;
   out.inject_s = static_cast<double>(r.inject) / 1e9;
   completeness(r, row, out);
-  if (!out.complete) note(out, "recording incomplete");
+  if (!out.complete)
+    note(out, out.loss_after_publish
+                  ? "recording incomplete: messages the daemon published (no ring drop, no publish "
+                    "failure) are missing from the log"
+                  : "recording incomplete");
   for (const auto& k : r.ticks) {
     if (k.t <= r.inject)
       out.engaged_at_injection = k.state == cahsor::supervisor_state_t::STATE_ACTIVE;
   }
-  if (!out.engaged_at_injection) note(out, "not ACTIVE at the injection");
+  if (!out.engaged_at_injection) note(out, "not ACTIVE at the injection: the run measured nothing");
   std::int64_t flags_before = 0;
   for (const auto& s : r.sups) {
     if (s.t <= r.inject) flags_before = s.flags;

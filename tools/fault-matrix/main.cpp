@@ -2,6 +2,8 @@
 // tools/fault-matrix/run drives it (it runs hunter-sim + cahsord + lcm-logger per row):
 //   cahsor-fault-matrix rows [--rows A,B]      one line per row to run: NAME TAB --fault ... TAB
 //                                              --set ... (rows that cannot run are left out)
+//   cahsor-fault-matrix check --out DIR --rows A   exit 3 when A's recording did not measure the
+//                                              row (no injection, or not ACTIVE at it)
 //   cahsor-fault-matrix report --out DIR [--rows A,B] [--ci]
 //                                              reads DIR/NAME/run.lcmlog for each row, prints the
 //                                              table, writes DIR/matrix.csv and DIR/matrix.md
@@ -71,8 +73,16 @@ std::string csv_field(std::string s) {
 int report(const std::string& dir, const std::string& list, bool ci) {
   const auto sel = select(list);
   std::vector<fm::Result> res;
-  for (const fm::Row* r : sel)
+  for (const fm::Row* r : sel) {
     res.push_back(fm::analyze(*r, dir + "/" + r->name + "/run.lcmlog"));
+    std::ifstream att(dir + "/" + r->name + "/attempts");
+    int n = 1;
+    if (att >> n && n > 1) {
+      auto& notes = res.back().notes;
+      notes = "attempt " + std::to_string(n) + " (the earlier ones were not driving at the " +
+              "injection)" + (notes.empty() ? "" : "; ") + notes;
+    }
+  }
   std::ofstream csv(dir + "/matrix.csv"), md(dir + "/matrix.md");
   csv << "row,fault,expected,expected_reason,published_reason,reason_text,inject_to_detect_ms,"
          "detect_to_reaction_ms,detect_to_safe_ms,recovered,complete,completeness,verdict,notes\n";
@@ -155,11 +165,23 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
+    if (cmd == "check") {
+      if (out.empty() || list.empty()) throw std::runtime_error("check: --out DIR --rows NAME");
+      for (const fm::Row* r : select(list)) {
+        const fm::Result x = fm::analyze(*r, out + "/" + r->name + "/run.lcmlog");
+        if (r->reaction != fm::Reaction::kNotApplicable &&
+            !(x.recorded && x.engaged_at_injection)) {
+          std::fprintf(stderr, "cahsor-fault-matrix: %s: %s\n", r->name.c_str(), x.notes.c_str());
+          return 3;
+        }
+      }
+      return 0;
+    }
     if (cmd == "report") {
       if (out.empty()) throw std::runtime_error("report: --out DIR is needed");
       return report(out, list, ci);
     }
-    throw std::runtime_error("unknown command '" + cmd + "' (rows, report)");
+    throw std::runtime_error("unknown command '" + cmd + "' (rows, check, report)");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cahsor-fault-matrix: %s\n", e.what());
     return 2;

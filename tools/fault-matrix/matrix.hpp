@@ -50,14 +50,15 @@ struct Result {
   std::optional<double> detect_ms, react_ms, safe_ms;  // from the injection
   std::int16_t reason = 0;                             // the reason published with the reaction
   std::string reason_text;
-  std::string counter;       // kIgnoreCount: the counter and its rise
-  bool recovered = false;    // back to ACTIVE or READY after the fault ended
-  bool complete = false;     // no message lost in the recording
-  std::string completeness;  // what was checked, or what was missing
-  bool pass = false;         // reaction, reason, safe state and completeness as expected
-  bool on_time = false;      // detection -> reaction within kTargetMs
-  std::string verdict;       // PASS / FAIL / N/A
-  std::string notes;         // why it failed, what was seen
+  std::string counter;              // kIgnoreCount: the counter and its rise
+  bool recovered = false;           // back to ACTIVE or READY after the fault ended
+  bool complete = false;            // no message lost in the recording
+  std::string completeness;         // what was checked, or what was missing
+  bool loss_after_publish = false;  // lost between the daemon's publish and the log file
+  bool pass = false;                // reaction, reason, safe state and completeness as expected
+  bool on_time = false;             // detection -> reaction within kTargetMs
+  std::string verdict;              // PASS / FAIL / N/A
+  std::string notes;                // why it failed, what was seen
 };
 inline constexpr double kTargetMs = 100.0;
 
