@@ -192,15 +192,17 @@ void note(Result& out, const std::string& s) {
 // CONTROLLED_STOP / FAULT: the transition with the row's reason, a command that never rises,
 // zero at measured standstill.
 void stop_reaction(const Recording& r, const Row& row, std::int64_t det, Result& out) {
+  // The stop the detection led to: the first supervisor message in a stop state from then on.
   const Sup* entry = nullptr;
   for (const auto& s : r.sups) {
-    if (s.t >= det && s.state == row.state) {
+    if (s.t >= det && (s.state == cahsor::supervisor_state_t::STATE_CONTROLLED_STOP ||
+                       s.state == cahsor::supervisor_state_t::STATE_FAULT)) {
       entry = &s;
       break;
     }
   }
-  if (entry == nullptr) {
-    note(out, "never entered the expected state");
+  if (entry == nullptr || entry->t > r.end + kSettleNs) {
+    note(out, "never stopped");
     return;
   }
   out.reason = entry->reason;
@@ -210,7 +212,7 @@ void stop_reaction(const Recording& r, const Row& row, std::int64_t det, Result&
   bool rose = false;
   for (const auto& k : r.ticks) {
     if (k.t < det) continue;
-    if (react < 0 && k.state == row.state) react = k.t;
+    if (react < 0 && k.state == entry->state) react = k.t;
     if (react < 0) continue;
     const double c = k.sent ? std::abs(k.out) : 0.0;
     if (safe < 0 && c > prev + 1e-6) rose = true;
@@ -221,10 +223,16 @@ void stop_reaction(const Recording& r, const Row& row, std::int64_t det, Result&
   if (safe >= 0) out.safe_ms = ms(r.inject, safe);
   if (rose) note(out, "the command rose during the stop");
   if (safe < 0) note(out, "no zero command at measured standstill");
-  out.pass = react >= 0 && safe >= 0 && !rose && out.reason == row.reason;
-  if (out.reason != row.reason)
-    note(out, std::string("entered with ") + reason_name(out.reason) + ", not " +
-                  reason_name(row.reason));
+  const bool right = entry->state == row.state && out.reason == row.reason;
+  out.pass = react >= 0 && safe >= 0 && !rose && right;
+  if (!right)
+    note(out,
+         std::string("stopped in ") +
+             (entry->state == cahsor::supervisor_state_t::STATE_FAULT ? "FAULT"
+                                                                      : "CONTROLLED_STOP") +
+             " with " + reason_name(out.reason) + " (\"" + entry->text + "\"), expected " +
+             (row.state == cahsor::supervisor_state_t::STATE_FAULT ? "FAULT" : "CONTROLLED_STOP") +
+             " with " + reason_name(row.reason));
 }
 
 void degrade_reaction(const Recording& r, const Row& row, std::int64_t det, Result& out) {
@@ -366,20 +374,18 @@ Result analyze(const Row& row, const std::string& log_path) {
         if (new_flags != 0) note(out, "raised " + flag_names(new_flags));
         if (out.pass) note(out, "ignored");
       } else {
+        // Any stop will do, on any of the vehicle-side reasons: judge it as the stop it was.
         Row as_stop = row;
+        as_stop.state = -1;
         for (const auto& s : r.sups) {
-          if (s.t >= det) {
+          if (s.t >= det && (s.state == cahsor::supervisor_state_t::STATE_FAULT ||
+                             s.state == cahsor::supervisor_state_t::STATE_CONTROLLED_STOP)) {
             as_stop.state = s.state;
             as_stop.reason = s.reason;
             break;
           }
         }
         note(out, "stopped on " + flag_names(new_flags));
-        if (as_stop.state != cahsor::supervisor_state_t::STATE_FAULT &&
-            as_stop.state != cahsor::supervisor_state_t::STATE_CONTROLLED_STOP) {
-          note(out, "but the state was " + std::to_string(as_stop.state));
-          break;
-        }
         stop_reaction(r, as_stop, det, out);
       }
       break;

@@ -10,6 +10,7 @@
 // Exit status of report: 1 when a row fails; with --ci, only when a reaction, a reason or the
 // recording is wrong (latency is reported, never asserted: the CI machine is shared).
 
+#include <cctype>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -52,6 +53,38 @@ std::string opt_ms(const std::optional<double>& v, const std::optional<double>& 
   return b;
 }
 
+// The UDP counters of the row's network namespace before and after it (run writes udp.txt):
+// datagrams refused by a full receive buffer, and receive errors, during the row.
+std::string udp_losses(const std::string& path) {
+  std::ifstream f(path);
+  std::string line;
+  std::vector<std::vector<long long>> values;
+  std::vector<std::string> names;
+  while (std::getline(f, line)) {
+    std::stringstream ss(line.substr(line.find(':') + 1));
+    std::vector<std::string> w;
+    for (std::string x; ss >> x;)
+      w.push_back(x);
+    if (!w.empty() && !std::isdigit(static_cast<unsigned char>(w[0][0]))) {
+      names = w;
+      continue;
+    }
+    std::vector<long long> v;
+    for (const auto& x : w)
+      v.push_back(std::stoll(x));
+    values.push_back(v);
+  }
+  if (values.size() != 2 || values[0].size() != names.size() || values[1].size() != names.size())
+    return "";
+  std::string out;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const long long d = values[1][i] - values[0][i];
+    if ((names[i] == "RcvbufErrors" || names[i] == "InErrors") && d > 0)
+      out += (out.empty() ? "" : ", ") + names[i] + " +" + std::to_string(d);
+  }
+  return out.empty() ? "UDP: no receive-buffer overflow in the namespace" : "UDP: " + out;
+}
+
 std::string expected(const fm::Row& r) {
   std::string s = fm::to_string(r.reaction);
   if (r.reaction == fm::Reaction::kStop) s += r.state == 6 ? " (FAULT)" : " (CONTROLLED_STOP)";
@@ -76,6 +109,10 @@ int report(const std::string& dir, const std::string& list, bool ci) {
   for (const fm::Row* r : sel) {
     res.push_back(fm::analyze(*r, dir + "/" + r->name + "/run.lcmlog"));
     std::ifstream att(dir + "/" + r->name + "/attempts");
+    if (!res.back().complete && res.back().recorded) {
+      const std::string u = udp_losses(dir + "/" + r->name + "/udp.txt");
+      if (!u.empty()) res.back().notes += "; " + u;
+    }
     int n = 1;
     if (att >> n && n > 1) {
       auto& notes = res.back().notes;
