@@ -1,7 +1,10 @@
 // cahsor-fault-matrix: the rows of the fault matrix and the table a set of HIL recordings gives.
-// tools/fault-matrix/run drives it (it runs hunter-sim + cahsord + lcm-logger per row):
+// tools/fault-matrix/run drives it (it runs hunter-sim, cahsord and this recorder per row):
 //   cahsor-fault-matrix rows [--rows A,B]      one line per row to run: NAME TAB --fault ... TAB
 //                                              --set ... (rows that cannot run are left out)
+//   cahsor-fault-matrix record --out FILE      records every CAHSOR_* channel in lcm-logger's
+//                                              format until SIGINT/SIGTERM (below: why not
+//                                              lcm-logger itself)
 //   cahsor-fault-matrix check --out DIR --rows A   exit 3 when A's recording did not measure the
 //                                              row (no injection, or not ACTIVE at it)
 //   cahsor-fault-matrix report --out DIR [--rows A,B] [--ci]
@@ -10,7 +13,11 @@
 // Exit status of report: 1 when a row fails; with --ci, only when a reaction, a reason or the
 // recording is wrong (latency is reported, never asserted: the CI machine is shared).
 
+#include <lcm/lcm.h>
+#include <lcm/lcm-cpp.hpp>
+
 #include <cctype>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -101,6 +108,38 @@ std::string csv_field(std::string s) {
   for (char c : s)
     o += c == '"' ? std::string("\"\"") : std::string(1, c);
   return o + "\"";
+}
+
+// lcm-logger (LCM 1.3.1) subscribes with LCM's default queue of 30 messages per subscription: a
+// burst of more (the daemon's telemetry draining its rings after the machine held it off the
+// CPU) is dropped before the logger's main loop sees it, and nothing says so. This recorder is
+// lcm-logger with a queue that holds any burst: the same file format, the same receive stamps.
+volatile std::sig_atomic_t g_stop = 0;
+
+void on_message(const lcm_recv_buf_t* rbuf, const char* channel, void* user) {
+  auto* log = static_cast<lcm::LogFile*>(user);
+  lcm::LogEvent ev{};
+  ev.timestamp = rbuf->recv_utime;
+  ev.channel = channel;
+  ev.datalen = static_cast<std::int32_t>(rbuf->data_size);
+  ev.data = rbuf->data;
+  log->writeEvent(&ev);
+}
+
+int record(const std::string& path) {
+  lcm::LCM lcm("udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304");
+  lcm::LogFile log(path, "w");
+  if (!lcm.good() || !log.good()) throw std::runtime_error("record: LCM or " + path + " not ready");
+  lcm_subscription_t* sub = lcm_subscribe(lcm.getUnderlyingLCM(), "CAHSOR_.*", &on_message, &log);
+  lcm_subscription_set_queue_capacity(sub, 1 << 20);
+  std::signal(SIGINT, [](int) { g_stop = 1; });
+  std::signal(SIGTERM, [](int) { g_stop = 1; });
+  while (g_stop == 0)
+    lcm.handleTimeout(50);
+  while (lcm.handleTimeout(0) > 0) {
+  }
+  lcm_unsubscribe(lcm.getUnderlyingLCM(), sub);
+  return 0;
 }
 
 int report(const std::string& dir, const std::string& list, bool ci) {
@@ -202,6 +241,10 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
+    if (cmd == "record") {
+      if (out.empty()) throw std::runtime_error("record: --out FILE is needed");
+      return record(out);
+    }
     if (cmd == "check") {
       if (out.empty() || list.empty()) throw std::runtime_error("check: --out DIR --rows NAME");
       for (const fm::Row* r : select(list)) {
@@ -218,7 +261,7 @@ int main(int argc, char** argv) {
       if (out.empty()) throw std::runtime_error("report: --out DIR is needed");
       return report(out, list, ci);
     }
-    throw std::runtime_error("unknown command '" + cmd + "' (rows, check, report)");
+    throw std::runtime_error("unknown command '" + cmd + "' (rows, record, check, report)");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cahsor-fault-matrix: %s\n", e.what());
     return 2;
