@@ -33,7 +33,7 @@ const char* to_string(Reaction r) {
     case Reaction::kIgnoreCount:
       return "ignore+count";
     case Reaction::kStopOrIgnore:
-      return "stop|ignore";
+      return "stop/ignore";
     case Reaction::kNotApplicable:
       return "n/a";
   }
