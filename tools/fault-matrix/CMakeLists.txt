@@ -11,9 +11,11 @@ target_link_libraries(cahsor-fault-matrix PRIVATE cahsor_safety cahsor_daemon_lc
 target_compile_options(cahsor-fault-matrix PRIVATE -fno-strict-aliasing)
 cahsor_target_warnings(cahsor-fault-matrix)
 
-# CI: three rows (a fault, a controlled stop, a degradation), reaction and reason asserted, not
-# latency. About 15 s of real time per row.
-if(CAHSOR_TESTS)
+# Three rows (a fault, a controlled stop, a degradation), reaction and reason asserted, not
+# latency; about 15 s of real time per row. Not in a sanitized tree: there an ASan world and
+# daemon on a loaded machine are often not driving yet when the fault comes (the row measures
+# nothing). CI runs the same subset on the release stage's tree (tools/test).
+if(CAHSOR_TESTS AND NOT CAHSOR_SANITIZE)
   add_test(NAME fault_matrix_ci_subset
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run --build ${CMAKE_BINARY_DIR}
                    --out ${CMAKE_BINARY_DIR}/fault-matrix-ci
