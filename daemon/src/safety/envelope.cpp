@@ -108,9 +108,9 @@ Command Envelope::filter(const Command& desired, const FilterContext& ctx,
                               last_accel_, a, limits_.max_jerk_mps3));
     a = a_j;
   }
-  double v = v0 + a * dt;
-  // Arriving: do not overshoot the target because of float rounding.
-  if ((v0 <= v_t && v > v_t) || (v0 >= v_t && v < v_t)) v = v_t;
+  // Arriving: the new speed lies between the last one and the target (float rounding of
+  // v0 + a * dt may not overshoot it).
+  const double v = std::clamp(v0 + a * dt, std::min(v0, v_t), std::max(v0, v_t));
 
   const double s = steer_target(s_t, last_.steer_rad, dt, limits_, reasons);
   proposed_accel_ = (v - v0) / dt;
@@ -126,8 +126,9 @@ void Envelope::commit() noexcept {
 bool Envelope::resync_stop(double measured_mps) noexcept {
   const double v0 = last_.speed_mps;
   if (!std::isfinite(measured_mps) || v0 == 0.0) return false;
-  // On the other side of zero (or at it): nothing left to ramp down from.
-  const double toward = measured_mps * v0 > 0.0 ? measured_mps : 0.0;
+  // Between zero and the last command: never raised, and on the other side of zero (or at it)
+  // there is nothing left to ramp down from.
+  const double toward = std::clamp(measured_mps, std::min(0.0, v0), std::max(0.0, v0));
   if (std::fabs(v0) - std::fabs(toward) <= limits_.ramp_resync_mps) return false;
   last_.speed_mps = toward;
   proposed_ = last_;

@@ -103,10 +103,10 @@ struct Supervisor::Policy {
 
 // What the vehicle does, as measured.
 struct Supervisor::Motion {
-  double v_meas = 0.0;
-  bool fresh = false;    // 0x221 within its timeout
-  bool at_rest = false;  // fresh and |v| under standstill_mps
-  bool stopped = false;  // at rest with a zero command (the last one that went out)
+  double v_meas;
+  bool fresh;    // 0x221 within its timeout
+  bool at_rest;  // fresh and |v| under standstill_mps
+  bool stopped;  // at rest with a zero command (the last one that went out)
 };
 
 Supervisor::Supervisor(const SupervisorConfig& config)
@@ -170,22 +170,17 @@ void Supervisor::detect_human(const SupervisorInputs& in, Detection& d) const {
   }
 }
 
-// Returns whether every required sensor is fresh; `why` names the first that is not.
-bool Supervisor::detect_sensors(const SupervisorInputs& in, Detection& d, Reason& why) const {
-  bool ok = true;
+// `why` names the first required sensor that is not fresh (code None when all are).
+void Supervisor::detect_sensors(const SupervisorInputs& in, Detection& d, Reason& why) const {
   auto watch = [&](const SensorWatch& w, MonoTime t, Flag f, const char* what) {
     Reason r;
     if (!w.enabled || !stale(in.now, t, w.timeout, flag_reason(f), what, r)) return;
     set(d, f, r);
-    if (w.required && ok) {
-      ok = false;
-      why = r;
-    }
+    if (w.required && why.code == ReasonCode::kNone) why = r;
   };
   watch(cfg_.imu, in.sensors.imu, Flag::kImuStale, "IMU sample");
   watch(cfg_.gps, in.sensors.gps, Flag::kGpsStale, "GPS fix");
   watch(cfg_.camera, in.sensors.camera, Flag::kCameraStale, "camera frame");
-  return ok;
 }
 
 // Vehicle feedback: lost only once it has been seen; before that we are just waiting.
@@ -241,15 +236,15 @@ void Supervisor::detect_vehicle(const SupervisorInputs& in, Detection& d) const 
                        hunter::to_string(v.control_mode), unsigned{v.control_mode_raw}));
     }
   }
-  for (std::size_t i = 0; i < v.driver_state.size(); ++i) {
-    const unsigned bad = v.driver_state[i] & cfg_.driver_fault_mask;
-    if (bad != 0) {
-      set(d, Flag::kDriverFault,
-          Reason::make(ReasonCode::kDriverFault,
-                       "motor driver %zu state 0x%02x (fault bits 0x%02x)", i + 1,
-                       unsigned{v.driver_state[i]}, bad));
-      break;
-    }
+  const auto& drivers = v.driver_state;
+  const auto faulty = std::find_if(drivers.begin(), drivers.end(), [&](std::uint8_t s) {
+    return (s & cfg_.driver_fault_mask) != 0;
+  });
+  if (faulty != drivers.end()) {
+    const unsigned bad = *faulty & cfg_.driver_fault_mask;
+    set(d, Flag::kDriverFault,
+        Reason::make(ReasonCode::kDriverFault, "motor driver %td state 0x%02x (fault bits 0x%02x)",
+                     faulty - drivers.begin() + 1, unsigned{*faulty}, bad));
   }
   if (v.bms.alarm1 != 0 || v.bms.alarm2 != 0) {
     set(d, Flag::kBmsAlarm,
@@ -293,14 +288,14 @@ Detection Supervisor::detect(const SupervisorInputs& in) const {
   Detection d;
   detect_human(in, d);
   Reason sensor_why;
-  const bool sensors_ok = detect_sensors(in, d, sensor_why);
+  detect_sensors(in, d, sensor_why);
   detect_feedback(in, d);
   detect_vehicle(in, d);
   detect_can(in, d);
-  if (d.not_ready.code == ReasonCode::kNone && !sensors_ok) d.not_ready = sensor_why;
+  if (d.not_ready.code == ReasonCode::kNone) d.not_ready = sensor_why;
   // Flag order in `reasons` must follow Flag order: the detectors ran in sections, so sort.
   FlagReasons sorted;
-  for (std::size_t f = 0; f < kFlagCount; ++f) {
+  for (std::size_t f = 0; f != kFlagCount; ++f) {
     for (const Reason& r : d.reasons) {
       if (r.code == flag_reason(static_cast<Flag>(f))) {
         sorted.push(r);
@@ -317,7 +312,7 @@ Detection Supervisor::detect(const SupervisorInputs& in) const {
 Supervisor::Policy Supervisor::policy(const Detection& d) const {
   Policy p;
   std::size_t idx = 0;
-  for (std::size_t i = 0; i < kFlagCount; ++i) {
+  for (std::size_t i = 0; i != kFlagCount; ++i) {
     const Flag f = static_cast<Flag>(i);
     if (!d.has(f)) continue;
     const Action a = action_for(f, cfg_);
@@ -353,12 +348,13 @@ void Supervisor::degrade(const Detection& d, TickResult& r) const {
 }
 
 Supervisor::Motion Supervisor::motion(const SupervisorInputs& in) const {
-  Motion m;
-  m.v_meas = in.vehicle.linear_velocity_mps;
-  m.fresh = fresh(in.now, in.vehicle.motion_t, cfg_.motion_feedback_timeout);
-  m.at_rest = m.fresh && std::fabs(m.v_meas) < cfg_.standstill_mps;
-  m.stopped = m.at_rest && envelope_.last().speed_mps == 0.0;
-  return m;
+  const double v = in.vehicle.linear_velocity_mps;
+  const bool is_fresh = fresh(in.now, in.vehicle.motion_t, cfg_.motion_feedback_timeout);
+  const bool at_rest = is_fresh && std::fabs(v) < cfg_.standstill_mps;
+  return Motion{.v_meas = v,
+                .fresh = is_fresh,
+                .at_rest = at_rest,
+                .stopped = at_rest && envelope_.last().speed_mps == 0.0};
 }
 
 // ------------------------------------------------------------------------------ state machine
@@ -371,7 +367,6 @@ void Supervisor::go(State s, MonoTime now, const Reason& why, TickResult& r) {
   r.state_changed = true;
   r.transition = why;
   latch_.clear();  // an edge never survives a state change
-  if (s != State::kFault) fault_clearing_ = false;
 }
 
 Reason Supervisor::engage_refusal(const SupervisorInputs& in) const {
@@ -435,6 +430,7 @@ void Supervisor::step_fault(const SupervisorInputs& in, const Policy& p, const M
     fault_clearing_ = true;
     fault_clear_since_ = in.now;
   } else if (in.now - fault_clear_since_ >= cfg_.fault_clear_hold && m.stopped) {
+    fault_clearing_ = false;  // the next FAULT starts its hold afresh
     go(State::kWaitingForSensors, in.now,
        Reason::make(ReasonCode::kRecovered, "faults clear for %.0f ms",
                     ms(in.now - fault_clear_since_)),
@@ -500,8 +496,8 @@ Command Supervisor::command(const SupervisorInputs& in, const Motion& m, TickRes
     ctx.stopping = true;
     return envelope_.filter(Command{}, ctx, r.clamps);
   }
-  // READY / WAITING after enable: hold still, centre the wheel at the rate limit.
-  ctx.speed_cap_mps = 0.0;
+  // READY / WAITING after enable: hold still (the target is zero whatever the cap), centre the
+  // wheel at the rate limit.
   return envelope_.filter(Command{}, ctx, r.clamps);
 }
 
@@ -555,7 +551,8 @@ TickResult Supervisor::tick(const SupervisorInputs& in) {
   }
   r.motion = command(in, m, r);
   r.send_motion = true;
-  r.safe_to_exit = in.shutdown && !engaged() && m.at_rest && r.motion.speed_mps == 0.0;
+  // Never engaged here with shutdown set: step_state left ACTIVE/DEGRADED in this tick.
+  r.safe_to_exit = in.shutdown && m.at_rest && r.motion.speed_mps == 0.0;
   return r;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <variant>
 
 #include "cahsor/bridge/can/hunter_codec.hpp"
@@ -19,33 +20,32 @@ bool never(MonoTime t) {
   return t == MonoTime{};
 }
 
-bool zero_bytes(const bridge::CanFrame& f, std::size_t from, std::size_t to) {
-  for (std::size_t i = from; i < to; ++i)
-    if (f.data[i] != 0) return false;
-  return true;
+bool all_zero(std::span<const std::uint8_t> bytes) {
+  return std::all_of(bytes.begin(), bytes.end(), [](std::uint8_t b) { return b == 0; });
 }
 
 }  // namespace
 
 // What the vehicle reports, judged with the check's own freshness rules.
 struct TxCheck::Facts {
-  bool motion_fresh = false;
-  double v_meas = 0.0;
-  double steer_meas = 0.0;
-  bool at_rest = false;
-  bool can_mode = false;
+  bool motion_fresh;
+  double v_meas;
+  double steer_meas;
+  bool at_rest;
+  bool can_mode;
 };
 
 TxCheck::Facts TxCheck::facts(const TxContext& ctx) const {
-  Facts f;
   const VehicleFeedback& v = *ctx.vehicle;
-  f.motion_fresh = !never(v.motion_t) && ctx.now - v.motion_t <= cfg_.motion_feedback_timeout;
-  f.v_meas = v.linear_velocity_mps;
-  f.steer_meas = v.steering_angle_rad;
-  f.at_rest = f.motion_fresh && std::fabs(f.v_meas) < cfg_.standstill_mps;
-  f.can_mode = !never(v.system_t) && ctx.now - v.system_t <= cfg_.system_feedback_timeout &&
-               v.control_mode == hunter::ControlMode::kCan;
-  return f;
+  const bool motion_fresh =
+      !never(v.motion_t) && ctx.now - v.motion_t <= cfg_.motion_feedback_timeout;
+  return Facts{.motion_fresh = motion_fresh,
+               .v_meas = v.linear_velocity_mps,
+               .steer_meas = v.steering_angle_rad,
+               .at_rest = motion_fresh && std::fabs(v.linear_velocity_mps) < cfg_.standstill_mps,
+               .can_mode = !never(v.system_t) &&
+                           ctx.now - v.system_t <= cfg_.system_feedback_timeout &&
+                           v.control_mode == hunter::ControlMode::kCan};
 }
 
 Reason TxCheck::check(const bridge::CanFrame& f, const TxContext& ctx) const {
@@ -62,11 +62,11 @@ Reason TxCheck::check(const bridge::CanFrame& f, const TxContext& ctx) const {
   }
   const hunter::DecodeResult d = hunter::HunterCodec::decode_frame(f);
   if (const auto* m = std::get_if<hunter::MotionCommand>(&*d.message)) {
-    if (!zero_bytes(f, 2, 6))
+    if (!all_zero(std::span{f.data}.subspan(2, 4)))  // B2..B5
       return Reason::make(ReasonCode::kTxRefused, "0x111 with non-zero reserved bytes");
     return check_motion(*m, ctx);
   }
-  if (!zero_bytes(f, 1, 8)) {
+  if (!all_zero(std::span{f.data}.subspan(1))) {  // B1..B7
     return Reason::make(ReasonCode::kTxRefused, "0x%03x with non-zero padding", unsigned{id});
   }
   if (const auto* e = std::get_if<hunter::ControlModeCommand>(&*d.message))
@@ -116,9 +116,10 @@ Reason TxCheck::check_motion(const Command& c, const TxContext& ctx) const {
                           "0x111 reversal %.3f -> %.3f m/s over the acceleration limit", v0, v);
     return Reason{};
   }
-  const double dir = v != 0.0 ? v : v0;
-  const bool meas_same_way = fx.motion_fresh && fx.v_meas * dir > 0.0;
-  const double meas = meas_same_way ? std::fabs(fx.v_meas) : 0.0;
+  // The measured speed along the direction of travel (v and v0 share a sign here, or one of them
+  // is zero); zero when stale or when the vehicle rolls the other way.
+  const double along = std::copysign(1.0, v + v0) * fx.v_meas;
+  const double meas = fx.motion_fresh ? std::max(0.0, along) : 0.0;
   const double mag = std::fabs(v), mag0 = std::fabs(v0);
   const double a_up = engaged ? l.max_accel_mps2 : 0.0;
   const double a_down = engaged ? l.max_decel_mps2 : l.stop_decel_mps2;

@@ -184,6 +184,36 @@ TEST_CASE("Defect 10: a period that is not positive holds the last command") {
   }
 }
 
+TEST_CASE("Defect 10: a bad period holds the command that went out, not a later proposal") {
+  Envelope e(limits());
+  e.reset({1.0, 0.1});
+  ClampReasons r;
+  REQUIRE(e.filter({2.0, 0.3}, ctx(), r).speed_mps == Approx(1.02));  // proposed, never sent
+  FilterContext bad = ctx();
+  bad.dt_s = 0.0;
+  CHECK(go(e, {2.0, 0.3}, bad, r) == Command{1.0, 0.1});
+  CHECK(e.last_accel() == 0.0);  // nor the proposal's acceleration
+}
+
+TEST_CASE("Envelope: a reset forgets the acceleration and any proposal made before it") {
+  Envelope e(limits());
+  ClampReasons r;
+  go(e, {2.0, 0.3}, ctx(), r);
+  REQUIRE(e.last_accel() == Approx(1.0));
+  REQUIRE(e.filter({2.0, 0.3}, ctx(), r).speed_mps == Approx(0.04));  // proposed, never sent
+  e.reset({0.5, -0.1});
+  CHECK(e.last() == Command{0.5, -0.1});
+  CHECK(e.last_accel() == 0.0);
+  e.commit();  // nothing proposed since the reset: the base stays
+  CHECK(e.last() == Command{0.5, -0.1});
+  CHECK(e.last_accel() == 0.0);
+  // The same after a stop resync.
+  REQUIRE(e.filter({1.0, -0.1}, ctx(), r).speed_mps == Approx(0.52));
+  REQUIRE(e.resync_stop(0.1));
+  e.commit();
+  CHECK(e.last() == Command{0.1, -0.1});
+}
+
 TEST_CASE("Envelope: a proposal that is not committed does not move the base") {
   Envelope e(limits());
   ClampReasons r;
@@ -210,9 +240,27 @@ TEST_CASE("Envelope: a stop ramp resyncs down to the measured speed, never up") 
   e.reset({-0.5, 0.0});
   CHECK(e.resync_stop(-0.1));  // reverse works the same way
   CHECK(e.last().speed_mps == -0.1);
+  e.reset({-0.5, 0.0});
+  CHECK(e.resync_stop(0.1));  // rolling forward under a reverse command: from zero
+  CHECK(e.last().speed_mps == 0.0);
   CHECK_FALSE(e.resync_stop(std::numeric_limits<double>::quiet_NaN()));
   e.reset({});
   CHECK_FALSE(e.resync_stop(0.0));
+}
+
+TEST_CASE("Envelope: the stop resync at exactly ramp_resync_mps keeps the ramp") {
+  EnvelopeLimits l = limits();
+  l.ramp_resync_mps = 0.25;  // binary-exact, so the difference below is exactly the threshold
+  Envelope e(l);
+  e.reset({1.5, 0.0});
+  CHECK_FALSE(e.resync_stop(1.25));
+  CHECK(e.last().speed_mps == 1.5);
+  CHECK(e.resync_stop(1.0));
+  CHECK(e.last().speed_mps == 1.0);
+  e.reset({-1.5, 0.0});
+  CHECK_FALSE(e.resync_stop(-1.25));
+  CHECK(e.resync_stop(-1.0));
+  CHECK(e.last().speed_mps == -1.0);
 }
 
 TEST_CASE("Envelope: representation names") {

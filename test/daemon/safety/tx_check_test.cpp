@@ -265,3 +265,162 @@ TEST_CASE("TxCheck: a refusal changes nothing; sent() ignores what it cannot dec
   b.chk.sent(junk, b.now);
   CHECK(b.ok(motion(0.1, 0.0)));
 }
+
+// Each limit at exactly its bound and one count beyond. The values are chosen so that the bound,
+// computed in double as the check computes it, equals the decoded frame value exactly: the cases
+// test the comparison itself, not float rounding.
+TEST_CASE("TxCheck: every 0x111 limit holds at exactly its bound, one count beyond refuses") {
+  SECTION("absolute speed, reverse") {
+    Bench b;
+    b.state = State::kActive;
+    b.v.linear_velocity_mps = -0.5;  // rolling back at the limit: no step
+    CHECK(b.ok(motion(-0.5, 0.0)));
+    CHECK(b.ok(motion(-0.501, 0.0)));
+    CHECK_FALSE(b.ok(motion(-0.502, 0.0)));
+  }
+  SECTION("steering rate from the measured angle, both ways") {
+    Bench b;
+    b.v.steering_angle_rad = 0.17099999999999999;  // - 0.021 is exactly 0.150
+    CHECK(b.ok(motion(0.0, 0.150)));
+    CHECK_FALSE(b.ok(motion(0.0, 0.149)));
+    b.v.steering_angle_rad = 0.17900000000000002;  // + 0.021 is exactly 0.200
+    CHECK(b.ok(motion(0.0, 0.200)));
+    CHECK_FALSE(b.ok(motion(0.0, 0.201)));
+  }
+  SECTION("a stale steering measurement is not a base; a fresh one is") {
+    Bench b;
+    b.v.steering_angle_rad = 0.1;
+    REQUIRE(b.send(motion(0.0, 0.1)));
+    b.v.steering_angle_rad = 0.3;  // the wheel was moved by hand
+    CHECK(b.ok(motion(0.0, 0.3)));
+    b.v.motion_t = b.now - 200ms;
+    CHECK_FALSE(b.ok(motion(0.0, 0.3)));
+    CHECK(b.ok(motion(0.0, 0.12)));
+  }
+  SECTION("a reversal within the acceleration limit") {
+    Bench b;
+    b.state = State::kActive;
+    REQUIRE(b.send(motion(0.0, 0.0)));
+    REQUIRE(b.send(motion(0.001, 0.0)));
+    CHECK(b.ok(motion(-0.101, 0.0)));  // |-0.101 - 0.001| = 5 m/s2 * 20 ms + 2 counts
+    CHECK_FALSE(b.ok(motion(-0.102, 0.0)));
+  }
+  SECTION("engaged, rising from the last frame and from the measured speed") {
+    Bench b;
+    b.state = State::kActive;
+    REQUIRE(b.send(motion(0.0, 0.0)));
+    REQUIRE(b.send(motion(0.009, 0.0)));
+    CHECK(b.ok(motion(0.111, 0.0)));
+    CHECK_FALSE(b.ok(motion(0.112, 0.0)));
+    Bench m;
+    m.state = State::kActive;
+    REQUIRE(m.send(motion(0.0, 0.0)));
+    m.v.linear_velocity_mps = 0.19799999999999998;  // + 0.102 is exactly 0.300
+    CHECK(m.ok(motion(0.300, 0.0)));
+    CHECK_FALSE(m.ok(motion(0.301, 0.0)));
+    // A measurement the other way, or a stale one, is no base to rise from.
+    m.v.linear_velocity_mps = -0.5;
+    CHECK_FALSE(m.ok(motion(0.3, 0.0)));
+    m.v.linear_velocity_mps = 0.5;
+    m.v.motion_t = m.now - 200ms;
+    CHECK_FALSE(m.ok(motion(0.3, 0.0)));
+  }
+  SECTION("engaged, reversing from rest along a measured reverse roll") {
+    Bench b;
+    b.state = State::kActive;
+    REQUIRE(b.send(motion(0.0, 0.0)));
+    b.v.linear_velocity_mps = -0.3;
+    CHECK(b.ok(motion(-0.4, 0.0)));
+    CHECK_FALSE(b.ok(motion(-0.41, 0.0)));
+  }
+  SECTION("engaged, falling") {
+    Bench b;
+    b.state = State::kActive;
+    b.v.linear_velocity_mps = 0.1;
+    REQUIRE(b.send(motion(0.0, 0.0)));
+    REQUIRE(b.send(motion(0.1, 0.0)));
+    CHECK(b.ok(motion(0.048, 0.0)));  // 0.1 - 2.5 m/s2 * 20 ms - 2 counts
+    CHECK_FALSE(b.ok(motion(0.047, 0.0)));
+  }
+  SECTION("in a stop: never rising, falling at stop_decel, the wheel held to one count") {
+    Bench b;
+    b.state = State::kActive;
+    b.v.linear_velocity_mps = 0.2;
+    REQUIRE(b.send(motion(0.0, 0.0)));
+    REQUIRE(b.send(motion(0.1, 0.0)));
+    b.state = State::kControlledStop;
+    CHECK(b.ok(motion(0.101, 0.0)));
+    CHECK_FALSE(b.ok(motion(0.102, 0.0)));
+    CHECK(b.ok(motion(0.1, 0.001)));
+    CHECK_FALSE(b.ok(motion(0.1, 0.002)));
+    Bench s;
+    s.state = State::kActive;
+    s.v.linear_velocity_mps = 0.4;
+    REQUIRE(s.send(motion(0.0, 0.0)));
+    REQUIRE(s.send(motion(0.1, 0.0)));
+    REQUIRE(s.send(motion(0.2, 0.0)));
+    s.state = State::kControlledStop;
+    CHECK(s.ok(motion(0.098, 0.0)));  // 0.2 - 5 m/s2 * 20 ms - 2 counts
+    CHECK_FALSE(s.ok(motion(0.097, 0.0)));
+    s.state = State::kActive;
+    REQUIRE(s.send(motion(0.3, 0.0)));
+    s.state = State::kControlledStop;
+    s.v.linear_velocity_mps = 0.202;  // slower than the last frame: from the measured speed
+    CHECK(s.ok(motion(0.1, 0.0)));
+    CHECK_FALSE(s.ok(motion(0.099, 0.0)));
+  }
+  SECTION("in a stop from below the last frame, the speed still never rises") {
+    Bench b;
+    b.state = State::kActive;
+    b.v.linear_velocity_mps = 0.5;
+    REQUIRE(b.send(motion(0.0, 0.0)));
+    REQUIRE(b.send(motion(0.5, 0.0)));
+    b.state = State::kFault;
+    CHECK_FALSE(b.ok(motion(0.6, 0.0)));
+  }
+}
+
+TEST_CASE("TxCheck: freshness and standstill at exactly their bounds") {
+  Bench b;
+  b.v.motion_t = b.now - 100ms;  // motion_feedback_timeout: still fresh, at rest
+  CHECK(b.ok(enable()));
+  b.v.motion_t = b.now - 100ms - 1ns;
+  CHECK_FALSE(b.ok(enable()));
+  b.v.motion_t = b.now;
+  b.v.linear_velocity_mps = 0.05;  // standstill_mps: not standstill
+  CHECK_FALSE(b.ok(enable()));
+  b.v.linear_velocity_mps = -0.0499;
+  CHECK(b.ok(enable()));
+  // CAN mode known from a 0x211 exactly system_feedback_timeout old.
+  Bench m;
+  REQUIRE(m.send(motion(0.0, 0.0)));
+  m.state = State::kActive;
+  m.v.system_t = m.now - 500ms;
+  CHECK(m.ok(motion(0.05, 0.0)));
+  m.v.system_t = m.now - 500ms - 1ns;
+  CHECK_FALSE(m.ok(motion(0.05, 0.0)));
+}
+
+TEST_CASE("TxCheck: every reserved and padding byte is checked") {
+  Bench b;
+  for (std::size_t i = 2; i < 6; ++i) {
+    bridge::CanFrame f = motion(0.0, 0.0);
+    f.data[i] = 0x80;
+    CHECK(b.check(f).view() == "0x111 with non-zero reserved bytes");
+  }
+  b.v.steering_angle_rad = -0.3;  // steering fills B6..B7 (and speed B0..B1) of a valid 0x111
+  CHECK(b.ok(motion(0.0, -0.3)));
+  b.state = State::kFault;
+  REQUIRE(b.send(motion(0.0, -0.3)));
+  for (std::size_t i = 1; i < 8; ++i) {
+    bridge::CanFrame e = enable();
+    e.data[i] = 0x01;
+    b.state = State::kReady;
+    CHECK(b.check(e).view() == "0x421 with non-zero padding");
+    bridge::CanFrame c = clear();
+    c.data[i] = 0x01;
+    b.state = State::kFault;
+    CHECK(b.check(c).view() == "0x441 with non-zero padding");
+  }
+  CHECK(b.ok(clear()));
+}

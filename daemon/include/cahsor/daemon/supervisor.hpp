@@ -229,7 +229,7 @@ class Supervisor {
 
   // Detection, one source each.
   void detect_human(const SupervisorInputs& in, Detection& d) const;
-  bool detect_sensors(const SupervisorInputs& in, Detection& d, Reason& why) const;
+  void detect_sensors(const SupervisorInputs& in, Detection& d, Reason& why) const;
   void detect_feedback(const SupervisorInputs& in, Detection& d) const;
   void detect_vehicle(const SupervisorInputs& in, Detection& d) const;
   void detect_can(const SupervisorInputs& in, Detection& d) const;
