@@ -8,8 +8,7 @@ ThreadSlot* HealthRegistry::add(std::string_view name, bool critical, bool start
   if (size_ == kMaxThreads) return nullptr;
   ThreadSlot& s = slots_[size_++];
   const std::size_t n = std::min(name.size(), s.name.size() - 1);
-  std::copy_n(name.data(), n, s.name.data());
-  s.name[n] = '\0';
+  std::copy_n(name.data(), n, s.name.data());  // a slot is used once: name{} stays terminated
   s.critical = critical && started;
   s.started = started;
   return &s;
@@ -17,7 +16,7 @@ ThreadSlot* HealthRegistry::add(std::string_view name, bool critical, bool start
 
 std::uint32_t HealthRegistry::stalled(MonoTime now, Duration timeout, MonoTime since) const {
   std::uint32_t mask = 0;
-  for (std::size_t i = 0; i < size_; ++i) {
+  for (std::size_t i = 0; i != size_; ++i) {
     const ThreadSlot& s = slots_[i];
     if (!s.critical) continue;
     const std::int64_t last = s.last_progress_ns.load(std::memory_order_acquire);
@@ -30,7 +29,7 @@ std::uint32_t HealthRegistry::stalled(MonoTime now, Duration timeout, MonoTime s
 bool ProgressGate::check() {
   bool all = true;
   std::uint32_t stuck = 0;
-  for (std::size_t i = 0; i < reg_.size(); ++i) {
+  for (std::size_t i = 0; i != reg_.size(); ++i) {
     const std::uint64_t l = reg_[i].loops.load(std::memory_order_relaxed);
     if (reg_[i].critical && (!primed_ || l == last_[i])) {
       all = false;

@@ -40,10 +40,12 @@ TEST_CASE("Stall detection: a critical thread without progress beyond the timeou
   reg.add("telemetry", false);
   const MonoTime start{50s};
   CHECK(reg.stalled(start + 150ms, 200ms, start) == 0);
+  CHECK(reg.stalled(start + 200ms, 200ms, start) == 0);
   CHECK(reg.stalled(start + 250ms, 200ms, start) == 0x3);  // never started counts from start
   a->progress(start + 240ms);
   b->progress(start + 100ms);
   CHECK(reg.stalled(start + 250ms, 200ms, start) == 0);
+  CHECK(reg.stalled(start + 300ms, 200ms, start) == 0);  // exactly the timeout: not yet
   CHECK(reg.stalled(start + 301ms, 200ms, start) == 0x2);
   CHECK(reg.stalled(start + 441ms, 200ms, start) == 0x3);
   CHECK(reg[0].view() == "control");

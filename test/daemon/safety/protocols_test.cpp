@@ -55,6 +55,10 @@ TEST_CASE("EnableProtocol: a first 0x421 that did not go out is retried on the n
   const MonoTime t0{5s};
   CHECK(p.due(t0, true, false));
   CHECK(p.due(t0 + 20ms, true, false));  // never sent: due again
+  // Within the first retry period of the clock too (nothing was ever sent, not "sent at 0").
+  EnableProtocol early(EnableProtocolConfig{1s});
+  CHECK(early.due(MonoTime{500ms}, true, false));
+  CHECK(early.due(MonoTime{520ms}, true, false));
 }
 
 namespace {
@@ -124,6 +128,9 @@ TEST_CASE("FaultClearProtocol: one at a time until answered or the retry passed"
   b.view.now += 500ms;
   CHECK(b.ask());  // the retry period passed
   b.p.on_sent(b.view.now);
+  b.v.system_t = b.view.now;  // a 0x211 stamped with the 0x441 itself is no answer to it
+  CHECK_FALSE(b.ask(FaultClearSource::kNone));
+  CHECK(b.event.code == ReasonCode::kNone);
   b.v.system_t = b.view.now + 100ms;  // the answer: the next 0x211
   b.view.now += 100ms;
   b.view.vehicle_fault = false;
