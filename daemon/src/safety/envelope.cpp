@@ -125,9 +125,9 @@ void Envelope::commit() noexcept {
 
 bool Envelope::resync_stop(double measured_mps) noexcept {
   const double v0 = last_.speed_mps;
-  if (!std::isfinite(measured_mps) || v0 == 0.0) return false;
+  if (!std::isfinite(measured_mps)) return false;
   // Between zero and the last command: never raised, and on the other side of zero (or at it)
-  // there is nothing left to ramp down from.
+  // there is nothing left to ramp down from (nor from a zero command).
   const double toward = std::clamp(measured_mps, std::min(0.0, v0), std::max(0.0, v0));
   if (std::fabs(v0) - std::fabs(toward) <= limits_.ramp_resync_mps) return false;
   last_.speed_mps = toward;
