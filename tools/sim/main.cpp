@@ -13,7 +13,8 @@
 //         --scenario YAML --fault SPEC --start X,Y,YAW --csv-every N
 //         --realtime / --fast, --recover S (put a rolled-over vehicle back after S seconds)
 // Drivers: human (aggressive, loop waypoints, via RC 0x241), collect (random aggressive, training
-// terrain only), replay:CSV (joystick track t,throttle,steer), maneuver:DUR:V:STEER,...
+// terrain only), explore (the same over every terrain type; heldout_location worlds only),
+// replay:CSV (joystick track t,throttle,steer), maneuver:DUR:V:STEER,...
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -47,7 +48,7 @@ void on_signal(int) {
   std::cerr
       << "hunter-sim: " << why << "\n"
       << "usage: hunter-sim course|collect|hil|world [--driver "
-         "human|collect|replay:CSV|maneuver:SPEC|none]\n"
+         "human|collect|explore|replay:CSV|maneuver:SPEC|none]\n"
          "  [--duration S] [--csv PATH] [--csv-every N] [--log PATH] [--seed N]\n"
          "  [--world train|val|heldout_location] [--worlds YAML] [--course YAML]\n"
          "  [--terrain YAML] [--vehicle YAML] [--sensors YAML] [--start X,Y,YAW]\n"

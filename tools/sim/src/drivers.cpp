@@ -68,13 +68,21 @@ DriveCommand LineDriver::command(const TruthState& s, double) {
 }
 
 // ---------------------------------------------------------------- data collection
-CollectDriver::CollectDriver(const Terrain& terrain, const VehicleParams& v, std::uint64_t seed)
-    : terrain_(terrain), v_(v), rng_(hash64(seed ^ 0xC011ull)) {}
+CollectDriver::CollectDriver(const Terrain& terrain, const VehicleParams& v, std::uint64_t seed,
+                             bool every_terrain)
+    : terrain_(terrain),
+      v_(v),
+      rng_(hash64(seed ^ (every_terrain ? 0xE4B1ull : 0xC011ull))),
+      every_terrain_(every_terrain) {}
+
+bool CollectDriver::drivable(double x, double y) const {
+  return every_terrain_ || terrain_.kind_at(x, y).training;
+}
 
 bool CollectDriver::route_clear(double x0, double y0, double x1, double y1) const {
   const double d = std::hypot(x1 - x0, y1 - y0);
   for (double f = 0; f <= 1.0; f += 0.5 / std::max(d, 0.5)) {
-    if (!terrain_.kind_at(x0 + f * (x1 - x0), y0 + f * (y1 - y0)).training) return false;
+    if (!drivable(x0 + f * (x1 - x0), y0 + f * (y1 - y0))) return false;
   }
   return true;
 }
@@ -83,7 +91,7 @@ void CollectDriver::nearest_training_cell(const TruthState& s, double& x, double
   const double cs = terrain_.cell_size();
   double best = 1e18;
   for (int cell = 0; cell < terrain_.rows() * terrain_.cols(); ++cell) {
-    if (!terrain_.kind_of_cell(cell).training) continue;
+    if (!every_terrain_ && !terrain_.kind_of_cell(cell).training) continue;
     const double cx = (cell % terrain_.cols() + 0.5) * cs, cy = (cell / terrain_.cols() + 0.5) * cs;
     const double d = std::hypot(cx - s.pos.x, cy - s.pos.y);
     if (d < best) {
@@ -100,6 +108,22 @@ void CollectDriver::pick_target(const TruthState& s) {
   // A target on training terrain at least 6 m away whose straight route stays on training
   // terrain; failing that (cornered by held-out cells), the nearest training cell's centre.
   bool found = false;
+  if (every_terrain_) {
+    // Exploring: every other target inside a held-out cell, so that an evaluation drive sees
+    // as much unknown terrain as known.
+    std::vector<int> held;
+    for (int cell = 0; cell < terrain_.rows() * terrain_.cols(); ++cell)
+      if (!terrain_.kind_of_cell(cell).training) held.push_back(cell);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    if (!held.empty() && u(rng_) < 0.5) {
+      const int cell =
+          held[static_cast<std::size_t>(u(rng_) * static_cast<double>(held.size())) % held.size()];
+      const double cs = terrain_.cell_size();
+      tx_ = (cell % terrain_.cols() + 0.15 + 0.7 * u(rng_)) * cs;
+      ty_ = (cell / terrain_.cols() + 0.15 + 0.7 * u(rng_)) * cs;
+      found = std::hypot(tx_ - s.pos.x, ty_ - s.pos.y) >= 3.0;
+    }
+  }
   for (int attempt = 0; attempt < 200 && !found; ++attempt) {
     const double x = ux(rng_), y = uy(rng_);
     if (std::hypot(x - s.pos.x, y - s.pos.y) < 6.0 || !route_clear(s.pos.x, s.pos.y, x, y))
@@ -135,9 +159,7 @@ double CollectDriver::held_out_ahead(const TruthState& s) const {
   double out_at = 1e9;
   for (const double off : {0.0, 0.8, -0.8}) {
     for (double d = 0.5; d <= look && d < out_at; d += 0.5) {
-      if (!terrain_
-               .kind_at(s.pos.x + d * std::cos(s.yaw + off), s.pos.y + d * std::sin(s.yaw + off))
-               .training)
+      if (!drivable(s.pos.x + d * std::cos(s.yaw + off), s.pos.y + d * std::sin(s.yaw + off)))
         out_at = d;
     }
   }
@@ -152,7 +174,7 @@ DriveCommand CollectDriver::leave_held_out(const TruthState& s) {
     const double a = k * M_PI / 8;
     for (double d = 0.5; d < best && d < 20; d += 0.5) {
       const double x = s.pos.x + d * std::cos(a), y = s.pos.y + d * std::sin(a);
-      if (terrain_.cell_at(x, y) >= 0 && terrain_.kind_at(x, y).training) {
+      if (terrain_.cell_at(x, y) >= 0 && drivable(x, y)) {
         best = d;
         tx_ = s.pos.x + (d + 2) * std::cos(a);
         ty_ = s.pos.y + (d + 2) * std::sin(a);
@@ -173,7 +195,7 @@ DriveCommand CollectDriver::command(const TruthState& s, double t) {
   if (t >= m_end_) pick_manoeuvre(t);
   // On held-out terrain or off the course (a slide carried it there): leave it first, then a
   // fresh target.
-  if (!terrain_.kind_at(s.pos.x, s.pos.y).training || terrain_.cell_at(s.pos.x, s.pos.y) < 0) {
+  if (!drivable(s.pos.x, s.pos.y) || terrain_.cell_at(s.pos.x, s.pos.y) < 0) {
     leaving_ = true;
     return leave_held_out(s);
   }

@@ -71,6 +71,11 @@ SimConfig run_config(const RunOptions& o) {
     cfg = load_config(vehicle, w.base_course, sensors, o.seed, o.terrain);
     cfg.course = world_course(w, world, o.seed, cfg.course);
   }
+  // The explore driver goes onto held-out terrain types: only where nothing is trained on.
+  if (o.driver == "explore" && cfg.course.world_set != "heldout_location")
+    throw ConfigError(
+        "the explore driver drives held-out terrain: only in world set "
+        "'heldout_location' (--world heldout_location --seed N)");
   if (o.start) cfg.course.start = *o.start;
   return cfg;
 }
@@ -95,8 +100,8 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
   std::unique_ptr<Driver> driver;
   if (o.driver == "human")
     driver = std::make_unique<AggressiveHuman>(terrain, cfg.vehicle, o.laps);
-  else if (o.driver == "collect")
-    driver = std::make_unique<CollectDriver>(terrain, cfg.vehicle, cfg.seed);
+  else if (o.driver == "collect" || o.driver == "explore")
+    driver = std::make_unique<CollectDriver>(terrain, cfg.vehicle, cfg.seed, o.driver == "explore");
   else if (o.driver.rfind("replay:", 0) == 0)
     driver = std::make_unique<JoystickReplay>(o.driver.substr(7), cfg.vehicle);
   else if (o.driver.rfind("line:", 0) == 0)
@@ -107,6 +112,9 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
   else if (o.driver != "none")
     throw ConfigError("unknown driver '" + o.driver + "'");
   const bool hil = o.mode == "hil";
+  // The collection drivers: stuck or rolled-over runs are put back (on training ground for
+  // collect, anywhere for explore).
+  const bool collecting = driver && (driver->name() == "collect" || driver->name() == "explore");
   // Without a daemon the scripted human drives the vehicle directly in RC mode; in HIL the RC
   // is in command mode (SWB up) so the daemon reads the sticks on 0x241 and commands on 0x111.
   const bool via_rc = hil || (driver && driver->name() == "human");
@@ -234,7 +242,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
       std::uniform_real_distribution<double> ux(4.0, terrain.width() - 4.0),
           uy(4.0, terrain.depth() - 4.0), uyaw(-M_PI, M_PI);
       double rx = world.state().pos.x, ry = world.state().pos.y;
-      if (driver && driver->name() == "collect") {
+      if (collecting && driver->name() == "collect") {
         for (int k = 0; k < 32; ++k) {
           rx = ux(reset_rng);
           ry = uy(reset_rng);
@@ -248,7 +256,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
       // A collection run that wedges the vehicle between stones or high-centres it on one would
       // record minutes of standing still: after 5 s with under 1 m of progress it is carried
       // off, like one that rolled over.
-      if (driver && driver->name() == "collect" && tn - progress_t >= 5.0) {
+      if (collecting && tn - progress_t >= 5.0) {
         const auto& p = world.state().pos;
         const bool stuck = !reset && std::hypot(p.x - progress_x, p.y - progress_y) < 1.0;
         if (stuck) {

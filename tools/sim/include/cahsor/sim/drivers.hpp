@@ -67,13 +67,17 @@ double pursuit_steer(const TruthState& s, double tx, double ty, double wheelbase
 // steps up to full speed) over every *training* terrain; routes avoid held-out cells, and a
 // manoeuvre that would carry the vehicle onto one is cut short (it slows and steers for a
 // target whose route is clear).
+// With `every_terrain` ("explore"), the same driving over every type, held-out gravel and mud
+// included: the evaluation drive of a held-out location, where a model meets unknown terrain.
 class CollectDriver : public Driver {
  public:
-  CollectDriver(const Terrain& terrain, const VehicleParams& v, std::uint64_t seed);
+  CollectDriver(const Terrain& terrain, const VehicleParams& v, std::uint64_t seed,
+                bool every_terrain = false);
   DriveCommand command(const TruthState& s, double t) override;
-  std::string name() const override { return "collect"; }
+  std::string name() const override { return every_terrain_ ? "explore" : "collect"; }
 
  private:
+  bool drivable(double x, double y) const;  // a terrain type this driver may drive on
   void pick_target(const TruthState& s);
   void pick_manoeuvre(double t);
   bool route_clear(double x0, double y0, double x1, double y1) const;  // all training terrain
@@ -88,6 +92,7 @@ class CollectDriver : public Driver {
   int kind_ = 0;          // 0 cruise to target, 1 hard turn, 2 slalom, 3 brake-and-go
   bool leaving_ = false;  // was on held-out terrain
   double m_end_ = 0, m_dir_ = 1, m_freq_ = 0.5;
+  bool every_terrain_ = false;
 };
 
 // The scripted aggressive human of the loop course: full speed everywhere (rocks included),
