@@ -1,5 +1,5 @@
 # Tests, one folder per area, each with its own CMakeLists.txt:
-#   can/ sensors/ models/ features/ dataset/ daemon/ sim/ integration/ fuzz/ systemd/ vm/
+#   can/ sensors/ models/ features/ dataset/ train/ daemon/ sim/ integration/ fuzz/ systemd/ vm/
 # Helpers for the areas:
 #   cahsor_catch_test(<name> <dir> LIBS ... [LABELS ...] [PREFIX <p>] [NETNS] [GLOB <pattern>]
 #                     [DEFINES ...] [PROPERTIES ...]): a Catch2 binary from <dir>/<pattern>
@@ -53,7 +53,7 @@ function(cahsor_catch_test name dir)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_labels_file})
 endfunction()
 
-set(_areas can sensors models features dataset daemon sim integration systemd vm demo)
+set(_areas can sensors models features dataset train daemon sim integration systemd vm demo)
 if(CAHSOR_MODELS_ONLY)
   set(_areas models)
 endif()

@@ -138,7 +138,7 @@ class Pipeline:
         todo = [r for r in self.runs() if not (self.a.resume and os.path.exists(r[5] + ".done"))]
         total = sum(r[4] for r in todo)
         bar = Bar("collect (sim s)", int(total))
-        sim = self.tool("tools/sim/hunter-sim")
+        sim = self.a.sim_tool or self.tool("tools/sim/hunter-sim")
 
         def one(r):
             key, world, driver, seed, secs, logf = r
@@ -238,7 +238,7 @@ class Pipeline:
         vec = self.path("vectors_tron.cahw")
         env = {"PYTHONPATH": os.path.join(REPO, "tools", "train"), "PYTHONDONTWRITEBYTECODE": "1"}
         run([PY, "-m", "cahsor_nets.golden", "--weights", w, "--out", vec], self.path("golden.log"), env)
-        test = self.tool("test/models/test_models_golden")
+        test = self.a.golden_test or self.tool("test/models/test_models_golden")
         golden_dir = os.path.join(self.build, "models_golden")
         if not os.path.exists(os.path.join(golden_dir, "weights_seed7.cahw")):
             # The golden tests also read the random-weight pair of their fixture.
@@ -288,6 +288,9 @@ def main(argv=None) -> int:
     ap.add_argument("--nproc", type=int, default=1, help="training processes (torchrun, DDP)")
     ap.add_argument("--variants", default="all")
     ap.add_argument("--dataset-tool", default=None, help="a cahsor-dataset binary (default: the build's)")
+    ap.add_argument("--sim-tool", default=None, help="a hunter-sim binary (default: the build's)")
+    ap.add_argument("--golden-test", default=None,
+                    help="the test_models_golden binary for --quick's check (default: the build's)")
     ap.add_argument("--until", choices=["dataset"], help="stop after this stage")
     ap.add_argument("--ddp-check", action="store_true", help="also train TRON on 1 and on 2 processes")
     a = ap.parse_args(argv)
