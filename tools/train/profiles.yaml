@@ -55,11 +55,19 @@ quick:
     heads: {epochs: 2, batch: 32, lr: 5.0e-4, weight_decay: 0.01, amsgrad: true}
     e2e: {epochs: 1, batch: 32, lr: 5.0e-4, weight_decay: 0.01, amsgrad: true}
 
-# The scale-out check (cahsor_train.ddp_check): TRON and the VSI heads on 1 and on 2 processes.
+# The scale-out check (cahsor_train.ddp_check): TRON and the VSI heads on 1 and on 2 processes,
+# on data of its own (tools/train-all --profile ddp --until dataset), small enough to train twice.
 ddp:
+  collect:
+    train: {seeds: [1, 2], seconds: 45}
+    val: {seeds: [101], seconds: 30}
+    heldout: {seeds: [901], seconds: 20}
+  dataset:
+    sampling: {rate_hz: 5.0}
+    output: {shard_samples: 32}
   train:
-    tron: {epochs: 2, batch: 128, lr: 5.0e-4, weight_decay: 5.0e-5}
-    heads: {epochs: 10, batch: 256, lr: 5.0e-4, weight_decay: 0.01, amsgrad: true}
+    tron: {epochs: 4, batch: 32, lr: 5.0e-4, weight_decay: 5.0e-5}
+    heads: {epochs: 10, batch: 64, lr: 5.0e-4, weight_decay: 0.01, amsgrad: true}
 
 # Unit tests on the synthetic fixture (cahsor_train/synthetic.py).
 test:

@@ -84,7 +84,7 @@ def card(study_dir: str, weights: str, out: str, pipeline: dict | None = None) -
     te = z["terrain_eval"]
     w(f"Samples at 5 Hz after the builder's flags: {s['train']} training (training types of the "
       f"train worlds), {s['val']} validation (val worlds: model selection), {s['eval']} held-out "
-      "(new-location worlds 901-904: " + ", ".join(f"{n} {int((te == i).sum())}" for i, n in enumerate(TERRAINS)) + ").")
+      f"(new-location worlds {', '.join(str(int(w)) for w in np.unique(z['world_eval']))}: " + ", ".join(f"{n} {int((te == i).sum())}" for i, n in enumerate(TERRAINS)) + ").")
     w("")
     w("## Training")
     w("")

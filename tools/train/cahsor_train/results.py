@@ -142,7 +142,8 @@ class Page:
         self.w()
         self.data_section(pipeline)
         # ---- Table 2
-        self.w("## Table 2 analog: held-out locations (worlds 901-904), training terrain types")
+        ws = lambda k: ", ".join(str(int(w)) for w in np.unique(z[k]))  # noqa: E731
+        self.w(f"## Table 2 analog: held-out locations (worlds {ws('world_eval')}), training terrain types")
         self.w()
         self.w("Test MSE of the standardised labels on the new-location worlds (another layout, "
                "autumn palette, low sun), pavement, grass and rocks only. Selection (the epoch of "
@@ -156,7 +157,7 @@ class Page:
         self.summary["table2"] = t2
         self.ordering(t2)
         # ---- val
-        self.w("## Validation worlds (101-104, what the selection saw)")
+        self.w(f"## Validation worlds ({ws('world_val')}, what the selection saw)")
         self.w()
         tv = self.losses("val", None)
         self.table(tv)
