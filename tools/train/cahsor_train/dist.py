@@ -20,6 +20,19 @@ import torch
 import torch.distributed as dist
 
 
+def torchrun(python: str, nproc: int, module: str, args: list[str], log_dir: str) -> list[str]:
+    """The torchrun command line for `python -m module args` on nproc local processes.
+
+    The std-stream options are spelled as per-rank maps (stdout teed to the console and to
+    log_dir) because torch 1.13 on Python 3.11 cannot parse the single-number form, default
+    included: its Std.from_str looks the value up by iterating a Flag enum, which no longer
+    yields the zero member (NONE) or the combined one (ALL), and torchrun dies with
+    "'NoneType' object has no attribute 'get'"."""
+    streams = ",".join(f"{r}:1" for r in range(nproc))
+    return [python, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={nproc}",
+            "--redirects", streams, "--tee", streams, "--log_dir", log_dir, "-m", module, *args]
+
+
 class Dist:
     def __init__(self):
         self.world = int(os.environ.get("WORLD_SIZE", "1"))

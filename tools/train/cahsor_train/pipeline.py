@@ -33,6 +33,7 @@ import time
 
 import yaml
 
+from .dist import torchrun
 from .progress import Bar
 from .study import PROFILES, load_profile
 
@@ -191,8 +192,7 @@ class Pipeline:
                 "--profile", self.a.profile, "--profiles", self.a.profiles, "--variants", self.a.variants]
         env = {"PYTHONPATH": os.path.join(REPO, "tools", "train"), "PYTHONDONTWRITEBYTECODE": "1"}
         if self.a.nproc > 1:
-            cmd = [PY, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={self.a.nproc}",
-                   "-m", "cahsor_train.study", *args]
+            cmd = torchrun(PY, self.a.nproc, "cahsor_train.study", args, self.path("torchrun"))
         else:
             cmd = [PY, "-m", "cahsor_train.study", *args]
         e = dict(os.environ)
