@@ -61,40 +61,37 @@ def _seed(base: int, name: str) -> int:
 def load_split(name: str, directory: str, logs: str, cache_dir: str, d: Dist, training: bool,
                shard: bool) -> tuple[Split, dsmod.Dataset]:
     """A dataset directory as a Split: usable samples (dataset.usable) whose persistence source is
-    usable too; training and validation splits keep only training terrain types. With `shard`,
-    this rank's shards only."""
+    usable too; training and validation splits keep only training terrain types. With `shard`
+    (under torchrun), this rank's shards only; which samples are usable is decided on the whole
+    dataset first, so that N ranks together train on exactly the samples one process does (a
+    persistence source in another rank's shard counts)."""
     m, _ = dsmod.read_manifest(directory)
-    shards = d.shard(len(m["shards"])) if shard else None
-    ds = dsmod.load(directory, shards=shards)
-    # The truth is read for the whole log set once (rank 0 writes the cache first).
     cache = os.path.join(cache_dir, f"truth_{name}.npz")
-    if shard and d.enabled:
-        full = dsmod.load(directory, arrays=("time_s", "flags"))
-        if d.main:
-            dsmod.truth_for(full, logs, cache)
-        d.barrier()
-        tr = dsmod.truth_for(full, logs, cache)
-        offs = np.cumsum([0] + [s["samples"] for s in m["shards"]])
-        take = np.concatenate([np.arange(offs[i], offs[i + 1]) for i in shards]) if shards else \
-            np.zeros(0, np.int64)
-        ds.truth = {k: (v[take] if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == offs[-1] else v)
-                    for k, v in tr.items()}
-        ds.truth["terrain_id"] = np.where(ds.truth["truth_dt_s"] > 0.01, -1,
-                                          ds.truth["terrain_id"]).astype(np.int8)
-    else:
-        if d.main or not d.enabled:
-            dsmod.attach_truth(ds, logs, cache)
-        d.barrier()
-        if not ds.truth:
-            dsmod.attach_truth(ds, logs, cache)
-    ok = dsmod.usable(ds)
-    ok &= ds.truth["terrain_id"] >= 0
+    light = dsmod.load(directory, arrays=tuple(a for a in dsmod.ARRAYS if a != "patches"))
+    if d.main or not d.enabled:
+        dsmod.attach_truth(light, logs, cache)  # rank 0 writes the cache first
+    d.barrier()
+    if not light.truth:
+        dsmod.attach_truth(light, logs, cache)
+    ok = dsmod.usable(light)
+    ok &= light.truth["terrain_id"] >= 0
     if training:
-        ok &= ds.truth["training"]
-    src = dsmod.persistence_source(ds)
+        ok &= light.truth["training"]
+    src = dsmod.persistence_source(light)
     ok &= (src >= 0) & ok[np.maximum(src, 0)]
-    idx = np.nonzero(ok)[0]
-    return make_split(name, ds, idx, src), ds
+    if not (shard and d.enabled):
+        ds = dsmod.load(directory)
+        ds.truth = light.truth
+        return make_split(name, ds, np.nonzero(ok)[0], src), ds
+    shards = d.shard(len(m["shards"]))
+    offs = np.cumsum([0] + [s["samples"] for s in m["shards"]])
+    take = np.concatenate([np.arange(offs[i], offs[i + 1]) for i in shards]) if shards else \
+        np.zeros(0, np.int64)
+    ds = dsmod.load(directory, shards=shards)
+    ds.truth = {k: (v[take] if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == len(light) else v)
+                for k, v in light.truth.items()}
+    # The persistence baseline is evaluated on unsharded splits only; a training shard has none.
+    return make_split(name, ds, np.nonzero(ok[take])[0], None), ds
 
 
 def onehot(split: Split) -> torch.Tensor:
