@@ -423,14 +423,19 @@ class Page:
             return
         self.w("## Scale-out: the same training on 2 processes (torchrun, gloo)")
         self.w()
-        self.w(f"`{ddp['command']}`: TRON pretraining and the VSI heads on the same data and seed, "
-               "global batch equal, one process with 2 threads against 2 processes with 1 thread each.")
+        self.w(f"`{ddp['command']}` on data of its own (`tools/train-all --profile ddp --until dataset`, "
+               "then `python3 -m cahsor_train.ddp_check`): TRON pretraining and the VSI heads, same "
+               "samples, seed and global batch; one process with 2 threads against 2 processes with "
+               "1 thread each, each rank on its half of the shards. The batches differ (each rank "
+               "draws its own order) and BatchNorm sees each rank's half batch, so the curves are "
+               "not identical, only alike. The times were taken at different loads of this shared "
+               "machine and are not a speed-up figure.")
         self.w()
-        self.w("| | processes | TRON val loss per epoch | TRON VSI heads val combined (best) | wall s |")
-        self.w("|---|---|---|---|---|")
+        self.w("| | processes | TRON train loss per epoch | TRON val loss per epoch | VSI heads val combined (best) | study s |")
+        self.w("|---|---|---|---|---|---|")
         for r in ddp["runs"]:
-            self.w(f"| {r['name']} | {r['processes']} | {', '.join(fmt(v, 2) for v in r['ssl_val'])} | "
-                   f"{fmt(r['heads_val'])} | {r['seconds']:.0f} |")
+            self.w(f"| {r['name']} | {r['processes']} | {', '.join(fmt(v, 0) for v in r['ssl_train'])} | "
+                   f"{', '.join(fmt(v, 0) for v in r['ssl_val'])} | {fmt(r['heads_val'])} | {r['seconds']:.0f} |")
         self.w()
 
     def timings(self):
