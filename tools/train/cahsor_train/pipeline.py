@@ -13,6 +13,8 @@ Stages (each with a progress bar, each timed):
            explore), 5 Hz samples
   study    cahsor_train.study: every variant and baseline, the shipped model (torchrun when
            --nproc > 1)
+  ddp      with --ddp-check: the profile ddp's own small data, then cahsor_train.ddp_check (the
+           same training on 1 and on 2 processes) for the results page
   results  cahsor_train.results: tools/train/RESULTS.md + tools/train/results/*.png, the
            weight file to models/weights/cahsor_tron.cahw and models/MODEL_CARD.md
 With --quick (profile quick) everything stays in the work directory and the last stage instead
@@ -202,9 +204,18 @@ class Pipeline:
             raise SystemExit(f"train-all: the study failed ({r.returncode})")
 
     def do_ddp_check(self):
+        """The scale-out check on data of its own (profile ddp, small enough to train twice)."""
         from . import ddp_check
-        ddp_check.run_check(self.path("data"), self.path("logs"), self.path("ddp"), self.path("ddp.json"),
-                            self.a.profiles)
+        sub = self.path("ddp")
+        cmd = [PY, "-m", "cahsor_train.pipeline", "--profile", "ddp", "--profiles", self.a.profiles,
+               "--until", "dataset", "--no-build", "--build", self.build, "--work", sub,
+               "--jobs", str(self.a.jobs)]
+        for opt, v in (("--sim-tool", self.a.sim_tool), ("--dataset-tool", self.a.dataset_tool)):
+            if v:
+                cmd += [opt, v]
+        run(cmd, self.path("ddp-data.log"), {"PYTHONPATH": os.path.join(REPO, "tools", "train")})
+        ddp_check.run_check(os.path.join(sub, "data"), os.path.join(sub, "logs"), os.path.join(sub, "runs"),
+                            self.path("ddp.json"), self.a.profiles)
 
     # ---------------------------------------------------------------- results
     def results_md(self) -> str:
