@@ -95,7 +95,7 @@ def card(study_dir: str, weights: str, out: str, pipeline: dict | None = None) -
     w(f"- Heads: {h['heads']['epochs']} epochs, batch {h['heads']['batch']}, AdamW lr {h['heads']['lr']}, "
       f"weight decay {h['heads']['weight_decay']}, amsgrad; loss 0.3·sliding + 0.4·roll + 0.4·bumpiness "
       "MSE of standardised labels; a random view's ψ per step.")
-    w(f"- Selected epochs (lowest loss on the val worlds): {json.dumps(tr.get('best_epochs', {}))}. "
+    w(f"- Selected epochs, counted from 1 (lowest loss on the val worlds): {json.dumps({k: v + 1 for k, v in tr.get('best_epochs', {}).items()})}. "
       "The held-out worlds were never used to choose anything.")
     w("")
     w("## Metrics (MSE of standardised labels; combined = 0.3·sliding + 0.4·roll + 0.4·bumpiness)")
