@@ -137,7 +137,7 @@ bool has_flag(std::int64_t flags, std::int16_t code) {
 std::string flag_names(std::int64_t flags) {
   std::string s;
   for (std::int16_t c = 20; c < 60; ++c) {
-    if (has_flag(flags, c)) s += (s.empty() ? "" : "+") + std::string(reason_name(c));
+    if (has_flag(flags, c)) s.append(s.empty() ? "" : "+").append(reason_name(c));
   }
   return s.empty() ? "none" : s;
 }

@@ -233,10 +233,12 @@ int main(int argc, char** argv) {
       for (const fm::Row* r : select(list)) {
         if (r->reaction == fm::Reaction::kNotApplicable) continue;
         std::string f, d;
+        // Appended piece by piece: `literal + std::string&&` trips GCC 12's -Wrestrict (bug
+        // 105651).
         for (const auto& s : r->faults)
-          f += (f.empty() ? "" : " ") + std::string("--fault ") + s;
+          f.append(f.empty() ? "" : " ").append("--fault ").append(s);
         for (const auto& s : r->daemon_sets)
-          d += (d.empty() ? "" : " ") + std::string("--set ") + s;
+          d.append(d.empty() ? "" : " ").append("--set ").append(s);
         std::printf("%s\t%s\t%s\n", r->name.c_str(), f.c_str(), d.empty() ? "-" : d.c_str());
       }
       return 0;

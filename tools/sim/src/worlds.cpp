@@ -169,8 +169,8 @@ CourseParams world_course(const WorldSets& worlds, const std::string& set_name, 
   const WorldSet& set = worlds.set(set_name);
   if (!set.has(seed)) {
     std::string list;
-    for (const auto s : set.seeds)
-      list += (list.empty() ? "" : " ") + std::to_string(s);
+    for (const auto s : set.seeds)  // (`literal + std::string&&` trips GCC 12's -Wrestrict)
+      list.append(list.empty() ? "" : " ").append(std::to_string(s));
     throw ConfigError(worlds.path + ": seed " + std::to_string(seed) + " is not in world set '" +
                       set_name + "' (seeds: " + list + ")");
   }
