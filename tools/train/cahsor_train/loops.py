@@ -241,6 +241,27 @@ def predict_heads(heads: nn.Module, rep: torch.Tensor | None, cmd: torch.Tensor,
     return torch.cat(out) if out else torch.zeros(0, 3)
 
 
+def _head_loss_setup(train: Split, val: Split, stats: dict, hp: Hyper, d: Dist, seed: int,
+                     label: str):
+    """What every head-loss loop needs: local batch, sample count, steps per epoch (the same on
+    every rank), standardised labels of both splits, this rank's batch generator."""
+    lb = _local_batch(hp, d)
+    n = len(train)
+    steps = d.all_min(n // lb)
+    if steps == 0:
+        raise ValueError(f"{label}: fewer than {lb} training samples")
+    g = torch.Generator().manual_seed(seed * 1000 + d.rank)
+    return lb, n, steps, z_labels(train.labels, stats), z_labels(val.labels, stats), g
+
+
+def _record_epoch(hist: dict, train_loss: float, vl: torch.Tensor, per: torch.Tensor,
+                  seconds: float) -> None:
+    hist["train_loss"].append(train_loss)
+    hist["val_loss"].append(float(vl))
+    hist["val_per_head"].append(per.tolist())
+    hist["seconds"].append(seconds)
+
+
 def train_heads(rep_dim: int | None, rep_train: torch.Tensor | None, views: torch.Tensor,
                 train: Split, rep_val: torch.Tensor | None, val: Split, stats: dict, hp: Hyper,
                 d: Dist, seed: int, label: str, progress: bool = True) -> tuple[nn.Module, Result]:
@@ -253,14 +274,7 @@ def train_heads(rep_dim: int | None, rep_train: torch.Tensor | None, views: torc
     model = _wrap(HeadsNet(heads), d)
     params = list(heads.parameters())
     opt = _optimizer(params, hp)
-    lb = _local_batch(hp, d)
-    n = len(train)
-    steps = d.all_min(n // lb)
-    if steps == 0:
-        raise ValueError(f"{label}: fewer than {lb} training samples")
-    y = z_labels(train.labels, stats)
-    yv = z_labels(val.labels, stats)
-    g = torch.Generator().manual_seed(seed * 1000 + d.rank)
+    lb, n, steps, y, yv, g = _head_loss_setup(train, val, stats, hp, d, seed, label)
     hist = {"train_loss": [], "val_loss": [], "val_per_head": [], "seconds": []}
     best, best_state, best_epoch = math.inf, None, -1
     t_start = time.monotonic()
@@ -280,10 +294,7 @@ def train_heads(rep_dim: int | None, rep_train: torch.Tensor | None, views: torc
             tot += float(loss)
         zv = predict_heads(heads, rep_val, val.cmd)
         vl, per = weighted_mse(zv, yv)
-        hist["train_loss"].append(tot / steps)
-        hist["val_loss"].append(float(vl))
-        hist["val_per_head"].append(per.tolist())
-        hist["seconds"].append(time.monotonic() - t0)
+        _record_epoch(hist, tot / steps, vl, per, time.monotonic() - t0)
         bar.update(1, f"train {tot / steps:.3f} val {float(vl):.3f}")
         if float(vl) < best or best_state is None:
             best, best_state, best_epoch = float(vl), contiguous_state(heads), ep
@@ -319,14 +330,7 @@ def train_e2e(rep: str, train: Split, val: Split, stats: dict, hp: Hyper, d: Dis
     model = _wrap(E2ENet(m), d)
     params = list(m.parameters())
     opt = _optimizer(params, hp)
-    lb = _local_batch(hp, d)
-    n = len(train)
-    steps = d.all_min(n // lb)
-    if steps == 0:
-        raise ValueError(f"{label}: fewer than {lb} training samples")
-    y = z_labels(train.labels, stats)
-    yv = z_labels(val.labels, stats)
-    g = torch.Generator().manual_seed(seed * 1000 + d.rank)
+    lb, n, steps, y, yv, g = _head_loss_setup(train, val, stats, hp, d, seed, label)
     hist = {"train_loss": [], "val_loss": [], "val_per_head": [], "seconds": []}
     best, best_state, best_epoch = math.inf, None, -1
     t_start = time.monotonic()
@@ -350,10 +354,7 @@ def train_e2e(rep: str, train: Split, val: Split, stats: dict, hp: Hyper, d: Dis
         m.eval()
         zv = predict_e2e(m, val, 256, d)
         vl, per = weighted_mse(zv, yv)
-        hist["train_loss"].append(tot / steps)
-        hist["val_loss"].append(float(vl))
-        hist["val_per_head"].append(per.tolist())
-        hist["seconds"].append(time.monotonic() - t0)
+        _record_epoch(hist, tot / steps, vl, per, time.monotonic() - t0)
         bar.close(f"train {tot / steps:.3f} val {float(vl):.3f}")
         if float(vl) < best or best_state is None:
             best, best_state, best_epoch = float(vl), contiguous_state(m), ep
