@@ -16,6 +16,7 @@
 #include "cahsor/daemon/mailbox.hpp"
 #include "cahsor/daemon/spsc_ring.hpp"
 #include "cahsor/daemon/supervisor.hpp"
+#include "cahsor/daemon/topics.hpp"
 
 namespace cahsor::daemon {
 
@@ -81,6 +82,12 @@ struct Channels {
   std::atomic<bool> shutdown{false};           // writer: main
   Mailbox<FaultClearRequest> fault_clear_lcm;  // writer: telemetry (LCM CAHSOR_FAULT_CLEAR)
   Mailbox<FaultClearRequest> fault_clear_rc;   // writer: CAN rx (RC switch gesture)
+
+  // ---- the learned parts (topics.hpp) ----
+  Mailbox<ImuWindow> imu_window;                // writer: IMU thread
+  Mailbox<PoseEstimate> pose;                   // writer: the pose estimator
+  Mailbox<RepresentationTopic> representation;  // writer: perception
+  Mailbox<PlanCommand> plan;                    // writer: the planner
 
   // ---- published by the control thread for the supervisor thread (STATUS=) ----
   std::atomic<std::int8_t> state{0};

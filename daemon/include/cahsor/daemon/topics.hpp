@@ -1,0 +1,76 @@
+#pragma once
+// The latest-value topics the learned parts of the daemon share (issue 14): the IMU window that
+// the inertial encoder reads, the pose estimate, the terrain representation the shared-control
+// filter and the planner consume, and the planner's command. Each is a Mailbox payload in
+// Channels (channels.hpp) with exactly one writer, named there. All trivially copyable; every
+// stamp is CLOCK_MONOTONIC on this host, MonoTime{} = never.
+
+#include <cstdint>
+#include <type_traits>
+
+#include "cahsor/bridge/clock.hpp"
+#include "cahsor/models/metadata.hpp"
+#include "cahsor/models/networks.hpp"
+
+namespace cahsor::daemon {
+
+// The last models::kImuWindow IMU samples (2 s at 200 Hz), oldest first, body frame, as the
+// inertial encoder takes them (models::Model::inertia: accel, gyro [400][3]).
+struct ImuWindow {
+  MonoTime stamp{};        // reception of the newest sample
+  std::uint64_t seq = 0;   // the newest sample's ImuSample::seq
+  std::int32_t count = 0;  // valid samples; the window is usable when count == models::kImuWindow
+  float accel_mps2[models::kImuWindow][3] = {};
+  float gyro_rads[models::kImuWindow][3] = {};
+  float roll_rad = 0.0f, pitch_rad = 0.0f;  // attitude of the newest sample
+};
+
+// The vehicle's pose in the local ENU plane (origin: the first valid GNSS fix, or the start
+// position without one), from GNSS, IMU and wheel odometry. Vehicle heading and heading of
+// motion are kept apart (they differ while sliding).
+struct PoseEstimate {
+  MonoTime stamp{};
+  std::uint64_t seq = 0;
+  bool valid = false;
+  bool gnss = false;                       // position anchored to GNSS (false: dead reckoning only)
+  double x_m = 0.0, y_m = 0.0;             // east, north of the origin
+  double yaw_rad = 0.0;                    // vehicle heading, ENU (0 = east, CCW +)
+  double course_rad = 0.0;                 // heading of motion over ground
+  double vx_mps = 0.0, vy_mps = 0.0;       // body-frame velocity (forward, left)
+  double yaw_rate_rads = 0.0;              // body z, CCW +
+  double roll_rad = 0.0, pitch_rad = 0.0;  // IMU attitude
+  double origin_lat_deg = 0.0, origin_lon_deg = 0.0;  // ENU origin (valid when gnss)
+};
+
+// The terrain representation in force: ψVS (vision + speed) and ψI (inertial), each with the
+// time of the data it came from and its novelty score (models::QueryEngine::novelty). psi holds
+// [ψVS ‖ ψI] contiguously, so the VSI heads read psi, the VS heads psi, the I heads psi + kRep.
+struct RepresentationTopic {
+  MonoTime vs_stamp{};  // capture of the camera frame ψVS was computed from ({} = none yet)
+  MonoTime i_stamp{};   // newest IMU sample of the window ψI was computed from ({} = none yet)
+  std::uint64_t seq = 0;
+  float psi[2 * models::kRep] = {};
+  float novelty_vs = 0.0f, novelty_i = 0.0f, novelty_vsi = 0.0f;
+  float patch_visible = 0.0f;  // fraction of the footprint inside the frame ψVS was cut from
+  float speed_vx = 0.0f, speed_vy = 0.0f;  // the speed-encoder input ψVS was computed with
+};
+
+// The planner's (MPPI) command for autonomous mode.
+struct PlanCommand {
+  MonoTime stamp{};       // when the cycle that produced it finished
+  MonoTime pose_stamp{};  // the pose it planned from
+  std::uint64_t seq = 0;
+  double speed_mps = 0.0;      // + forward
+  double steer_rad = 0.0;      // inner-wheel angle, + left (the 0x111 convention)
+  std::int32_t waypoint = -1;  // target waypoint index (-1: none)
+  bool course_done = false;
+  float cost = 0.0f;
+  std::int32_t feasible_samples = 0;
+};
+
+static_assert(std::is_trivially_copyable_v<ImuWindow>);
+static_assert(std::is_trivially_copyable_v<PoseEstimate>);
+static_assert(std::is_trivially_copyable_v<RepresentationTopic>);
+static_assert(std::is_trivially_copyable_v<PlanCommand>);
+
+}  // namespace cahsor::daemon
