@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Summary and plots of one tools/run-demo session (cahsord in shared control on hunter-sim).
 
-  tools/demo/summary.py --run out/demo/run --decoder build/demo/daemon/cahsor-lcm-decode \
-      --out out/demo [--course config/sim/course_loop.yaml] [--no-plots] [--wall-s S]
+  tools/demo/summary.py --run out/demo/envelope/run --decoder build/demo/daemon/cahsor-lcm-decode \
+      --out out/demo/envelope [--label envelope] [--course config/sim/course_loop.yaml]
+      [--no-plots] [--wall-s S]
 
 Reads what tools/demo/session.sh left in --run:
   telemetry.lcmlog   lcm-logger recording of every CAHSOR_ channel, read with cahsor-lcm-decode
@@ -119,6 +120,14 @@ def parse_health(events):
     return reports
 
 
+def filter_names(log):
+    """The CommandFilter names of the run's control ticks (filtered_command_t.filter_name, which
+    cahsor-lcm-decode does not print), read with tools/experiments' LCM reader."""
+    sys.path.insert(0, os.path.join(ROOT, "tools", "experiments"))
+    from cahsor_exp import lcmlog
+    return sorted({m.filter_name for _, m in lcmlog.read(log, ["CAHSOR_CMD"])["CAHSOR_CMD"]})
+
+
 def distance(d):
     dx, dy = np.diff(d["x"]), np.diff(d["y"])
     step = np.hypot(dx, dy)
@@ -137,7 +146,9 @@ def main():
     ap.add_argument("--run", required=True)
     ap.add_argument("--decoder", required=True)
     ap.add_argument("--out", required=True)
-    ap.add_argument("--course", default=os.path.join(ROOT, "config", "sim", "course_loop.yaml"))
+    ap.add_argument("--course", default=os.path.join(ROOT, "config", "sim", "course_loop.yaml"),
+                    help="the course file whose map the path plot shows")
+    ap.add_argument("--label", default="envelope", help="which arm of the demo (titles)")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--wall-s", type=float, help="wall time of the whole demo so far (printed)")
     a = ap.parse_args()
@@ -151,6 +162,7 @@ def main():
         sys.exit("summary: no CAHSOR_HUMAN_CMD in the log: the daemon never heard the RC (0x241)")
     t0_wall = human[0][0] - int(human[0][1]["seq"]) * RC_PERIOD_S  # the simulator's t = 0
     cmd = parse_cmd(ev["CAHSOR_CMD"])
+    filters = filter_names(os.path.join(a.run, "telemetry.lcmlog"))
     changes, states_seen = parse_supervisor(ev["CAHSOR_SUPERVISOR"])
     health = parse_health(ev["CAHSOR_HEALTH"])
     sim_line = open(os.path.join(a.run, "hunter-sim.log")).read().strip().splitlines()
@@ -238,10 +250,11 @@ def main():
                 "aggressive human drives through the RC channel (CAN 0x241); the daemon arbitrates "
                 "it through its CommandFilter and the supervisor envelope and writes 0x111 over "
                 "the UDP CAN backend.",
-        "note": "The CAHSOR learned filter is not in the daemon yet: the CommandFilter is the "
-                "classic envelope only (speed/steer/accel/jerk/steer-rate limits). This run is "
-                "the baseline the learned filter will be compared against.",
-        "filter": "envelope",
+        "note": ("The daemon's CommandFilter in this run: %s (CAHSOR_CMD filter_name); the "
+                 "supervisor's envelope (speed/steer/accel/jerk/steer-rate limits) follows it."
+                 % (", ".join(filters) or "none logged")),
+        "filter": ", ".join(filters),
+        "label": a.label,
         "simulator": sim_line,
         "duration_s": round(float(t[-1]), 2),
         "distance_m": round(distance(d), 1),
@@ -278,7 +291,8 @@ def main():
 
     # ---- text
     L = []
-    L.append("cahsord demo: shared control on the simulated Hunter SE (hunter-sim, real time)")
+    L.append("cahsord demo (%s): shared control on the simulated Hunter SE (hunter-sim, real "
+             "time)" % a.label)
     L.append("NOTE: " + s["note"])
     L.append("")
     L.append("simulator: " + sim_line)
@@ -343,7 +357,7 @@ def main():
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         with contextlib.redirect_stdout(io.StringIO()):
-            rc.plot_run(d, a.course, a.out, "cahsord shared control (envelope)")
+            rc.plot_run(d, a.course, a.out, "cahsord shared control (%s)" % a.label)
         plots += [os.path.join(a.out, p) for p in ("path.png", "speed.png", "metrics.png")]
         fig, axs = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
         for ax in axs:
@@ -364,7 +378,8 @@ def main():
             axs[2].axvline(x, color="r", lw=0.6, ls=":")
         axs[2].set_ylabel("supervisor")
         axs[2].set_xlabel("simulated time [s] (dotted: the human releases the deadman SWA)")
-        axs[0].set_title("cahsord shared control: human vs commanded (background: terrain)")
+        axs[0].set_title("cahsord shared control (%s): human vs commanded (background: terrain)"
+                         % a.label)
         fig.tight_layout()
         fig.savefig(os.path.join(a.out, "commands.png"), dpi=120)
         plt.close(fig)

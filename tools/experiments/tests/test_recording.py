@@ -1,0 +1,175 @@
+"""tools/experiments on synthetic recordings: LCM logs written event by event with the
+repository's own types (lcm-gen), read back and analysed (issue 15)."""
+import math
+import os
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from cahsor_exp import lcmlog, recording, worlds  # noqa: E402
+
+T = lcmlog.types().by_name
+RADIUS = 10.0
+
+
+def truth_log(path, n=4000, jump_at=None):
+    """200 Hz truth of a vehicle circling at 2 m/s through four waypoints on a circle of
+    RADIUS (one loop per 2 pi R / v = 31.4 s), gyro x with a step at `jump_at`."""
+    with open(path, "wb") as f:
+        for i in range(n):
+            t = i * 0.005
+            a = 2.0 * t / RADIUS - math.pi / 2
+            m = T["sim_truth_t"]()
+            m.t_ns = int(round((t + 1000.0) * 1e9))
+            m.pos_enu_m = [RADIUS * math.cos(a), RADIUS + RADIUS * math.sin(a), 0.0]
+            m.rpy_rad = [0.0, 0.0, a + math.pi / 2]
+            m.vel_body_mps = [2.0, 0.0, 0.0]
+            m.gyro_radps = [1.0 if (jump_at is not None and i >= jump_at) else 0.0, 0.0, 0.2]
+            m.accel_mps2 = [0.0, 0.4, 9.81]
+            m.sliding_mps = 0.1 if i % 400 else 0.5
+            m.terrain = "grass" if m.pos_enu_m[0] < 0 else "pavement"
+            m.world_set, m.world_seed = "heldout_location", 901
+            lcmlog.write_event(f, i, int(t * 1e6), "CAHSOR_SIM_TRUTH", m.encode())
+            if i % 40 == 0:  # another channel in between, skipped
+                lcmlog.write_event(f, i, int(t * 1e6), "CAHSOR_IMU", b"\x00" * 30)
+
+
+def daemon_log(path, n_ticks, t0_mono=5000.0, first_seq=3):
+    """50 Hz control ticks and RC samples on the daemon's clock: the simulator's t = 0 is at
+    t0_mono; the human asks 4.8 m/s, the sent command is 3.0 from tick 100 to 200."""
+    with open(path, "wb") as f:
+        k = 0
+        for i in range(n_ticks):
+            t = i * 0.02
+            h = T["human_command_t"]()
+            h.seq = first_seq + i
+            h.t_ns = int(round((t0_mono + (first_seq + i) * 0.02 + 0.001) * 1e9))
+            h.speed_mps, h.engage = 4.8, True
+            lcmlog.write_event(f, k, int(t * 1e6), "CAHSOR_HUMAN_CMD", h.encode())
+            k += 1
+            c = T["filtered_command_t"]()
+            c.t_ns = int(round((t0_mono + (first_seq + i) * 0.02 + 0.002) * 1e9))
+            c.tick, c.state, c.filter_name = i, 3, "envelope"
+            c.human_speed_mps = 4.8
+            c.filter_speed_mps = 4.8
+            c.out_speed_mps = 3.0 if 100 <= i < 200 else 4.8
+            c.frame_sent = True
+            c.clamp_mask = (1 << 3) if 100 <= i < 200 else 0
+            lcmlog.write_event(f, k, int(t * 1e6), "CAHSOR_CMD", c.encode())
+            k += 1
+        f.write(b"\xed\xa1\xda\x01\x00\x00")  # a logger stopped mid-event: ignored
+
+
+def circle_course():
+    wps = [[RADIUS * math.cos(a), RADIUS + RADIUS * math.sin(a)]
+           for a in (-math.pi / 2, 0.0, math.pi / 2, math.pi)]
+    return {"waypoints": wps}
+
+
+class Recordings(unittest.TestCase):
+    def setUp(self):
+        self.dir = tempfile.TemporaryDirectory()
+
+    def tearDown(self):
+        self.dir.cleanup()
+
+    def test_truth_round_trip_and_metrics(self):
+        p = os.path.join(self.dir.name, "sim.lcmlog")
+        truth_log(p, n=14000, jump_at=5000)
+        tr = recording.load_truth(p)
+        self.assertEqual(len(tr["t"]), 14000)
+        self.assertAlmostEqual(tr["t"][1] - tr["t"][0], 0.005)
+        self.assertEqual(tr["world_seed"], 901)
+        res, series = recording.analyse(tr, None, circle_course(), laps_wanted=2)
+        # 70 s at 2 m/s on a 62.8 m circle: two whole loops (31.4 s each, from t = 1 s)
+        self.assertEqual(res["loops_completed"], 2)
+        t1 = res["table1"]
+        self.assertAlmostEqual(t1["avg_speed_mps"], 2.0)
+        self.assertAlmostEqual(t1["max_sliding_mps"], 0.5)
+        # one gyro step of 1 rad/s: 200 rad/s^2 for one sample, averaged over 20 samples
+        self.assertAlmostEqual(t1["max_roll"], 10.0)
+        self.assertAlmostEqual(t1["avg_bumpiness"], 0.0)
+        self.assertEqual(sorted(res["per_terrain"]), ["grass", "pavement"])
+        self.assertEqual(res["resets"], 0)
+        self.assertEqual(res["rollovers"], 0)
+
+    def test_daemon_clock_alignment_and_interventions(self):
+        p = os.path.join(self.dir.name, "telemetry.lcmlog")
+        daemon_log(p, 500)
+        d = recording.load_daemon(p)
+        self.assertAlmostEqual(recording.sim_zero_on_daemon_clock(d["human"]), 5000.001, places=6)
+        tp = os.path.join(self.dir.name, "sim.lcmlog")
+        truth_log(tp, n=2100)
+        res, _ = recording.analyse(recording.load_truth(tp), d, circle_course())
+        dm = res["daemon"]
+        self.assertEqual(dm["filter_name"], ["envelope"])
+        self.assertEqual(dm["interventions"]["count"], 1)
+        self.assertAlmostEqual(dm["interventions"]["mean_abs_du_speed_mps"], 100 * 1.8 / dm["control_ticks"])
+        self.assertAlmostEqual(dm["envelope_clamp_share"]["accel"], 100 / dm["control_ticks"])
+        self.assertEqual(dm["filter_stage"]["count"], 0)
+        self.assertIsNone(dm["binding_share"])  # no CAHSOR_FILTER: n/a
+
+    def test_a_damaged_log_names_the_offset(self):
+        p = os.path.join(self.dir.name, "bad.lcmlog")
+        with open(p, "wb") as f:
+            lcmlog.write_event(f, 0, 0, "X", b"abc")
+            f.write(b"\x00" * 40)  # header 28 + channel 1 + data 3: damage at byte 32
+        with self.assertRaisesRegex(lcmlog.LogError, r"byte 32: not an LCM log event"):
+            list(lcmlog.events(p))
+
+    def test_binding_label_from_a_code_or_a_string(self):
+        class FakeDecision:
+            __slots__ = ["t_ns", "binding"]
+            BINDING_NONE, BINDING_SLIDING, BINDING_ROLL = 0, 1, 2
+
+            def __init__(self, b):
+                self.binding = b
+        self.assertEqual(recording.binding_label(FakeDecision(1)), "sliding")
+        self.assertEqual(recording.binding_label(FakeDecision("roll")), "roll")
+
+
+class Worlds(unittest.TestCase):
+    def test_enu_geodetic_round_trip(self):
+        for e, n in ((0, 0), (55, 25), (-30, 70)):
+            lat, lon, h = worlds.enu_to_geodetic(e, n)
+            back = worlds.geodetic_to_enu(lat, lon, h)
+            self.assertAlmostEqual(back[0], e, places=6)
+            self.assertAlmostEqual(back[1], n, places=6)
+        lat, lon, _ = worlds.enu_to_geodetic(0, 111.0)
+        self.assertAlmostEqual(lat - 38.83, 0.001, places=4)  # about 111 km per degree
+
+    WORLD = """set heldout_location
+seed 901
+cell_size 10
+start 35 35 -2.2
+row 2 PXG
+row 1 RGM
+row 0 PGP
+waypoint 5 5
+waypoint 25 15
+waypoint 15 25
+"""
+
+    def test_world_txt_and_courses(self):
+        w = worlds.parse_world_txt(self.WORLD)
+        self.assertEqual(w["rows"], ["PGP", "RGM", "PXG"])  # south first
+        self.assertEqual(worlds.cell_type(w, 25, 15), "mud")
+        c = worlds.course(w, "loop6")
+        self.assertEqual(len(c["waypoints"]), 6)
+        self.assertTrue(all(t in worlds.TRAINING_TYPES for t in c["terrains"]))
+        self.assertEqual(len({tuple(p) for p in c["waypoints"]}), 6)
+        cw = worlds.course(w, "world")
+        self.assertEqual(cw["terrains"], ["pavement", "mud", "gravel"])
+        self.assertAlmostEqual(cw["start"][2], math.atan2(10, 20))
+
+    def test_training_worlds_are_refused(self):
+        for s in ("train", "val"):
+            with self.assertRaisesRegex(ValueError, "training"):
+                worlds.load_world("/nonexistent", s, 1, self.id())
+
+
+if __name__ == "__main__":
+    unittest.main()
