@@ -128,7 +128,8 @@ def main():
             p = os.path.join(a.out, "side_by_side_path.png")
             P.paths_figure(p, [(n, s, course["waypoints"], world) for n, s in series], None)
             plots.append(p)
-        L.append("plots: " + " ".join(os.path.relpath(x) for x in plots))
+        rel = [os.path.relpath(x) for x in plots]
+        L.append("plots: " + " ".join(r if not r.startswith("..") else x for r, x in zip(rel, plots)))
     if a.wall_s is not None:
         L.append("demo wall time: %.1f s" % a.wall_s)
     text = "\n".join(L) + "\n"
