@@ -54,7 +54,8 @@ void on_signal(int) {
          "  [--terrain YAML] [--vehicle YAML] [--sensors YAML] [--start X,Y,YAW]\n"
          "  [--scenario YAML] [--fault KIND:TARGET:START:END[:VALUE]]...\n"
          "  [--can socketcan:IFACE|udp:LOCAL:127.0.0.1:PEER] [--imu-link PATH] [--gps-link PATH]\n"
-         "  [--lcm URL] [--rc-direct] [--realtime|--fast] [--recover S] [--laps N] [--quiet]\n"
+         "  [--lcm URL] [--rc-direct] [--rc-autonomy S] [--realtime|--fast] [--recover S]\n"
+         "  [--laps N] [--quiet]\n"
          "  world: --out DIR [--grid M] [--views N]\n";
   std::exit(2);
 }
@@ -132,6 +133,8 @@ int main(int argc, char** argv) {
         o.recover_s = std::stod(val());
       else if (a == "--laps")
         o.laps = std::stoi(val());
+      else if (a == "--rc-autonomy")
+        o.rc_autonomy_s = std::stod(val());
       else if (a == "--quiet")
         quiet = true;
       else

@@ -190,3 +190,46 @@ TEST_CASE("sim protocol: WitMotion on a pty link, unplugged and plugged back by 
   CHECK_FALSE(exists(imu));  // links removed on exit
   REQUIRE(system(("rm -rf " + dir).c_str()) == 0);
 }
+
+TEST_CASE("sim protocol: --rc-autonomy holds SWD down on 0x241 after the deadman, sticks centred",
+          "[sim][netns]") {
+  std::unique_ptr<bridge::CanPort> port;
+  try {
+    port = bridge::open_can_port("udp:21003:127.0.0.1:21002");
+  } catch (const bridge::CanPortError& e) {
+    FAIL(std::string("cannot open UDP CAN port: ") + e.what());
+  }
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl(HUNTER_SIM_BIN, HUNTER_SIM_BIN, "hil", "--driver", "maneuver:30:0:0", "--can",
+          "udp:21002:127.0.0.1:21003", "--rc-autonomy", "1.0", "--duration", "30", "--quiet",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // The RC receiver's frames in order: SWD up (with the deadman released, then pressed) before
+  // the switch goes down; the sticks stay centred throughout.
+  bool swd_up_first = false, swd_down = false, deadman_down_before = false, sticks_centred = true;
+  const auto limit = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!swd_down && std::chrono::steady_clock::now() < limit) {
+    auto f = port->receive(std::chrono::milliseconds(20));
+    if (!f) continue;
+    const auto r = hunter::HunterCodec::decode_frame(f->frame);
+    if (!r.ok()) continue;
+    const auto* rc = std::get_if<hunter::RcState>(&*r.message);
+    if (rc == nullptr) continue;
+    sticks_centred = sticks_centred && rc->left_v == 0 && rc->right_h == 0;
+    if (rc->swd == hunter::SwitchPos::kUp) {
+      swd_up_first = true;
+      deadman_down_before = rc->swa == hunter::SwitchPos::kDown;
+    } else {
+      swd_down = true;
+    }
+  }
+  kill(pid, SIGTERM);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  CHECK(swd_up_first);
+  CHECK(swd_down);
+  CHECK(deadman_down_before);  // the last frame with SWD up already had the deadman pressed
+  CHECK(sticks_centred);
+}

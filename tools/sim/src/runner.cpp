@@ -221,7 +221,11 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
         // The deadman SWA: a person flips it down to engage after power-on, and flips it up and
         // down again when the daemon has stopped the vehicle (it needs a rising edge after any
         // stop or fault) while they still want to drive.
-        const bool stuck = !rc_direct && cmd.speed > 0.5 && std::abs(world.state().speed) < 0.1;
+        // Under autonomy (--rc-autonomy) the operator wants the vehicle to move although the
+        // sticks are centred.
+        const bool autonomy = o.rc_autonomy_s >= 0 && t >= o.rc_autonomy_s;
+        const bool stuck =
+            !rc_direct && (cmd.speed > 0.5 || autonomy) && std::abs(world.state().speed) < 0.1;
         stuck_since = stuck ? (stuck_since < 0 ? t : stuck_since) : -1.0;
         if (t < 1.0 || (stuck_since >= 0 && t - stuck_since > 1.5)) {
           rc.swa = hunter::SwitchPos::kUp;
@@ -230,6 +234,9 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
         } else if (t - released_at > 0.3) {
           rc.swa = hunter::SwitchPos::kDown;
         }
+        // SWD down 0.7 s after the deadman went down (the daemon engaged in between).
+        rc.swd =
+            autonomy && t - released_at > 1.0 ? hunter::SwitchPos::kDown : hunter::SwitchPos::kUp;
         rc.throttle = cmd.speed / 4.8;
         rc.steer = cmd.steer / cfg.vehicle.max_steer_inner;
         ecu.set_rc(rc);

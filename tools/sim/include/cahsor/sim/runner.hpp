@@ -33,6 +33,12 @@ struct RunOptions {
       false;  // HIL: the human drives in RC mode (SWB middle) instead of via the daemon
   double recover_s = 2.0;  // put a rolled-over vehicle back after this long (0: never)
   int laps = 1;
+  // HIL: the operator hands the vehicle to the daemon's planner from this simulated time on by
+  // holding the autonomy switch SWD down (-1: never; the daemon's autonomy.rc_switch). After a
+  // deadman re-press (the vehicle stopped) it is flipped up and down again: engaging needs an
+  // edge of the switch while engaged. The driver should keep the sticks centred (a stick beyond
+  // the deadband is a human takeover), e.g. maneuver:DUR:0:0.
+  double rc_autonomy_s = -1;
 };
 
 struct RunResult {
