@@ -56,13 +56,14 @@ class Method:
 
 
 def autonomous_sets(m, course):
-    """The planner's configuration (issue14-planner's keys): enabled, its top speed, the model it
-    checks the rollouts with (none = vanilla MPPI), the course's GPS waypoints; and the
-    engagement of autonomy (issue14-gate)."""
-    s = ["planner.enabled=true", "planner.max_speed_mps=%.1f" % m.planner_speed,
-         "planner.model=%s" % (m.planner_model or "none")]
+    """The planner (issue14-planner: planner.*, waypoints) in a loop over the course's GPS
+    waypoints, cahsor mode (the learned VS heads gate every rollout step) or vanilla, at the
+    method's top speed; autonomy engaged by the RC's SWD (issue14-gate: autonomy.*)."""
+    s = ["planner.enabled=true", "planner.loop=true",
+         "planner.mode=%s" % ("vanilla" if m.planner_model is None else "cahsor"),
+         "planner.max_speed_mps=%.1f" % m.planner_speed, "autonomy.enabled=true"]
     if course is not None:
-        s.append("waypoints=[%s]" % ", ".join("[%.8f, %.8f]" % (lat, lon)
+        s.append("waypoints=[%s]" % ", ".join("{lat_deg: %.9f, lon_deg: %.9f}" % (lat, lon)
                                               for lat, lon in course["waypoints_lla"]))
     return s
 

@@ -18,7 +18,7 @@ from . import lcmlog, metrics
 
 # Bump when what analyse() computes changes: the report analyses older results again from their
 # recordings (the recordings are the data; result.json is derived).
-ANALYSIS_VERSION = 2
+ANALYSIS_VERSION = 3
 SIM_EPOCH_S = 1000.0       # tools/sim recorder.hpp: sim_mono_ns(t) = (t + 1000 s) in ns
 RC_PERIOD_S = 0.02         # hunter-sim's 0x241 period
 SETTLE_S = 1.0             # the spawn landing and the deadman press (t < 1.3 s) are not the drive
@@ -66,19 +66,24 @@ def sim_zero_on_daemon_clock(human):
     return min(m.t_ns / 1e9 - m.seq * RC_PERIOD_S for _, m in human)
 
 
-def binding_label(msg):
-    """The binding constraint of one filter_decision_t, as a name: the message's field whose
-    name holds 'binding' (a string, or a code named by the type's constants)."""
-    fields = [f for f in msg.__slots__ if "binding" in f]
-    if not fields:
-        return "unknown"
-    v = getattr(msg, fields[0])
+def _code_name(msg, field, prefix):
+    """The name of an int field's value from the type's constants PREFIX_*, lower case."""
+    v = getattr(msg, field)
     if isinstance(v, (bytes, str)):
         return v.decode() if isinstance(v, bytes) else v
-    names = [k for k in dir(type(msg)) if k.isupper() and getattr(type(msg), k) == v
-             and not k.startswith("_")]
-    pref = [k for k in names if "BIND" in k] or names
-    return pref[0].split("_", 1)[-1].lower() if pref else str(v)
+    names = [k for k in dir(type(msg)) if k.startswith(prefix + "_") and getattr(type(msg), k) == v]
+    return names[0][len(prefix) + 1:].lower() if names else str(v)
+
+
+def binding_label(msg):
+    """The binding constraint of one filter_decision_t, as a name (`binding`: BINDING_*)."""
+    fields = [f for f in msg.__slots__ if "binding" in f]
+    return _code_name(msg, fields[0], "BINDING") if fields else "unknown"
+
+
+def outcome_label(msg):
+    """What the filter did this tick (`outcome`: OUTCOME_*), or None without the field."""
+    return _code_name(msg, "outcome", "OUTCOME") if "outcome" in msg.__slots__ else None
 
 
 def load_daemon(path):
@@ -102,8 +107,10 @@ def load_daemon(path):
         "clamp_mask": np.array([m.clamp_mask for m in cmd], dtype=np.int64),
         "sup": [(m.t_ns / 1e9, m.state, m.representation, m.reason.text) for _, m in
                 ev["CAHSOR_SUPERVISOR"]],
-        "filter": [(m.t_ns / 1e9 if hasattr(m, "t_ns") else ts / 1e6, binding_label(m))
-                   for ts, m in ev["CAHSOR_FILTER"]],
+        # (time, binding, outcome) of every decision the filter made (not-run ticks left out)
+        "filter": [(m.t_ns / 1e9 if hasattr(m, "t_ns") else ts / 1e6, binding_label(m),
+                    outcome_label(m)) for ts, m in ev["CAHSOR_FILTER"]
+                   if outcome_label(m) != "not_run"],
         "filter_channel_seen": bool(ev["CAHSOR_FILTER"]),
     }
     return d
@@ -170,12 +177,15 @@ def analyse(truth, daemon, course, laps_wanted=None, lap_radius=3.0):
                                       if a[1] != b[1] and 0 <= b[0] - t0 <= t[-1]),
         }
         if daemon["filter_channel_seen"]:
-            labels = [lab for ft, lab in daemon["filter"] if 0 <= ft - t0 <= t[-1]]
-            res["daemon"]["binding_share"] = metrics.time_shares(labels)
+            run = [(lab, out) for ft, lab, out in daemon["filter"] if 0 <= ft - t0 <= t[-1]]
+            res["daemon"]["binding_share"] = metrics.time_shares(lab for lab, _ in run)
+            res["daemon"]["filter_outcome_share"] = metrics.time_shares(
+                o for _, o in run if o is not None)
         else:
             res["daemon"]["binding_share"] = None  # n/a: no CAHSOR_FILTER in the recording
+            res["daemon"]["filter_outcome_share"] = None
         series.update({"cmd_t": ct[in_run], "hv": daemon["hv"][in_run], "ov": daemon["ov"][in_run],
                        "state": daemon["state"][in_run],
                        "clamp_mask": daemon["clamp_mask"][in_run],
-                       "filter": [(ft - t0, lab) for ft, lab in daemon["filter"]]})
+                       "filter": [(ft - t0, lab) for ft, lab, _ in daemon["filter"]]})
     return res, series

@@ -119,8 +119,9 @@ def spec_of(run, course, sets, duration):
         # The scripted human stops after --laps loops (quick: the time cap ends it first).
         sim += ["--driver", "human", "--laps", str(1000 if run.quick else run.laps)]
     else:
-        # Sticks centred, the deadman pressed after power-on: the planner drives.
-        sim += ["--driver", "maneuver:%.0f:0:0" % duration]
+        # Sticks centred, the deadman pressed after power-on, then the autonomy switch: the
+        # planner drives.
+        sim += ["--driver", "maneuver:%.0f:0:0" % duration, "--rc-autonomy", "%.1f" % START_S]
     drive = duration - START_S if run.quick else run.laps * course["length_m"] / HUMAN_SPEED_MPS
     for f in m.sim_faults(START_S, drive, duration):
         sim += ["--fault", f]

@@ -37,7 +37,7 @@ def truth_log(path, n=4000, jump_at=None):
                 lcmlog.write_event(f, i, int(t * 1e6), "CAHSOR_IMU", b"\x00" * 30)
 
 
-def daemon_log(path, n_ticks, t0_mono=5000.0, first_seq=3):
+def daemon_log(path, n_ticks, t0_mono=5000.0, first_seq=3, cut_tail=True):
     """50 Hz control ticks and RC samples on the daemon's clock: the simulator's t = 0 is at
     t0_mono; the human asks 4.8 m/s, the sent command is 3.0 from tick 100 to 200."""
     with open(path, "wb") as f:
@@ -60,7 +60,8 @@ def daemon_log(path, n_ticks, t0_mono=5000.0, first_seq=3):
             c.clamp_mask = (1 << 3) if 100 <= i < 200 else 0
             lcmlog.write_event(f, k, int(t * 1e6), "CAHSOR_CMD", c.encode())
             k += 1
-        f.write(b"\xed\xa1\xda\x01\x00\x00")  # a logger stopped mid-event: ignored
+        if cut_tail:
+            f.write(b"\xed\xa1\xda\x01\x00\x00")  # a logger stopped mid-event: ignored
 
 
 def circle_course():
@@ -122,13 +123,39 @@ class Recordings(unittest.TestCase):
 
     def test_binding_label_from_a_code_or_a_string(self):
         class FakeDecision:
-            __slots__ = ["t_ns", "binding"]
+            __slots__ = ["t_ns", "outcome", "binding"]
+            OUTCOME_NOT_RUN, OUTCOME_PASSED, OUTCOME_ADJUSTED = 0, 1, 2
             BINDING_NONE, BINDING_SLIDING, BINDING_ROLL = 0, 1, 2
 
-            def __init__(self, b):
-                self.binding = b
+            def __init__(self, b, o=1):
+                self.binding, self.outcome = b, o
+        # codes shared by two constant families are named by the field's own family
         self.assertEqual(recording.binding_label(FakeDecision(1)), "sliding")
+        self.assertEqual(recording.outcome_label(FakeDecision(1, 2)), "adjusted")
+        self.assertEqual(recording.binding_label(FakeDecision(0)), "none")
         self.assertEqual(recording.binding_label(FakeDecision("roll")), "roll")
+
+    def test_filter_decisions_give_the_binding_share(self):
+        fd = T.get("filter_decision_t")
+        if fd is None:
+            self.skipTest("no filter_decision_t.lcm in this tree yet (branch issue14-filter)")
+        p = os.path.join(self.dir.name, "telemetry.lcmlog")
+        daemon_log(p, 500, cut_tail=False)
+        with open(p, "ab") as f:
+            for i in range(500):
+                m = fd()
+                m.t_ns = int(round((5000.0 + (3 + i) * 0.02 + 0.003) * 1e9))
+                m.outcome = fd.OUTCOME_NOT_RUN if i < 100 else fd.OUTCOME_ADJUSTED
+                m.binding = fd.BINDING_ROLL if i < 400 else fd.BINDING_SLIDING
+                lcmlog.write_event(f, 2000 + i, 0, "CAHSOR_FILTER", m.encode())
+        tp = os.path.join(self.dir.name, "sim.lcmlog")
+        truth_log(tp, n=2100)
+        res, _ = recording.analyse(recording.load_truth(tp), recording.load_daemon(p),
+                                   circle_course())
+        # ticks 100..499 ran (10.5 s of truth covers them all): roll 300, sliding 100
+        self.assertAlmostEqual(res["daemon"]["binding_share"]["roll"], 0.75)
+        self.assertAlmostEqual(res["daemon"]["binding_share"]["sliding"], 0.25)
+        self.assertEqual(res["daemon"]["filter_outcome_share"], {"adjusted": 1.0})
 
 
 class Worlds(unittest.TestCase):
