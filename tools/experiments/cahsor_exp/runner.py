@@ -19,7 +19,9 @@ import numpy as np
 from . import lcmlog, methods, recording, worlds
 
 ROOT = lcmlog.ROOT
-NOMINAL_SPEED_MPS = 2.0   # for the time cap of a run: a loop at this mean speed, plus margin
+# The time cap of a run: its loops at this mean speed, plus a margin. The scripted human through
+# the envelope alone can spin on grass for minutes (world 902: one loop in 273 s).
+NOMINAL_SPEED_MPS = {"autonomous": 2.0, "shared": 1.2}
 HUMAN_SPEED_MPS = 3.0     # about the scripted human's mean speed: when to inject a mid-run fault
 START_S = 1.5             # deadman pressed at 1.3 s (hunter-sim's human), loops from there
 
@@ -107,8 +109,8 @@ class NotRun(Exception):
 def expected_s(run, course):
     if run.quick:
         return quick_duration_s()
-    speed = NOMINAL_SPEED_MPS
-    return START_S + run.laps * course["length_m"] / speed + 20.0
+    speed = NOMINAL_SPEED_MPS[run.method.kind]
+    return START_S + run.laps * course["length_m"] / speed + 30.0
 
 
 def spec_of(run, course, sets, duration):
@@ -128,6 +130,17 @@ def spec_of(run, course, sets, duration):
     return {"method": m.name, "title": m.title, "kind": m.kind, "world_set": run.world_set,
             "seed": run.seed, "course": course, "laps": run.laps, "quick": run.quick,
             "duration_cap_s": round(duration, 1), "daemon_sets": sets, "sim_args": sim}
+
+
+def same_run(old, spec):
+    """A finished run stands for `spec`: the same spec, or one that differs only in the time cap
+    when the run completed its loops under the old one."""
+    new = json.loads(json.dumps(spec))
+    if old.get("spec") == new:
+        return True
+    a = dict(old.get("spec", {}), duration_cap_s=None)
+    b = dict(new, duration_cap_s=None)
+    return a == b and old.get("loops_completed", 0) >= spec["laps"]
 
 
 def _session_cmd(build, rdir, spec):
@@ -215,7 +228,7 @@ def execute(run, build, out, cache, progress, force=False):
     if not force and os.path.isfile(rpath):
         with open(rpath) as f:
             old = json.load(f)
-        if old.get("status") == "done" and old.get("spec") == json.loads(json.dumps(spec)):
+        if old.get("status") == "done" and same_run(old, spec):
             progress.finish(run.key)
             progress.log("%s: kept (finished before)" % run.key)
             return old
