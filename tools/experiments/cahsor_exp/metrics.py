@@ -12,7 +12,8 @@ mean_abs_rate): at each sample t the mean, over the samples i with t_i in (t - 0
 predecessor in the same segment, of |x_i - x_(i-1)| / (t_i - t_(i-1)) (20 samples at 200 Hz;
 times in whole nanoseconds, so the window's edge is exact). A reset (the simulator put a
 rolled-over vehicle back) starts a new segment: its jump is not a jerk.
-Table 1's columns: top speed = the maximum speed; average speed = the mean speed of each loop,
+Speed is the forward speed |v_x| (body frame, the odometry's). Table 1's columns: top speed =
+the maximum speed; average speed = the mean speed of each loop,
 mean +- standard deviation over the loops; average bumpiness = the mean bumpiness (+- std over
 loops); maximum sliding and maximum roll = the maxima over all loops. The signals are the
 simulator's truth (true gyroscope and accelerometer, true velocity), evaluated at 200 Hz.
@@ -69,11 +70,14 @@ def mean_abs_rate(t, x, seg=None, window=WINDOW_S):
 
 def per_sample(truth):
     """The paper's three metrics and the speed at every truth sample. `truth`: dict of arrays
-    t (s), vx, vy (body velocity, m/s), sliding (|rear-axle lateral velocity|), gx (true gyro x,
+    t (s), vx (forward body velocity, m/s), sliding (|rear-axle lateral velocity|), gx (true gyro x,
     rad/s), az (true specific force z, m/s^2), reset (see recording.load_truth)."""
     seg = segments(truth["reset"])
     return {
-        "speed": np.hypot(truth["vx"], truth["vy"]),
+        # the forward speed, as the vehicle's odometry reports it: the ground speed would count
+        # the lateral slide twice and a tumbling chassis as driving (world 903: 5.2 m/s while
+        # rolled over at 4.1 m/s forward)
+        "speed": np.abs(np.asarray(truth["vx"], dtype=float)),
         "sliding": np.abs(np.asarray(truth["sliding"], dtype=float)),
         "roll": mean_abs_rate(truth["t"], truth["gx"], seg),
         "bumpiness": mean_abs_rate(truth["t"], truth["az"], seg),

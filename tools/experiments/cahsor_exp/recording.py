@@ -18,7 +18,7 @@ from . import lcmlog, metrics
 
 # Bump when what analyse() computes changes: the report analyses older results again from their
 # recordings (the recordings are the data; result.json is derived).
-ANALYSIS_VERSION = 3
+ANALYSIS_VERSION = 4
 SIM_EPOCH_S = 1000.0       # tools/sim recorder.hpp: sim_mono_ns(t) = (t + 1000 s) in ns
 RC_PERIOD_S = 0.02         # hunter-sim's 0x241 period
 SETTLE_S = 1.0             # the spawn landing and the deadman press (t < 1.3 s) are not the drive

@@ -106,6 +106,9 @@ class NotRun(Exception):
     pass
 
 
+_WORLD_LOCK = threading.Lock()
+
+
 def expected_s(run, course):
     if run.quick:
         return quick_duration_s()
@@ -212,7 +215,8 @@ def execute(run, build, out, cache, progress, force=False):
     rdir = os.path.join(out, "runs", run.key)
     os.makedirs(rdir, exist_ok=True)
     sim = os.path.join(build, "tools", "sim", "hunter-sim")
-    world = worlds.load_world(sim, run.world_set, run.seed, cache)
+    with _WORLD_LOCK:  # parallel runs on one world: generate it once
+        world = worlds.load_world(sim, run.world_set, run.seed, cache)
     course = worlds.course(world, run.course_name)
     rpath = os.path.join(rdir, "result.json")
     try:

@@ -177,6 +177,18 @@ class Rollovers(unittest.TestCase):
         self.assertEqual(len(metrics.rollovers(roll, np.zeros(1000), t)), 2)
 
 
+class PerSample(unittest.TestCase):
+    def test_speed_is_the_forward_speed_and_sliding_its_magnitude(self):
+        t = np.arange(5) * DT
+        tr = {"t": t, "vx": np.full(5, -3.0), "vy": np.full(5, 4.0),
+              "sliding": np.array([0.1, -0.2, 0.3, -0.4, 0.5]), "gx": np.zeros(5),
+              "az": np.full(5, 9.81), "reset": np.zeros(5, dtype=bool)}
+        ps = metrics.per_sample(tr)
+        np.testing.assert_allclose(ps["speed"], 3.0)  # not the 5.0 of the ground speed
+        np.testing.assert_allclose(ps["sliding"], [0.1, 0.2, 0.3, 0.4, 0.5])
+        np.testing.assert_allclose(ps["bumpiness"], 0.0)
+
+
 class TimeShares(unittest.TestCase):
     def test_shares(self):
         s = metrics.time_shares(["sliding", "none", "sliding", "roll"])
