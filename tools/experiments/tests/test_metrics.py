@@ -1,5 +1,4 @@
 """The metric definitions of tools/experiments, pinned on synthetic signals (issue 15)."""
-import math
 import os
 import sys
 import unittest

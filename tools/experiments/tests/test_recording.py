@@ -6,7 +6,6 @@ import sys
 import tempfile
 import unittest
 
-import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from cahsor_exp import lcmlog, recording, worlds  # noqa: E402
