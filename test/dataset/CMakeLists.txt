@@ -11,7 +11,7 @@ add_test(NAME dataset_make_logs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_logs.sh $<TARGET_FILE:hunter-sim>
           $<TARGET_FILE:cahsor-dataset> ${CMAKE_SOURCE_DIR} ${_logs})
 set_tests_properties(dataset_make_logs PROPERTIES FIXTURES_SETUP cahsor_dataset_logs
-  LABELS integration TIMEOUT 900)
+  LABELS integration TIMEOUT 900 COST 45)
 cahsor_catch_test(dataset_tests ${CMAKE_CURRENT_SOURCE_DIR}
   LIBS cahsor_dataset_truth cahsor_dataset_load cahsor_models LABELS integration
   DEFINES CAHSOR_DATASET_LOGS="${_logs}" CAHSOR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

@@ -6,5 +6,5 @@ if(TARGET cahsord AND TARGET hunter-sim AND TARGET cahsor-lcm-decode)
   add_test(NAME run_demo_short
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/demo)
-  set_tests_properties(run_demo_short PROPERTIES LABELS "integration" TIMEOUT 180)
+  set_tests_properties(run_demo_short PROPERTIES LABELS "integration" TIMEOUT 180 COST 30)
 endif()

@@ -127,12 +127,22 @@ struct Rig {
     return v.empty() ? -1.0 : v.back();
   }
   // Engage on the RC with a rising edge and drive at the stick value.
-  // (30 s limits: a daemon under ASan on a loaded machine can take seconds to start.)
+  // (30 s limits: a daemon under ASan on a loaded machine can take seconds to start.) As an
+  // operator would, it presses again when the first press did not engage: on a loaded machine a
+  // sensor can go stale for a tick while the deadman is down, the supervisor leaves READY, and the
+  // held press is rightly forgotten (Defect 1). Engagement on the first press is asserted by the
+  // tests of engagement, not here.
   void engage_and_drive(int stick) {
     REQUIRE(eventually([&] { return peer.count(hunter::kIdMotionCommand) > 10; }, 30s));
     peer.rc_speed_stick = stick;
-    peer.rc_engage = true;
-    REQUIRE(eventually([&] { return peer.speed() > 0.5; }, 30s));
+    for (int press = 0; press < 3; ++press) {
+      peer.rc_engage = false;
+      std::this_thread::sleep_for(200ms);
+      peer.rc_engage = true;
+      if (eventually([&] { return peer.speed() > 0.5; }, 10s)) return;
+      UNSCOPED_INFO("press " << press + 1 << " did not engage");
+    }
+    FAIL("three presses did not engage");
   }
   // Stops daemon and logger; returns the daemon's exit status.
   int finish() {

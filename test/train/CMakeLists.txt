@@ -14,4 +14,4 @@ add_test(NAME train_all_quick
     --sim-tool $<TARGET_FILE:hunter-sim> --dataset-tool $<TARGET_FILE:cahsor-dataset>
     --golden-test $<TARGET_FILE:test_models_golden>)
 set_tests_properties(train_all_quick PROPERTIES FIXTURES_REQUIRED cahsor_models_golden
-  LABELS integration TIMEOUT 900)
+  LABELS integration TIMEOUT 900 COST 300)

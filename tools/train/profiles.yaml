@@ -42,8 +42,8 @@ large:
 # The whole chain, tiny: what CI runs (a weight file the C++ loader must accept and agree on).
 quick:
   collect:
-    train: {seeds: [1, 2], seconds: 20}
-    val: {seeds: [101], seconds: 12}
+    train: {seeds: [1, 2], seconds: 12}
+    val: {seeds: [101], seconds: 8}
     heldout: {seeds: [901], seconds: 12}
     explore: {seeds: [902], seconds: 12}
   dataset:

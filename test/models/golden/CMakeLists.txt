@@ -22,7 +22,7 @@ add_test(NAME models_golden_generate
   COMMAND ${CMAKE_COMMAND} -E env ${_py_env}
     ${CAHSOR_PYTHON} -m cahsor_nets.golden --out-dir ${CAHSOR_MODELS_GOLDEN_DIR} --seed 7)
 set_tests_properties(models_golden_generate PROPERTIES
-  FIXTURES_SETUP cahsor_models_golden LABELS unit TIMEOUT 300)
+  FIXTURES_SETUP cahsor_models_golden LABELS unit TIMEOUT 300 COST 40)
 
 # Shipped weight files (models/weights/<name>.cahw, FORMAT.md §5): vectors for each at test time;
 # test/models/CMakeLists.txt runs the golden C++ tests on the pair (models_golden_<name>).
@@ -42,4 +42,4 @@ add_test(NAME models_python_unittest
   COMMAND ${CMAKE_COMMAND} -E env ${_py_env}
     ${CAHSOR_PYTHON} -m unittest discover -s ${CMAKE_SOURCE_DIR}/tools/train
     -t ${CMAKE_SOURCE_DIR}/tools/train)
-set_tests_properties(models_python_unittest PROPERTIES LABELS unit TIMEOUT 600)
+set_tests_properties(models_python_unittest PROPERTIES LABELS unit TIMEOUT 600 COST 50)
