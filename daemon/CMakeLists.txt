@@ -3,7 +3,8 @@
 # measured for coverage and mutation-tested (tools/safety-coverage, tools/mutate-safety).
 # cahsor_daemon_core: queues, configuration, sd_notify on top of it: no CAN port, serial, LCM or
 # model dependency, so its unit tests build and run on their own.
-# cahsor_daemon: threads, sources, telemetry on top of it. cahsord is a thin main() on that.
+# cahsor_daemon: the thread modules (src/modules), sources, telemetry on top of it. cahsord is a
+# thin main() on that.
 cahsor_lcm_types(cahsor_daemon_lcmtypes ${CMAKE_CURRENT_SOURCE_DIR}/lcmtypes)
 cahsor_glob_library(cahsor_safety ${CMAKE_CURRENT_SOURCE_DIR}/src/safety
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
@@ -15,6 +16,9 @@ cahsor_glob_library(cahsor_daemon ${CMAKE_CURRENT_SOURCE_DIR}/src
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
   DEPS cahsor_daemon_core cahsor_bridge cahsor_models cahsor_features cahsor_daemon_lcmtypes
        cahsor_bridge_lcmtypes yaml-cpp)
+# The thread bodies' modules (src/modules/, one per thread) are part of cahsor_daemon.
+file(GLOB _daemon_modules CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/modules/*.cpp)
+target_sources(cahsor_daemon PRIVATE ${_daemon_modules})
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   add_executable(cahsord ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   target_link_libraries(cahsord PRIVATE cahsor_daemon)

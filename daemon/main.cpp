@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "cahsor/bridge/can/can_port.hpp"
 #include "cahsor/daemon/config.hpp"
 #include "cahsor/daemon/daemon.hpp"
 
@@ -79,7 +81,13 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
-    cahsor::daemon::Daemon d(std::move(cfg));
+    // The composition root's inputs: the stop signals blocked before anything can start a thread,
+    // then the CAN port, the steady clock and its pacer, handed to the daemon.
+    cahsor::daemon::block_stop_signals();
+    const std::unique_ptr<cahsor::bridge::CanPort> port =
+        cahsor::bridge::open_can_port(cfg.can_uri);
+    cahsor::daemon::Daemon d(std::move(cfg), *port, cahsor::SteadyClock::instance(),
+                             cahsor::daemon::SteadyPacer::instance());
     return d.run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cahsord: start-up failed: %s\n", e.what());

@@ -3,6 +3,8 @@
 #include <type_traits>
 #include <variant>
 
+#include "cahsor/daemon/log.hpp"
+
 namespace cahsor::daemon {
 
 namespace hunter = bridge::hunter;
@@ -129,6 +131,20 @@ void CanRx::step(Duration timeout) {
     ch_.vehicle.write(fb_);
   }
   ch_.can_port.write(port_.counters());
+}
+
+void log_can_counters(const bridge::CanPort& port) {
+  const bridge::CanPortCounters c = port.counters();
+  log_info(
+      "CAN %s: rx %llu frames (%llu error frames), dropped before us %llu, malformed %llu, "
+      "sequence gaps %llu, rx errors %llu; tx %llu, would block %llu, failed %llu",
+      port.uri().c_str(), static_cast<unsigned long long>(c.rx_frames),
+      static_cast<unsigned long long>(c.rx_error_frames),
+      static_cast<unsigned long long>(c.dropped), static_cast<unsigned long long>(c.malformed),
+      static_cast<unsigned long long>(c.sequence_gaps),
+      static_cast<unsigned long long>(c.rx_failed), static_cast<unsigned long long>(c.tx_frames),
+      static_cast<unsigned long long>(c.tx_would_block),
+      static_cast<unsigned long long>(c.tx_failed));
 }
 
 }  // namespace cahsor::daemon

@@ -80,4 +80,66 @@ void PatchExtractor::extract(const cv::Mat& bgr, PatchSet& out) const {
   out.vehicle_visible = v.visible();
 }
 
+VisionBuffers::VisionBuffers(const PatchExtractor& extractor) {
+  frames.init([&](CameraImage& f) { f.bgr.create(extractor.image_size(), CV_8UC3); });
+  patches.init([&](PatchSet& p) { extractor.init(p); });
+}
+
+Perception::Perception(const PatchExtractor& extractor, VisionBuffers& buffers, Channels& ch,
+                       const Clock& clock, Pacer& pacer)
+    : ex_(extractor), buffers_(buffers), ch_(ch), clock_(clock), pacer_(pacer) {}
+
+namespace {
+
+PerceptionRecord summary(const PatchSet& out) {
+  PerceptionRecord r;
+  r.seq = out.seq;
+  r.frame_seq = out.frame_seq;
+  r.frame_stamp = out.frame_stamp;
+  r.sender_t_ns = out.sender_t_ns;
+  r.rows = static_cast<std::int16_t>(out.rows);
+  r.cols = static_cast<std::int16_t>(out.cols);
+  float vis = 0.0f;
+  for (float v : out.grid_visible)
+    vis += v;
+  r.grid_visible_mean = vis / static_cast<float>(out.grid_visible.size());
+  r.vehicle_visible = out.vehicle_visible;
+  constexpr int kPlane = kPatchSide * kPatchSide;
+  for (int c = 0; c < 3; ++c) {
+    float sum = 0.0f;
+    for (int i = 0; i < kPlane; ++i)
+      sum += out.vehicle[static_cast<std::size_t>(c * kPlane + i)];
+    r.vehicle_mean_rgb[c] = sum / kPlane;
+  }
+  return r;
+}
+
+}  // namespace
+
+bool Perception::step() {
+  using namespace std::chrono_literals;
+  if (!buffers_.frames.take()) {
+    pacer_.sleep_until(clock_.now() + 5ms);
+    return false;
+  }
+  const CameraImage& img = buffers_.frames.front();
+  PatchSet& out = buffers_.patches.back();
+  const MonoTime t0 = clock_.now();
+  ex_.extract(img.bgr, out);
+  out.seq = ++seq_;
+  out.frame_seq = img.seq;
+  out.frame_stamp = img.stamp;
+  out.sender_t_ns = img.sender_t_ns;
+  buffers_.patches.publish();
+  const MonoTime t1 = clock_.now();
+
+  PerceptionRecord r = summary(out);
+  r.t = t1;
+  r.frames_skipped = buffers_.frames.overwritten();
+  r.extract_us = static_cast<std::int32_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(t1 - t0).count());
+  ch_.perception_ring.try_push(r);
+  return true;
+}
+
 }  // namespace cahsor::daemon

@@ -12,43 +12,12 @@
 
 #include "cahsor/daemon/health.hpp"
 #include "cahsor/daemon/sd_notify.hpp"
+#include "fake_systemd.hpp"
 
 using namespace cahsor;
 using namespace cahsor::daemon;
 using namespace std::chrono_literals;
-
-namespace {
-// The systemd side: a bound datagram socket (file system or abstract name).
-struct FakeSystemd {
-  int fd = -1;
-  std::string name;
-  explicit FakeSystemd(bool abstract) {
-    fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    REQUIRE(fd >= 0);
-    sockaddr_un a{};
-    a.sun_family = AF_UNIX;
-    name = abstract ? "@cahsor-test-notify-" + std::to_string(getpid())
-                    : "/tmp/cahsor-test-notify-" + std::to_string(getpid());
-    ::unlink(name.c_str());
-    std::memcpy(a.sun_path, name.data(), name.size());
-    socklen_t len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + name.size());
-    if (abstract)
-      a.sun_path[0] = '\0';
-    else
-      len += 1;
-    REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&a), len) == 0);
-  }
-  ~FakeSystemd() {
-    ::close(fd);
-    if (name[0] != '@') ::unlink(name.c_str());
-  }
-  std::string recv() {
-    char buf[512];
-    const ssize_t n = ::recv(fd, buf, sizeof buf, MSG_DONTWAIT);
-    return n < 0 ? std::string("(none)") : std::string(buf, static_cast<std::size_t>(n));
-  }
-};
-}  // namespace
+using cahsor::test::FakeSystemd;
 
 TEST_CASE("sd_notify: datagrams reach a file-system notify socket") {
   FakeSystemd sd(false);

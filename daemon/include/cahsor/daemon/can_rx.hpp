@@ -55,4 +55,8 @@ class CanRx {
   std::int64_t gesture_count_ = 0;
 };
 
+// What the port saw, logged once its reader stopped (frames the control thread sends after this
+// are not in tx).
+void log_can_counters(const bridge::CanPort& port);
+
 }  // namespace cahsor::daemon

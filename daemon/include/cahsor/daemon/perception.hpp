@@ -23,7 +23,10 @@
 
 #include "cahsor/bridge/camera/camera_config.hpp"
 #include "cahsor/bridge/clock.hpp"
+#include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/config.hpp"
+#include "cahsor/daemon/thread_runner.hpp"
+#include "cahsor/daemon/triple_buffer.hpp"
 #include "cahsor/features/patch.hpp"
 
 namespace cahsor::daemon {
@@ -77,6 +80,35 @@ class PatchExtractor {
   PerceptionConfig cfg_;
   cv::Size size_;
   std::vector<features::PatchMap> maps_;  // grid patches row-major, then the vehicle patch
+};
+
+// The camera -> perception hand-over: frames from the camera reader, patch sets from perception
+// (to the learned filter). Shaped once at start-up for the extractor's image and grid.
+struct VisionBuffers {
+  TripleBuffer<CameraImage> frames;  // writer: camera reader; reader: perception
+  TripleBuffer<PatchSet> patches;    // writer: perception; reader: the learned filter
+  explicit VisionBuffers(const PatchExtractor& extractor);
+};
+
+// The perception thread's body: the newest camera frame -> every ground patch (PatchExtractor)
+// -> the patch cell, and a summary to perception_ring. step() returns false when no new frame was
+// waiting (it then waits 5 ms on the pacer). overruns() counts frames replaced before perception
+// took them. Real-time part: no allocation per frame.
+class Perception {
+ public:
+  Perception(const PatchExtractor& extractor, VisionBuffers& buffers, Channels& ch,
+             const Clock& clock, Pacer& pacer);
+  bool step();
+  std::uint64_t overruns() const { return buffers_.frames.overwritten(); }
+  std::uint64_t produced() const { return seq_; }
+
+ private:
+  const PatchExtractor& ex_;
+  VisionBuffers& buffers_;
+  Channels& ch_;
+  const Clock& clock_;
+  Pacer& pacer_;
+  std::uint64_t seq_ = 0;
 };
 
 }  // namespace cahsor::daemon

@@ -1,0 +1,81 @@
+#include "cahsor/daemon/camera_reader.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+namespace cahsor::daemon {
+
+namespace camera = bridge::camera;
+using namespace std::chrono_literals;
+
+LcmFrameRecorder::LcmFrameRecorder(const std::string& lcm_url, const std::string& channel)
+    : pub_(lcm_url, channel) {}
+
+void LcmFrameRecorder::record(const cv::Mat& bgr, MonoTime stamp) {
+  pub_.publish(bgr, stamp);
+}
+
+std::unique_ptr<camera::FrameSource> open_camera(const DaemonConfig& cfg, const Clock& clock) {
+  camera::CameraConfig cc;
+  if (cfg.camera.source == "video") {
+    cc.kind = cfg.camera.device.starts_with("/dev/") ? camera::CameraSourceKind::kV4l2
+                                                     : camera::CameraSourceKind::kFile;
+    cc.uri = cfg.camera.device;
+    return std::make_unique<camera::VideoCaptureSource>(cc, clock);
+  }
+  cc.kind = camera::CameraSourceKind::kLcm;
+  cc.uri = cfg.telemetry.lcm_url;
+  cc.channel = cfg.camera.channel;
+  return std::make_unique<camera::LcmImageSource>(cc, clock);
+}
+
+CameraReader::CameraReader(camera::FrameSource& source, TripleBuffer<CameraImage>& frames,
+                           Channels& ch, const Clock& clock, Pacer& pacer, FrameRecorder* recorder,
+                           double record_hz)
+    : src_(source),
+      cell_(frames),
+      ch_(ch),
+      clock_(clock),
+      pacer_(pacer),
+      recorder_(record_hz > 0 ? recorder : nullptr),
+      color_(frames.back().bgr.size(), CV_8UC3) {
+  if (recorder_)
+    record_period_ =
+        std::chrono::duration_cast<Duration>(std::chrono::duration<double>(1.0 / record_hz));
+}
+
+void CameraReader::convert(const camera::CameraFrame& frame, CameraImage& img) {
+  const cv::Mat* in = &frame.image;
+  if (in->type() == CV_8UC1) {
+    cv::cvtColor(*in, color_, cv::COLOR_GRAY2BGR);
+    in = &color_;
+  }
+  if (in->size() == img.bgr.size())
+    in->copyTo(img.bgr);
+  else
+    cv::resize(*in, img.bgr, img.bgr.size(), 0, 0, cv::INTER_AREA);
+  img.stamp = frame.stamp;
+  img.sender_t_ns = frame.sender_t_ns;
+  img.seq = frame.seq;
+}
+
+bool CameraReader::step(int timeout_ms) {
+  const camera::GrabStatus got = src_.grab(frame_, timeout_ms);
+  if (got == camera::GrabStatus::kLost || got == camera::GrabStatus::kEndOfStream)
+    pacer_.sleep_until(clock_.now() + 100ms);  // these return at once: no spinning
+  if (got != camera::GrabStatus::kFrame || frame_.image.empty()) return false;
+  CameraImage& img = cell_.back();
+  convert(frame_, img);
+  const bool record = recorder_ && frame_.stamp >= next_record_;
+  if (record) img.bgr.copyTo(recorded_img_);  // encoded after perception has the frame
+  cell_.publish();
+  ch_.camera_t_ns.store(to_ns(frame_.stamp), std::memory_order_release);
+  ++frames_;
+  if (record) {
+    recorder_->record(recorded_img_, frame_.stamp);
+    next_record_ = frame_.stamp + record_period_;
+    ++recorded_;
+  }
+  return true;
+}
+
+}  // namespace cahsor::daemon
