@@ -97,6 +97,7 @@ TEST_CASE("ThreadRunner: a stopped runner does not step") {
   });
   CHECK(n == 0);
   CHECK(b.slot->loops.load() == 0);
+  CHECK(b.slot->allocations.load() == 0);  // counted from the loop's start, none yet
 }
 
 TEST_CASE("ThreadRunner: spawned threads run their body and are joined") {

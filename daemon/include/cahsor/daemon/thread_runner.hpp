@@ -79,6 +79,8 @@ class ThreadRunner {
   template <class Step>
   bool loop(ThreadSlot& slot, const LoopOptions& o, Step&& step) {
     const std::uint64_t base = thread_allocations();
+    // Counted from here: zero until the first step says otherwise (-1 = not counted).
+    if (o.count_allocations) slot.allocations.store(0, std::memory_order_relaxed);
     while (running()) {
       if (o.pace > Duration::zero()) pacer_.sleep_until(clock_.now() + o.pace);
       const LoopStep s = step();
