@@ -1,8 +1,9 @@
 # CAN tests. Every binary here opens loopback UDP sockets, so each runs (for discovery and for
 # every test) inside tools/netns-run: a private network namespace with only lo.
-#   test_can_unit      pure codec/parser/frame/uri tests and HunterLink on a ManualClock
+#   test_can_unit      pure codec/parser/frame/uri tests
 #   test_can_contract  the CanPort contract against every backend, plus UDP specifics
-#   test_can_threads   concurrent link + port use (also built and run under TSan: label tsan)
+#   test_can_threads   concurrent receive/send/read on one port (also built and run under TSan:
+#                      label tsan)
 set(_netns ${CMAKE_SOURCE_DIR}/tools/netns-run)
 
 # Prefix "can:" so `ctest -R "^can:"` selects this area.

@@ -1,47 +1,51 @@
-// Threaded use as the daemon does it, for ThreadSanitizer (label tsan): a receive thread feeds a
-// HunterLink from a UdpCanPort while a control thread sends motion commands through the same
-// port and link, and a third thread reads state. The "vehicle" is a second UdpCanPort.
+// Threaded use of one port as the daemon does it, for ThreadSanitizer (label tsan): a receive
+// thread decodes feedback from a UdpCanPort while a control thread sends motion commands through
+// the same port, and a third thread reads its counters and bus state. The "vehicle" is a second
+// UdpCanPort. (The daemon's own modules on top of a port: test/daemon/stress_core.)
 #include <catch2/catch.hpp>
 
 #include <atomic>
 #include <thread>
+#include <variant>
 
 #include "../contract/backends.hpp"
-#include "cahsor/bridge/can/hunter_link.hpp"
+#include "cahsor/bridge/can/hunter_codec.hpp"
 
 using namespace cahsor;
 using namespace cahsor::bridge;
 using namespace cahsor::bridge::hunter;
 
-TEST_CASE("link and udp port under concurrent receive, send and read", "[threads]") {
+TEST_CASE("udp port under concurrent receive, send and read", "[threads]") {
   // (not a structured binding: clang 14 cannot capture one in a lambda)
   auto ports = cahsor::test::UdpBackend::make_pair();
   CanPort* host = ports.first.get();
   CanPort* vehicle = ports.second.get();
-  HunterLink link(*host, SteadyClock::instance());
   constexpr int kCommands = 2000;
   constexpr int kFeedback = 2000;
   std::atomic<bool> stop{false};
+  std::atomic<int> decoded{0};
+  std::atomic<double> last_speed{0.0};
 
   std::thread rx([&] {
     while (!stop.load()) {
-      if (auto f = host->receive(std::chrono::milliseconds(5))) link.on_frame(*f);
+      const auto f = host->receive(std::chrono::milliseconds(5));
+      if (!f) continue;
+      const DecodeResult d = HunterCodec::decode_frame(f->frame);
+      if (!d.message) continue;
+      decoded.fetch_add(1);
+      if (const auto* m = std::get_if<MotionState>(&*d.message)) last_speed.store(m->speed_mps);
     }
   });
   std::thread reader([&] {
     while (!stop.load()) {
-      (void)link.motion_state();
-      (void)link.faults();
-      (void)link.stale_mask();
       (void)host->counters();
       (void)host->bus_state();
     }
   });
   std::thread control([&] {
     for (int i = 0; i < kCommands; ++i) {
-      SendResult r = link.send_motion({(i % 100) / 100.0, 0.0}).send;
-      while (r.status == SendStatus::kWouldBlock) {
-        r = link.send_motion({0.0, 0.0}).send;
+      const CanFrame f = HunterCodec::encode(MotionCommand{(i % 100) / 100.0, 0.0}).frame;
+      while (host->send(f).status == SendStatus::kWouldBlock) {
       }
     }
   });
@@ -60,17 +64,14 @@ TEST_CASE("link and udp port under concurrent receive, send and read", "[threads
   }
   control.join();
   sim.join();
-  // Wait until the link has seen the last feedback frame (or give up after a bounded wait).
-  for (int i = 0; i < 500; ++i) {
-    const auto m = link.motion_state();
-    if (m && m->value.speed_mps == 1.234) break;
+  // Wait until the receiver has seen the last feedback frame (or give up after a bounded wait).
+  for (int i = 0; i < 500 && last_speed.load() != 1.234; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
   stop.store(true);
   rx.join();
   reader.join();
   CHECK(commands == kCommands);
-  REQUIRE(link.motion_state().has_value());
-  CHECK(link.motion_state()->value.speed_mps == 1.234);
-  CHECK(link.codec_counters().decoded == static_cast<std::uint64_t>(kFeedback));
+  CHECK(last_speed.load() == 1.234);
+  CHECK(decoded.load() == kFeedback);
+  CHECK(host->counters().tx_frames == static_cast<std::uint64_t>(kCommands));
 }

@@ -156,6 +156,25 @@ TEST_CASE("CanRx: driver states, BMS alarms and motion are folded in; RC off whe
   CHECK(b.ch.human.version() == 0);  // RC is not the human source
 }
 
+// The daemon speaks protocol V2 only (0x211/0x221 feedback). A V1 vehicle (0x151 system state,
+// as the SDK's protocol detection would see it) gives it no feedback, so the supervisor never
+// leaves WAITING_FOR_SENSORS and never sends 0x421 to it.
+TEST_CASE("CanRx: a protocol V1 vehicle (0x151) is no vehicle feedback") {
+  Bench b;
+  bridge::CanFrame v1;
+  v1.can_id = hunter::kIdV1SystemState;
+  v1.dlc = 8;
+  for (int i = 0; i < 5; ++i) {
+    b.now += 20ms;
+    b.port.inject(v1, b.now);
+    b.rx->step(0ms);
+  }
+  const VehicleFeedback v = b.vehicle();
+  CHECK(v.system_t == MonoTime{});
+  CHECK(v.motion_t == MonoTime{});
+  CHECK(v.foreign_commands == 0);
+}
+
 TEST_CASE("CanRx: the fault-clear gesture is a switch moved into its position") {
   CanRxConfig c;
   c.fault_clear_switch = bridge::human::RcSwitch::kSwd;

@@ -294,7 +294,7 @@ class HunterCodec {
   // ---- decoder (pure) ----
   static DecodeResult decode_frame(const CanFrame& frame);
 
-  // Decoding with counters (the only state: a codec instance per link).
+  // Decoding with counters (the only state: a codec instance per receiver).
   DecodeResult decode(const CanFrame& frame);
   const CodecCounters& counters() const { return counters_; }
 

@@ -19,7 +19,8 @@
 //   can inject bus-off/error-passive. A stock cannelloni forwards only what its CAN socket
 //   receives: the canthread.cpp read (2017) sets no CAN_RAW_ERR_FILTER, so it forwards no error
 //   frames; later versions subscribe to them for their own bus handling (not checked whether they
-//   forward them). Over a cannelloni bridge, rely on HunterLink's feedback timeouts for a dead bus.
+//   forward them). Over a cannelloni bridge, rely on the daemon's vehicle feedback timeouts
+//   (vehicle.motion_feedback_timeout_ms, vehicle.system_feedback_timeout_ms) for a dead bus.
 // - Sequence numbers: ours count up per datagram; gaps in the peer's are counted.
 
 #include <cstdint>
