@@ -17,6 +17,7 @@
 #include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/control_core.hpp"
 #include "cahsor/daemon/control_loop.hpp"
+#include "cahsor/daemon/fault_clear_receiver.hpp"
 #include "cahsor/daemon/human_reader.hpp"
 #include "cahsor/daemon/log.hpp"
 #include "cahsor/daemon/perception.hpp"
@@ -104,7 +105,7 @@ struct Daemon::Impl {
 
   // Health slots, registered before any thread runs (null: not started).
   struct Slots {
-    ThreadSlot *control, *can, *imu, *gps, *human, *camera, *perception, *sup, *tel;
+    ThreadSlot *control, *can, *imu, *gps, *human, *camera, *perception, *sup, *tel, *fault_clear;
   };
   Slots register_threads() {
     HealthRegistry& reg = ch->health;
@@ -119,6 +120,7 @@ struct Daemon::Impl {
     s.perception = reg.add("perception", false, cfg.camera.enabled);
     s.sup = reg.add("supervisor", false);
     s.tel = reg.add("telemetry", false);
+    s.fault_clear = !cfg.fault_clear.lcm_channel.empty() ? reg.add("fault_clear", false) : nullptr;
     return s;
   }
 
@@ -169,6 +171,15 @@ struct Daemon::Impl {
                             cfg.camera.record_hz);
         r.loop(*s.camera, {"camera"}, [&] {
           reader.step(100);
+          return LoopStep{};
+        });
+      });
+    }
+    if (s.fault_clear) {
+      r.spawn("cahsor-fclear", kBigStack, [this, &r, s] {
+        FaultClearReceiver receiver(cfg, auth, *ch, clock, pacer);
+        r.loop(*s.fault_clear, {"fault_clear", false}, [&] {
+          receiver.step(50);
           return LoopStep{};
         });
       });

@@ -3,7 +3,6 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cahsor/can_frame_batch_t.hpp>
-#include <cahsor/fault_clear_request_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/gps_fix_t.hpp>
 #include <cahsor/human_command_t.hpp>
@@ -162,47 +161,9 @@ struct Telemetry::Impl {
 
   AuthContext auth;
   MonoTime next_epoch{};
-  lcm_subscription_t* fault_clear_sub = nullptr;
-  std::optional<bridge::auth::Verifier> fault_clear_auth;
-  std::int64_t fault_clear_count = 0;
 
   Impl(const DaemonConfig& c, Channels& channels, const AuthContext& a)
-      : cfg(c), ch(channels), lcm(c.telemetry.lcm_url), auth(a) {
-    // The C API directly: lcm-cpp's member-function subscription trips UBSan's vptr check.
-    if (lcm.good() && !cfg.fault_clear.lcm_channel.empty() && auth.key) {
-      fault_clear_auth.emplace(*auth.key, cfg.fault_clear.lcm_channel, auth.epoch);
-      fault_clear_sub = lcm_subscribe(lcm.getUnderlyingLCM(), cfg.fault_clear.lcm_channel.c_str(),
-                                      &Impl::on_fault_clear, this);
-      // LCM sets up its receive socket here and runs its self test (a datagram to itself). When
-      // that fails (no multicast route; a firewall or IPAddressAllow= dropping the looped-back
-      // datagram) it has no socket, and handleTimeout() would FD_SET(-1): glibc aborts the daemon.
-      if (fault_clear_sub != nullptr && lcm.getFileno() < 0) {
-        log_error("LCM %s cannot receive (its self test failed): %s is not accepted on LCM",
-                  c.telemetry.lcm_url.c_str(), cfg.fault_clear.lcm_channel.c_str());
-        lcm_unsubscribe(lcm.getUnderlyingLCM(), fault_clear_sub);
-        fault_clear_sub = nullptr;
-      }
-    }
-  }
-  ~Impl() {
-    if (fault_clear_sub) lcm_unsubscribe(lcm.getUnderlyingLCM(), fault_clear_sub);
-  }
-  static void on_fault_clear(const lcm_recv_buf_t* rbuf, const char*, void* self) {
-    auto* m = static_cast<Impl*>(self);
-    fault_clear_request_t req;
-    const bridge::auth::Verdict v =
-        bridge::auth::verify_lcm(*m->fault_clear_auth, rbuf->data, rbuf->data_size, req);
-    if (v != bridge::auth::Verdict::kOk) {
-      log_warn("%s: fault clear request refused: %s (%u bytes)",
-               m->cfg.fault_clear.lcm_channel.c_str(), bridge::auth::to_string(v), rbuf->data_size);
-      return;
-    }
-    log_info("%s: fault clear requested by '%s' (session %lld, counter %lld)",
-             m->cfg.fault_clear.lcm_channel.c_str(), req.requester.c_str(),
-             static_cast<long long>(req.session), static_cast<long long>(req.counter));
-    m->ch.fault_clear_lcm.write(
-        FaultClearRequest{SteadyClock::instance().now(), ++m->fault_clear_count});
-  }
+      : cfg(c), ch(channels), lcm(c.telemetry.lcm_url), auth(a) {}
 };
 
 Telemetry::Telemetry(const DaemonConfig& cfg, Channels& ch, const AuthContext& auth)
@@ -225,10 +186,6 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
     else
       ++failed_;
   };
-
-  // Operator requests (fault clear) waiting on the socket.
-  while (m.fault_clear_sub != nullptr && m.lcm.handleTimeout(0) > 0) {
-  }
 
   // Control ticks: every tick a filtered command and a vehicle state; a supervisor state on every
   // change and at the configured period, and one per fault-clear event (its reason).

@@ -80,7 +80,7 @@ struct Channels {
   std::atomic<std::int64_t> camera_t_ns{0};    // writer: camera thread
   std::atomic<std::uint32_t> stalled{0};       // writer: supervisor thread
   std::atomic<bool> shutdown{false};           // writer: main
-  Mailbox<FaultClearRequest> fault_clear_lcm;  // writer: telemetry (LCM CAHSOR_FAULT_CLEAR)
+  Mailbox<FaultClearRequest> fault_clear_lcm;  // writer: fault-clear receiver (LCM)
   Mailbox<FaultClearRequest> fault_clear_rc;   // writer: CAN rx (RC switch gesture)
 
   // ---- the learned parts (topics.hpp) ----

@@ -9,8 +9,7 @@
 #include <optional>
 #include <string>
 
-#include "cahsor/bridge/auth/message_auth.hpp"
-
+#include "cahsor/daemon/auth_context.hpp"
 #include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/config.hpp"
 
@@ -37,13 +36,6 @@ void to_lcm(const bridge::imu::ImuSample& s, imu_sample_t& out);
 struct QueueInfo {
   const char* name;
   QueueCounters counters;
-};
-
-// This run's authentication epoch (published on CAHSOR_AUTH) and the operator key, if any: an
-// LCM fault-clear request is accepted only when authenticated under both.
-struct AuthContext {
-  std::int64_t epoch = 0;
-  std::optional<bridge::auth::Key> key;
 };
 
 class Telemetry {
