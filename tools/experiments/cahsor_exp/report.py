@@ -183,6 +183,9 @@ def write(out, results_md, build, wall_s):
     if os.path.isfile(weights):
         L.append("- Weight file `%s`: %d bytes, SHA-256 `%s`." % (
             methods.TRON, os.path.getsize(weights), sha256(weights)[:16]))
+    run_commits = sorted({r.get("commit", "not recorded") for r in rs if r["status"] == "done"})
+    if run_commits:
+        L.append("- The runs were made at commit(s): %s." % ", ".join(run_commits))
     L.append("- Machine: %d cores, load %.1f at the report; daemon, simulator and logger of "
              "each run at `%s`." % (os.cpu_count(), os.getloadavg()[0],
                                     sorted({r.get("priority", "?") for r in rs if "priority" in r} or {"?"})[0]))

@@ -135,6 +135,15 @@ def spec_of(run, course, sets, duration):
             "duration_cap_s": round(duration, 1), "daemon_sets": sets, "sim_args": sim}
 
 
+def source_commit():
+    """The commit the binaries were built from, as far as the tree says: HEAD, and '-dirty'
+    with uncommitted changes to tracked files."""
+    def git(*a):
+        return subprocess.run(["git"] + list(a), capture_output=True, text=True, cwd=ROOT).stdout.strip()
+    head = git("rev-parse", "--short=12", "HEAD")
+    return head + ("-dirty" if git("status", "--porcelain", "--untracked-files=no") else "")
+
+
 def same_run(old, spec):
     """A finished run stands for `spec`: the same spec, or one that differs only in the time cap
     when the run completed its loops under the old one."""
@@ -249,7 +258,8 @@ def execute(run, build, out, cache, progress, force=False):
                            timeout=duration + 180)
     wall = time.time() - t0
     res = {"method": run.method.name, "key": run.key, "spec": spec, "wall_s": round(wall, 1),
-           "notes": notes, "priority": SESSION_PRIO}
+           "notes": notes, "priority": SESSION_PRIO, "commit": source_commit(),
+           "finished_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime())}
     if p.returncode != 0:
         with open(os.path.join(rdir, "session.log")) as f:
             tail = f.read()[-1500:]
