@@ -108,6 +108,9 @@ def pooled(rs):
             out["binding_share"] = {k: float(np.mean([s.get(k, 0.0) for s in shares])) for k in keys}
         else:
             out["binding_share"] = None
+        out["engaged_share"] = (sum(r["daemon"]["engaged_s"] for r in rs) /
+                                sum(r["duration_s"] for r in rs))
+        out["supervisor_changes"] = sum(r["daemon"]["supervisor_changes"] for r in rs)
         out["envelope_clamp_share"] = {
             k: float(np.mean([r["daemon"]["envelope_clamp_share"][k] or 0 for r in rs]))
             for k in rs[0]["daemon"]["envelope_clamp_share"]}
@@ -291,26 +294,30 @@ def write(out, results_md, build, wall_s):
     L.append("The human drives each world's own waypoint loop at full stick (4.8 m/s asked, "
              "twice the pursuit gain); the daemon arbitrates it. |u − u_H| is over the engaged "
              "control ticks, between the command sent in 0x111 and the human's; an intervention "
-             "is a change of more than %.2f m/s or %.2f rad lasting %.1f s or more." % (
+             "is a change of more than %.2f m/s or %.2f rad lasting %.1f s or more. Engaged: the share of the "
+             "run the supervisor was active or degraded; supervisor changes count every state "
+             "change (the deadman re-presses after a stop, and the stops a late frame on the "
+             "loaded machine causes)." % (
                  metrics.INTERVENE_SPEED_MPS, metrics.INTERVENE_STEER_RAD, metrics.INTERVENE_MIN_S))
     L.append("")
-    L.append("| method | runs | loops | top speed | average speed | average bumpiness | max sliding | max roll | sliding p95 | roll p95 | rollovers | interventions (/min) | mean \\|v − v_H\\| | mean \\|δ − δ_H\\| | binding constraint (share) | envelope clamps (share of ticks) |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    L.append("| method | runs | loops | top speed | average speed | average bumpiness | max sliding | max roll | sliding p95 | roll p95 | rollovers | interventions (/min) | mean \\|v − v_H\\| | mean \\|δ − δ_H\\| | binding constraint (share) | envelope clamps (share of ticks) | engaged / supervisor changes |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in methods.SHARED:
         a = agg.get(name)
         if a is None:
-            L.append("| %s | 0 | | not run | | | | | | | | | | | | |" % name)
+            L.append("| %s | 0 | | not run | | | | | | | | | | | | | |" % name)
             continue
         iv = a.get("interventions", {})
         bs = a.get("binding_share")
-        L.append("| %s | %d | %d | %.2f | %s | %s | %.2f | %.1f | %.2f | %.1f | %d | %d (%s) | %s m/s | %s rad | %s | %s |" % (
+        L.append("| %s | %d | %d | %.2f | %s | %s | %.2f | %.1f | %.2f | %.1f | %d | %d (%s) | %s m/s | %s rad | %s | %s | %s / %d |" % (
             name, a["runs"], a["loops"], a["top_speed_mps"], pm(a["avg_speed_mps"], a["avg_speed_std_mps"]),
             pm(a["avg_bumpiness"], a["avg_bumpiness_std"], "%.1f"), a["max_sliding_mps"], a["max_roll"],
             a["sliding"]["p95"], a["roll"]["p95"], a["rollovers"], iv.get("count", 0),
             f(iv.get("per_minute"), "%.1f"), f(iv.get("mean_abs_du_speed_mps")),
             f(iv.get("mean_abs_du_steer_rad"), "%.3f"),
             ", ".join("%s %.0f %%" % (k, 100 * v) for k, v in bs.items()) if bs else "n/a (no CAHSOR_FILTER)",
-            ", ".join("%s %.0f %%" % (k, 100 * v) for k, v in a.get("envelope_clamp_share", {}).items() if v)))
+            ", ".join("%s %.0f %%" % (k, 100 * v) for k, v in a.get("envelope_clamp_share", {}).items() if v),
+            pct(a.get("engaged_share")), a.get("supervisor_changes", 0)))
     L.append("")
 
     # ---- per terrain
