@@ -15,7 +15,7 @@ cahsor_catch_test(daemon_stress_tests ${CMAKE_CURRENT_SOURCE_DIR}/stress
 add_executable(daemon_core_stress_tests ${CMAKE_CURRENT_SOURCE_DIR}/stress_core/control_core_stress.cpp
                                         ${CMAKE_SOURCE_DIR}/daemon/src/control_core.cpp)
 target_link_libraries(daemon_core_stress_tests PRIVATE cahsor_catch_main cahsor_daemon_core
-  cahsor_bridge_can Eigen3::Eigen)
+  cahsor_bridge_can cahsor_models Eigen3::Eigen)
 cahsor_target_warnings(daemon_core_stress_tests)
 add_dependencies(cahsor_tsan_tests daemon_core_stress_tests)
 add_test(NAME daemon_core_stress COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
