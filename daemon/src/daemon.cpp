@@ -21,6 +21,7 @@
 #include "cahsor/daemon/human_reader.hpp"
 #include "cahsor/daemon/log.hpp"
 #include "cahsor/daemon/perception.hpp"
+#include "cahsor/daemon/pose_estimator.hpp"
 #include "cahsor/daemon/sd_notify.hpp"
 #include "cahsor/daemon/serial_sensors.hpp"
 #include "cahsor/daemon/service_notifier.hpp"
@@ -56,6 +57,15 @@ CanRxConfig can_rx_config(const DaemonConfig& cfg) {
   rc.fault_clear_position = cfg.fault_clear.rc_position;
   rc.count_max_step = cfg.rolling_count_max_step;
   return rc;
+}
+
+// Inputs are used as long as the supervisor calls them fresh. Geometry: the Hunter SE defaults.
+PoseEstimatorConfig pose_config(const DaemonConfig& cfg) {
+  PoseEstimatorConfig pc;
+  pc.vehicle_timeout = cfg.supervisor.motion_feedback_timeout;
+  pc.imu_timeout = cfg.supervisor.imu.timeout;
+  pc.gps_timeout = cfg.supervisor.gps.timeout;
+  return pc;
 }
 
 const char* human_name(HumanSource s) {
@@ -105,7 +115,8 @@ struct Daemon::Impl {
 
   // Health slots, registered before any thread runs (null: not started).
   struct Slots {
-    ThreadSlot *control, *can, *imu, *gps, *human, *camera, *perception, *sup, *tel, *fault_clear;
+    ThreadSlot *control, *can, *imu, *gps, *human, *camera, *perception, *sup, *tel, *fault_clear,
+        *pose;
   };
   Slots register_threads() {
     HealthRegistry& reg = ch->health;
@@ -120,6 +131,7 @@ struct Daemon::Impl {
     s.perception = reg.add("perception", false, cfg.camera.enabled);
     s.sup = reg.add("supervisor", false);
     s.tel = reg.add("telemetry", false);
+    s.pose = reg.add("pose", false);
     s.fault_clear = !cfg.fault_clear.lcm_channel.empty() ? reg.add("fault_clear", false) : nullptr;
     return s;
   }
@@ -206,6 +218,13 @@ struct Daemon::Impl {
       const bool hung = r.loop(*s.control, {"control"}, [&] { return loop.step(); });
       loop.finish(hung);
       control_stopped.store(true, std::memory_order_release);
+    });
+    r.spawn("cahsor-pose", kHotStack, [this, &r, s] {
+      PoseEstimator pose(pose_config(cfg), *ch);
+      r.loop(*s.pose, {"pose", true, 20ms}, [&] {
+        pose.step(clock.now());
+        return LoopStep{};
+      });
     });
     r.spawn("cahsor-super", kHotStack, [this, &r, s, &notifier] {
       r.loop(*s.sup, {"supervisor", false, 20ms}, [&] {

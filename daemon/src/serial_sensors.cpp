@@ -101,6 +101,7 @@ GpsReader::GpsReader(const DaemonConfig& cfg, Channels& ch, const Clock& clock,
 
 void GpsReader::Out::on_fix(const bridge::gps::GnssFix& f) {
   ch->gps_ring.try_push(f);
+  ch->gps_fix.write(f);
   if (f.position_valid) ch->gps_t_ns.store(to_ns(f.rx_time), std::memory_order_release);
 }
 

@@ -8,6 +8,7 @@
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/imu_sample_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/pose_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
@@ -146,6 +147,53 @@ void to_lcm(const bridge::imu::ImuSample& s, imu_sample_t& o) {
   o.temperature_c = s.temperature_c;
 }
 
+void to_lcm(const PoseEstimate& p, pose_t& o) {
+  o.t_ns = ns_or_zero(p.stamp);
+  o.seq = static_cast<std::int64_t>(p.seq);
+  o.valid = p.valid;
+  o.gnss = p.gnss;
+  o.x_m = p.x_m;
+  o.y_m = p.y_m;
+  o.yaw_rad = p.yaw_rad;
+  o.course_rad = p.course_rad;
+  o.vx_mps = p.vx_mps;
+  o.vy_mps = p.vy_mps;
+  o.yaw_rate_rads = p.yaw_rate_rads;
+  o.roll_rad = p.roll_rad;
+  o.pitch_rad = p.pitch_rad;
+  o.origin_set = p.origin_set;
+  o.origin_lat_deg = p.origin_lat_deg;
+  o.origin_lon_deg = p.origin_lon_deg;
+  o.origin_height_m = p.origin_height_m;
+}
+
+void to_lcm(const bridge::gps::GnssFix& fx, const bridge::gps::LocalEnuFrame* enu, gps_fix_t& gf) {
+  gf.t_ns = ns_or_zero(fx.rx_time);
+  gf.gps_time_ns = 0;
+  gf.fix_type = lcm_fix_type(fx);
+  gf.num_sv = static_cast<std::int16_t>(fx.num_sv);
+  gf.latitude_deg = fx.lat_deg;
+  gf.longitude_deg = fx.lon_deg;
+  gf.altitude_m = fx.height_valid ? fx.height_ellipsoid_m : 0.0;
+  gf.h_acc_m = fx.h_acc_m;
+  gf.v_acc_m = fx.v_acc_m;
+  for (int i = 0; i < 3; ++i)
+    gf.vel_ned_mps[i] = fx.vel_ned_mps[static_cast<std::size_t>(i)];
+  gf.ground_speed_mps = fx.ground_speed_mps;
+  gf.heading_rad = fx.motion_heading_rad;
+  gf.enu_valid = false;
+  for (double& e : gf.enu_m)
+    e = 0.0;
+  if (fx.position_valid && enu != nullptr) {
+    const bridge::gps::Geodetic g{fx.lat_deg, fx.lon_deg,
+                                  fx.height_valid ? fx.height_ellipsoid_m : 0.0};
+    const auto e = enu->to_enu(g);
+    for (int i = 0; i < 3; ++i)
+      gf.enu_m[i] = e[static_cast<std::size_t>(i)];
+    gf.enu_valid = true;
+  }
+}
+
 struct Telemetry::Impl {
   const DaemonConfig& cfg;
   Channels& ch;
@@ -154,7 +202,8 @@ struct Telemetry::Impl {
   MonoTime next_health{};
   MonoTime last_health{};
   std::uint64_t last_loops[HealthRegistry::kMaxThreads] = {};
-  std::optional<bridge::gps::LocalEnuFrame> enu;
+  std::optional<bridge::gps::LocalEnuFrame> enu;  // the pose estimator's, once it has one
+  std::uint64_t pose_seen = 0;                    // ch.pose version last published
   TickRecord last_tick{};
   bool have_tick = false;
   std::uint64_t rx_dropped_seen = 0;
@@ -259,32 +308,22 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
     to_lcm(s, is);
     pub("CAHSOR_IMU", is);
   }
+  // The pose, on each new estimate; its ENU origin, once set, places every fix.
+  PoseEstimate pose;
+  const std::uint64_t pose_version = m.ch.pose.read(pose);
+  if (pose_version != m.pose_seen) {
+    m.pose_seen = pose_version;
+    if (!m.enu && pose.origin_set)
+      m.enu.emplace(
+          bridge::gps::Geodetic{pose.origin_lat_deg, pose.origin_lon_deg, pose.origin_height_m});
+    pose_t pt;
+    to_lcm(pose, pt);
+    pub("CAHSOR_POSE", pt);
+  }
   bridge::gps::GnssFix fx;
   gps_fix_t gf;
   while (m.ch.gps_ring.try_pop(fx)) {
-    gf.t_ns = ns_or_zero(fx.rx_time);
-    gf.gps_time_ns = 0;
-    gf.fix_type = lcm_fix_type(fx);
-    gf.num_sv = static_cast<std::int16_t>(fx.num_sv);
-    gf.latitude_deg = fx.lat_deg;
-    gf.longitude_deg = fx.lon_deg;
-    gf.altitude_m = fx.height_valid ? fx.height_ellipsoid_m : 0.0;
-    gf.h_acc_m = fx.h_acc_m;
-    gf.v_acc_m = fx.v_acc_m;
-    for (int i = 0; i < 3; ++i)
-      gf.vel_ned_mps[i] = fx.vel_ned_mps[static_cast<std::size_t>(i)];
-    gf.ground_speed_mps = fx.ground_speed_mps;
-    gf.heading_rad = fx.motion_heading_rad;
-    gf.enu_valid = false;
-    if (fx.position_valid) {
-      const bridge::gps::Geodetic g{fx.lat_deg, fx.lon_deg,
-                                    fx.height_valid ? fx.height_ellipsoid_m : 0.0};
-      if (!m.enu) m.enu.emplace(g);  // origin: the first valid fix
-      const auto e = m.enu->to_enu(g);
-      for (int i = 0; i < 3; ++i)
-        gf.enu_m[i] = e[static_cast<std::size_t>(i)];
-      gf.enu_valid = true;
-    }
+    to_lcm(fx, m.enu ? &*m.enu : nullptr, gf);
     pub("CAHSOR_GPS", gf);
   }
   auto drain_raw = [&](auto& ring, const std::string& device, const char* channel) {

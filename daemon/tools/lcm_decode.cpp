@@ -14,6 +14,7 @@
 #include <cahsor/imu_sample_t.hpp>
 #include <cahsor/model_prediction_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/pose_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/teleop_cmd_t.hpp>
@@ -158,6 +159,20 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
         o = b;
         return true;
       }};
+  p["CAHSOR_POSE"] = {"pose_t", [](const void* d, int n, std::string& o) {
+                        char b[320];
+                        cahsor::pose_t m{};
+                        if (!decode(d, n, m)) return false;
+                        std::snprintf(
+                            b, sizeof b,
+                            "seq=%lld valid=%d gnss=%d x=%.3f y=%.3f yaw=%.4f course=%.4f "
+                            "vx=%.3f vy=%.3f yaw_rate=%.4f roll=%.4f pitch=%.4f",
+                            static_cast<long long>(m.seq), m.valid ? 1 : 0, m.gnss ? 1 : 0, m.x_m,
+                            m.y_m, m.yaw_rad, m.course_rad, m.vx_mps, m.vy_mps, m.yaw_rate_rads,
+                            m.roll_rad, m.pitch_rad);
+                        o = b;
+                        return true;
+                      }};
   auto frames = [](const void* d, int n, std::string& o) {
     cahsor::can_frame_batch_t m{};
     if (!decode(d, n, m)) return false;

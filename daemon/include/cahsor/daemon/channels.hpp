@@ -77,6 +77,7 @@ struct Channels {
   Mailbox<VehicleFeedback> vehicle;            // writer: CAN rx
   std::atomic<std::int64_t> imu_t_ns{0};       // writer: IMU thread (last sample reception)
   std::atomic<std::int64_t> gps_t_ns{0};       // writer: GPS thread
+  Mailbox<bridge::gps::GnssFix> gps_fix;       // writer: GPS thread (every solution; for pose)
   std::atomic<std::int64_t> camera_t_ns{0};    // writer: camera thread
   std::atomic<std::uint32_t> stalled{0};       // writer: supervisor thread
   std::atomic<bool> shutdown{false};           // writer: main

@@ -1,6 +1,8 @@
 #pragma once
 // The telemetry thread: drains every SPSC ring, converts to the LCM types of daemon/lcmtypes and
-// publishes them on the channels of daemon/lcmtypes/CHANNELS.md. Not a hot thread: it may
+// publishes them on the channels of daemon/lcmtypes/CHANNELS.md, and the pose topic on each new
+// estimate. It owns no state of its own beyond publishing (the ENU origin is the pose
+// estimator's, fault-clear requests the fault-clear receiver's). Not a hot thread: it may
 // allocate (LCM encoding does). A full ring drops at the producer and is counted there; LCM's own
 // failures are counted here (thread_health_t.lcm_publish_failed).
 
@@ -9,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "cahsor/bridge/gps/local_frame.hpp"
 #include "cahsor/daemon/auth_context.hpp"
 #include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/config.hpp"
@@ -20,6 +23,7 @@ class vehicle_state_t;
 class human_command_t;
 class imu_sample_t;
 class gps_fix_t;
+class pose_t;
 class thread_health_t;
 }  // namespace cahsor
 
@@ -32,6 +36,9 @@ void to_lcm(const VehicleFeedback& v, MonoTime t, vehicle_state_t& out);
 void to_lcm(const bridge::CanPortCounters& c, vehicle_state_t& out);  // the bus-health counters
 void to_lcm(const HumanCommand& h, human_command_t& out);
 void to_lcm(const bridge::imu::ImuSample& s, imu_sample_t& out);
+void to_lcm(const PoseEstimate& p, pose_t& out);
+// A fix, with its position in the pose estimator's ENU frame when that has an origin (enu_valid).
+void to_lcm(const bridge::gps::GnssFix& f, const bridge::gps::LocalEnuFrame* enu, gps_fix_t& out);
 
 struct QueueInfo {
   const char* name;

@@ -39,7 +39,9 @@ struct PoseEstimate {
   double vx_mps = 0.0, vy_mps = 0.0;       // body-frame velocity (forward, left)
   double yaw_rate_rads = 0.0;              // body z, CCW +
   double roll_rad = 0.0, pitch_rad = 0.0;  // IMU attitude
-  double origin_lat_deg = 0.0, origin_lon_deg = 0.0;  // ENU origin (valid when gnss)
+  bool origin_set = false;                 // a GNSS fix has set the ENU origin
+  double origin_lat_deg = 0.0, origin_lon_deg = 0.0;  // ENU origin (origin_set)
+  double origin_height_m = 0.0;                       // ellipsoidal height of the origin
 };
 
 // The terrain representation in force: ψVS (vision + speed) and ψI (inertial), each with the
