@@ -3,8 +3,8 @@
 // converts it to BGR at the calibration's size into the frame cell (TripleBuffer<CameraImage>, read
 // by perception) and stamps camera_t_ns. With camera.record_hz > 0 it also hands that image, at
 // most at that rate, to a FrameRecorder (the daemon's publishes it as JPEG on camera.channel, so a
-// V4L2 or file camera is in the recording too; an LCM camera is then republished on its own
-// channel). A lost or ended source returns at once, so step() then waits 100 ms: no spinning.
+// V4L2 or file camera is in the recording too; the configuration allows record_hz only for such a
+// camera). A lost or ended source returns at once, so step() then waits 100 ms: no spinning.
 // Not a hot thread: the JPEG codecs allocate per frame (reported, not asserted).
 
 #include <memory>

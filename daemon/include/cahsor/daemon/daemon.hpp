@@ -2,7 +2,8 @@
 // cahsord's composition root: makes the modules and the Channels they share, and runs each module's
 // step() on its own thread through one ThreadRunner (daemon/README.md "Threads and data flow"):
 //   can_rx     CanRx (can_rx.hpp): Hunter feedback -> vehicle; RC 0x241 -> human (rc source)
-//   imu, gps   ImuReader / GpsReader (serial_sensors.hpp) -> sample rings, reception times
+//   imu, gps   ImuReader / GpsReader (serial_sensors.hpp) -> sample rings, reception times,
+//              the GNSS fix topic
 //   human      HumanReader (human_reader.hpp): gamepad or LCM teleop -> human (absent for rc)
 //   camera     CameraReader (camera_reader.hpp): newest frame -> frame cell, camera_t_ns,
 //              camera.record_hz JPEG republishing (camera enabled)
@@ -10,8 +11,11 @@
 //              + CAHSOR_PERCEPTION (started only with a camera; health reports it off otherwise)
 //   control    ControlLoop (control_loop.hpp), SCHED_FIFO, 50 Hz absolute-time: ControlCore
 //              (supervisor + envelope -> final transmit check -> 0x421/0x441/0x111)
+//   pose       PoseEstimator (pose_estimator.hpp), 50 Hz: wheels + IMU + GNSS -> pose (local ENU)
 //   supervisor ServiceNotifier (service_notifier.hpp): stall detection, systemd notify
-//   telemetry  Telemetry (telemetry.hpp): rings -> LCM
+//   telemetry  Telemetry (telemetry.hpp): rings, pose -> LCM
+//   fault_clear FaultClearReceiver (fault_clear_receiver.hpp): authenticated LCM fault-clear
+//              requests -> fault_clear_lcm (only when fault_clear.lcm_channel is set)
 // Time and the CAN port are injected: main() opens the port and passes the steady clock and
 // pacer; the modules take them from here.
 //
