@@ -1,8 +1,8 @@
 // libFuzzer: the decode + verify path of the daemon's LCM fault-clear requests
-// (fault_clear_request_t through bridge::auth::verify_lcm, as FaultClearReceiver::on_message calls it)
-// over a sequence of received messages (auth_fuzz.hpp for the input layout). Checks: every verdict
-// equals the reference verifier's and is counted once; an accepted request decoded in full (its
-// requester string inside the message); nothing is accepted without the MAC.
+// (fault_clear_request_t through bridge::auth::verify_lcm, as FaultClearReceiver::on_message
+// calls it) over a sequence of received messages (auth_fuzz.hpp for the input layout). Checks:
+// every verdict equals the reference verifier's and is counted once; an accepted request decoded
+// in full (its requester string inside the message); nothing is accepted without the MAC.
 #include <cstddef>
 #include <cstdint>
 #include <string>
