@@ -11,9 +11,11 @@
 #include <cahsor/can_frame_batch_t.hpp>
 #include <cahsor/fault_clear_request_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
+#include <cahsor/gps_fix_t.hpp>
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/image_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/pose_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
 #include <cahsor/vehicle_state_t.hpp>
@@ -464,9 +466,20 @@ TEST_CASE("cahsord telemetry recorded by lcm-logger decodes and hot threads neve
   cahsor::vehicle_state_t vs;
   std::int64_t rx_before = 0, tx_before = 0;
   bool can_counters_monotonic = true;
+  cahsor::pose_t pose;
+  bool moving_pose = false, enu_fix = false;
   for (const auto& e : read_log(r.dir + "/telemetry.lcmlog")) {
     ++count[e.channel];
     const int n = static_cast<int>(e.data.size());
+    if (e.channel == "CAHSOR_POSE") {
+      REQUIRE(pose.decode(e.data.data(), 0, n) == n);
+      moving_pose = moving_pose || (pose.valid && pose.vx_mps > 0.3);
+    }
+    if (e.channel == "CAHSOR_GPS") {
+      cahsor::gps_fix_t g;
+      REQUIRE(g.decode(e.data.data(), 0, n) == n);
+      enu_fix = enu_fix || g.enu_valid;
+    }
     if (e.channel == "CAHSOR_HEALTH") REQUIRE(last_health.decode(e.data.data(), 0, n) == n);
     if (e.channel == "CAHSOR_VEHICLE_STATE") {
       REQUIRE(vs.decode(e.data.data(), 0, n) == n);
@@ -484,10 +497,16 @@ TEST_CASE("cahsord telemetry recorded by lcm-logger decodes and hot threads neve
   }
   for (const char* ch : {"CAHSOR_CMD", "CAHSOR_VEHICLE_STATE", "CAHSOR_SUPERVISOR", "CAHSOR_HEALTH",
                          "CAHSOR_IMU", "CAHSOR_GPS", "CAHSOR_HUMAN_CMD", "CAHSOR_CAN_RX",
-                         "CAHSOR_CAN_TX", "CAHSOR_IMU_RAW", "CAHSOR_GPS_RAW"}) {
+                         "CAHSOR_CAN_TX", "CAHSOR_IMU_RAW", "CAHSOR_GPS_RAW", "CAHSOR_POSE"}) {
     INFO(ch);
     CHECK(count[ch] > 0);
   }
+  // The pose estimator: wheel odometry while driving, anchored to the rig's GNSS fixes, whose
+  // ENU coordinates use its origin.
+  CHECK(moving_pose);
+  CHECK(pose.gnss);
+  CHECK(pose.origin_set);
+  CHECK(enu_fix);
   CHECK(count["CAHSOR_CMD"] >= 100);
   // The port's counters ride on every vehicle state: frames went both ways, none were lost.
   CHECK(can_counters_monotonic);
@@ -506,6 +525,7 @@ TEST_CASE("cahsord telemetry recorded by lcm-logger decodes and hot threads neve
       CHECK(t.allocations == 0);
       CHECK(t.critical);
     }
+    if (t.name == "pose") CHECK(t.allocations == 0);
   }
   CHECK(hot.size() == 4);
   // No camera configured: the perception slot is reported, not started.
