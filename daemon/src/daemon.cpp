@@ -72,6 +72,9 @@ const char* human_name(HumanSource s) {
   return s == HumanSource::kRc ? "rc" : s == HumanSource::kGamepad ? "gamepad" : "lcm";
 }
 
+// Thread stacks: the hot loops need little; LCM, OpenCV and the teleop/gamepad sources more.
+constexpr std::size_t kHotStack = 256 * 1024, kBigStack = 2 * 1024 * 1024;
+
 long long ms(Duration d) {
   return static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(d).count());
 }
@@ -137,7 +140,6 @@ struct Daemon::Impl {
   }
 
   void start_sensor_threads(ThreadRunner& r, const Slots& s) {
-    constexpr std::size_t kHotStack = 256 * 1024, kBigStack = 2 * 1024 * 1024;
     r.spawn("cahsor-can-rx", kHotStack, [this, &r, s] {
       CanRx rx(can_rx_config(cfg), port, *ch);
       r.loop(*s.can, {"can_rx"}, [&] {
@@ -211,7 +213,6 @@ struct Daemon::Impl {
 
   void start_control_threads(ThreadRunner& r, const Slots& s, ServiceNotifier& notifier,
                              Telemetry& tel) {
-    constexpr std::size_t kHotStack = 256 * 1024, kBigStack = 2 * 1024 * 1024;
     r.spawn("cahsor-control", kHotStack, [this, &r, s] {
       apply_realtime(cfg.control, *s.control);
       ControlLoop loop(*core, cfg.control.rate_hz, clock, pacer);
