@@ -35,6 +35,14 @@ const char* to_string(ReasonCode c) {
       return "clamp_not_finite";
     case ReasonCode::kClampBadPeriod:
       return "clamp_bad_period";
+    case ReasonCode::kFilterAdjusted:
+      return "filter_adjusted";
+    case ReasonCode::kFilterNoFeasible:
+      return "filter_no_feasible";
+    case ReasonCode::kFilterBypass:
+      return "filter_bypass";
+    case ReasonCode::kFilterFault:
+      return "filter_fault";
     case ReasonCode::kHumanStale:
       return "human_stale";
     case ReasonCode::kImuStale:

@@ -484,6 +484,7 @@ Command Supervisor::command(const SupervisorInputs& in, const Motion& m, TickRes
   ctx.speed_cap_mps = r.speed_cap_mps;
   ctx.representation = r.representation;
   ctx.vehicle = &in.vehicle;
+  ctx.representation_data = in.representation_data;
   if (engaged()) {
     Command cmd{in.human.speed_mps, in.human.steer_rad};
     for (CommandFilter* f : filters_)
@@ -557,7 +558,11 @@ TickResult Supervisor::tick(const SupervisorInputs& in) {
 }
 
 void Supervisor::on_transmit(MonoTime now, const TxReport& sent) {
-  if (sent.motion) envelope_.commit();
+  if (sent.motion) {
+    envelope_.commit();
+    for (CommandFilter* f : filters_)
+      f->sent(envelope_.last());
+  }
   if (sent.enable) enable_.on_sent(now);
   if (sent.fault_clear) fault_clear_.on_sent(now);
 }

@@ -242,7 +242,39 @@ TEST_CASE("Boundaries: the CommandFilter stage is told the time, period, cap, re
   CHECK(rec.seen.speed_cap_mps == Approx(0.8));
   CHECK(rec.seen.representation == Representation::kI);
   CHECK(rec.seen.vehicle == &r.in.vehicle);
+  CHECK(rec.seen.representation_data == nullptr);
   CHECK_FALSE(rec.seen.stopping);
+}
+
+TEST_CASE("Boundaries: filters get the representation data and every command that went out") {
+  struct Recorder final : CommandFilter {
+    const RepresentationTopic* data = nullptr;
+    Command last_sent{-9.0, -9.0};
+    int sent_count = 0;
+    const char* name() const noexcept override { return "recorder"; }
+    Command filter(const Command& d, const FilterContext& c, ClampReasons&) noexcept override {
+      data = c.representation_data;
+      return d;
+    }
+    void reset(const Command&) noexcept override {}
+    void sent(const Command& c) noexcept override { last_sent = c, ++sent_count; }
+  } rec;
+  CommandFilter* const chain[] = {&rec};
+  Rig r;
+  r.sup.set_filters(chain);
+  // Any non-null address: the supervisor passes it through without reading it.
+  const auto* fake = reinterpret_cast<const RepresentationTopic*>(&r);
+  r.in.representation_data = fake;
+  r.to_active();
+  r.drive(1.0);
+  CHECK(rec.data == fake);
+  const int before = rec.sent_count;
+  r.step();  // Rig::step reports every frame as sent
+  CHECK(rec.sent_count == before + 1);
+  CHECK(rec.last_sent == r.sup.envelope().last());
+  CHECK(rec.last_sent.speed_mps > 0.0);
+  r.sup.on_transmit(r.in.now, TxReport{});  // a tick whose 0x111 did not go out
+  CHECK(rec.sent_count == before + 1);
 }
 
 namespace {

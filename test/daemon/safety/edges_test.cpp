@@ -29,8 +29,10 @@ TEST_CASE("Names: every reason code has its own name; an unknown value prints '?
     names.insert(n);
   }
   CHECK(known == static_cast<int>(names.size()));  // no two codes share a name
-  CHECK(known == 39);
+  CHECK(known == 43);
   CHECK(std::string(to_string(ReasonCode::kTxRefused)) == "tx_refused");
+  CHECK(std::string(to_string(ReasonCode::kFilterAdjusted)) == "filter_adjusted");
+  CHECK(std::string(to_string(ReasonCode::kFilterFault)) == "filter_fault");
   CHECK(std::string(to_string(ReasonCode::kEngageRefused)) == "engage_refused");
   CHECK(std::string(to_string(static_cast<State>(42))) == "?");
   CHECK(std::string(to_string(static_cast<Action>(42))) == "?");

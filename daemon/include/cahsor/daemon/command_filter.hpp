@@ -27,6 +27,8 @@ const char* to_string(Representation r);
 
 using ClampReasons = ReasonList<8>;
 
+struct RepresentationTopic;  // topics.hpp (the learned filter's input; not part of the safety core)
+
 struct FilterContext {
   MonoTime now{};
   double dt_s = 0.02;          // nominal control period (limits are per frame)
@@ -34,6 +36,8 @@ struct FilterContext {
   bool stopping = false;       // controlled stop: target is standstill, stop deceleration applies
   Representation representation = Representation::kVsi;
   const VehicleFeedback* vehicle = nullptr;
+  // The terrain representation perception published, as read once this tick (nullptr: none).
+  const RepresentationTopic* representation_data = nullptr;
 };
 
 class CommandFilter {
@@ -45,6 +49,9 @@ class CommandFilter {
                          ClampReasons& reasons) noexcept = 0;
   // Forget history; `current` is what the vehicle is doing now (the output continues from it).
   virtual void reset(const Command& current) noexcept = 0;
+  // The command a 0x111 carried to the vehicle this period (after every filter and the envelope):
+  // the learned filter's command history. Default: not needed.
+  virtual void sent(const Command& /*command*/) noexcept {}
 };
 
 }  // namespace cahsor::daemon

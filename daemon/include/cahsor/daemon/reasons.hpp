@@ -19,6 +19,11 @@ enum class ReasonCode : std::int16_t {
   kClampSteerRate = 6,
   kClampNotFinite = 7,
   kClampBadPeriod = 8,
+  // The shared-control filter (daemon/src/learned/shared_control_filter.hpp).
+  kFilterAdjusted = 9,     // the human's command predicted infeasible: the nearest feasible one
+  kFilterNoFeasible = 10,  // no candidate feasible: the slowest safe command toward a stop
+  kFilterBypass = 11,      // representation data stale or absent: passed through unfiltered
+  kFilterFault = 12,       // the model failed (error, non-finite): passed through, envelope only
   kHumanStale = 20,
   kImuStale = 21,
   kGpsStale = 22,

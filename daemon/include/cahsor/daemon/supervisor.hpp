@@ -145,6 +145,7 @@ struct SupervisorInputs {
   std::uint32_t stalled_threads = 0;  // bit per critical thread that stopped progressing
   bool shutdown = false;              // the daemon is stopping: stop under control, never engage
   FaultClearSource fault_clear_request = FaultClearSource::kNone;  // a new operator request
+  const RepresentationTopic* representation_data = nullptr;        // for the filters (this tick)
 };
 
 using FlagReasons = ReasonList<kFlagCount>;
