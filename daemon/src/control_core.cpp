@@ -45,6 +45,10 @@ SupervisorInputs ControlCore::read_inputs(MonoTime now) {
   in.now = now;
   if (ch_.human.read(human_) == ch_.human.kContended) ++counters_.mailbox_contended;
   if (ch_.vehicle.read(vehicle_) == ch_.vehicle.kContended) ++counters_.mailbox_contended;
+  // Once per tick, for the filters (perception is its only writer); nullptr until it first wrote.
+  const std::uint64_t rv = ch_.representation.read(representation_);
+  if (rv == ch_.representation.kContended) ++counters_.mailbox_contended;
+  in.representation_data = ch_.representation.version() == 0 ? nullptr : &representation_;
   in.human = human_;
   in.vehicle = vehicle_;
   auto t_of = [](const std::atomic<std::int64_t>& a) {
@@ -117,6 +121,8 @@ MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
   rec_.can_enabled = sup_.can_enabled();
   rec_.motion_sent = sent.motion;
   rec_.tx_refused = refused_now_;
+  rec_.filter =
+      report_ != nullptr && report_->decision().t == now ? report_->decision() : FilterDecision{};
   if (!ch_.ticks_ring.try_push(rec_)) ++counters_.records_dropped;
   return written;
 }

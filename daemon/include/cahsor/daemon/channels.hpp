@@ -11,6 +11,7 @@
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/bridge/gps/gnss_fix.hpp"
 #include "cahsor/bridge/imu/imu_sample.hpp"
+#include "cahsor/daemon/filter_decision.hpp"
 #include "cahsor/daemon/health.hpp"
 #include "cahsor/daemon/inputs.hpp"
 #include "cahsor/daemon/mailbox.hpp"
@@ -38,6 +39,7 @@ struct TickRecord {
   bool can_enabled = false;
   bool motion_sent = false;  // the 0x111 left (send() == Ok)
   Reason tx_refused{};       // a frame of this tick the final check refused, or None
+  FilterDecision filter{};   // the shared-control filter's decision (outcome kNotRun: none)
 };
 
 // Raw serial bytes for the *_RAW channels.

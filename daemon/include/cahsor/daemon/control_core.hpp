@@ -37,6 +37,8 @@ class ControlCore {
   // check (silent if the daemon never talked). Returns whether it went out.
   bool send_final_zero(MonoTime now);
   Supervisor& supervisor() { return sup_; }
+  // The learned filter among the supervisor's filters, read back after every tick (nullptr: none).
+  void set_filter_report(const FilterReport* report) { report_ = report; }
   const ControlCounters& counters() const { return counters_; }
 
  private:
@@ -54,6 +56,8 @@ class ControlCore {
   // Last good topic values: a read that gives up keeps them.
   HumanCommand human_{};
   VehicleFeedback vehicle_{};
+  RepresentationTopic representation_{};  // last good copy of ch.representation
+  const FilterReport* report_ = nullptr;
   std::uint64_t tick_ = 0;
   std::uint64_t fault_clear_lcm_seen_ = 0, fault_clear_rc_seen_ = 0;  // request mailbox versions
   TickRecord rec_{};  // reused: a TickRecord is large
