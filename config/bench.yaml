@@ -48,6 +48,26 @@ degradation:
   imu_stale_cap_mps: 0.3
   no_representation_cap_mps: 0.3
 
+model:                         # the learned model (models/FORMAT.md, models/MODEL_CARD.md)
+  # A relative path is relative to this file (a clone); the installed profile names the installed copy.
+  weights: ../models/weights/cahsor_tron.cahw
+  allow_random: false          # true only for tests: a variant-random file is test weights
+
+filter:                        # CAHSOR shared-control filter (daemon/src/learned/shared_control_filter.hpp)
+  enabled: false               # wheels off the ground: the terrain model has nothing to judge
+  speed_candidates: 41         # from the human's speed down to 0, dense near the human's
+  steer_candidates: 25         # odd; the human's steering +- steer_span_rad, dense near it
+  steer_span_rad: 0.2          # 41 x 25 = 1025 candidates per tick (at least 1000)
+  representation_timeout_ms: 500  # older representation data: passed through, filter fault (cap)
+  limits:                      # on |predicted| sliding / roll / bumpiness; 0 = the weight file's
+    sliding_mps: 0             # default (labels.default_thresholds, the q95 of training labels)
+    roll_radps2: 0
+    bumpiness_mps3: 0
+  novelty_thresholds:          # above it: unknown terrain (cap); 0 = the file's default
+    vs: 0
+    i: 0
+    vsi: 0
+
 telemetry:
   lcm_url: udpm://239.255.76.67:7667?ttl=0
 

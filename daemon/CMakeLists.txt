@@ -3,6 +3,8 @@
 # measured for coverage and mutation-tested (tools/safety-coverage, tools/mutate-safety).
 # cahsor_daemon_core: queues, configuration, sd_notify on top of it: no CAN port, serial, LCM or
 # model dependency, so its unit tests build and run on their own.
+# cahsor_shared_control: the learned shared-control filter (src/learned/shared_control_filter),
+# loading the weight file at start (learned_model), its decision as LCM (filter_telemetry).
 # cahsor_daemon: threads, sources, telemetry on top of it. cahsord is a thin main() on that.
 cahsor_lcm_types(cahsor_daemon_lcmtypes ${CMAKE_CURRENT_SOURCE_DIR}/lcmtypes)
 cahsor_glob_library(cahsor_safety ${CMAKE_CURRENT_SOURCE_DIR}/src/safety
@@ -11,9 +13,18 @@ cahsor_glob_library(cahsor_safety ${CMAKE_CURRENT_SOURCE_DIR}/src/safety
 cahsor_glob_library(cahsor_daemon_core ${CMAKE_CURRENT_SOURCE_DIR}/src/core
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
   DEPS cahsor_safety cahsor_bridge_common yaml-cpp)
+add_library(cahsor_shared_control STATIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/learned/shared_control_filter.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/learned/learned_model.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/learned/filter_telemetry.cpp)
+target_include_directories(cahsor_shared_control PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src/learned>)
+target_link_libraries(cahsor_shared_control PUBLIC cahsor_daemon_core cahsor_models
+  cahsor_daemon_lcmtypes)
+cahsor_target_warnings(cahsor_shared_control)
 cahsor_glob_library(cahsor_daemon ${CMAKE_CURRENT_SOURCE_DIR}/src
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
-  DEPS cahsor_daemon_core cahsor_bridge cahsor_models cahsor_features cahsor_daemon_lcmtypes
+  DEPS cahsor_daemon_core cahsor_shared_control cahsor_bridge cahsor_models cahsor_features cahsor_daemon_lcmtypes
        cahsor_bridge_lcmtypes yaml-cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   add_executable(cahsord ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)

@@ -33,3 +33,10 @@ cahsor_catch_test(daemon_sensor_tests ${CMAKE_CURRENT_SOURCE_DIR}/sensors
 # Perception's deterministic part (patch extraction through the camera calibration).
 cahsor_catch_test(daemon_perception_tests ${CMAKE_CURRENT_SOURCE_DIR}/perception
   LIBS cahsor_daemon LABELS "unit;tsan")
+
+# The shared-control filter and its start-up (src/learned) on the shipped weights and on the
+# golden generator's random ones (fixture cahsor_models_golden, test/models/golden).
+cahsor_catch_test(daemon_learned_tests ${CMAKE_CURRENT_SOURCE_DIR}/learned
+  LIBS cahsor_shared_control LABELS unit
+  DEFINES CAHSOR_SHIPPED_WEIGHTS_FILE="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw"
+  PROPERTIES FIXTURES_REQUIRED cahsor_models_golden)

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -159,6 +160,49 @@ Action action(Section& s, const std::string& key, const char* def) {
   return v == "fault"         ? Action::kFault
          : v == "speed_limit" ? Action::kSpeedLimit
                               : Action::kControlledStop;
+}
+
+// model: and filter: (the learned shared-control filter; the file itself is loaded at start).
+void read_model_filter(Section& top, DaemonConfig& c) {
+  Section f = top.sub("filter");
+  FilterConfig& fc = c.filter;
+  fc.enabled = f.boolean("enabled", false);
+  fc.speed_candidates = f.number<int>("speed_candidates", 41, 2, 1024);
+  fc.steer_candidates = f.number<int>("steer_candidates", 25, 1, 1023);
+  if (fc.steer_candidates % 2 == 0) {
+    f.fail(YAML::Mark::null_mark(), "steer_candidates",
+           "must be odd (the centre column is the human's steering)");
+  }
+  if (fc.speed_candidates * fc.steer_candidates < 1000) {
+    f.fail(YAML::Mark::null_mark(), "speed_candidates",
+           "speed_candidates x steer_candidates = " +
+               std::to_string(fc.speed_candidates * fc.steer_candidates) +
+               ": at least 1000 candidates per tick");
+  }
+  fc.steer_span_rad = f.number<double>("steer_span_rad", 0.2, 0.0, 0.8);
+  fc.representation_timeout = f.millis("representation_timeout_ms", milliseconds{500}, 20, 10000);
+  Section t = f.sub("limits");
+  fc.max_sliding_mps = t.number<double>("sliding_mps", 0.0, 0.0, 100.0);
+  fc.max_roll_radps2 = t.number<double>("roll_radps2", 0.0, 0.0, 1e4);
+  fc.max_bumpiness_mps3 = t.number<double>("bumpiness_mps3", 0.0, 0.0, 1e5);
+  t.finish();
+  Section n = f.sub("novelty_thresholds");
+  fc.novelty_vs = n.number<double>("vs", 0.0, 0.0, 1e9);
+  fc.novelty_i = n.number<double>("i", 0.0, 0.0, 1e9);
+  fc.novelty_vsi = n.number<double>("vsi", 0.0, 0.0, 1e9);
+  n.finish();
+  f.finish();
+
+  Section m = top.sub("model");
+  c.model.weights = m.text("weights", "", fc.enabled);
+  c.model.allow_random = m.boolean("allow_random", false);
+  m.finish();
+  // Relative to the configuration file, so a clone or an install finds the file it ships.
+  const std::filesystem::path w(c.model.weights);
+  if (!c.model.weights.empty() && w.is_relative()) {
+    const std::filesystem::path dir = std::filesystem::path(c.file).parent_path();
+    if (!dir.empty()) c.model.weights = (dir / w).lexically_normal().string();
+  }
 }
 
 void apply_override(YAML::Node root, const std::string& ov) {
@@ -363,6 +407,7 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     s.fault_clear_hold = d.millis("fault_clear_hold_ms", milliseconds{1000}, 0, 60000);
     d.finish();
   }
+  read_model_filter(top, c);
   {
     Section t = top.sub("telemetry");
     c.telemetry.lcm_url = t.text("lcm_url", c.telemetry.lcm_url);

@@ -1,6 +1,7 @@
 // Configuration: the shipped profiles load; every kind of mistake stops with file, line, key.
 #include <catch2/catch.hpp>
 
+#include <cstdio>
 #include <string>
 
 #include "cahsor/daemon/config.hpp"
@@ -259,4 +260,49 @@ TEST_CASE("Config: driver and BMS actions, rolling count tolerance") {
                       "speed_limit"));
   CHECK_THAT(error_of(kMinimal + "vehicle:\n  rolling_count_max_step: 0\n"),
              Contains("vehicle.rolling_count_max_step: 0 is out of range [1, 16]"));
+}
+
+TEST_CASE("Config: model.weights and filter.* (the shared-control filter)") {
+  const DaemonConfig d = parse_config(kMinimal, "test.yaml");
+  CHECK_FALSE(d.filter.enabled);  // envelope only unless asked
+  CHECK(d.model.weights.empty());
+  CHECK_FALSE(d.model.allow_random);
+  CHECK(d.filter.speed_candidates * d.filter.steer_candidates >= 1000);
+  CHECK(d.filter.max_roll_radps2 == 0.0);  // 0: the weight file's default
+  CHECK(d.filter.representation_timeout == std::chrono::milliseconds{500});
+
+  // Enabled needs the weight file.
+  CHECK_THAT(error_of(kMinimal + "filter:\n  enabled: true\n"),
+             Contains("model.weights: missing (required)"));
+  const std::string on = kMinimal +
+                         "filter:\n  enabled: true\n  limits:\n    roll_radps2: 12.5\n"
+                         "  novelty_thresholds:\n    vsi: 40\nmodel:\n  weights: w/m.cahw\n";
+  // Relative to the configuration file's folder.
+  const DaemonConfig c = parse_config(on, "/etc/cahsord/vehicle.yaml");
+  CHECK(c.filter.enabled);
+  CHECK(c.model.weights == "/etc/cahsord/w/m.cahw");
+  CHECK(c.filter.max_roll_radps2 == 12.5);
+  CHECK(c.filter.novelty_vsi == 40.0);
+  CHECK(parse_config(on, "test.yaml").model.weights == "w/m.cahw");
+  CHECK(parse_config(replace(on, "w/m.cahw", "/abs/m.cahw"), "/etc/x.yaml").model.weights ==
+        "/abs/m.cahw");
+
+  CHECK_THAT(error_of(on, {"filter.steer_candidates=24"}), Contains("must be odd"));
+  CHECK_THAT(error_of(on, {"filter.speed_candidates=10"}), Contains("at least 1000 candidates"));
+  CHECK_THAT(error_of(on, {"filter.limits.roll_radps2=-1"}),
+             Contains("filter.limits.roll_radps2: -1 is out of range"));
+  CHECK_THAT(error_of(on, {"filter.limits.slide=1"}), Contains("filter.limits.slide: unknown key"));
+  CHECK_THAT(error_of(on, {"model.allow_random=maybe"}), Contains("is not a boolean"));
+}
+
+TEST_CASE("Config: the repository profiles point at the shipped weight file") {
+  for (const char* name : {"vehicle", "sim", "bench"}) {
+    INFO(name);
+    const DaemonConfig c = load_config(std::string(CAHSOR_CONFIG_DIR) + "/" + name + ".yaml");
+    CHECK_THAT(c.model.weights, Contains("models/weights/cahsor_tron.cahw"));
+    CHECK_FALSE(c.model.allow_random);
+    std::FILE* f = std::fopen(c.model.weights.c_str(), "rb");
+    CHECK(f != nullptr);  // resolvable from the clone, whatever the working directory
+    if (f != nullptr) std::fclose(f);
+  }
 }

@@ -107,6 +107,29 @@ struct PerceptionConfig {
   double vehicle_patch_ahead_m = 1.5;
 };
 
+// The learned model (models/FORMAT.md), loaded once at start for the learned filter.
+struct ModelConfig {
+  // The .cahw weight file; a relative path is resolved against the configuration file's folder.
+  std::string weights;
+  // A variant-"random" file (test weights) is refused unless this test key says otherwise.
+  bool allow_random = false;
+};
+
+// The shared-control filter (daemon/src/learned/shared_control_filter.hpp). A limit or novelty
+// threshold of 0 (the default) takes the weight file's value (labels.default_thresholds,
+// novelty_<kind>.default_threshold).
+struct FilterConfig {
+  bool enabled = false;  // false: the envelope only
+  int speed_candidates = 41;
+  int steer_candidates = 25;  // odd; speed x steer candidates >= 1000
+  double steer_span_rad = 0.2;
+  double max_sliding_mps = 0.0;
+  double max_roll_radps2 = 0.0;
+  double max_bumpiness_mps3 = 0.0;
+  double novelty_vs = 0.0, novelty_i = 0.0, novelty_vsi = 0.0;
+  Duration representation_timeout{std::chrono::milliseconds{500}};
+};
+
 struct TelemetryConfig {
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   Duration health_period{std::chrono::seconds{1}};
@@ -139,6 +162,8 @@ struct DaemonConfig {
   SerialSensorConfig gps;
   CameraConfig camera;
   PerceptionConfig perception;
+  ModelConfig model;
+  FilterConfig filter;
   TelemetryConfig telemetry;
   AuthConfig auth;
   FaultClearRequestConfig fault_clear;
