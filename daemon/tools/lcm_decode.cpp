@@ -7,12 +7,12 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cahsor/can_frame_batch_t.hpp>
+#include <cahsor/filter_decision_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/gps_fix_t.hpp>
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/image_t.hpp>
 #include <cahsor/imu_sample_t.hpp>
-#include <cahsor/model_prediction_t.hpp>
 #include <cahsor/perception_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
@@ -198,12 +198,25 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
                               " enabled=" + std::to_string(m.enabled);
                           return true;
                         }};
-  p["CAHSOR_PREDICTION"] = {"model_prediction_t", [](const void* d, int n, std::string& o) {
-                              cahsor::model_prediction_t m{};
-                              if (!decode(d, n, m)) return false;
-                              o = m.model_id;
-                              return true;
-                            }};
+  p["CAHSOR_FILTER"] = {
+      "filter_decision_t", [](const void* d, int n, std::string& o) {
+        char b[512];
+        cahsor::filter_decision_t m{};
+        if (!decode(d, n, m)) return false;
+        auto f = [](float x) { return static_cast<double>(x); };
+        std::snprintf(b, sizeof b,
+                      "tick=%lld outcome=%d repr=%d binding=%d human=%.3f/%.3f chosen=%.3f/%.3f "
+                      "pred_human=%.3g,%.3g,%.3g pred_chosen=%.3g,%.3g,%.3g novelty=%.3g/%.3g "
+                      "high=%d cand=%d feasible=%d us=%.0f",
+                      static_cast<long long>(m.tick), m.outcome, m.representation, m.binding,
+                      m.human_speed_mps, m.human_steering_rad, m.chosen_speed_mps,
+                      m.chosen_steering_rad, f(m.pred_human[0]), f(m.pred_human[1]),
+                      f(m.pred_human[2]), f(m.pred_chosen[0]), f(m.pred_chosen[1]),
+                      f(m.pred_chosen[2]), f(m.novelty), f(m.novelty_threshold), m.novelty_high,
+                      m.num_candidates, m.num_feasible, static_cast<double>(m.compute_ns) * 1e-3);
+        o = b + (" model=" + m.model_id + " reason=" + reasons({m.reason}));
+        return true;
+      }};
   return p;
 }
 
