@@ -328,7 +328,8 @@ void Model::load_heads(const WeightFile& f, HeadSet hs) {
   hb.label_mean = copy_of(*f.find(p + "label_mean"));
   hb.label_std = copy_of(*f.find(p + "label_std"));
   // fa rows [A; W_raw] as B[K][N] with K = r + kCmdRaw, N = 768 (row-major, then packed).
-  std::vector<float> fa(zu(r + kCmdRaw) * zu(kH)), fu(zu(kH)), fe(zu(kH)), fcand(2 * zu(kH));
+  std::vector<float> fa(zu(r + kCmdRaw) * zu(kH)), fu(zu(kH)), fe(zu(kH)), fcand(2 * zu(kH)),
+      fhist(zu(kCmdRaw - 2) * zu(kH));
   std::vector<float> fc3(3 * 192, 0.0f), fc3b(3);
   for (int h = 0; h < kHeadCount; ++h) {
     const std::string hp = p + kHeadNames[h];
@@ -371,6 +372,8 @@ void Model::load_heads(const WeightFile& f, HeadSet hs) {
         fa[zu(r + j) * zu(kH) + col] = static_cast<float>(wraw[j]);
       fcand[col] = static_cast<float>(wraw[0]);
       fcand[zu(kH) + col] = static_cast<float>(wraw[1]);
+      for (int j = 2; j < kCmdRaw; ++j)
+        fhist[zu(j - 2) * zu(kH) + col] = static_cast<float>(wraw[j]);
       fu[col] = static_cast<float>(u);
       fe[col] = static_cast<float>(e);
     }
@@ -386,6 +389,7 @@ void Model::load_heads(const WeightFile& f, HeadSet hs) {
   hb.fu = put(fu);
   hb.fe = put(fe);
   hb.fcand = put(fcand);
+  hb.fhist = put(fhist);
 }
 
 // ------------------------------------------------------------------------------------------

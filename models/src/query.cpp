@@ -70,7 +70,7 @@ QueryWorkspace::QueryWorkspace(int chunk)
       scale_(zu(chunk) * 2),
       rows_(zu(chunk)) {}
 
-FixedRep::FixedRep() : h0(kH), row(2 * kRep + kCmdRaw) {}
+FixedRep::FixedRep() : h0(kH), row(2 * kRep + kCmdRaw), h_rep(kH) {}
 
 void QueryEngine::cache_from_vision(const float* vision, int n, int first,
                                     PatchCache& cache) const {
@@ -276,6 +276,28 @@ QueryStatus QueryEngine::prepare_fixed(HeadSet set, const float* rep, const Comm
   g.ep.row_scale = &rscale;
   g.ep.bias = hb.fe.data();
   m_->kernels().gemm(g);
+  return {};
+}
+
+QueryStatus QueryEngine::prepare_rep(HeadSet set, const float* rep, FixedRep& fixed) const {
+  const QueryStatus st = prepare_fixed(set, rep, CommandHistory{}, fixed);
+  if (st.ok()) std::memcpy(fixed.h_rep.data(), fixed.h0.data(), zu(kH) * sizeof(float));
+  return st;
+}
+
+QueryStatus QueryEngine::set_history(const CommandHistory& history, FixedRep& fixed) const {
+  if (!finite(history)) return {QueryError::kNonFiniteInput, 0};
+  const Model::HeadBlock& hb = m_->head_block(fixed.set);
+  float x[kCmdRaw - 2];
+  put_history(history, 1.0f, x);
+  float* h0 = fixed.h0.data();
+  std::memcpy(h0, fixed.h_rep.data(), zu(kH) * sizeof(float));
+  for (int j = 0; j < kCmdRaw - 2; ++j) {
+    const float* w = hb.fhist.data() + zu(j) * zu(kH);
+    const float a = x[j];
+    for (int c = 0; c < kH; ++c)
+      h0[c] += a * w[c];
+  }
   return {};
 }
 

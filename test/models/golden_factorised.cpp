@@ -3,6 +3,7 @@
 // backend; the novelty score against a double-precision reading of FORMAT.md §3.8.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -143,6 +144,19 @@ TEST_CASE("factorised fixed-representation heads equal plain heads (VS, I, VSI)"
       QueryPool pool(e, 2, 128);
       REQUIRE(pool.query_fixed(hs, rep.data(), hist, cand.data(), n, par.data()).ok());
       REQUIRE(par == fact);
+      // In two steps (the product over ψ once, the history's terms after it): the same heads.
+      FixedRep split;
+      std::vector<float> two(n * 3);
+      REQUIRE(e.prepare_rep(hs, rep.data(), split).ok());
+      REQUIRE(e.set_history(random_history(rng), split).ok());  // replaced below: only h_rep stays
+      REQUIRE(e.set_history(hist, split).ok());
+      for (int i = 0; i < n; i += qws.chunk())
+        e.fixed_chunk(split, cand.data() + 2 * i, std::min(qws.chunk(), n - i), two.data() + 3 * i,
+                      qws);
+      REQUIRE(err(two, plain) < 1e-5);
+      CommandHistory bad = hist;
+      bad.last[2].steer = std::nanf("");
+      CHECK(e.set_history(bad, split).error == QueryError::kNonFiniteInput);
     }
   }
 }

@@ -256,7 +256,16 @@ Command SharedControlFilter::filter(const Command& desired, const FilterContext&
       static_cast<float>(std::clamp(desired.steer_rad, -cfg_.max_steer_rad, cfg_.max_steer_rad));
   fill_grid(v_h, d_h);
   const float* rep = set == models::HeadSet::kI ? rd->psi + models::kRep : rd->psi;
-  const models::QueryStatus st = engine_.prepare_fixed(set, rep, history_, fixed_);
+  // The product over ψ once per representation (it changes at camera rate), the history's
+  // terms every tick.
+  const RepKey key{set, rd->seq, rd->vs_stamp, rd->i_stamp, true};
+  models::QueryStatus st;
+  if (!(key == prepared_)) {
+    prepared_ = RepKey{};
+    st = engine_.prepare_rep(set, rep, fixed_);
+    if (st.ok()) prepared_ = key;
+  }
+  if (st.ok()) st = engine_.set_history(history_, fixed_);
   if (!st.ok()) {
     return pass(desired, FilterOutcome::kFault,
                 Reason::make(ReasonCode::kFilterFault, "%s heads: %s (index %d)", rname, st.what(),

@@ -36,7 +36,9 @@
 //
 // Command history (models/FORMAT.md §3.6): the last kCmdHistory commands sent, newest first,
 // from sent() (the supervisor calls it with each 0x111 that went out); reset() fills it with
-// the vehicle's current command.
+// the vehicle's current command. The heads' product over ψ is computed once per representation
+// (head set, seq and stamps of the topic: perception writes a new seq with every new ψ), the
+// history's terms every tick (models::QueryEngine::prepare_rep / set_history).
 //
 // Real time: everything is sized at construction; filter(), reset(), sent() do not allocate,
 // lock or throw (the models library throws only in the constructor's Workspace sizing).
@@ -93,6 +95,14 @@ class SharedControlFilter final : public CommandFilter, public FilterReport {
   const float* predictions() const noexcept { return pred_.data(); }
 
  private:
+  // Which representation fixed_ holds the product of (valid: seq/stamps of a topic that was read).
+  struct RepKey {
+    models::HeadSet set = models::HeadSet::kVsi;
+    std::uint64_t seq = 0;
+    MonoTime vs{}, i{};
+    bool valid = false;
+    friend bool operator==(const RepKey&, const RepKey&) = default;
+  };
   struct Choice {
     int index = -1;
     int feasible = 0;
@@ -117,6 +127,7 @@ class SharedControlFilter final : public CommandFilter, public FilterReport {
   int nv_, ns_, n_;
   models::QueryWorkspace ws_;
   models::FixedRep fixed_;
+  RepKey prepared_{};
   std::vector<float> cand_, pred_;
   models::CommandHistory history_{};
   FilterDecision decision_{};

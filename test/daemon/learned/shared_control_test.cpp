@@ -372,6 +372,14 @@ TEST_CASE("SharedControlFilter: the command history is the commands sent, newest
   r.f.reset(Command{0.5, -0.2});
   for (const auto& h : r.f.history().last)
     CHECK((h.v == 0.5f && h.steer == -0.2f));
+  // A new representation (new seq) and the new history: the predictions follow both.
+  const RepresentationTopic next = representation(r.ctx.now, 99);
+  std::copy_n(next.psi, 2 * m::kRep, r.rep.psi);
+  ++r.rep.seq;
+  r.run(Command{2.0, 0.1});
+  const std::vector<float> y2 = brute_force(r, Representation::kVsi);
+  for (int i = 0; i < 3 * r.f.candidates(); ++i)
+    REQUIRE(std::fabs(r.f.predictions()[i] - y2[i]) <= 2e-4f * std::max(1.0f, std::fabs(y2[i])));
 }
 
 TEST_CASE("SharedControlFilter: the cap and steering limit bound the candidates", "[filter]") {
@@ -399,6 +407,7 @@ TEST_CASE("SharedControlFilter: no allocation in filter() after construction", "
   r.ctx.representation = Representation::kI;
   r.run(Command{1.0, 0.0});
   r.rep.psi[0] = std::numeric_limits<float>::quiet_NaN();
+  ++r.rep.seq;  // new data (a cached product of the old ψ would hide it)
   r.ctx.representation = Representation::kVsi;
   r.run(Command{1.0, 0.0});
   r.f.reset(Command{});

@@ -119,6 +119,7 @@ class Model {
     AlignedFloats fu;     // [768] U
     AlignedFloats fe;     // [768] E'
     AlignedFloats fcand;  // [2][768] W_raw's candidate columns (v, δ)
+    AlignedFloats fhist;  // [kCmdRaw − 2][768] W_raw's history columns (v₋₁, δ₋₁, …, δ₋₃)
   };
   const HeadBlock& head_block(HeadSet s) const { return heads_[static_cast<int>(s)]; }
 

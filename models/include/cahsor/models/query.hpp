@@ -95,8 +95,9 @@ class QueryWorkspace {
 struct FixedRep {
   FixedRep();
   HeadSet set = HeadSet::kVsi;
-  AlignedFloats h0;   // [768]
-  AlignedFloats row;  // [R + kCmdRaw] the product's input row
+  AlignedFloats h0;     // [768]
+  AlignedFloats row;    // [R + kCmdRaw] the product's input row
+  AlignedFloats h_rep;  // [768] h0 with a zero history (prepare_rep)
 };
 
 class QueryEngine {
@@ -130,6 +131,13 @@ class QueryEngine {
                 QueryWorkspace& ws) const;
   QueryStatus prepare_fixed(HeadSet set, const float* rep, const CommandHistory& history,
                             FixedRep& fixed) const;
+  // The same in two steps, for a caller whose representation changes less often than its
+  // history (the shared-control tick: ψ at camera rate, the history every period): prepare_rep()
+  // once per representation (the (R + 8) × 768 product, history zero), then set_history() per
+  // history: h0 = that + W_hist·history, 6 × 768 multiply-adds. Equal to prepare_fixed up to
+  // float rounding (the history's terms are added after the product instead of inside it).
+  QueryStatus prepare_rep(HeadSet set, const float* rep, FixedRep& fixed) const;
+  QueryStatus set_history(const CommandHistory& history, FixedRep& fixed) const;
   void fixed_chunk(const FixedRep& fixed, const float* cand, int n, float* out,
                    QueryWorkspace& ws) const;
 
