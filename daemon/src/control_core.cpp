@@ -45,10 +45,17 @@ SupervisorInputs ControlCore::read_inputs(MonoTime now) {
   in.now = now;
   if (ch_.human.read(human_) == ch_.human.kContended) ++counters_.mailbox_contended;
   if (ch_.vehicle.read(vehicle_) == ch_.vehicle.kContended) ++counters_.mailbox_contended;
-  // Once per tick, for the filters (perception is its only writer); nullptr until it first wrote.
-  const std::uint64_t rv = ch_.representation.read(representation_);
-  if (rv == ch_.representation.kContended) ++counters_.mailbox_contended;
-  in.representation_data = ch_.representation.version() == 0 ? nullptr : &representation_;
+  // For the filters, copied only when perception (its only writer) wrote a new one (4 KB);
+  // nullptr until it first wrote.
+  const std::uint64_t rv = ch_.representation.version();
+  if (rv != representation_version_) {
+    const std::uint64_t got = ch_.representation.read(representation_);
+    if (got == ch_.representation.kContended)
+      ++counters_.mailbox_contended;  // the last good copy stays; retried next tick
+    else
+      representation_version_ = got;
+  }
+  in.representation_data = representation_version_ == 0 ? nullptr : &representation_;
   in.human = human_;
   in.vehicle = vehicle_;
   auto t_of = [](const std::atomic<std::int64_t>& a) {

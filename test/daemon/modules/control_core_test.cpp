@@ -172,3 +172,53 @@ TEST_CASE("Defect 9: a topic read that meets a write in flight keeps the last go
   CHECK(b.core.counters().mailbox_contended == 6);
 }
 #endif
+
+TEST_CASE(
+    "ControlCore: the filters see the representation read this tick; its decision is recorded") {
+  struct Probe final : CommandFilter, FilterReport {
+    const RepresentationTopic* data = nullptr;
+    std::uint64_t seq = 0;
+    Command last_sent{};
+    FilterDecision d{};
+    Reason none{};
+    const char* name() const noexcept override { return "probe"; }
+    Command filter(const Command& u, const FilterContext& c, ClampReasons&) noexcept override {
+      data = c.representation_data;
+      seq = data != nullptr ? data->seq : 0;
+      d = FilterDecision{};
+      d.t = c.now;
+      d.outcome = FilterOutcome::kPassed;
+      d.human = d.chosen = u;
+      return u;
+    }
+    void reset(const Command&) noexcept override {}
+    void sent(const Command& c) noexcept override { last_sent = c; }
+    const FilterDecision& decision() const noexcept override { return d; }
+    const Reason& fault() const noexcept override { return none; }
+    bool novelty_high() const noexcept override { return false; }
+  } probe;
+  Bench b;
+  CommandFilter* const chain[] = {&probe};
+  b.core.supervisor().set_filters(chain);
+  b.core.set_filter_report(&probe);
+  b.to_active(1.0);
+  CHECK(probe.data == nullptr);  // perception never wrote
+  RepresentationTopic rep;
+  rep.seq = 41;
+  b.ch.representation.write(rep);
+  b.tick();
+  REQUIRE(probe.data != nullptr);
+  CHECK(probe.seq == 41);
+  CHECK(probe.last_sent.speed_mps > 0.0);  // what went out, after the envelope
+  TickRecord rec, last;
+  while (b.ch.ticks_ring.try_pop(rec))
+    last = rec;
+  CHECK(last.filter.outcome == FilterOutcome::kPassed);
+  CHECK(last.filter.t == last.t);
+  // A tick the filter did not run in (not engaged) records no decision.
+  b.h.enabled = false;
+  b.ticks(3);
+  while (b.ch.ticks_ring.try_pop(rec))
+    last = rec;
+  CHECK(last.filter.outcome == FilterOutcome::kNotRun);
+}

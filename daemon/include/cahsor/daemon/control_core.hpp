@@ -57,6 +57,7 @@ class ControlCore {
   HumanCommand human_{};
   VehicleFeedback vehicle_{};
   RepresentationTopic representation_{};  // last good copy of ch.representation
+  std::uint64_t representation_version_ = 0;
   const FilterReport* report_ = nullptr;
   std::uint64_t tick_ = 0;
   std::uint64_t fault_clear_lcm_seen_ = 0, fault_clear_rc_seen_ = 0;  // request mailbox versions
