@@ -2,15 +2,20 @@
 #   build/<dir>/daemon/bench/bench_queues
 #   tools/netns-run build/<dir>/daemon/bench/bench_human_to_can
 #   build/<dir>/daemon/bench/bench_control_jitter
-# They link only what they measure (the pure core, the CAN port, ControlCore), not the sensor
-# drivers or the models.
+#   build/<dir>/daemon/bench/bench_shared_control --weights models/weights/cahsor_tron.cahw
+#   daemon/bench/run_filter_bench.sh   (the filter's budget table, PyTorch beside it)
+# They link only what they measure (the pure core, the CAN port, ControlCore, the shared-control
+# filter), not the sensor drivers.
 add_executable(bench_queues ${CMAKE_CURRENT_SOURCE_DIR}/bench_queues.cpp)
 target_link_libraries(bench_queues PRIVATE cahsor_daemon_core)
 add_executable(bench_control_jitter ${CMAKE_CURRENT_SOURCE_DIR}/bench_control_jitter.cpp)
 target_link_libraries(bench_control_jitter PRIVATE cahsor_daemon_core)
 add_executable(bench_human_to_can ${CMAKE_CURRENT_SOURCE_DIR}/bench_human_to_can.cpp
                                   ${CMAKE_CURRENT_SOURCE_DIR}/../src/control_core.cpp)
-target_link_libraries(bench_human_to_can PRIVATE cahsor_daemon_core cahsor_bridge_can Eigen3::Eigen)
-foreach(_b bench_queues bench_control_jitter bench_human_to_can)
+target_link_libraries(bench_human_to_can PRIVATE cahsor_daemon_core cahsor_bridge_can
+  cahsor_shared_control Eigen3::Eigen)
+add_executable(bench_shared_control ${CMAKE_CURRENT_SOURCE_DIR}/bench_shared_control.cpp)
+target_link_libraries(bench_shared_control PRIVATE cahsor_shared_control)
+foreach(_b bench_queues bench_control_jitter bench_human_to_can bench_shared_control)
   cahsor_target_warnings(${_b})
 endforeach()

@@ -11,9 +11,6 @@
 // kernels. The nominal peak (on the development VM: 64 FLOP/cycle with 512-bit FMAs ×
 // 3.59 GHz ≈ 230 GFLOP/s, AVX2 half) is printed beside it. The scalar backend is reported against
 // the AVX-512 peak (it is the reference, not a contender).
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
 #include <pthread.h>
 #include <sched.h>
 #include <time.h>
@@ -32,6 +29,7 @@
 
 #include "cahsor/models/networks.hpp"
 #include "cahsor/models/query.hpp"
+#include "flop_peak.hpp"
 
 using namespace cahsor::models;
 
@@ -44,75 +42,6 @@ struct Opts {
   double min_seconds = 0.3;
   bool quick = false;
 };
-
-#if defined(__x86_64__)
-// 12 independent accumulators cover the FMA latency × throughput of current x86 cores.
-// Best of many short tries (~0.1 ms each), the statistic the cases get too (their minimum over
-// many calls): on a shared machine a long try is nearly always preempted, which would lower the
-// peak and flatter every ratio.
-template <typename Body>
-double peak_of(Body body, double flop_per_iter) {
-  double best = 0.0;
-  for (int t = 0; t < 2000; ++t) {
-    const long iters = 50000;
-    const auto a = std::chrono::steady_clock::now();
-    body(iters);
-    const auto b = std::chrono::steady_clock::now();
-    best = std::max(best, flop_per_iter * static_cast<double>(iters) /
-                              std::chrono::duration<double>(b - a).count() / 1e9);
-  }
-  return best;
-}
-
-__attribute__((target("avx512f"))) void fma_loop_512(long iters) {
-  __m512 acc[12];
-  for (int i = 0; i < 12; ++i)
-    acc[i] = _mm512_set1_ps(1.0f + 1e-3f * static_cast<float>(i));
-  const __m512 m = _mm512_set1_ps(0.999999f), c = _mm512_set1_ps(1e-7f);
-  for (long k = 0; k < iters; ++k) {
-#pragma GCC unroll 12
-    for (int i = 0; i < 12; ++i)
-      acc[i] = _mm512_fmadd_ps(acc[i], m, c);
-  }
-  __m512 s = acc[0];
-  for (int i = 1; i < 12; ++i)
-    s = _mm512_add_ps(s, acc[i]);
-  alignas(64) float lanes[16];
-  _mm512_store_ps(lanes, s);
-  volatile float sink = lanes[0];
-  (void)sink;
-}
-
-__attribute__((target("avx2,fma"))) void fma_loop_256(long iters) {
-  __m256 acc[12];
-  for (int i = 0; i < 12; ++i)
-    acc[i] = _mm256_set1_ps(1.0f + 1e-3f * static_cast<float>(i));
-  const __m256 m = _mm256_set1_ps(0.999999f), c = _mm256_set1_ps(1e-7f);
-  for (long k = 0; k < iters; ++k) {
-#pragma GCC unroll 12
-    for (int i = 0; i < 12; ++i)
-      acc[i] = _mm256_fmadd_ps(acc[i], m, c);
-  }
-  __m256 s = acc[0];
-  for (int i = 1; i < 12; ++i)
-    s = _mm256_add_ps(s, acc[i]);
-  alignas(32) float lanes[8];
-  _mm256_store_ps(lanes, s);
-  volatile float sink = lanes[0];
-  (void)sink;
-}
-#endif
-
-// Measured once per run (see the header comment); 0 where this machine cannot measure it.
-double measured_peak(Isa isa) {
-#if defined(__x86_64__)
-  if (isa == Isa::kAvx2) return peak_of(fma_loop_256, 12.0 * 8 * 2);
-  if (isa_supported(Isa::kAvx512)) return peak_of(fma_loop_512, 12.0 * 16 * 2);
-#else
-  (void)isa;
-#endif
-  return 0.0;
-}
 
 double nominal_peak(Isa isa) {
   switch (isa) {
@@ -198,19 +127,13 @@ double plain_heads_macs(int r) {
 // [y ‖ command row] (512 + 8 inputs, 768 outputs) plus the LayerNorm term, layer 2, layer 3.
 constexpr double kQueryMacs = 2.0 * 128 + 128.0 * 512 + 512.0 * 512 + (512.0 + kCmdRaw) * 768 +
                               768.0 + 3 * 256.0 * 64 + 192.0 * 3;
-// A shared-control candidate: rank-2 first layers (v, δ), layer 2, layer 3.
-constexpr double kCandidateMacs = 2.0 * 768 + 3 * 256.0 * 64 + 192.0 * 3;
-// Per fixed representation: the first layers on [ψ ‖ σ·history] and the LayerNorm term.
-double fixed_rep_macs(int r) {
-  return (r + kCmdRaw) * 768.0 + 768.0;
-}
+using bench::fixed_rep_macs;
+using bench::kCandidateMacs;
 // Novelty: two products through the k components, the subtraction and the two sums of squares.
 double novelty_macs(int r, int k) {
   return 2.0 * r * k + 2.0 * r + k;
 }
-double mf(double macs) {
-  return 2.0 * macs / 1e6;
-}
+using bench::mf;
 
 void pin_to(int cpu) {
   cpu_set_t set;
@@ -299,7 +222,7 @@ int main(int argc, char** argv) {
 
     std::printf("# cahsor models bench, backend %s, weights %s\n", isa_name(g_isa),
                 o.weights.c_str());
-    g_peak = measured_peak(g_isa);
+    g_peak = bench::measured_peak(g_isa);
     std::printf(
         "# bound = FLOP / (threads x %.1f GFLOP/s: peak of this backend on this core, "
         "measured now; nominal %.0f)\n",

@@ -46,12 +46,40 @@ def timeit(fn, repeats: int, min_seconds: float) -> tuple[float, float]:
     return statistics.median(times), min(times)
 
 
+def filter_tick(m, n: int, g, row) -> None:
+    """The shared-control filter's grid tick as PyTorch writes it: the VSI heads on the human's
+    command and n candidates sharing one representation and history, the limits, the argmin of
+    the normalised distance among the feasible ones (the slowest-safe fallback when none is)."""
+    rep = torch.cat([torch.nn.functional.normalize(torch.randn(1, 512, generator=g), dim=-1)
+                     for _ in range(2)], dim=-1)
+    cand = torch.rand(n + 1, 2, generator=g) * torch.tensor([2.2, 0.4]) - torch.tensor([0.0, 0.2])
+    hist = torch.tensor([[2.0, 0.1, 1.9, 0.09, 1.8, 0.08]])
+    limits = torch.tensor([1e-7, 1e-7, 1e-7])  # nothing feasible, as in the C++ case
+    scale = torch.tensor([1 / 3.0, 1 / 0.38])
+    human = cand[:1]
+
+    def tick():
+        y = m.heads_vsi(rep.expand(n + 1, -1), torch.cat([cand, hist.expand(n + 1, -1)], -1))
+        ok = (y.abs() <= limits).all(-1)
+        cost = (((cand - human) * scale) ** 2).sum(-1)
+        cost = torch.where(ok, cost, torch.full_like(cost, float("inf")))
+        best = int(cost.argmin())
+        if not bool(ok[best]):
+            best = int((y.abs() / limits).amax(-1).argmin())
+        return best
+
+    row(f"filter_tick(VSI, {n} cand)", n + 1, tick)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--weights", help="a .cahw weight file (default: random weights, seed 7)")
     ap.add_argument("--repeats", type=int, default=7, help="at least this many timed calls per case")
     ap.add_argument("--min-seconds", type=float, default=0.3, help="keep timing at least this long")
     ap.add_argument("--quick", action="store_true", help="skip the 765-patch, 4400-query and MPPI cases")
+    ap.add_argument("--filter", type=int, metavar="N",
+                    help="only the shared-control filter's grid tick on N candidates "
+                         "(daemon/bench/bench_shared_control.cpp, the same work)")
     args = ap.parse_args(argv)
 
     torch.set_num_threads(1)
@@ -74,6 +102,11 @@ def main(argv: list[str] | None = None) -> int:
         med, mn = timeit(fn, args.repeats, args.min_seconds)
         print(f"{name:<28}{batch:>7}{med * 1e6:>14.1f}{mn * 1e6:>12.1f}{med * 1e6 / batch:>14.2f}",
               flush=True)
+
+    if args.filter:
+        with torch.inference_mode():
+            filter_tick(m, args.filter, g, row)
+        return 0
 
     patch_batches = [1, 51] if args.quick else [1, 51, 765]
     query_batches = [1, 100, 1000] if args.quick else [1, 100, 1000, 4400]
