@@ -13,6 +13,10 @@ cahsor_glob_library(cahsor_safety ${CMAKE_CURRENT_SOURCE_DIR}/src/safety
 cahsor_glob_library(cahsor_daemon_core ${CMAKE_CURRENT_SOURCE_DIR}/src/core
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
   DEPS cahsor_safety cahsor_bridge_common yaml-cpp)
+# channels.hpp / topics.hpp size their buffers with the models' constants (kRep, kImuWindow):
+# their headers, not the library.
+target_include_directories(cahsor_daemon_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/models/include>)
 add_library(cahsor_shared_control STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src/learned/shared_control_filter.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/learned/learned_model.cpp

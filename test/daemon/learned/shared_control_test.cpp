@@ -25,10 +25,14 @@ const std::string kShipped = CAHSOR_SHIPPED_WEIGHTS_FILE;
 const std::string kRandom = std::string(CAHSOR_BINARY_DIR) + "/models_golden/weights_seed7.cahw";
 constexpr float kLoose = 1e9f;
 
+// Each file loaded once per process, and only where a test uses it (ASan makes a load slow).
 const m::Model& model(const std::string& path) {
-  static const m::Model shipped = m::Model::load(kShipped);
+  if (path == kShipped) {
+    static const m::Model shipped = m::Model::load(kShipped);
+    return shipped;
+  }
   static const m::Model random = m::Model::load(kRandom);
-  return path == kShipped ? shipped : random;
+  return random;
 }
 
 SharedControlConfig config(float sliding, float roll, float bump) {
