@@ -77,6 +77,9 @@ TEST_CASE("no allocation after start-up: networks, patch cache, query paths, nov
   bool ok = e.query_vs(cache, q.data(), nq, res.data(), qws).ok();
   ok = ok &&
        e.query_fixed(HeadSet::kVsi, rep.data(), hist, cmd.data(), nq, res.data(), qws, fixed).ok();
+  ok =
+      ok && e.prepare_rep(HeadSet::kVsi, rep.data(), fixed).ok() && e.set_history(hist, fixed).ok();
+  e.fixed_chunk(fixed, cmd.data(), 64, res.data(), qws);
   ok = ok && pool.query_vs(cache, q.data(), nq, res.data()).ok();
   ok = ok && pool.query_fixed(HeadSet::kVs, rep.data(), hist, cmd.data(), nq, res.data()).ok();
   float dist = 0.0f;
