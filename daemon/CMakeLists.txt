@@ -5,7 +5,8 @@
 # model dependency, so its unit tests build and run on their own.
 # cahsor_shared_control: the learned shared-control filter (src/learned/shared_control_filter),
 # loading the weight file at start (learned_model), its decision as LCM (filter_telemetry).
-# cahsor_daemon: threads, sources, telemetry on top of it. cahsord is a thin main() on that.
+# cahsor_daemon: the thread modules (src/modules), sources, telemetry on top of it. cahsord is a
+# thin main() on that.
 cahsor_lcm_types(cahsor_daemon_lcmtypes ${CMAKE_CURRENT_SOURCE_DIR}/lcmtypes)
 cahsor_glob_library(cahsor_safety ${CMAKE_CURRENT_SOURCE_DIR}/src/safety
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
@@ -28,8 +29,11 @@ target_link_libraries(cahsor_shared_control PUBLIC cahsor_daemon_core cahsor_mod
 cahsor_target_warnings(cahsor_shared_control)
 cahsor_glob_library(cahsor_daemon ${CMAKE_CURRENT_SOURCE_DIR}/src
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
-  DEPS cahsor_daemon_core cahsor_shared_control cahsor_bridge cahsor_models cahsor_features cahsor_daemon_lcmtypes
-       cahsor_bridge_lcmtypes yaml-cpp)
+  DEPS cahsor_daemon_core cahsor_shared_control cahsor_bridge cahsor_models cahsor_features
+       cahsor_daemon_lcmtypes cahsor_bridge_lcmtypes yaml-cpp)
+# The thread bodies' modules (src/modules/, one per thread) are part of cahsor_daemon.
+file(GLOB _daemon_modules CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/modules/*.cpp)
+target_sources(cahsor_daemon PRIVATE ${_daemon_modules})
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   add_executable(cahsord ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   target_link_libraries(cahsord PRIVATE cahsor_daemon)
