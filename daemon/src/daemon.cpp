@@ -25,6 +25,9 @@
 #include "cahsor/daemon/serial_sensors.hpp"
 #include "cahsor/daemon/service_notifier.hpp"
 #include "cahsor/daemon/telemetry.hpp"
+#include "filter_telemetry.hpp"
+#include "learned_model.hpp"
+#include "shared_control_filter.hpp"
 
 namespace cahsor::daemon {
 
@@ -87,6 +90,11 @@ struct Daemon::Impl {
   // Camera -> perception -> (the learned filter): present only with a camera.
   std::unique_ptr<PatchExtractor> extractor;
   std::unique_ptr<VisionBuffers> vision;
+  // The CAHSOR shared-control filter before the envelope (filter.enabled): the model loaded at
+  // start, so a bad weight file stops the daemon before any thread runs.
+  std::unique_ptr<const models::Model> model;
+  std::unique_ptr<SharedControlFilter> filter;
+  CommandFilter* filters[1] = {nullptr};
 
   Impl(DaemonConfig c, bridge::CanPort& p, const Clock& k, Pacer& pc)
       : cfg(std::move(c)), port(p), clock(k), pacer(pc) {
@@ -97,10 +105,27 @@ struct Daemon::Impl {
     auth.epoch = bridge::auth::random_id();
     auth.key = operator_key(cfg);
     core = std::make_unique<ControlCore>(cfg.supervisor, port, *ch);
+    if (cfg.filter.enabled) start_filter();
     if (cfg.camera.enabled) {
       extractor = std::make_unique<PatchExtractor>(cfg.camera.calibration, cfg.perception);
       vision = std::make_unique<VisionBuffers>(*extractor);
     }
+  }
+
+  void start_filter() {
+    model = load_model(cfg);  // ConfigError naming the profile, model.weights and the file
+    filter =
+        std::make_unique<SharedControlFilter>(*model, shared_control_config(cfg, *model), clock);
+    filters[0] = filter.get();
+    core->supervisor().set_filters(filters);
+    core->set_filter_report(filter.get());
+    const SharedControlConfig& f = filter->config();
+    log_info(
+        "filter: CAHSOR shared control, %s (%s), %d candidates, limits sliding %.3g m/s "
+        "roll %.3g rad/s2 bumpiness %.3g m/s3",
+        cfg.model.weights.c_str(), model_id(model->metadata()).c_str(), filter->candidates(),
+        static_cast<double>(f.limits[0]), static_cast<double>(f.limits[1]),
+        static_cast<double>(f.limits[2]));
   }
 
   // Health slots, registered before any thread runs (null: not started).
@@ -279,6 +304,7 @@ struct Daemon::Impl {
     // control thread's core.
     cv::setNumThreads(0);
     Telemetry tel(cfg, *ch, auth);
+    if (model) tel.set_filter_model(model_id(model->metadata()));
     if (!tel.good()) log_error("telemetry: %s; continuing without telemetry", tel.error().c_str());
 
     const MonoTime start = clock.now();

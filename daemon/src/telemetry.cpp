@@ -18,6 +18,7 @@
 #include "cahsor/bridge/auth/lcm_auth.hpp"
 #include "cahsor/bridge/gps/local_frame.hpp"
 #include "cahsor/daemon/log.hpp"
+#include "filter_telemetry.hpp"
 
 namespace cahsor::daemon {
 
@@ -157,6 +158,7 @@ struct Telemetry::Impl {
   std::optional<bridge::gps::LocalEnuFrame> enu;
   TickRecord last_tick{};
   bool have_tick = false;
+  std::string filter_model;  // "" = the envelope only
   std::uint64_t rx_dropped_seen = 0;
 
   AuthContext auth;
@@ -172,6 +174,10 @@ Telemetry::Telemetry(const DaemonConfig& cfg, Channels& ch, const AuthContext& a
 }
 
 Telemetry::~Telemetry() = default;
+
+void Telemetry::set_filter_model(const std::string& model_id) {
+  impl_->filter_model = model_id;
+}
 
 bool Telemetry::good() const {
   return impl_->lcm.good();
@@ -192,13 +198,18 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
   filtered_command_t fc;
   supervisor_state_t ss;
   vehicle_state_t vs;
+  filter_decision_t fd;
   bridge::CanPortCounters can_port;
   m.ch.can_port.read(can_port);
   while (m.ch.ticks_ring.try_pop(m.last_tick)) {
     const TickRecord& r = m.last_tick;
     m.have_tick = true;
-    to_lcm(r, "envelope", fc);
+    to_lcm(r, m.filter_model.empty() ? "envelope" : "cahsor+envelope", fc);
     pub("CAHSOR_CMD", fc);
+    if (r.filter.outcome != FilterOutcome::kNotRun) {
+      to_lcm(r.filter, r.t, r.tick, m.filter_model, fd);
+      pub(kFilterChannel, fd);
+    }
     to_lcm(r.vehicle, r.t, vs);
     to_lcm(can_port, vs);
     pub("CAHSOR_VEHICLE_STATE", vs);

@@ -7,7 +7,8 @@ target_link_libraries(daemon_integration_tests PRIVATE cahsor_catch_main cahsor_
   cahsor_bridge_imu cahsor_bridge_gps cahsor_bridge_camera cahsor_bridge_auth
   cahsor_daemon_lcmtypes util)
 target_include_directories(daemon_integration_tests PRIVATE ${CAHSOR_TEST_SUPPORT})
-target_compile_definitions(daemon_integration_tests PRIVATE CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}")
+target_compile_definitions(daemon_integration_tests PRIVATE CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  CAHSOR_SHIPPED_WEIGHTS_FILE="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw")
 cahsor_target_warnings(daemon_integration_tests)
 add_dependencies(daemon_integration_tests cahsord cahsor-lcm-decode cahsor-auth)
 
@@ -25,6 +26,8 @@ set(_cases
   "cahsord faults on CAN bus-off and sends only zero commands"
   "cahsord telemetry recorded by lcm-logger decodes and hot threads never allocate"
   "cahsord refuses a bad configuration naming file line and key"
+  "cahsord refuses a bad weight file naming the file and the key"
+  "cahsord runs the shared-control filter and publishes every decision on CAHSOR_FILTER"
   "cahsord waits for absent serial devices without busy looping or allocating"
   "cahsord camera and perception follow LCM JPEG frames and degrade on camera loss"
   "cahsord clears a latched vehicle fault with 0x441 on a safe operator request")

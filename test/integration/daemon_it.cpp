@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cahsor/can_frame_batch_t.hpp>
 #include <cahsor/fault_clear_request_t.hpp>
+#include <cahsor/filter_decision_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/image_t.hpp>
@@ -19,6 +20,7 @@
 #include <cahsor/vehicle_state_t.hpp>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
@@ -622,6 +624,69 @@ TEST_CASE("cahsord refuses a bad configuration naming file line and key") {
   CHECK(p.wait() == 2);
   INFO(p.log());
   CHECK(p.log().find(cfg + ":33:3: telemetry.health_period: unknown key") != std::string::npos);
+}
+
+TEST_CASE("cahsord runs the shared-control filter and publishes every decision on CAHSOR_FILTER") {
+  Rig r("filter", {}, true,
+        std::string("filter:\n  enabled: true\nmodel:\n  weights: ") + CAHSOR_SHIPPED_WEIGHTS_FILE +
+            "\n");
+  REQUIRE(eventually([&] { return r.peer.count(hunter::kIdMotionCommand) > 10; }, 30s));
+  r.peer.rc_speed_stick = 15;  // slow: whatever cap the filter's state brings
+  for (int press = 0; press < 3 && r.peer.speed() < 0.05; ++press) {
+    r.peer.rc_engage = false;
+    std::this_thread::sleep_for(200ms);
+    r.peer.rc_engage = true;
+    eventually([&] { return r.peer.speed() > 0.05; }, 10s);
+  }
+  REQUIRE(r.peer.speed() > 0.05);
+  std::this_thread::sleep_for(1500ms);
+  CHECK(r.finish() == 0);
+  CHECK(r.logged("filter: CAHSOR shared control"));
+  int decisions = 0, cmds_named = 0;
+  std::set<int> outcomes;
+  cahsor::thread_health_t last_health;
+  for (const auto& e : read_log(r.dir + "/telemetry.lcmlog")) {
+    const int n = static_cast<int>(e.data.size());
+    if (e.channel == "CAHSOR_FILTER") {
+      cahsor::filter_decision_t d;
+      REQUIRE(d.decode(e.data.data(), 0, n) == n);
+      ++decisions;
+      outcomes.insert(d.outcome);
+      CHECK(d.model_id.rfind("tron@", 0) == 0);
+      // No camera here and no perception: the I representation has no data, so the filter
+      // passes the command through and says so (the supervisor caps it).
+      CHECK(d.representation == 2);
+      CHECK(d.outcome == cahsor::filter_decision_t::OUTCOME_BYPASS);
+      CHECK(d.reason.code == 11);  // FILTER_BYPASS
+      CHECK(d.chosen_speed_mps == d.human_speed_mps);
+    }
+    if (e.channel == "CAHSOR_CMD") {
+      cahsor::filtered_command_t c;
+      REQUIRE(c.decode(e.data.data(), 0, n) == n);
+      cmds_named += c.filter_name == "cahsor+envelope";
+    }
+    if (e.channel == "CAHSOR_HEALTH") REQUIRE(last_health.decode(e.data.data(), 0, n) == n);
+  }
+  CHECK(decisions >= 50);  // every engaged tick
+  CHECK(cmds_named >= 100);
+  const auto* control = thread(last_health, "control");
+  REQUIRE(control != nullptr);
+  CHECK(control->allocations == 0);
+}
+
+TEST_CASE("cahsord refuses a bad weight file naming the file and the key") {
+  const std::string dir = make_workdir("badweights");
+  const std::string weights = dir + "/damaged.cahw";
+  std::ofstream(weights, std::ios::binary) << "CAHSORWT not a weight file";
+  const std::string cfg =
+      write_config(dir, "/tmp/none-imu", "/tmp/none-gps", kDaemonPort, kPeerPort,
+                   "filter:\n  enabled: true\nmodel:\n  weights: damaged.cahw\n");
+  Process p({cahsord_path(), "--config", cfg}, {}, dir + "/cahsord.log");
+  CHECK(p.wait() != 0);
+  INFO(p.log());
+  // Relative to the profile; the loader's reason after the key.
+  CHECK(p.log().find(cfg + ": model.weights: " + weights) != std::string::npos);
+  CHECK(p.log().find("filter: CAHSOR shared control") == std::string::npos);
 }
 
 TEST_CASE("cahsord waits for absent serial devices without busy looping or allocating") {

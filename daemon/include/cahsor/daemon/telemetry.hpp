@@ -47,6 +47,9 @@ class Telemetry {
   // Drain everything available and publish; call every few ms. `now` drives the periodic
   // supervisor and health messages.
   void step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_pings);
+  // The shared-control filter runs (filter.enabled): its decisions go out on CAHSOR_FILTER with
+  // this model id, and CAHSOR_CMD names it. Before the telemetry thread starts.
+  void set_filter_model(const std::string& model_id);
   std::uint64_t published() const { return published_; }
   std::uint64_t failed() const { return failed_; }
 
