@@ -9,7 +9,7 @@
 //  - query_fixed alone on the grid's candidates (the model's share of the grid tick).
 // Useful FLOP only (bench_models.cpp's counting): what the filter adds around the model (grid,
 // limits, argmin) is in the time, not in the FLOP.
-//   bench_shared_control --weights FILE [--speed N] [--steer N] [--repeats N]
+//   bench_shared_control --weights FILE [--isa avx512|avx2|neon] [--speed N] [--steer N]
 // tools/train/bench_torch.py --filter N times PyTorch on the same work; daemon/bench/
 // run_filter_bench.sh runs both and prints the table.
 #include <pthread.h>
@@ -76,7 +76,7 @@ void pin_to(int cpu) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string weights;
+  std::string weights, isa_arg;
   int speed = 41, steer = 25, repeats = 50;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -86,16 +86,25 @@ int main(int argc, char** argv) {
       speed = std::atoi(argv[i + 1]);
     else if (a == "--steer")
       steer = std::atoi(argv[i + 1]);
+    else if (a == "--isa")
+      isa_arg = argv[i + 1];
     else if (a == "--repeats")
       repeats = std::atoi(argv[i + 1]);
   }
   if (weights.empty()) {
-    std::fprintf(stderr, "usage: bench_shared_control --weights FILE [--speed N] [--steer N]\n");
+    std::fprintf(
+        stderr,
+        "usage: bench_shared_control --weights FILE [--isa NAME] [--speed N] [--steer N]\n");
     return 2;
   }
   pin_to(0);
-  const m::Model model = m::Model::load(weights);
-  const m::Isa isa = m::default_isa();
+  const m::Isa isa =
+      isa_arg.empty() ? m::default_isa() : m::parse_isa(isa_arg).value_or(m::Isa::kScalar);
+  if (!m::isa_supported(isa)) {
+    std::fprintf(stderr, "bench_shared_control: backend %s not available here\n", isa_arg.c_str());
+    return 2;
+  }
+  const m::Model model = m::Model::load(weights, m::kernels_for(isa));
   g_peak = m::bench::measured_peak(isa);
 
   RepresentationTopic rep;
