@@ -174,10 +174,10 @@ void read_model_filter(Section& top, DaemonConfig& c) {
            "must be odd (the centre column is the human's steering)");
   }
   if (fc.speed_candidates * fc.steer_candidates < 1000) {
-    f.fail(YAML::Mark::null_mark(), "speed_candidates",
-           "speed_candidates x steer_candidates = " +
-               std::to_string(fc.speed_candidates * fc.steer_candidates) +
-               ": at least 1000 candidates per tick");
+    std::string what = "speed_candidates x steer_candidates = ";
+    what += std::to_string(fc.speed_candidates * fc.steer_candidates);
+    what += ": at least 1000 candidates per tick";
+    f.fail(YAML::Mark::null_mark(), "speed_candidates", what);
   }
   fc.steer_span_rad = f.number<double>("steer_span_rad", 0.2, 0.0, 0.8);
   fc.representation_timeout = f.millis("representation_timeout_ms", milliseconds{500}, 20, 10000);
