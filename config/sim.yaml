@@ -110,3 +110,29 @@ fault_clear:                   # operator fault clear: one 0x441 (daemon/.../veh
 
 watchdog:
   stall_timeout_ms: 200
+
+planner:                       # MPPI of autonomous mode (daemon/include/cahsor/daemon/planner/)
+  enabled: false               # true: the planner thread runs (needs waypoints; cahsor mode the model)
+  mode: cahsor                 # cahsor (the learned VS heads gate every rollout step) | vanilla
+  rate_hz: 10
+  samples: 550                 # the paper's 550 action samples x 8 steps
+  steps: 8
+  step_s: 0.15                 # 8 x 0.15 s = 1.2 s horizon (the original planner's step)
+  max_speed_mps: 4.8           # the paper's runs: 4.8 and 3.0
+  unknown: penalty             # ground the cache has not encoded: penalty | infeasible
+  max_sliding_mps: 0           # 0 = the weight file's thresholds (its label quantiles)
+  max_roll_radps2: 0
+  max_bumpiness_mps3: 0
+  wheelbase_m: 0.55            # Hunter SE; steering limit and slew from limits:
+  track_m: 0.48
+  speed_tau_s: 0.35            # first-order speed lag of the rollouts
+  waypoint_radius_m: 1.0       # the original planner's XY threshold
+  loop: false
+  cell_m: 0.25                 # world-fixed cache: 64 x 0.25 m cells around the vehicle
+  cache_cells: 64
+  min_visible: 0.9             # footprints less visible, or covering fewer image pixels, are
+  min_patch_pixels: 256        # unknown ground (not encoded from a few pixels)
+
+# waypoints:                   # the course: local ENU or geodetic, in order
+#   - {x_m: 20.0, y_m: 0.0}
+#   - {lat_deg: 30.2849, lon_deg: -97.7341}

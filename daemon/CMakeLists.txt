@@ -11,9 +11,14 @@ cahsor_glob_library(cahsor_safety ${CMAKE_CURRENT_SOURCE_DIR}/src/safety
 cahsor_glob_library(cahsor_daemon_core ${CMAKE_CURRENT_SOURCE_DIR}/src/core
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
   DEPS cahsor_safety cahsor_bridge_common yaml-cpp)
+# cahsor_planner: the MPPI planner of autonomous mode (src/planner): kinematic rollouts, the
+# world-fixed patch cache, the waypoint course, the planner module; the models, no I/O.
+cahsor_glob_library(cahsor_planner ${CMAKE_CURRENT_SOURCE_DIR}/src/planner
+  INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
+  DEPS cahsor_daemon_core cahsor_models cahsor_features cahsor_bridge_gps cahsor_bridge_camera)
 cahsor_glob_library(cahsor_daemon ${CMAKE_CURRENT_SOURCE_DIR}/src
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
-  DEPS cahsor_daemon_core cahsor_bridge cahsor_models cahsor_features cahsor_daemon_lcmtypes
+  DEPS cahsor_daemon_core cahsor_planner cahsor_bridge cahsor_models cahsor_features cahsor_daemon_lcmtypes
        cahsor_bridge_lcmtypes yaml-cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   add_executable(cahsord ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)

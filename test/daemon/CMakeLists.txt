@@ -33,3 +33,9 @@ cahsor_catch_test(daemon_sensor_tests ${CMAKE_CURRENT_SOURCE_DIR}/sensors
 # Perception's deterministic part (patch extraction through the camera calibration).
 cahsor_catch_test(daemon_perception_tests ${CMAKE_CURRENT_SOURCE_DIR}/perception
   LIBS cahsor_daemon LABELS "unit;tsan")
+
+# The MPPI planner (rollouts, course, world-fixed cache, closed loop on the kinematic model, the
+# module on the shipped weights).
+cahsor_catch_test(daemon_planner_tests ${CMAKE_CURRENT_SOURCE_DIR}/planner
+  LIBS cahsor_planner cahsor_daemon LABELS unit
+  DEFINES CAHSOR_SHIPPED_MODEL="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw")

@@ -111,6 +111,43 @@ class Section {
     return v;
   }
 
+  bool has(const std::string& key) const { return present() && node_[key] && !node_[key].IsNull(); }
+  // A sequence (absent: nothing): each element is handed to f(Section&, index) as "key[i]" and
+  // checked for unknown keys after.
+  template <typename F>
+  void each(const std::string& key, F&& f) {
+    known_.insert(key);
+    YAML::Node n = present() ? node_[key] : YAML::Node();
+    if (!n || n.IsNull()) return;
+    if (!n.IsSequence()) fail(n.Mark(), key, "must be a sequence, not a " + kind(n));
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      Section e(file_, overridden_, n[i], dotted(key) + "[" + std::to_string(i) + "]", n[i].Mark());
+      f(e, i);
+      e.finish();
+    }
+  }
+  // A sequence of integers in [lo, hi] (absent: empty).
+  std::vector<int> int_list(const std::string& key, int lo, int hi) {
+    known_.insert(key);
+    YAML::Node n = present() ? node_[key] : YAML::Node();
+    std::vector<int> out;
+    if (!n || n.IsNull()) return out;
+    if (!n.IsSequence()) fail(n.Mark(), key, "must be a sequence, not a " + kind(n));
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const std::string k = key + "[" + std::to_string(i) + "]";
+      int v = 0;
+      if (!n[i].IsScalar() || !YAML::convert<int>::decode(n[i], v))
+        fail(n[i].Mark(), k, "is not an integer");
+      if (v < lo || v > hi) {
+        fail(n[i].Mark(), k,
+             n[i].Scalar() + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                 "]");
+      }
+      out.push_back(v);
+    }
+    return out;
+  }
+
   // Every key present but never asked for is a mistake (a typo would otherwise be ignored).
   void finish() const {
     if (!present()) return;
@@ -195,6 +232,83 @@ void apply_override(YAML::Node root, const std::string& ov) {
     chain.push_back(next);
   }
   chain.back()[parts.back()] = value;
+}
+
+// planner.* and waypoints (the MPPI planner of autonomous mode; PlannerConfig).
+void planner_section(Section& top, DaemonConfig& c) {
+  PlannerConfig& p = c.planner;
+  {
+    Section s = top.sub("planner");
+    p.enabled = s.boolean("enabled", false);
+    p.mode = s.text("mode", "cahsor", false, {"cahsor", "vanilla"}) == "vanilla"
+                 ? PlannerMode::kVanilla
+                 : PlannerMode::kCahsor;
+    p.rate_hz = s.number<double>("rate_hz", 10.0, 1.0, 50.0);
+    p.pose_timeout = s.millis("pose_timeout_ms", milliseconds{200}, 10, 5000);
+    p.samples = s.number<int>("samples", 550, 16, 4096);
+    p.steps = s.number<int>("steps", 8, 1, 32);
+    p.step_s = s.number<double>("step_s", 0.15, 0.02, 1.0);
+    p.max_speed_mps = s.number<double>("max_speed_mps", 4.8, 0.1, 4.8);
+    p.min_speed_mps = s.number<double>("min_speed_mps", 0.0, 0.0, 4.8);
+    if (p.min_speed_mps > p.max_speed_mps)
+      s.fail(YAML::Mark::null_mark(), "min_speed_mps", "must not exceed planner.max_speed_mps");
+    p.sigma_speed_mps = s.number<double>("sigma_speed_mps", 0.6, 0.01, 5.0);
+    p.sigma_steer_rad = s.number<double>("sigma_steer_rad", 0.12, 0.001, 1.0);
+    p.temperature = s.number<double>("temperature", 0.5, 1e-3, 1e3);
+    p.goal_weight = s.number<double>("goal_weight", 1.0, 0.0, 1e3);
+    p.speed_weight = s.number<double>("speed_weight", 1.0, 0.0, 1e3);
+    p.smooth_weight = s.number<double>("smooth_weight", 0.5, 0.0, 1e3);
+    p.unknown_weight = s.number<double>("unknown_weight", 1.0, 0.0, 1e3);
+    p.unknown = s.text("unknown", "penalty", false, {"penalty", "infeasible"}) == "infeasible"
+                    ? UnknownTerrain::kInfeasible
+                    : UnknownTerrain::kPenalty;
+    p.max_sliding_mps = s.number<double>("max_sliding_mps", 0.0, 0.0, 100.0);
+    p.max_roll_radps2 = s.number<double>("max_roll_radps2", 0.0, 0.0, 1e4);
+    p.max_bumpiness_mps3 = s.number<double>("max_bumpiness_mps3", 0.0, 0.0, 1e5);
+    p.wheelbase_m = s.number<double>("wheelbase_m", 0.55, 0.1, 5.0);
+    p.track_m = s.number<double>("track_m", 0.48, 0.1, 5.0);
+    p.speed_tau_s = s.number<double>("speed_tau_s", 0.35, 0.0, 5.0);
+    p.waypoint_radius_m = s.number<double>("waypoint_radius_m", 1.0, 0.1, 50.0);
+    p.stop_decel_mps2 = s.number<double>("stop_decel_mps2", 1.0, 0.1, 10.0);
+    p.loop = s.boolean("loop", false);
+    p.seed = static_cast<std::uint32_t>(s.number<std::int64_t>("seed", 1, 0, 0xFFFFFFFF));
+    p.threads = s.number<int>("threads", 2, 1, 16);
+    p.cpus = s.int_list("cpus", 0, 1023);
+    if (!p.cpus.empty() && static_cast<int>(p.cpus.size()) != p.threads)
+      s.fail(YAML::Mark::null_mark(), "cpus", "needs one CPU per planner.threads");
+    for (int cpu : p.cpus) {
+      if (c.control.cpu >= 0 && cpu == c.control.cpu)
+        s.fail(YAML::Mark::null_mark(), "cpus", "includes control.cpu (the control thread's)");
+    }
+    p.cell_m = s.number<double>("cell_m", 0.25, 0.05, 2.0);
+    p.cache_cells = s.number<int>("cache_cells", 64, 8, 512);
+    p.min_visible = s.number<double>("min_visible", 0.9, 0.0, 1.0);
+    p.min_patch_pixels = s.number<double>("min_patch_pixels", 256.0, 0.0, 1e7);
+    p.max_new_cells = s.number<int>("max_new_cells", 128, 1, 4096);
+    if (p.cache_cells * p.cell_m < 2.0 * p.max_speed_mps * p.steps * p.step_s) {
+      s.fail(YAML::Mark::null_mark(), "cache_cells",
+             "the cache (cache_cells x cell_m) must span twice the rollout reach "
+             "(max_speed_mps x steps x step_s)");
+    }
+    s.finish();
+  }
+  top.each("waypoints", [&](Section& w, std::size_t) {
+    Waypoint wp;
+    const bool enu = w.has("x_m") || w.has("y_m");
+    const bool geo = w.has("lat_deg") || w.has("lon_deg");
+    if (enu == geo) w.fail(YAML::Mark::null_mark(), "", "needs x_m, y_m or lat_deg, lon_deg");
+    if (enu) {
+      wp.x_m = w.number<double>("x_m", 0, -1e6, 1e6, true);
+      wp.y_m = w.number<double>("y_m", 0, -1e6, 1e6, true);
+    } else {
+      wp.geodetic = true;
+      wp.lat_deg = w.number<double>("lat_deg", 0, -90.0, 90.0, true);
+      wp.lon_deg = w.number<double>("lon_deg", 0, -180.0, 180.0, true);
+    }
+    c.waypoints.push_back(wp);
+  });
+  if (p.enabled && c.waypoints.empty())
+    top.fail(YAML::Mark::null_mark(), "waypoints", "planner.enabled needs at least one waypoint");
 }
 
 DaemonConfig build(YAML::Node root, const std::string& file,
@@ -403,6 +517,7 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     c.watchdog.stall_timeout = w.millis("stall_timeout_ms", milliseconds{200}, 40, 10000);
     w.finish();
   }
+  planner_section(top, c);
   top.finish();
   return c;
 }

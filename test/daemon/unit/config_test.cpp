@@ -260,3 +260,66 @@ TEST_CASE("Config: driver and BMS actions, rolling count tolerance") {
   CHECK_THAT(error_of(kMinimal + "vehicle:\n  rolling_count_max_step: 0\n"),
              Contains("vehicle.rolling_count_max_step: 0 is out of range [1, 16]"));
 }
+
+TEST_CASE("Config: planner defaults are the paper's MPPI; waypoints ENU or geodetic") {
+  const DaemonConfig c = parse_config(kMinimal, "test.yaml");
+  CHECK_FALSE(c.planner.enabled);
+  CHECK(c.planner.mode == PlannerMode::kCahsor);
+  CHECK(c.planner.samples == 550);
+  CHECK(c.planner.steps == 8);
+  CHECK(c.planner.max_speed_mps == 4.8);
+  CHECK(c.planner.unknown == UnknownTerrain::kPenalty);
+  CHECK(c.planner.pose_timeout == std::chrono::milliseconds{200});
+  CHECK(c.waypoints.empty());
+  const DaemonConfig w = parse_config(kMinimal + R"(planner:
+  enabled: true
+  mode: vanilla
+  max_speed_mps: 3.0
+  unknown: infeasible
+  threads: 2
+  cpus: [1, 1]
+waypoints:
+  - {x_m: 10, y_m: -2.5}
+  - {lat_deg: 30.5, lon_deg: -97.25}
+)",
+                                      "test.yaml");
+  CHECK(w.planner.enabled);
+  CHECK(w.planner.mode == PlannerMode::kVanilla);
+  CHECK(w.planner.max_speed_mps == 3.0);
+  CHECK(w.planner.unknown == UnknownTerrain::kInfeasible);
+  CHECK(w.planner.cpus == std::vector<int>{1, 1});
+  REQUIRE(w.waypoints.size() == 2);
+  CHECK_FALSE(w.waypoints[0].geodetic);
+  CHECK(w.waypoints[0].y_m == -2.5);
+  CHECK(w.waypoints[1].geodetic);
+  CHECK(w.waypoints[1].lon_deg == -97.25);
+  const DaemonConfig o = parse_config(kMinimal, "test.yaml", {"planner.max_speed_mps=3.0"});
+  CHECK(o.planner.max_speed_mps == 3.0);
+}
+
+TEST_CASE("Config: planner and waypoint mistakes are named") {
+  CHECK_THAT(error_of(kMinimal + "planner:\n  enabled: true\n"),
+             Contains("waypoints: planner.enabled needs at least one waypoint"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  max_speed_mps: 6\n"),
+             Contains("test.yaml:19:18: planner.max_speed_mps: 6 is out of range [0.1, 4.8]"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  mode: fast\n"),
+             Contains("planner.mode: 'fast' is not one of: cahsor, vanilla"));
+  CHECK_THAT(error_of(kMinimal + "waypoints:\n  - {x_m: 1}\n"),
+             Contains("waypoints[0].y_m: missing (required)"));
+  CHECK_THAT(error_of(kMinimal + "waypoints:\n  - {x_m: 1, y_m: 2, lat_deg: 3}\n"),
+             Contains("waypoints[0]: needs x_m, y_m or lat_deg, lon_deg"));
+  CHECK_THAT(error_of(kMinimal + "waypoints:\n  - {x_m: 1, y_m: 2, z_m: 3}\n"),
+             Contains("waypoints[0].z_m: unknown key"));
+  CHECK_THAT(error_of(kMinimal + "waypoints:\n  - {lat_deg: 91, lon_deg: 2}\n"),
+             Contains("waypoints[0].lat_deg: 91 is out of range [-90, 90]"));
+  CHECK_THAT(error_of(kMinimal + "waypoints: {x_m: 1}\n"),
+             Contains("waypoints: must be a sequence, not a mapping"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  cpus: [1]\n"),
+             Contains("planner.cpus: needs one CPU per planner.threads"));
+  CHECK_THAT(error_of(kMinimal + "control:\n  cpu: 1\nplanner:\n  cpus: [0, 1]\n"),
+             Contains("planner.cpus: includes control.cpu"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  cpus: [0, x]\n"),
+             Contains("planner.cpus[1]: is not an integer"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  cache_cells: 8\n"),
+             Contains("planner.cache_cells: the cache"));
+}

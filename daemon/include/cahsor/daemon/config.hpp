@@ -107,6 +107,66 @@ struct PerceptionConfig {
   double vehicle_patch_ahead_m = 1.5;
 };
 
+// The MPPI planner of autonomous mode (daemon/include/cahsor/daemon/planner/): Ackermann
+// rollouts scored by the learned VS heads on a world-fixed cache of ground cells. The steering
+// limit and slew come from limits.max_steer_rad / limits.max_steer_rate_radps.
+enum class PlannerMode : std::uint8_t {
+  kCahsor,   // the learned heads gate every rollout step (the paper's "MPPI with CAHSOR")
+  kVanilla,  // no model at all: kinematic rollouts, goal and speed costs only
+};
+// What a rollout step on ground the cache has no encoding for (never seen, or seen too coarsely)
+// costs: a penalty per step that grows with speed, or the step is infeasible.
+enum class UnknownTerrain : std::uint8_t { kPenalty, kInfeasible };
+
+struct PlannerConfig {
+  bool enabled = false;  // start the planner thread (autonomous mode needs it)
+  PlannerMode mode = PlannerMode::kCahsor;
+  double rate_hz = 10.0;
+  // A pose estimate older than this is no basis for a plan: nothing is written (the safety core
+  // then sees the plan go stale and stops the vehicle).
+  Duration pose_timeout{std::chrono::milliseconds{200}};
+  int samples = 550;  // the paper's 550 action samples x 8 steps
+  int steps = 8;
+  double step_s = 0.15;  // the original planner's rollout step (8 x 0.15 s = 1.2 s)
+  double max_speed_mps = 4.8;
+  double min_speed_mps = 0.0;
+  double sigma_speed_mps = 0.6;  // sampling noise per step
+  double sigma_steer_rad = 0.12;
+  double temperature = 0.5;     // MPPI lambda, in cost units
+  double goal_weight = 1.0;     // per metre of distance to the waypoint, per step
+  double speed_weight = 1.0;    // reward per step at max_speed_mps
+  double smooth_weight = 0.5;   // per (m/s)^2 and rad^2 of change between steps
+  double unknown_weight = 1.0;  // per step on unknown ground at max_speed_mps (kPenalty)
+  UnknownTerrain unknown = UnknownTerrain::kPenalty;
+  // Thresholds of the learned heads; 0 = the weight file's defaults (its label quantiles).
+  double max_sliding_mps = 0.0;
+  double max_roll_radps2 = 0.0;
+  double max_bumpiness_mps3 = 0.0;
+  double wheelbase_m = 0.55;  // Hunter SE
+  double track_m = 0.48;
+  double speed_tau_s = 0.35;       // first-order lag of the speed loop
+  double waypoint_radius_m = 1.0;  // a waypoint counts as reached this close
+  double stop_decel_mps2 = 1.0;    // speed cap sqrt(2 a d) on the way to the last waypoint
+  bool loop = false;               // after the last waypoint, start again at the first
+  std::uint32_t seed = 1;          // the sampling noise (deterministic per seed)
+  int threads = 2;                 // QueryPool threads (this planner thread + workers)
+  std::vector<int> cpus;           // their CPUs; empty = every online CPU but control.cpu
+  // World-fixed cache of ground cells (planner/terrain_map.hpp).
+  double cell_m = 0.25;
+  int cache_cells = 64;             // cells per side of the ring (64 x 0.25 m = 16 m)
+  double min_visible = 0.9;         // a view with less of its footprint in frame is unknown
+  double min_patch_pixels = 256.0;  // ... or one covering fewer image pixels (too coarse)
+  int max_new_cells = 128;          // cells encoded per frame at most (the rest next frame)
+};
+
+// A waypoint of the course: local ENU (x_m, y_m) or geodetic (lat_deg, lon_deg, converted with
+// the pose estimate's ENU origin once it has one).
+struct Waypoint {
+  bool geodetic = false;
+  double x_m = 0.0, y_m = 0.0;
+  double lat_deg = 0.0, lon_deg = 0.0;
+};
+
 struct TelemetryConfig {
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   Duration health_period{std::chrono::seconds{1}};
@@ -143,6 +203,8 @@ struct DaemonConfig {
   AuthConfig auth;
   FaultClearRequestConfig fault_clear;
   WatchdogConfig watchdog;
+  PlannerConfig planner;
+  std::vector<Waypoint> waypoints;
   SupervisorConfig supervisor;  // limits, timeouts, degradations (sections limits/vehicle/...)
   std::uint8_t rolling_count_max_step = 3;  // 0x211 / 0x241 B7: largest advance accepted
 };

@@ -1,0 +1,143 @@
+#pragma once
+// The planner module of autonomous mode: one step() per planner cycle, driven by its own thread
+// (or a test). A step
+//   1. reads the pose estimate (ch.pose) and keeps the recent ones (PoseHistory),
+//   2. takes the newest perception PatchSet, places its grid footprints on the ENU plane with
+//      the pose at the frame's time, and encodes the cells the world-fixed cache does not hold
+//      yet (TerrainMap: each cell once, far or badly visible footprints unknown),
+//   3. advances the waypoint course, runs one MPPI cycle (Mppi) and writes ch.plan.
+// Without a fresh valid pose nothing is written: the safety core sees PlanCommand.stamp age and
+// stops the vehicle (planner stale). A finished course writes a stop with course_done.
+//
+// The learned heads run through a QueryPool whose workers are pinned away from the control CPU
+// (planner_cpus); the control thread only ever reads the plan mailbox. The models library's
+// exceptions (a failed load, a bad query) stay in this module's thread. Vanilla mode takes no
+// model at all. Nothing allocates in step() after the constructor.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "cahsor/bridge/clock.hpp"
+#include "cahsor/daemon/config.hpp"
+#include "cahsor/daemon/health.hpp"
+#include "cahsor/daemon/mailbox.hpp"
+#include "cahsor/daemon/perception.hpp"
+#include "cahsor/daemon/planner/course.hpp"
+#include "cahsor/daemon/planner/mppi.hpp"
+#include "cahsor/daemon/planner/terrain_map.hpp"
+#include "cahsor/daemon/topics.hpp"
+#include "cahsor/daemon/triple_buffer.hpp"
+#include "cahsor/models/query.hpp"
+
+namespace cahsor::daemon::planner {
+
+// The perception grid's footprints as the planner needs them: centres in the vehicle frame (the
+// layout PerceptionConfig documents, as PatchExtractor cuts them) and the image pixels each
+// footprint covers (its corners projected through the calibration, body level).
+struct GridGeometry {
+  int rows = 0, cols = 0;
+  std::vector<double> x_m, y_m;  // [rows * cols], row-major as PatchSet::grid
+  std::vector<float> pixels;     // [rows * cols]
+};
+// calibration: to_calibration(camera.calibration) (perception.hpp).
+GridGeometry grid_geometry(const bridge::camera::CameraCalibration& calibration,
+                           const PerceptionConfig& perception);
+
+// The CPUs of the planner's threads (this thread first, then the QueryPool workers): the
+// configured planner.cpus, else the online CPUs but control.cpu, in turn.
+std::vector<int> planner_cpus(const PlannerConfig& cfg, int control_cpu, int online_cpus);
+
+// The last few pose estimates, for the pose at a camera frame's time.
+class PoseHistory {
+ public:
+  static constexpr int kSize = 64;
+  void push(const PoseEstimate& p);
+  // The newest pose stamped at or before t (else the oldest), moved to t with its velocity and
+  // yaw rate; false when there is none.
+  bool at(MonoTime t, PoseEstimate& out) const;
+
+ private:
+  std::array<PoseEstimate, kSize> ring_{};
+  int n_ = 0, head_ = 0;
+};
+
+// The learned VS heads on the cache's rows, through a pool.
+class PoolPredictor final : public StepPredictor {
+ public:
+  PoolPredictor(models::QueryPool& pool, const models::PatchCache& cache)
+      : pool_(pool), cache_(cache) {}
+  models::QueryStatus predict(const models::Query* q, int n, float* out) override {
+    return pool_.query_vs(cache_, q, n, out);
+  }
+
+ private:
+  models::QueryPool& pool_;
+  const models::PatchCache& cache_;
+};
+
+struct PlannerPorts {
+  const Mailbox<PoseEstimate>* pose = nullptr;
+  TripleBuffer<PatchSet>* patches = nullptr;  // nullptr: no camera (all ground unknown)
+  Mailbox<PlanCommand>* plan = nullptr;
+  ThreadSlot* health = nullptr;  // progress once per step; may be nullptr
+};
+
+struct PlannerStats {
+  std::uint64_t cycles = 0, plans = 0, frames = 0;
+  std::uint64_t no_pose = 0;  // steps without a fresh valid pose (nothing written)
+  std::uint64_t cells_encoded = 0;
+  int new_cells = 0;  // of the last frame
+  PlanResult last;
+};
+
+class PlannerModule {
+ public:
+  // model: required in cahsor mode (its VS heads and encoders), ignored in vanilla mode.
+  PlannerModule(const DaemonConfig& cfg, const models::Model* model, GridGeometry grid,
+                PlannerPorts ports, const Clock& clock);
+  ~PlannerModule();
+  PlannerModule(const PlannerModule&) = delete;
+  PlannerModule& operator=(const PlannerModule&) = delete;
+
+  void step();
+
+  const PlannerStats& stats() const { return stats_; }
+  const TerrainMap& map() const { return map_; }
+  const Course& course() const { return course_; }
+  const Mppi& mppi() const { return mppi_; }
+  const std::vector<int>& cpus() const { return cpus_; }
+  Thresholds thresholds() const { return thr_; }
+
+ private:
+  void ingest(const PatchSet& ps);
+  bool fresh_pose(MonoTime now, PoseEstimate& pose);
+
+  PlannerConfig cfg_;
+  Duration pose_timeout_;
+  PlannerPorts ports_;
+  const Clock& clock_;
+  GridGeometry grid_;
+  std::vector<int> cpus_;
+  Thresholds thr_;
+  Course course_;
+  TerrainMap map_;
+  Mppi mppi_;
+  PoseHistory poses_;
+  std::uint64_t pose_version_ = 0;
+  PoseEstimate pose_{};
+  // cahsor mode only
+  std::unique_ptr<models::QueryEngine> engine_;
+  std::unique_ptr<models::Workspace> ws_;
+  std::unique_ptr<models::PatchCache> cache_, staging_;
+  std::unique_ptr<models::QueryPool> pool_;
+  std::unique_ptr<PoolPredictor> predictor_;
+  std::vector<float> staged_patches_;  // [max_new][kPatchFloats]
+  std::vector<FootprintView> views_;   // [rows * cols]
+  double last_steer_ = 0.0;
+  std::uint64_t seq_ = 0;
+  PlannerStats stats_;
+};
+
+}  // namespace cahsor::daemon::planner

@@ -1,0 +1,196 @@
+#include "cahsor/daemon/planner/mppi.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace cahsor::daemon::planner {
+
+namespace {
+constexpr double kTwoPi = 6.28318530717958647692;
+}
+
+Mppi::Mppi(const PlannerConfig& cfg, const AckermannParams& vehicle, const Thresholds& thresholds)
+    : cfg_(cfg),
+      model_(vehicle, cfg.step_s),
+      thr_(thresholds),
+      k_(cfg.samples),
+      t_(cfg.steps),
+      rng_(cfg.seed) {
+  const auto k = static_cast<std::size_t>(k_), t = static_cast<std::size_t>(t_);
+  nominal_.assign(t * 2, 0.0);
+  u_.assign(k * t * 2, 0.0);
+  path_.assign(k * t * 2, 0.0);
+  cost_.assign(k, 0.0);
+  feasible_.assign(k, 0);
+  q_.resize(k * t);
+  q_sample_.assign(k * t, 0);
+  out_.assign(k * t * 3, 0.0f);
+  weight_.assign(k, 0.0);
+}
+
+void Mppi::reset() {
+  std::fill(nominal_.begin(), nominal_.end(), 0.0);
+  prev_v_ = prev_steer_ = 0.0;
+  rng_.seed(cfg_.seed);
+  has_spare_ = false;
+}
+
+// Box-Muller on the engine's 32-bit words: the same numbers on every standard library.
+double Mppi::normal() {
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  const double u1 = (static_cast<double>(rng_()) + 1.0) / 4294967296.0;  // (0, 1]
+  const double u2 = static_cast<double>(rng_()) / 4294967296.0;
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  spare_ = r * std::sin(kTwoPi * u2);
+  has_spare_ = true;
+  return r * std::cos(kTwoPi * u2);
+}
+
+// Sample 0 is the nominal sequence itself (clamped), the others nominal + noise.
+void Mppi::sample_controls(double v_cap) {
+  const double lo = std::min(cfg_.min_speed_mps, v_cap);
+  const double smax = model_.params().max_steer_rad;
+  for (int k = 0; k < k_; ++k) {
+    for (int t = 0; t < t_; ++t) {
+      const auto i = (static_cast<std::size_t>(k) * static_cast<std::size_t>(t_) +
+                      static_cast<std::size_t>(t)) *
+                     2;
+      const double ev = k == 0 ? 0.0 : cfg_.sigma_speed_mps * normal();
+      const double es = k == 0 ? 0.0 : cfg_.sigma_steer_rad * normal();
+      u_[i] = std::clamp(nominal_[2 * static_cast<std::size_t>(t)] + ev, lo, v_cap);
+      u_[i + 1] = std::clamp(nominal_[2 * static_cast<std::size_t>(t) + 1] + es, -smax, smax);
+    }
+  }
+}
+
+double Mppi::rollout_sample(int k, const VehicleState& s0, const Goal& goal, const TerrainMap* map,
+                            bool terrain, PlanResult& r) {
+  const double vmax = cfg_.max_speed_mps;
+  const double* u = u_.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(t_) * 2;
+  double* path = path_.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(t_) * 2;
+  VehicleState s = s0;
+  double cost = 0.0, pv = prev_v_, ps = prev_steer_;
+  bool ok = true;
+  for (int t = 0; t < t_; ++t) {
+    const double v = u[2 * t], d = u[2 * t + 1];
+    s = model_.step(s, v, d);
+    path[2 * t] = s.x;
+    path[2 * t + 1] = s.y;
+    cost += cfg_.goal_weight * std::hypot(s.x - goal.x_m, s.y - goal.y_m);
+    cost -= cfg_.speed_weight * s.v / vmax;
+    cost += cfg_.smooth_weight * ((v - pv) * (v - pv) + (d - ps) * (d - ps));
+    if (terrain) {
+      int row = -1;
+      if (map->lookup(s.x, s.y, row) == CellState::kEncoded) {
+        models::Query& q = q_[static_cast<std::size_t>(nq_)];
+        q.patch = row;
+        q.v = static_cast<float>(v);
+        q.steer = static_cast<float>(d);
+        q.speed_vx = static_cast<float>(s.v);
+        q.speed_vy = 0.0f;  // the kinematic model does not slide
+        // The heads' history is the commands sent 20 ms apart before this one: the command of
+        // the previous step, held for its whole step (the previous output for the first step).
+        for (auto& h : q.history.last)
+          h = models::Command{static_cast<float>(pv), static_cast<float>(ps)};
+        q_sample_[static_cast<std::size_t>(nq_)] = k;
+        ++nq_;
+      } else {
+        ++r.unknown_steps;
+        if (cfg_.unknown == UnknownTerrain::kInfeasible) ok = false;
+        cost += cfg_.unknown_weight * s.v / vmax;
+      }
+    }
+    pv = v;
+    ps = d;
+  }
+  feasible_[static_cast<std::size_t>(k)] = ok ? 1 : 0;
+  return cost;
+}
+
+void Mppi::apply_predictions(const float* out, int n, PlanResult& r) {
+  for (int i = 0; i < n; ++i) {
+    const float* p = out + static_cast<std::size_t>(i) * 3;
+    const bool slide = std::abs(p[0]) > thr_.sliding_mps, roll = p[1] > thr_.roll_radps2,
+               bump = p[2] > thr_.bumpiness_mps3;
+    r.infeasible_sliding += slide ? 1 : 0;
+    r.infeasible_roll += roll ? 1 : 0;
+    r.infeasible_bumpiness += bump ? 1 : 0;
+    if (slide || roll || bump) feasible_[static_cast<std::size_t>(q_sample_[i])] = 0;
+  }
+}
+
+void Mppi::update_nominal(double s_min) {
+  double sum = 0.0;
+  for (int k = 0; k < k_; ++k) {
+    const auto u = static_cast<std::size_t>(k);
+    weight_[u] = feasible_[u] ? std::exp(-(cost_[u] - s_min) / cfg_.temperature) : 0.0;
+    sum += weight_[u];
+  }
+  std::fill(nominal_.begin(), nominal_.end(), 0.0);
+  for (int k = 0; k < k_; ++k) {
+    const double w = weight_[static_cast<std::size_t>(k)] / sum;
+    if (w == 0.0) continue;
+    const double* u = u_.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(t_) * 2;
+    for (int i = 0; i < 2 * t_; ++i)
+      nominal_[static_cast<std::size_t>(i)] += w * u[i];
+  }
+}
+
+PlanResult Mppi::plan(const VehicleState& s, const Goal& goal, const TerrainMap* map,
+                      StepPredictor* predictor) {
+  PlanResult r;
+  const bool terrain = map != nullptr && predictor != nullptr;
+  double v_cap = cfg_.max_speed_mps;
+  if (goal.final) {
+    const double d = std::hypot(s.x - goal.x_m, s.y - goal.y_m);
+    v_cap = std::min(v_cap, std::sqrt(2.0 * cfg_.stop_decel_mps2 * d));
+  }
+  sample_controls(v_cap);
+  nq_ = 0;
+  for (int k = 0; k < k_; ++k)
+    cost_[static_cast<std::size_t>(k)] = rollout_sample(k, s, goal, map, terrain, r);
+  r.queries = nq_;
+  if (terrain && nq_ > 0) {
+    r.status = predictor->predict(q_.data(), nq_, out_.data());
+    if (r.status.ok()) {
+      apply_predictions(out_.data(), nq_, r);
+    } else {
+      std::fill(feasible_.begin(), feasible_.end(), std::uint8_t{0});
+    }
+  }
+  double s_min = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < k_; ++k) {
+    const auto u = static_cast<std::size_t>(k);
+    if (feasible_[u]) {
+      ++r.feasible;
+      s_min = std::min(s_min, cost_[u]);
+    }
+  }
+  r.cost = static_cast<float>(s_min);
+  if (r.feasible == 0) {
+    // Stop, steering held; the next cycle samples around a stop.
+    std::fill(nominal_.begin(), nominal_.end(), 0.0);
+    for (int t = 0; t < t_; ++t)
+      nominal_[2 * static_cast<std::size_t>(t) + 1] = s.steer;
+    r.speed_mps = 0.0;
+    r.steer_rad = s.steer;
+  } else {
+    update_nominal(s_min);
+    r.speed_mps = nominal_[0];
+    r.steer_rad = nominal_[1];
+    // Shift for the next cycle: the last command is repeated.
+    std::rotate(nominal_.begin(), nominal_.begin() + 2, nominal_.end());
+    const auto last = static_cast<std::size_t>(2 * (t_ - 1));
+    nominal_[last] = nominal_[last - (t_ > 1 ? 2 : 0)];
+    nominal_[last + 1] = nominal_[last + 1 - (t_ > 1 ? 2 : 0)];
+  }
+  prev_v_ = r.speed_mps;
+  prev_steer_ = r.steer_rad;
+  return r;
+}
+
+}  // namespace cahsor::daemon::planner

@@ -1,0 +1,88 @@
+// The waypoint course: switching within the radius, the end of the course, looping, geodetic
+// waypoints once the ENU origin is known.
+#include <catch2/catch.hpp>
+
+#include "cahsor/bridge/gps/local_frame.hpp"
+#include "cahsor/daemon/planner/course.hpp"
+
+using namespace cahsor;
+using namespace cahsor::daemon;
+using namespace cahsor::daemon::planner;
+
+namespace {
+Waypoint enu(double x, double y) {
+  Waypoint w;
+  w.x_m = x;
+  w.y_m = y;
+  return w;
+}
+}  // namespace
+
+TEST_CASE("Course switches to the next waypoint within the radius and ends on the last",
+          "[planner]") {
+  Course c({enu(10, 0), enu(10, 10), enu(0, 10)}, 1.0, false);
+  REQUIRE(c.ready());
+  CHECK(c.target() == 0);
+  CHECK_FALSE(c.goal().final);
+  c.update(8.5, 0.0);  // 1.5 m off: not yet
+  CHECK(c.target() == 0);
+  c.update(9.2, 0.3);
+  CHECK(c.target() == 1);
+  CHECK(c.goal().x_m == 10.0);
+  CHECK(c.goal().y_m == 10.0);
+  c.update(10.0, 9.5);
+  CHECK(c.target() == 2);
+  CHECK(c.goal().final);
+  CHECK_FALSE(c.done());
+  c.update(0.5, 10.0);
+  CHECK(c.done());
+  CHECK(c.target() == -1);
+  c.update(10.0, 0.0);  // done stays done
+  CHECK(c.done());
+}
+
+TEST_CASE("Course: waypoints reached together are passed in one update", "[planner]") {
+  Course c({enu(1, 0), enu(1.5, 0), enu(8, 0)}, 1.0, false);
+  c.update(1.2, 0.0);
+  CHECK(c.target() == 2);
+}
+
+TEST_CASE("Course loops back to the first waypoint, never final", "[planner]") {
+  Course c({enu(5, 0), enu(5, 5)}, 1.0, true);
+  c.update(5, 0);
+  c.update(5, 5);
+  CHECK(c.target() == 0);
+  CHECK(c.laps() == 1);
+  CHECK_FALSE(c.goal().final);
+  CHECK_FALSE(c.done());
+  // All within the radius: one lap per update, no spin.
+  Course tight({enu(0, 0), enu(0.1, 0)}, 1.0, true);
+  tight.update(0, 0);
+  CHECK(tight.laps() == 1);
+}
+
+TEST_CASE("Course: geodetic waypoints wait for the ENU origin", "[planner]") {
+  const bridge::gps::LocalEnuFrame frame({30.0, -97.0, 0.0});
+  const auto g = frame.to_geodetic({20.0, -5.0, 0.0});
+  Waypoint w;
+  w.geodetic = true;
+  w.lat_deg = g.lat_deg;
+  w.lon_deg = g.lon_deg;
+  Course c({enu(3, 4), w}, 1.0, false);
+  CHECK_FALSE(c.ready());
+  c.update(3, 4);  // no switching before the course is ready
+  CHECK(c.target() == 0);
+  c.resolve(30.0, -97.0);
+  REQUIRE(c.ready());
+  CHECK(c.x(0) == 3.0);
+  CHECK(c.x(1) == Approx(20.0).margin(1e-3));
+  CHECK(c.y(1) == Approx(-5.0).margin(1e-3));
+  c.resolve(31.0, -96.0);  // the origin does not move
+  CHECK(c.x(1) == Approx(20.0).margin(1e-3));
+}
+
+TEST_CASE("Course without waypoints is done at once", "[planner]") {
+  Course c({}, 1.0, false);
+  CHECK(c.done());
+  CHECK(c.target() == -1);
+}

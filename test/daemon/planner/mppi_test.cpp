@@ -1,0 +1,201 @@
+// MPPI in closed loop with the kinematic model (the vehicle simulated at 20 ms, a plan every
+// 100 ms): it heads for the waypoint and stops on it, it keeps out of cells the predictor calls
+// infeasible, it is deterministic per seed, it stops when nothing is feasible.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <vector>
+
+#include "cahsor/daemon/planner/course.hpp"
+#include "planner_rig.hpp"
+
+using namespace planner_rig;
+
+namespace {
+
+struct Drive {
+  bool reached = false;
+  double final_speed = 0.0;
+  double seconds = 0.0;
+  std::vector<std::array<double, 2>> track;  // rear-axle positions every 20 ms
+  int min_feasible = 1 << 30;
+};
+
+// Drives the course with MPPI until it is done or `limit_s` passed.
+Drive drive(Mppi& mppi, Course& course, const TerrainMap* map, StepPredictor* pred,
+            double limit_s) {
+  AckermannParams p = hunter();
+  const AckermannModel sim(p, 0.02);
+  VehicleState s;
+  Drive d;
+  double v_cmd = 0, steer_cmd = 0;
+  for (int tick = 0; tick * 0.02 < limit_s; ++tick) {
+    if (tick % 5 == 0) {
+      course.update(s.x, s.y);
+      if (course.done()) {
+        v_cmd = 0.0;
+      } else {
+        const PlanResult r = mppi.plan(s, course.goal(), map, pred);
+        v_cmd = r.speed_mps;
+        steer_cmd = r.steer_rad;
+        d.min_feasible = std::min(d.min_feasible, r.feasible);
+      }
+    }
+    s = sim.step(s, v_cmd, steer_cmd);
+    d.track.push_back({s.x, s.y});
+    d.seconds = tick * 0.02;
+    if (course.done() && std::abs(s.v) < 0.05) break;
+  }
+  d.reached = course.done();
+  d.final_speed = s.v;
+  return d;
+}
+
+TerrainMapParams test_map() {
+  TerrainMapParams m;
+  m.side = 128;
+  m.max_new = 128 * 128;
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("MPPI, vanilla: heads for the waypoint and stops on it", "[planner]") {
+  const PlannerConfig c = config();
+  Mppi mppi(c, hunter(), Thresholds{});
+  Course course({Waypoint{false, 15.0, 8.0}}, 1.0, false);
+  const Drive d = drive(mppi, course, nullptr, nullptr, 30.0);
+  REQUIRE(d.reached);
+  const auto& end = d.track.back();
+  CHECK(std::hypot(end[0] - 15.0, end[1] - 8.0) < 1.5);
+  CHECK(std::abs(d.final_speed) < 0.05);
+  // Roughly straight there at speed: the direct distance is 17 m, 3 m/s at most.
+  CHECK(d.seconds < 17.0 / 3.0 + 6.0);
+  // It went there: distance to the goal never grew by more than a turning circle's worth.
+  double closest = 1e9;
+  for (const auto& p : d.track) {
+    const double r = std::hypot(p[0] - 15.0, p[1] - 8.0);
+    CHECK(r < closest + 1.0);
+    closest = std::min(closest, r);
+  }
+}
+
+TEST_CASE("MPPI on an all-feasible encoded world: every step queried, same goal reached",
+          "[planner]") {
+  const PlannerConfig c = config();
+  Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+  TerrainMap map(test_map());
+  encode_rect(map, -4, 20, -6, 12);
+  TablePredictor pred(map, [](double, double) { return false; });
+  Course course({Waypoint{false, 15.0, 8.0}}, 1.0, false);
+  const Drive d = drive(mppi, course, &map, &pred, 30.0);
+  REQUIRE(d.reached);
+  CHECK(pred.calls > 10);
+  CHECK(pred.queries == static_cast<long>(pred.calls) * 550 * 8);
+  CHECK(d.min_feasible == 550);
+}
+
+TEST_CASE("MPPI keeps out of a strip of infeasible cells and gets round it", "[planner]") {
+  const PlannerConfig c = config();
+  Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+  TerrainMap map(test_map());
+  encode_rect(map, -4, 24, -8, 8);
+  // A wall across the direct line, open below y = -1.5.
+  auto blocked = [](double x, double y) { return x > 6.0 && x < 7.0 && y > -1.5 && y < 3.0; };
+  TablePredictor pred(map, blocked);
+  Course course({Waypoint{false, 14.0, 0.0}}, 1.0, false);
+  const Drive d = drive(mppi, course, &map, &pred, 40.0);
+  REQUIRE(d.reached);
+  // MPPI checks the cells under its rollouts' step positions (0.45 m apart at 3 m/s), and the
+  // vehicle follows the averaged plan: it may cut a corner of the strip by less than a step,
+  // never go through it.
+  int inside = 0;
+  for (const auto& p : d.track) {
+    INFO("at " << p[0] << ", " << p[1]);
+    REQUIRE_FALSE((p[0] > 6.25 && p[0] < 6.75 && p[1] > -1.25 && p[1] < 2.75));
+    inside += blocked(p[0], p[1]) ? 1 : 0;
+  }
+  CHECK(inside < 10);  // 20 ms samples: under 0.2 s in a blocked cell
+}
+
+TEST_CASE("MPPI is deterministic for a seed", "[planner]") {
+  PlannerConfig c = config();
+  auto run = [&](std::uint32_t seed) {
+    c.seed = seed;
+    Mppi m(c, hunter(), Thresholds{});
+    std::vector<double> out;
+    VehicleState s;
+    for (int i = 0; i < 20; ++i) {
+      const PlanResult r = m.plan(s, Goal{10.0, 3.0, false}, nullptr, nullptr);
+      out.push_back(r.speed_mps);
+      out.push_back(r.steer_rad);
+      s = m.model().step(s, r.speed_mps, r.steer_rad);
+    }
+    return out;
+  };
+  CHECK(run(3) == run(3));
+  CHECK(run(3) != run(4));
+  // reset() starts the same sequence again.
+  c.seed = 3;
+  Mppi m(c, hunter(), Thresholds{});
+  const double first = m.plan(VehicleState{}, Goal{10.0, 3.0, false}, nullptr, nullptr).steer_rad;
+  m.plan(VehicleState{}, Goal{10.0, 3.0, false}, nullptr, nullptr);
+  m.reset();
+  CHECK(m.plan(VehicleState{}, Goal{10.0, 3.0, false}, nullptr, nullptr).steer_rad == first);
+}
+
+TEST_CASE("MPPI with nothing feasible stops, steering held", "[planner]") {
+  const PlannerConfig c = config();
+  Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+  TerrainMap map(test_map());
+  encode_rect(map, -4, 12, -6, 6);
+  TablePredictor pred(map, [](double, double) { return true; });
+  VehicleState s;
+  s.v = 2.0;
+  s.steer = 0.1;
+  const PlanResult r = mppi.plan(s, Goal{10.0, 0.0, false}, &map, &pred);
+  CHECK(r.feasible == 0);
+  CHECK(r.speed_mps == 0.0);
+  CHECK(r.steer_rad == 0.1);
+  CHECK(r.infeasible_sliding == r.queries);
+  CHECK(std::isinf(r.cost));
+}
+
+TEST_CASE("MPPI on unknown ground: a penalty, or infeasible by configuration", "[planner]") {
+  PlannerConfig c = config();
+  TerrainMap empty(test_map());
+  TablePredictor pred(empty, [](double, double) { return false; });
+  VehicleState s;
+  s.v = 1.0;
+  {
+    Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+    const PlanResult r = mppi.plan(s, Goal{10.0, 0.0, false}, &empty, &pred);
+    CHECK(r.feasible == 550);
+    CHECK(r.unknown_steps == 550 * 8);
+    CHECK(r.queries == 0);
+    CHECK(pred.calls == 0);
+    CHECK(r.speed_mps > 0.0);
+  }
+  {
+    c.unknown = UnknownTerrain::kInfeasible;
+    Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+    const PlanResult r = mppi.plan(s, Goal{10.0, 0.0, false}, &empty, &pred);
+    CHECK(r.feasible == 0);
+    CHECK(r.speed_mps == 0.0);
+  }
+}
+
+TEST_CASE("MPPI respects the speed and steering limits", "[planner]") {
+  PlannerConfig c = config();
+  c.max_speed_mps = 1.2;
+  Mppi mppi(c, hunter(), Thresholds{});
+  VehicleState s;
+  for (int i = 0; i < 30; ++i) {
+    const PlanResult r = mppi.plan(s, Goal{-5.0, 20.0, false}, nullptr, nullptr);
+    REQUIRE(r.speed_mps <= 1.2 + 1e-12);
+    REQUIRE(r.speed_mps >= 0.0);
+    REQUIRE(std::abs(r.steer_rad) <= 0.38 + 1e-12);
+    s = mppi.model().step(s, r.speed_mps, r.steer_rad);
+  }
+  CHECK(s.v > 0.5);
+}
