@@ -3,7 +3,7 @@
 #   tools/netns-run build/<dir>/daemon/bench/bench_human_to_can
 #   build/<dir>/daemon/bench/bench_control_jitter
 # They link only what they measure (the pure core, the CAN port, ControlCore), not the sensor
-# drivers or the models.
+# drivers or the models (bench_planner: the planner and the models).
 add_executable(bench_queues ${CMAKE_CURRENT_SOURCE_DIR}/bench_queues.cpp)
 target_link_libraries(bench_queues PRIVATE cahsor_daemon_core)
 add_executable(bench_control_jitter ${CMAKE_CURRENT_SOURCE_DIR}/bench_control_jitter.cpp)
@@ -11,6 +11,10 @@ target_link_libraries(bench_control_jitter PRIVATE cahsor_daemon_core)
 add_executable(bench_human_to_can ${CMAKE_CURRENT_SOURCE_DIR}/bench_human_to_can.cpp
                                   ${CMAKE_CURRENT_SOURCE_DIR}/../src/control_core.cpp)
 target_link_libraries(bench_human_to_can PRIVATE cahsor_daemon_core cahsor_bridge_can Eigen3::Eigen)
-foreach(_b bench_queues bench_control_jitter bench_human_to_can)
+# The planner cycle (issue 14 §5):
+#   build/<dir>/daemon/bench/bench_planner --weights models/weights/cahsor_tron.cahw [--all-known]
+add_executable(bench_planner ${CMAKE_CURRENT_SOURCE_DIR}/bench_planner.cpp)
+target_link_libraries(bench_planner PRIVATE cahsor_planner cahsor_daemon)
+foreach(_b bench_queues bench_control_jitter bench_human_to_can bench_planner)
   cahsor_target_warnings(${_b})
 endforeach()

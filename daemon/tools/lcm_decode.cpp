@@ -14,6 +14,7 @@
 #include <cahsor/imu_sample_t.hpp>
 #include <cahsor/model_prediction_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/plan_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/teleop_cmd_t.hpp>
@@ -155,6 +156,23 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
             m.extract_us, m.rows, m.cols, static_cast<double>(m.grid_visible_mean),
             static_cast<double>(m.vehicle_visible), static_cast<double>(m.vehicle_mean_rgb[0]),
             static_cast<double>(m.vehicle_mean_rgb[1]), static_cast<double>(m.vehicle_mean_rgb[2]));
+        o = b;
+        return true;
+      }};
+  p["CAHSOR_PLAN"] = {
+      "plan_t", [](const void* d, int n, std::string& o) {
+        char b[400];
+        cahsor::plan_t m{};
+        if (!decode(d, n, m)) return false;
+        std::snprintf(b, sizeof b,
+                      "seq=%lld pose_t_ns=%lld speed=%.3f steer=%.4f waypoint=%d done=%d cost=%.3f "
+                      "feasible=%d/%d queries=%d unknown=%d over(sliding,roll,bump)=%d,%d,%d "
+                      "new_cells=%d cycle_us=%d",
+                      static_cast<long long>(m.seq), static_cast<long long>(m.pose_t_ns),
+                      m.speed_mps, m.steer_rad, m.waypoint, m.course_done ? 1 : 0,
+                      static_cast<double>(m.cost), m.feasible_samples, m.samples, m.queries,
+                      m.unknown_steps, m.infeasible_sliding, m.infeasible_roll,
+                      m.infeasible_bumpiness, m.new_cells, m.cycle_us);
         o = b;
         return true;
       }};

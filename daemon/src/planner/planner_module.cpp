@@ -112,18 +112,18 @@ void PoseHistory::push(const PoseEstimate& p) {
 bool PoseHistory::at(MonoTime t, PoseEstimate& out) const {
   if (n_ == 0) return false;
   // Newest first; the oldest when every pose is later than t.
-  const PoseEstimate* best = nullptr;
+  int k = 0;
   for (int i = 0; i < n_; ++i) {
-    const PoseEstimate& p = ring_[static_cast<std::size_t>((head_ - 1 - i + kSize) % kSize)];
-    best = &p;
-    if (p.stamp <= t) break;
+    k = (head_ - 1 - i + kSize) % kSize;
+    if (ring_[static_cast<std::size_t>(k)].stamp <= t) break;
   }
-  out = *best;
-  const double dt = std::chrono::duration<double>(t - best->stamp).count();
-  const double c = std::cos(best->yaw_rad), s = std::sin(best->yaw_rad);
-  out.x_m += (c * best->vx_mps - s * best->vy_mps) * dt;
-  out.y_m += (s * best->vx_mps + c * best->vy_mps) * dt;
-  out.yaw_rad += best->yaw_rate_rads * dt;
+  const PoseEstimate& best = ring_[static_cast<std::size_t>(k)];
+  out = best;
+  const double dt = std::chrono::duration<double>(t - best.stamp).count();
+  const double c = std::cos(best.yaw_rad), s = std::sin(best.yaw_rad);
+  out.x_m += (c * best.vx_mps - s * best.vy_mps) * dt;
+  out.y_m += (s * best.vx_mps + c * best.vy_mps) * dt;
+  out.yaw_rad += best.yaw_rate_rads * dt;
   out.stamp = t;
   return true;
 }
@@ -208,6 +208,7 @@ void PlannerModule::step() {
   if (ports_.health != nullptr) ports_.health->progress(now);
   PoseEstimate pose;
   const bool have_pose = fresh_pose(now, pose);
+  stats_.new_cells = 0;
   if (engine_ && ports_.patches != nullptr && ports_.patches->take())
     ingest(ports_.patches->front());
   if (!have_pose) {
@@ -234,6 +235,12 @@ void PlannerModule::step() {
     cmd.steer_rad = r.steer_rad;
     cmd.cost = r.cost;
     cmd.feasible_samples = r.feasible;
+    cmd.samples = mppi_.samples();
+    cmd.queries = r.queries;
+    cmd.unknown_steps = r.unknown_steps;
+    cmd.infeasible_sliding = r.infeasible_sliding;
+    cmd.infeasible_roll = r.infeasible_roll;
+    cmd.infeasible_bumpiness = r.infeasible_bumpiness;
   } else {
     // No course yet (geodetic waypoints before the ENU origin) or the course is done: stop.
     cmd.speed_mps = 0.0;
@@ -241,8 +248,11 @@ void PlannerModule::step() {
     cmd.feasible_samples = 0;
   }
   last_steer_ = cmd.steer_rad;
+  cmd.new_cells = stats_.new_cells;
   cmd.seq = ++seq_;
   cmd.stamp = clock_.now();
+  cmd.cycle_us = static_cast<std::int32_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(cmd.stamp - now).count());
   ports_.plan->write(cmd);
   ++stats_.plans;
 }

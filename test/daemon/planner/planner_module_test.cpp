@@ -184,6 +184,12 @@ TEST_CASE(
   CHECK(static_cast<int>(m.map().encoded_total()) == m.map().count(CellState::kEncoded));
   REQUIRE(rig.plan.read(cmd) == 8);
   CHECK(cmd.speed_mps >= 0.0);
+  CHECK(cmd.samples == 64);
+  CHECK(cmd.queries == m.stats().last.queries);
+  CHECK(cmd.unknown_steps == m.stats().last.unknown_steps);
+  CHECK(cmd.new_cells == m.stats().new_cells);
+  CHECK(cmd.new_cells > 0);
+  CHECK(cmd.feasible_samples == m.stats().last.feasible);
 }
 
 TEST_CASE("PlannerModule: the pose at a frame's time comes from the pose history", "[planner]") {
