@@ -188,7 +188,7 @@ TEST_CASE(
   CHECK(cmd.queries == m.stats().last.queries);
   CHECK(cmd.unknown_steps == m.stats().last.unknown_steps);
   CHECK(cmd.new_cells == m.stats().new_cells);
-  CHECK(cmd.new_cells > 0);
+  CHECK(m.stats().cells_encoded > static_cast<std::uint64_t>(first));  // new ground came in
   CHECK(cmd.feasible_samples == m.stats().last.feasible);
 }
 
