@@ -202,6 +202,19 @@ void PlannerModule::ingest(const PatchSet& ps) {
   stats_.cells_encoded += static_cast<std::uint64_t>(k);
 }
 
+void PlannerModule::take_course_request() {
+  if (ports_.course_request == nullptr) return;
+  const std::uint64_t v = ports_.course_request->read(request_);
+  if (v == 0 || v == Mailbox<CourseRequest>::kContended || v == request_version_) return;
+  request_version_ = v;
+  if (course_.assign(request_.waypoints, request_.count, request_.loop)) {
+    mppi_.reset();  // the old nominal sequence was for the old course
+    ++stats_.courses_accepted;
+  } else {
+    ++stats_.courses_refused;
+  }
+}
+
 void PlannerModule::step() {
   const MonoTime now = clock_.now();
   ++stats_.cycles;
@@ -215,7 +228,8 @@ void PlannerModule::step() {
     ++stats_.no_pose;
     return;
   }
-  if (!course_.ready() && pose.gnss) course_.resolve(pose.origin_lat_deg, pose.origin_lon_deg);
+  take_course_request();
+  if (!course_.has_origin() && pose.gnss) course_.resolve(pose.origin_lat_deg, pose.origin_lon_deg);
   course_.update(pose.x_m, pose.y_m);
 
   PlanCommand cmd;

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include "cahsor/bridge/gps/local_frame.hpp"
+#include "cahsor/daemon/alloc_counter.hpp"
 #include "cahsor/daemon/planner/course.hpp"
 
 using namespace cahsor;
@@ -85,4 +86,37 @@ TEST_CASE("Course without waypoints is done at once", "[planner]") {
   Course c({}, 1.0, false);
   CHECK(c.done());
   CHECK(c.target() == -1);
+}
+
+TEST_CASE("Course: a request replaces the course without allocating; bad ones change nothing",
+          "[planner]") {
+  Course c({enu(10, 0)}, 1.0, false);
+  c.update(10, 0);
+  REQUIRE(c.done());
+  CourseRequest r;
+  r.count = 2;
+  r.waypoints[0] = enu(0, 5);
+  r.waypoints[1] = enu(5, 5);
+  r.loop = true;
+  const std::uint64_t a0 = cahsor::daemon::thread_allocations();
+  REQUIRE(c.assign(r.waypoints, r.count, r.loop));
+  CHECK(cahsor::daemon::thread_allocations() == a0);
+  CHECK_FALSE(c.done());
+  CHECK(c.target() == 0);
+  CHECK(c.size() == 2);
+  CHECK(c.goal().y_m == 5.0);
+  CHECK_FALSE(c.goal().final);  // a loop
+  CHECK_FALSE(c.assign(r.waypoints, 0, false));
+  CHECK_FALSE(c.assign(r.waypoints, CourseRequest::kMaxWaypoints + 1, false));
+  CHECK(c.size() == 2);
+  // Geodetic waypoints of a request after the origin is known: converted at once.
+  c.resolve(30.0, -97.0);
+  const bridge::gps::LocalEnuFrame frame({30.0, -97.0, 0.0});
+  const auto g = frame.to_geodetic({-4.0, 7.0, 0.0});
+  r.count = 1;
+  r.waypoints[0] = Waypoint{true, 0, 0, g.lat_deg, g.lon_deg};
+  REQUIRE(c.assign(r.waypoints, r.count, false));
+  CHECK(c.ready());
+  CHECK(c.x(0) == Approx(-4.0).margin(1e-3));
+  CHECK(c.y(0) == Approx(7.0).margin(1e-3));
 }

@@ -238,3 +238,33 @@ TEST_CASE("grid_geometry: the centres PatchExtractor cuts, pixels falling with d
           g.pixels[static_cast<std::size_t>((r - 1) * g.cols + mid)]);
   }
 }
+
+TEST_CASE("PlannerModule: an operator's course request replaces the course", "[planner]") {
+  Rig rig;
+  Mailbox<CourseRequest> requests;
+  const DaemonConfig c = base_config();
+  PlannerPorts ports = rig.ports(false);
+  ports.course_request = &requests;
+  PlannerModule m(c, nullptr, sim_grid(c), ports, rig.clock);
+  rig.pose.write(pose_at(rig.clock.now(), 19.8, 0, 0, 0));
+  m.step();
+  PlanCommand cmd;
+  rig.plan.read(cmd);
+  REQUIRE(cmd.course_done);
+  CourseRequest r;
+  r.count = 1;
+  r.waypoints[0].x_m = 19.8;
+  r.waypoints[0].y_m = 10.0;  // to the left
+  requests.write(r);
+  m.step();
+  rig.plan.read(cmd);
+  CHECK_FALSE(cmd.course_done);
+  CHECK(cmd.waypoint == 0);
+  CHECK(cmd.steer_rad > 0.0);
+  CHECK(m.stats().courses_accepted == 1);
+  r.count = 0;  // empty: refused, the course stays
+  requests.write(r);
+  m.step();
+  CHECK(m.stats().courses_refused == 1);
+  CHECK(m.course().size() == 1);
+}

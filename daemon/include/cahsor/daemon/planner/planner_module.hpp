@@ -5,7 +5,8 @@
 //   2. takes the newest perception PatchSet, places its grid footprints on the ENU plane with
 //      the pose at the frame's time, and encodes the cells the world-fixed cache does not hold
 //      yet (TerrainMap: each cell once, far or badly visible footprints unknown),
-//   3. advances the waypoint course, runs one MPPI cycle (Mppi) and writes ch.plan.
+//   3. takes an operator's new course if one came (course_request), advances the waypoint
+//      course, runs one MPPI cycle (Mppi) and writes ch.plan.
 // Without a fresh valid pose nothing is written: the safety core sees PlanCommand.stamp age and
 // stops the vehicle (planner stale). A finished course writes a stop with course_done.
 //
@@ -82,13 +83,16 @@ struct PlannerPorts {
   TripleBuffer<PatchSet>* patches = nullptr;  // nullptr: no camera (all ground unknown)
   Mailbox<PlanCommand>* plan = nullptr;
   ThreadSlot* health = nullptr;  // progress once per step; may be nullptr
+  // An operator's new course (replaces the configured one); nullptr: none accepted.
+  const Mailbox<CourseRequest>* course_request = nullptr;
 };
 
 struct PlannerStats {
   std::uint64_t cycles = 0, plans = 0, frames = 0;
   std::uint64_t no_pose = 0;  // steps without a fresh valid pose (nothing written)
   std::uint64_t cells_encoded = 0;
-  int new_cells = 0;  // of the last frame
+  std::uint64_t courses_accepted = 0, courses_refused = 0;  // course requests
+  int new_cells = 0;                                        // of the last frame
   PlanResult last;
 };
 
@@ -112,6 +116,7 @@ class PlannerModule {
 
  private:
   void ingest(const PatchSet& ps);
+  void take_course_request();
   bool fresh_pose(MonoTime now, PoseEstimate& pose);
 
   PlannerConfig cfg_;
@@ -127,6 +132,8 @@ class PlannerModule {
   PoseHistory poses_;
   std::uint64_t pose_version_ = 0;
   PoseEstimate pose_{};
+  std::uint64_t request_version_ = 0;
+  CourseRequest request_{};
   // cahsor mode only
   std::unique_ptr<models::QueryEngine> engine_;
   std::unique_ptr<models::Workspace> ws_;
