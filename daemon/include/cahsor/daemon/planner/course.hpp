@@ -8,24 +8,13 @@
 
 #include <array>
 #include <cstdint>
-#include <type_traits>
 #include <vector>
 
-#include "cahsor/bridge/clock.hpp"
 #include "cahsor/daemon/config.hpp"
+#include "cahsor/daemon/planner/course_request.hpp"
 #include "cahsor/daemon/planner/mppi.hpp"
 
 namespace cahsor::daemon::planner {
-
-// A new course asked for at run time (a Mailbox payload: trivially copyable, fixed capacity).
-struct CourseRequest {
-  static constexpr int kMaxWaypoints = 64;
-  MonoTime t{};            // reception
-  std::int32_t count = 0;  // waypoints[0, count) in order
-  bool loop = false;
-  Waypoint waypoints[kMaxWaypoints] = {};
-};
-static_assert(std::is_trivially_copyable_v<CourseRequest>);
 
 class Course {
  public:
