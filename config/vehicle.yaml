@@ -111,6 +111,7 @@ planner:                       # MPPI of autonomous mode (daemon/include/cahsor/
   speed_tau_s: 0.35            # first-order speed lag of the rollouts
   waypoint_radius_m: 1.0       # the original planner's XY threshold
   loop: false
+  course_channel: ""           # course_request_t (authenticated, needs auth.key_file); "" = off
   cell_m: 0.25                 # world-fixed cache: 64 x 0.25 m cells around the vehicle
   cache_cells: 64
   min_visible: 0.9             # footprints less visible, or covering fewer image pixels, are

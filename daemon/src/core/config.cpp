@@ -280,6 +280,11 @@ void planner_section(Section& top, DaemonConfig& c) {
       if (c.control.cpu >= 0 && cpu == c.control.cpu)
         s.fail(YAML::Mark::null_mark(), "cpus", "includes control.cpu (the control thread's)");
     }
+    p.course_channel = s.text("course_channel", "");
+    if (!p.course_channel.empty() && c.auth.key_file.empty()) {
+      s.fail(YAML::Mark::null_mark(), "course_channel",
+             "a course over LCM needs auth.key_file (messages are authenticated)");
+    }
     p.cell_m = s.number<double>("cell_m", 0.25, 0.05, 2.0);
     p.cache_cells = s.number<int>("cache_cells", 64, 8, 512);
     p.min_visible = s.number<double>("min_visible", 0.9, 0.0, 1.0);

@@ -320,6 +320,8 @@ TEST_CASE("Config: planner and waypoint mistakes are named") {
              Contains("planner.cpus: includes control.cpu"));
   CHECK_THAT(error_of(kMinimal + "planner:\n  cpus: [0, x]\n"),
              Contains("planner.cpus[1]: is not an integer"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  course_channel: CAHSOR_COURSE\n"),
+             Contains("planner.course_channel: a course over LCM needs auth.key_file"));
   CHECK_THAT(error_of(kMinimal + "planner:\n  cache_cells: 8\n"),
              Contains("planner.cache_cells: the cache"));
 }

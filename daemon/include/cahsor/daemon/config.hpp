@@ -151,6 +151,8 @@ struct PlannerConfig {
   std::uint32_t seed = 1;          // the sampling noise (deterministic per seed)
   int threads = 2;                 // QueryPool threads (this planner thread + workers)
   std::vector<int> cpus;           // their CPUs; empty = every online CPU but control.cpu
+  // course_request_t on this LCM channel, authenticated, replaces the course; "" = not accepted.
+  std::string course_channel;
   // World-fixed cache of ground cells (planner/terrain_map.hpp).
   double cell_m = 0.25;
   int cache_cells = 64;             // cells per side of the ring (64 x 0.25 m = 16 m)
