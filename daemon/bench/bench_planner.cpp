@@ -227,7 +227,7 @@ int main(int argc, char** argv) {
         o.threads, peak);
 
     double x = 0.0;
-    std::vector<double> wall_ms, ratio, new_cells, queries, share;
+    std::vector<double> wall_ms, ratio, new_cells, queries, share, cpu_ratio;
     for (int c = 0; c < o.cycles; ++c) {
       clock.advance(std::chrono::duration_cast<Duration>(std::chrono::duration<double>(period)));
       x += o.speed * period;
@@ -254,6 +254,7 @@ int main(int argc, char** argv) {
       const double bound_ms = peak > 0 ? flop / (o.threads * peak * 1e9) * 1e3 : 0.0;
       wall_ms.push_back(ms);
       share.push_back((cpu1 - cpu0) / (o.threads * ms));
+      cpu_ratio.push_back(bound_ms > 0 ? (cpu1 - cpu0) / o.threads / bound_ms : 0.0);
       ratio.push_back(bound_ms > 0 ? ms / bound_ms : 0.0);
       new_cells.push_back(m.stats().new_cells);
       queries.push_back(m.stats().last.queries);
@@ -273,6 +274,12 @@ int main(int argc, char** argv) {
     std::printf("cpu share of %d threads: p50 %.2f\n", o.threads, bench::percentiles(share).p50);
     std::printf("x bound: min %.2f p50 %.2f\n", *std::min_element(ratio.begin(), ratio.end()),
                 r.p50);
+    // On a machine shared with other work the wall time mostly measures the neighbours; the CPU
+    // time the cycle used, spread over its threads, is what it would take on idle cores (an
+    // estimate: preemption also costs cache contents, and a waiting thread uses no CPU).
+    std::printf("x bound by CPU time (process CPU / threads): min %.2f p50 %.2f\n",
+                *std::min_element(cpu_ratio.begin(), cpu_ratio.end()),
+                bench::percentiles(cpu_ratio).p50);
     std::printf("rate: %.1f Hz at the p50 cycle, %.1f Hz at the fastest\n", 1e3 / w.p50,
                 1e3 / *std::min_element(wall_ms.begin(), wall_ms.end()));
   } catch (const std::exception& e) {
