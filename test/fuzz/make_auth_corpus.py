@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Writes the seed corpora of fuzz_teleop_lcm and fuzz_fault_clear (test/fuzz/auth_fuzz.hpp).
+"""Writes the seed corpora of fuzz_teleop_lcm, fuzz_fault_clear and fuzz_course_request
+(test/fuzz/auth_fuzz.hpp).
 
 Each seed is a sequence of records [flags:1][length:2 LE][message], the messages encoded by the
 LCM types' own Python encoders (lcm-gen --python, run here into a temporary directory) and signed
@@ -30,7 +31,9 @@ EPOCH = 0x0123456789ABCDEF
 def lcm_types(tmp):
     subprocess.run(["lcm-gen", "--python", "--ppath", tmp,
                     os.path.join(ROOT, "firmware_bridge/lcmtypes/teleop_cmd_t.lcm"),
-                    os.path.join(ROOT, "daemon/lcmtypes/fault_clear_request_t.lcm")], check=True)
+                    os.path.join(ROOT, "daemon/lcmtypes/fault_clear_request_t.lcm"),
+                    os.path.join(ROOT, "daemon/lcmtypes/course_waypoint_t.lcm"),
+                    os.path.join(ROOT, "daemon/lcmtypes/course_request_t.lcm")], check=True)
     sys.path.insert(0, tmp)
     return importlib.import_module("cahsor")
 
@@ -106,12 +109,45 @@ def fault_clear_seeds(cahsor, out):
     write(out, "empty_requester", [record(msg(requester=""))])
 
 
+def course_seeds(cahsor, out):
+    ch = "CAHSOR_COURSE"
+
+    def wp(x=10.0, y=0.0, geodetic=False, lat=30.0, lon=-97.0):
+        w = cahsor.course_waypoint_t()
+        w.geodetic, w.x_m, w.y_m, w.lat_deg, w.lon_deg = geodetic, x, y, lat, lon
+        return w
+
+    def msg(points=None, session=31, counter=1, epoch=EPOCH, signed=True, loop=False):
+        m = cahsor.course_request_t()
+        m.t_ns, m.requester, m.loop = 9, "operator", loop
+        m.waypoints = [wp()] if points is None else points
+        m.num_waypoints = len(m.waypoints)
+        m.epoch, m.session, m.counter, m.mac = epoch, session, counter, bytes(32)
+        e = m.encode()
+        return sign(e, ch) if signed else e
+
+    write(out, "accept", [record(msg())])
+    write(out, "loop", [record(msg([wp(5, 0), wp(5, 5), wp(0, 5)], loop=True))])
+    write(out, "geodetic", [record(msg([wp(geodetic=True), wp(3, 4)]))])
+    write(out, "limits", [record(msg([wp(math.nan, 0)], counter=1)),
+                          record(msg([wp(2e6, 0)], counter=2)),
+                          record(msg([wp(geodetic=True, lat=91.0)], counter=3)),
+                          record(msg([], counter=4)),
+                          record(msg([wp(i, 0) for i in range(65)], counter=5))])
+    write(out, "replay", [record(msg(counter=4)), record(msg(counter=4))])
+    write(out, "bad_mac", [record(msg(signed=False))])
+    write(out, "resign", [record(msg(signed=False), resign=True)])
+    whole = msg([wp(1, 2), wp(3, 4)])
+    write(out, "truncated", [record(whole[:40], resign=True)])
+
+
 def main():
     with tempfile.TemporaryDirectory() as tmp:
         cahsor = lcm_types(tmp)
         corpus = os.path.join(ROOT, "test/fuzz/corpus")
         teleop_seeds(cahsor, os.path.join(corpus, "teleop_lcm"))
         fault_clear_seeds(cahsor, os.path.join(corpus, "fault_clear"))
+        course_seeds(cahsor, os.path.join(corpus, "course_request"))
 
 
 if __name__ == "__main__":

@@ -2,6 +2,11 @@
 // waypoints once the ENU origin is known.
 #include <catch2/catch.hpp>
 
+#include <cahsor/course_request_t.hpp>
+
+#include <cmath>
+#include <string>
+
 #include "cahsor/bridge/gps/local_frame.hpp"
 #include "cahsor/daemon/alloc_counter.hpp"
 #include "cahsor/daemon/planner/course.hpp"
@@ -119,4 +124,45 @@ TEST_CASE("Course: a request replaces the course without allocating; bad ones ch
   CHECK(c.ready());
   CHECK(c.x(0) == Approx(-4.0).margin(1e-3));
   CHECK(c.y(0) == Approx(7.0).margin(1e-3));
+}
+
+TEST_CASE("course_from_lcm: a course_request_t as a CourseRequest, or what is wrong with it",
+          "[planner]") {
+  cahsor::course_request_t m{};
+  m.loop = true;
+  cahsor::course_waypoint_t a{}, b{};
+  a.x_m = 4.0;
+  a.y_m = -2.0;
+  b.geodetic = true;
+  b.lat_deg = 30.0;
+  b.lon_deg = -97.0;
+  m.waypoints = {a, b};
+  m.num_waypoints = 2;
+  CourseRequest r;
+  REQUIRE(course_from_lcm(m, MonoTime{std::chrono::seconds{3}}, r) == nullptr);
+  CHECK(r.count == 2);
+  CHECK(r.loop);
+  CHECK(r.t == MonoTime{std::chrono::seconds{3}});
+  CHECK(r.waypoints[0].x_m == 4.0);
+  CHECK_FALSE(r.waypoints[0].geodetic);
+  CHECK(r.waypoints[1].geodetic);
+  CHECK(r.waypoints[1].lon_deg == -97.0);
+
+  auto err = [&](cahsor::course_request_t x) {
+    const char* e = course_from_lcm(x, MonoTime{}, r);
+    return std::string(e ? e : "");
+  };
+  cahsor::course_request_t bad = m;
+  bad.waypoints[0].x_m = std::nan("");
+  CHECK(err(bad) == "an ENU position out of range");
+  bad = m;
+  bad.waypoints[1].lat_deg = 90.5;
+  CHECK(err(bad) == "a latitude / longitude out of range");
+  bad = m;
+  bad.waypoints.clear();
+  bad.num_waypoints = 0;
+  CHECK(err(bad) == "no waypoints");
+  bad.waypoints.assign(65, a);
+  bad.num_waypoints = 65;
+  CHECK(err(bad) == "more than 64 waypoints");
 }
