@@ -1,5 +1,8 @@
 #include "cahsor/daemon/planner/planner_module.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -101,6 +104,13 @@ std::vector<int> planner_cpus(const PlannerConfig& cfg, int control_cpu, int onl
   for (int i = 0; i < cfg.threads; ++i)
     out.push_back(free[static_cast<std::size_t>(i) % free.size()]);
   return out;
+}
+
+int pin_current_thread(int cpu) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(static_cast<unsigned>(cpu), &set);
+  return pthread_setaffinity_np(pthread_self(), sizeof set, &set);
 }
 
 void PoseHistory::push(const PoseEstimate& p) {

@@ -49,6 +49,8 @@ GridGeometry grid_geometry(const bridge::camera::CameraCalibration& calibration,
 // The CPUs of the planner's threads (this thread first, then the QueryPool workers): the
 // configured planner.cpus, else the online CPUs but control.cpu, in turn.
 std::vector<int> planner_cpus(const PlannerConfig& cfg, int control_cpu, int online_cpus);
+// Pins the calling thread to one CPU (the planner thread to cpus()[0]); the error number, or 0.
+int pin_current_thread(int cpu);
 
 // The last few pose estimates, for the pose at a camera frame's time.
 class PoseHistory {
