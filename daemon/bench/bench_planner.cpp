@@ -211,7 +211,7 @@ int main(int argc, char** argv) {
     Mailbox<PlanCommand> plan;
     PlannerModule m(cfg, &model,
                     grid_geometry(to_calibration(cfg.camera.calibration), cfg.perception),
-                    PlannerPorts{&pose, &patches, &plan, nullptr}, clock);
+                    PlannerPorts{&pose, &patches, &plan}, clock);
 
     const double peak = measured_peak(*isa);
     const double period = 1.0 / cfg.planner.rate_hz;

@@ -17,10 +17,13 @@
 #include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/control_core.hpp"
 #include "cahsor/daemon/control_loop.hpp"
+#include "cahsor/daemon/course_receiver.hpp"
 #include "cahsor/daemon/fault_clear_receiver.hpp"
 #include "cahsor/daemon/human_reader.hpp"
 #include "cahsor/daemon/log.hpp"
 #include "cahsor/daemon/perception.hpp"
+#include "cahsor/daemon/planner/planner_module.hpp"
+#include "cahsor/daemon/planner_loop.hpp"
 #include "cahsor/daemon/sd_notify.hpp"
 #include "cahsor/daemon/serial_sensors.hpp"
 #include "cahsor/daemon/service_notifier.hpp"
@@ -41,9 +44,11 @@ sigset_t stop_signals() {
   return sigs;
 }
 
-// The operator key, when something on LCM needs it (teleop, fault clear). Throws naming the file.
+// The operator key, when something on LCM needs it (teleop, fault clear, a planner course).
+// Throws naming the file.
 std::optional<bridge::auth::Key> operator_key(const DaemonConfig& c) {
-  const bool needed = c.human.source == HumanSource::kLcm || !c.fault_clear.lcm_channel.empty();
+  const bool needed = c.human.source == HumanSource::kLcm || !c.fault_clear.lcm_channel.empty() ||
+                      (c.planner.enabled && !c.planner.course_channel.empty());
   if (!needed) return std::nullopt;
   return bridge::auth::load_key(c.auth.key_file);
 }
@@ -87,6 +92,11 @@ struct Daemon::Impl {
   // Camera -> perception -> (the learned filter): present only with a camera.
   std::unique_ptr<PatchExtractor> extractor;
   std::unique_ptr<VisionBuffers> vision;
+  // The learned model (model.weights) the planner's cahsor mode scores its rollouts with; this
+  // build does not load one yet (the shared-control filter's model loading brings it).
+  const models::Model* model = nullptr;
+  // Autonomous mode (planner.enabled): made at start, stepped by the planner thread.
+  std::unique_ptr<planner::PlannerModule> planner;
 
   Impl(DaemonConfig c, bridge::CanPort& p, const Clock& k, Pacer& pc)
       : cfg(std::move(c)), port(p), clock(k), pacer(pc) {
@@ -101,11 +111,37 @@ struct Daemon::Impl {
       extractor = std::make_unique<PatchExtractor>(cfg.camera.calibration, cfg.perception);
       vision = std::make_unique<VisionBuffers>(*extractor);
     }
+    if (cfg.planner.enabled) make_planner();
+  }
+
+  // The planner reads the pose estimate and, with a camera, perception's patch sets (it is their
+  // one reader), and writes ch.plan. Throws (the daemon does not start) when it cannot run.
+  void make_planner() {
+    if (cfg.planner.mode == PlannerMode::kCahsor && model == nullptr) {
+      throw ConfigError(
+          cfg.file +
+          ": planner.mode: cahsor needs the learned model (model.weights), which this "
+          "build does not load yet; planner.mode: vanilla plans without it");
+    }
+    planner::GridGeometry grid;
+    if (cfg.camera.enabled)
+      grid = planner::grid_geometry(to_calibration(cfg.camera.calibration), cfg.perception);
+    planner::PlannerPorts ports;
+    ports.pose = &ch->pose;
+    ports.patches = vision ? &vision->patches : nullptr;
+    ports.plan = &ch->plan;
+    ports.course_request = cfg.planner.course_channel.empty() ? nullptr : &ch->course_request;
+    planner = std::make_unique<planner::PlannerModule>(cfg, model, std::move(grid), ports, clock);
+    log_info("planner: %s MPPI, %d x %d rollouts, max %.1f m/s, %zu waypoints%s",
+             cfg.planner.mode == PlannerMode::kCahsor ? "cahsor" : "vanilla", cfg.planner.samples,
+             cfg.planner.steps, cfg.planner.max_speed_mps, cfg.waypoints.size(),
+             cfg.planner.loop ? " (loop)" : "");
   }
 
   // Health slots, registered before any thread runs (null: not started).
   struct Slots {
     ThreadSlot *control, *can, *imu, *gps, *human, *camera, *perception, *sup, *tel, *fault_clear;
+    ThreadSlot *planner, *course;
   };
   Slots register_threads() {
     HealthRegistry& reg = ch->health;
@@ -121,6 +157,10 @@ struct Daemon::Impl {
     s.sup = reg.add("supervisor", false);
     s.tel = reg.add("telemetry", false);
     s.fault_clear = !cfg.fault_clear.lcm_channel.empty() ? reg.add("fault_clear", false) : nullptr;
+    // Not critical: a stalled planner is a stale plan, which the safety core stops on.
+    s.planner = reg.add("planner", false, cfg.planner.enabled);
+    s.course = cfg.planner.enabled && !cfg.planner.course_channel.empty() ? reg.add("course", false)
+                                                                          : nullptr;
     return s;
   }
 
@@ -183,6 +223,23 @@ struct Daemon::Impl {
           return LoopStep{};
         });
       });
+    }
+    if (s.course) {
+      r.spawn("cahsor-course", kBigStack, [this, &r, s] {
+        CourseReceiver receiver(cfg, auth, *ch, clock, pacer);
+        r.loop(*s.course, {"course", false}, [&] {
+          receiver.step(50);
+          return LoopStep{};
+        });
+      });
+    }
+    if (planner) {
+      r.spawn("cahsor-planner", kBigStack, [this, &r, s] {
+        PlannerLoop loop(*planner, cfg.planner.rate_hz, clock, pacer);
+        r.loop(*s.planner, {"planner"}, [&] { return loop.step(); });
+      });
+    } else {
+      log_info("planner: not started (planner.enabled = false)");
     }
     if (cfg.camera.enabled) {
       r.spawn("cahsor-percept", kBigStack, [this, &r, s] {

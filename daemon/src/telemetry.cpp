@@ -8,6 +8,7 @@
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/imu_sample_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/plan_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
@@ -156,6 +157,7 @@ struct Telemetry::Impl {
   std::uint64_t last_loops[HealthRegistry::kMaxThreads] = {};
   std::optional<bridge::gps::LocalEnuFrame> enu;
   TickRecord last_tick{};
+  std::uint64_t plan_version = 0;  // the last plan published
   bool have_tick = false;
   std::uint64_t rx_dropped_seen = 0;
 
@@ -316,6 +318,31 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
     for (int i = 0; i < 3; ++i)
       pe.vehicle_mean_rgb[i] = pr.vehicle_mean_rgb[i];
     pub("CAHSOR_PERCEPTION", pe);
+  }
+  // The planner's newest plan (a latest-value topic: one message per plan seen).
+  PlanCommand plan;
+  const std::uint64_t pv = m.ch.plan.read(plan);
+  if (pv != 0 && pv != Mailbox<PlanCommand>::kContended && pv != m.plan_version) {
+    m.plan_version = pv;
+    plan_t pl;
+    pl.t_ns = to_ns(plan.stamp);
+    pl.pose_t_ns = ns_or_zero(plan.pose_stamp);
+    pl.seq = static_cast<std::int64_t>(plan.seq);
+    pl.speed_mps = plan.speed_mps;
+    pl.steer_rad = plan.steer_rad;
+    pl.waypoint = plan.waypoint;
+    pl.course_done = plan.course_done;
+    pl.cost = plan.cost;
+    pl.samples = plan.samples;
+    pl.feasible_samples = plan.feasible_samples;
+    pl.queries = plan.queries;
+    pl.unknown_steps = plan.unknown_steps;
+    pl.infeasible_sliding = plan.infeasible_sliding;
+    pl.infeasible_roll = plan.infeasible_roll;
+    pl.infeasible_bumpiness = plan.infeasible_bumpiness;
+    pl.new_cells = plan.new_cells;
+    pl.cycle_us = plan.cycle_us;
+    pub("CAHSOR_PLAN", pl);
   }
   drain_raw(m.ch.imu_raw, m.cfg.imu.device, "CAHSOR_IMU_RAW");
   drain_raw(m.ch.gps_raw, m.cfg.gps.device, "CAHSOR_GPS_RAW");

@@ -228,7 +228,6 @@ void PlannerModule::take_course_request() {
 void PlannerModule::step() {
   const MonoTime now = clock_.now();
   ++stats_.cycles;
-  if (ports_.health != nullptr) ports_.health->progress(now);
   PoseEstimate pose;
   const bool have_pose = fresh_pose(now, pose);
   stats_.new_cells = 0;

@@ -52,8 +52,7 @@ struct Rig {
   Mailbox<PoseEstimate> pose;
   Mailbox<PlanCommand> plan;
   TripleBuffer<PatchSet> patches;
-  ThreadSlot slot;
-  PlannerPorts ports(bool camera) { return {&pose, camera ? &patches : nullptr, &plan, &slot}; }
+  PlannerPorts ports(bool camera) { return {&pose, camera ? &patches : nullptr, &plan}; }
 };
 
 }  // namespace
@@ -66,7 +65,6 @@ TEST_CASE("PlannerModule: no fresh valid pose, no plan; a pose, a plan toward th
   m.step();
   CHECK(rig.plan.version() == 0);
   CHECK(m.stats().no_pose == 1);
-  CHECK(rig.slot.loops.load() == 1);  // progress even without a plan
 
   rig.pose.write(pose_at(rig.clock.now(), 0, 0, 0, 0));
   m.step();

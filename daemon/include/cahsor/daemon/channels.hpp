@@ -14,6 +14,7 @@
 #include "cahsor/daemon/health.hpp"
 #include "cahsor/daemon/inputs.hpp"
 #include "cahsor/daemon/mailbox.hpp"
+#include "cahsor/daemon/planner/course_request.hpp"
 #include "cahsor/daemon/spsc_ring.hpp"
 #include "cahsor/daemon/supervisor.hpp"
 #include "cahsor/daemon/topics.hpp"
@@ -84,10 +85,11 @@ struct Channels {
   Mailbox<FaultClearRequest> fault_clear_rc;   // writer: CAN rx (RC switch gesture)
 
   // ---- the learned parts (topics.hpp) ----
-  Mailbox<ImuWindow> imu_window;                // writer: IMU thread
-  Mailbox<PoseEstimate> pose;                   // writer: the pose estimator
-  Mailbox<RepresentationTopic> representation;  // writer: perception
-  Mailbox<PlanCommand> plan;                    // writer: the planner
+  Mailbox<ImuWindow> imu_window;                   // writer: IMU thread
+  Mailbox<PoseEstimate> pose;                      // writer: the pose estimator
+  Mailbox<RepresentationTopic> representation;     // writer: perception
+  Mailbox<PlanCommand> plan;                       // writer: the planner
+  Mailbox<planner::CourseRequest> course_request;  // writer: the LCM course receiver
 
   // ---- published by the control thread for the supervisor thread (STATUS=) ----
   std::atomic<std::int8_t> state{0};

@@ -86,7 +86,7 @@ class PatchExtractor {
 // (to the learned filter). Shaped once at start-up for the extractor's image and grid.
 struct VisionBuffers {
   TripleBuffer<CameraImage> frames;  // writer: camera reader; reader: perception
-  TripleBuffer<PatchSet> patches;    // writer: perception; reader: the learned filter
+  TripleBuffer<PatchSet> patches;    // writer: perception; reader: the planner (its patch cache)
   explicit VisionBuffers(const PatchExtractor& extractor);
 };
 

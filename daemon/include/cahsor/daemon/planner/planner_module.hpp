@@ -1,6 +1,6 @@
 #pragma once
 // The planner module of autonomous mode: one step() per planner cycle, driven by its own thread
-// (or a test). A step
+// (PlannerLoop, planner_loop.hpp; its health slot is the thread runner's) or a test. A step
 //   1. reads the pose estimate (ch.pose) and keeps the recent ones (PoseHistory),
 //   2. takes the newest perception PatchSet, places its grid footprints on the ENU plane with
 //      the pose at the frame's time, and encodes the cells the world-fixed cache does not hold
@@ -22,7 +22,6 @@
 
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/daemon/config.hpp"
-#include "cahsor/daemon/health.hpp"
 #include "cahsor/daemon/mailbox.hpp"
 #include "cahsor/daemon/perception.hpp"
 #include "cahsor/daemon/planner/course.hpp"
@@ -84,7 +83,6 @@ struct PlannerPorts {
   const Mailbox<PoseEstimate>* pose = nullptr;
   TripleBuffer<PatchSet>* patches = nullptr;  // nullptr: no camera (all ground unknown)
   Mailbox<PlanCommand>* plan = nullptr;
-  ThreadSlot* health = nullptr;  // progress once per step; may be nullptr
   // An operator's new course (replaces the configured one); nullptr: none accepted.
   const Mailbox<CourseRequest>* course_request = nullptr;
 };
