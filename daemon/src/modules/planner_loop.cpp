@@ -22,8 +22,10 @@ PlannerLoop::PlannerLoop(planner::PlannerModule& planner, double rate_hz, const 
   const int rc = planner::pin_current_thread(cpus[0]);
   if (rc != 0) log_warn("planner: CPU %d affinity refused: %s", cpus[0], std::strerror(rc));
   std::string list;
-  for (int c : cpus)
-    list += (list.empty() ? "" : ",") + std::to_string(c);
+  for (int c : cpus) {
+    if (!list.empty()) list += ',';
+    list += std::to_string(c);
+  }
   log_info("planner: threads on CPUs %s", list.c_str());
 }
 
