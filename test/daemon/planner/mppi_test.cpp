@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "cahsor/daemon/alloc_counter.hpp"
 #include "cahsor/daemon/planner/course.hpp"
 #include "planner_rig.hpp"
 
@@ -198,4 +199,21 @@ TEST_CASE("MPPI respects the speed and steering limits", "[planner]") {
     s = mppi.model().step(s, r.speed_mps, r.steer_rad);
   }
   CHECK(s.v > 0.5);
+}
+
+TEST_CASE("MPPI allocates nothing per cycle", "[planner]") {
+  const PlannerConfig c = config();
+  Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+  TerrainMap map(test_map());
+  encode_rect(map, -4, 12, -6, 6);
+  TablePredictor pred(map, [](double x, double) { return x > 5.0; });
+  VehicleState s;
+  mppi.plan(s, Goal{10.0, 0.0, false}, &map, &pred);
+  const std::uint64_t a0 = cahsor::daemon::thread_allocations();
+  for (int i = 0; i < 10; ++i) {
+    const PlanResult r = mppi.plan(s, Goal{10.0, 0.0, true}, &map, &pred);
+    s = mppi.model().step(s, r.speed_mps, r.steer_rad);
+  }
+  mppi.plan(s, Goal{10.0, 0.0, false}, nullptr, nullptr);
+  CHECK(cahsor::daemon::thread_allocations() == a0);
 }
