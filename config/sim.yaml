@@ -132,7 +132,11 @@ planner:                       # MPPI of autonomous mode (daemon/include/cahsor/
   cell_m: 0.25                 # world-fixed cache: 64 x 0.25 m cells around the vehicle
   cache_cells: 64
   min_visible: 0.9             # footprints less visible, or covering fewer image pixels, are
-  min_patch_pixels: 256        # unknown ground (not encoded from a few pixels)
+  min_patch_pixels: 64         # unknown ground (not encoded from a few pixels). hunter-sim's
+                               # 160 x 120 camera: a 1.0 x 0.66 m footprint covers ~3100 px at
+                               # 1.5 m, ~270 at 2.75 m, ~77 at 4 m; 64 keeps about 4 m known
+                               # (256 would stop at 2.75 m, short of the 5.8 m the rollouts reach
+                               # at 4.8 m/s)
 
 # waypoints:                   # the course: local ENU or geodetic, in order
 #   - {x_m: 20.0, y_m: 0.0}
