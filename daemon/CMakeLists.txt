@@ -27,10 +27,15 @@ target_include_directories(cahsor_shared_control PUBLIC
 target_link_libraries(cahsor_shared_control PUBLIC cahsor_daemon_core cahsor_models
   cahsor_daemon_lcmtypes)
 cahsor_target_warnings(cahsor_shared_control)
+# cahsor_planner: the MPPI planner of autonomous mode (src/planner): kinematic rollouts, the
+# world-fixed patch cache, the waypoint course, the planner module; the models, no I/O.
+cahsor_glob_library(cahsor_planner ${CMAKE_CURRENT_SOURCE_DIR}/src/planner
+  INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
+  DEPS cahsor_daemon_core cahsor_models cahsor_features cahsor_bridge_gps cahsor_bridge_camera)
 cahsor_glob_library(cahsor_daemon ${CMAKE_CURRENT_SOURCE_DIR}/src
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
-  DEPS cahsor_daemon_core cahsor_shared_control cahsor_bridge cahsor_models cahsor_features
-       cahsor_daemon_lcmtypes cahsor_bridge_lcmtypes yaml-cpp)
+  DEPS cahsor_daemon_core cahsor_shared_control cahsor_planner cahsor_bridge cahsor_models
+       cahsor_features cahsor_daemon_lcmtypes cahsor_bridge_lcmtypes yaml-cpp)
 # The thread bodies' modules (src/modules/, one per thread) are part of cahsor_daemon.
 file(GLOB _daemon_modules CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/modules/*.cpp)
 target_sources(cahsor_daemon PRIVATE ${_daemon_modules})

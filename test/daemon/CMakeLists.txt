@@ -40,3 +40,9 @@ cahsor_catch_test(daemon_learned_tests ${CMAKE_CURRENT_SOURCE_DIR}/learned
   LIBS cahsor_shared_control LABELS unit
   DEFINES CAHSOR_SHIPPED_WEIGHTS_FILE="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw"
   PROPERTIES FIXTURES_REQUIRED cahsor_models_golden)
+
+# The MPPI planner (rollouts, course, world-fixed cache, closed loop on the kinematic model, the
+# module on the shipped weights).
+cahsor_catch_test(daemon_planner_tests ${CMAKE_CURRENT_SOURCE_DIR}/planner
+  LIBS cahsor_planner cahsor_daemon LABELS unit
+  DEFINES CAHSOR_SHIPPED_MODEL="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw")
