@@ -93,6 +93,9 @@ def main():
         ("binding constraint", lambda r: ", ".join("%s %.0f%%" % (k, 100 * v) for k, v in
                                                     r["daemon"]["binding_share"].items())
          if r["daemon"]["binding_share"] else "n/a (no CAHSOR_FILTER)"),
+        ("filter outcome", lambda r: ", ".join("%s %.0f%%" % (k, 100 * v) for k, v in
+                                                (r["daemon"].get("filter_outcome_share") or {}).items())
+         or "n/a"),
         ("envelope clamps (share)", lambda r: ", ".join(
             "%s %.0f%%" % (k, 100 * v) for k, v in r["daemon"]["envelope_clamp_share"].items()
             if v)),

@@ -108,6 +108,13 @@ def pooled(rs):
             out["binding_share"] = {k: float(np.mean([s.get(k, 0.0) for s in shares])) for k in keys}
         else:
             out["binding_share"] = None
+        outs = [r["daemon"].get("filter_outcome_share") for r in rs]
+        if all(o is not None for o in outs):
+            keys = sorted({k for o in outs for k in o})
+            out["filter_outcome_share"] = {k: float(np.mean([o.get(k, 0.0) for o in outs]))
+                                           for k in keys}
+        else:
+            out["filter_outcome_share"] = None
         out["engaged_share"] = (sum(r["daemon"]["engaged_s"] for r in rs) /
                                 sum(r["duration_s"] for r in rs))
         out["supervisor_changes"] = sum(r["daemon"]["supervisor_changes"] for r in rs)
@@ -300,22 +307,24 @@ def write(out, results_md, build, wall_s):
              "loaded machine causes)." % (
                  metrics.INTERVENE_SPEED_MPS, metrics.INTERVENE_STEER_RAD, metrics.INTERVENE_MIN_S))
     L.append("")
-    L.append("| method | runs | loops | top speed | average speed | average bumpiness | max sliding | max roll | sliding p95 | roll p95 | rollovers | interventions (/min) | mean \\|v − v_H\\| | mean \\|δ − δ_H\\| | binding constraint (share) | envelope clamps (share of ticks) | engaged / supervisor changes |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    L.append("| method | runs | loops | top speed | average speed | average bumpiness | max sliding | max roll | sliding p95 | roll p95 | rollovers | interventions (/min) | mean \\|v − v_H\\| | mean \\|δ − δ_H\\| | binding constraint (share) | filter outcome (share) | envelope clamps (share of ticks) | engaged / supervisor changes |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in methods.SHARED:
         a = agg.get(name)
         if a is None:
-            L.append("| %s | 0 | | not run | | | | | | | | | | | | | |" % name)
+            L.append("| %s | 0 | | not run | | | | | | | | | | | | | | |" % name)
             continue
         iv = a.get("interventions", {})
         bs = a.get("binding_share")
-        L.append("| %s | %d | %d | %.2f | %s | %s | %.2f | %.1f | %.2f | %.1f | %d | %d (%s) | %s m/s | %s rad | %s | %s | %s / %d |" % (
+        fo = a.get("filter_outcome_share")
+        L.append("| %s | %d | %d | %.2f | %s | %s | %.2f | %.1f | %.2f | %.1f | %d | %d (%s) | %s m/s | %s rad | %s | %s | %s | %s / %d |" % (
             name, a["runs"], a["loops"], a["top_speed_mps"], pm(a["avg_speed_mps"], a["avg_speed_std_mps"]),
             pm(a["avg_bumpiness"], a["avg_bumpiness_std"], "%.1f"), a["max_sliding_mps"], a["max_roll"],
             a["sliding"]["p95"], a["roll"]["p95"], a["rollovers"], iv.get("count", 0),
             f(iv.get("per_minute"), "%.1f"), f(iv.get("mean_abs_du_speed_mps")),
             f(iv.get("mean_abs_du_steer_rad"), "%.3f"),
             ", ".join("%s %.0f %%" % (k, 100 * v) for k, v in bs.items()) if bs else "n/a (no CAHSOR_FILTER)",
+            ", ".join("%s %.0f %%" % (k, 100 * v) for k, v in fo.items()) if fo else "n/a",
             ", ".join("%s %.0f %%" % (k, 100 * v) for k, v in a.get("envelope_clamp_share", {}).items() if v),
             pct(a.get("engaged_share")), a.get("supervisor_changes", 0)))
     L.append("")

@@ -220,7 +220,7 @@ class Progress:
             self.done += 1
 
 
-def execute(run, build, out, cache, progress, force=False):
+def execute(run, build, out, cache, progress, force=False, preflight_only=False):
     rdir = os.path.join(out, "runs", run.key)
     os.makedirs(rdir, exist_ok=True)
     sim = os.path.join(build, "tools", "sim", "hunter-sim")
@@ -238,6 +238,18 @@ def execute(run, build, out, cache, progress, force=False):
         return res
     duration = expected_s(run, course)
     spec = spec_of(run, course, sets, duration)
+    if preflight_only:
+        old = None
+        if os.path.isfile(rpath):
+            with open(rpath) as f:
+                old = json.load(f)
+        if old is None or old.get("status") != "done":
+            _write_json(rpath, {"status": "not run", "key": run.key, "method": run.method.name,
+                                "why": "ready (its configuration passes cahsord --check), not "
+                                       "run yet: tools/experiments/experiments run"})
+        progress.finish(run.key)
+        progress.log("%s: would run (cap %.0f s; --preflight-only)" % (run.key, duration))
+        return {"status": "preflight ok", "key": run.key, "method": run.method.name}
     if not force and os.path.isfile(rpath):
         with open(rpath) as f:
             old = json.load(f)
@@ -279,7 +291,7 @@ def execute(run, build, out, cache, progress, force=False):
     return res
 
 
-def run_all(runs, build, out, jobs=1, force=False, tick_s=30.0):
+def run_all(runs, build, out, jobs=1, force=False, tick_s=30.0, preflight_only=False):
     cache = os.path.join(out, "worlds")
     progress = Progress(len(runs))
     progress.log("%d runs, %d at a time" % (len(runs), jobs))
@@ -292,7 +304,8 @@ def run_all(runs, build, out, jobs=1, force=False, tick_s=30.0):
                 progress.log("...")
     threading.Thread(target=ticker, daemon=True).start()
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as ex:
-        futs = [ex.submit(execute, r, build, out, cache, progress, force) for r in runs]
+        futs = [ex.submit(execute, r, build, out, cache, progress, force, preflight_only)
+                for r in runs]
         for f in futs:
             try:
                 results.append(f.result())
