@@ -377,7 +377,10 @@ def write(out, results_md, build, wall_s):
             "max roll [rad/s²]": [(agg[n]["max_roll"], agg[n]["max_roll_seed_std"]) for n in have],
         }
         pb = os.path.join(fig_dir, "metrics_%s.png" % kind)
-        plots.bars(pb, have, rows, "error bars: std over loops (averages), over seeds (maxima)")
+        plots.bars(pb, ["%s (%d run%s)" % (n, agg[n]["runs"], "" if agg[n]["runs"] == 1 else "s")
+                        for n in have], rows,
+                   "error bars: std over loops (averages), over worlds (maxima); compare methods "
+                   "on the same worlds only")
         ps = os.path.join(fig_dir, "speed_%s.png" % kind)
         plots.speed_profiles(ps, runs, "speed profiles (first world of each method)")
         pbind = os.path.join(fig_dir, "binding_%s.png" % kind)
