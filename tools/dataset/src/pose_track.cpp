@@ -5,6 +5,8 @@
 
 #include <Eigen/Dense>
 
+#include "cahsor/features/footprint.hpp"
+
 namespace cahsor::dataset {
 
 namespace {
@@ -134,9 +136,7 @@ std::vector<double> segment_breaks(const Recording& rec, const PoseOptions& o) {
 
 // Steady Ackermann yaw rate of the rear-axle centre for the inner front-wheel angle `steer`.
 double ackermann_yaw_rate(double v, double steer, const PoseOptions& o) {
-  const double t = std::tan(std::abs(steer));
-  const double r = v * t / (o.wheelbase_m + t * o.track_m / 2);
-  return steer >= 0 ? r : -r;
+  return features::ackermann_yaw_rate(v, steer, o.wheelbase_m, o.track_m);
 }
 
 struct HeadingOut {

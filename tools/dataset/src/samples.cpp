@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cahsor/bridge/camera/frame_source.hpp"
+#include "cahsor/features/footprint.hpp"
 #include "cahsor/features/labels.hpp"
 #include "cahsor/features/patch.hpp"
 #include "cahsor/image_t.hpp"
@@ -265,11 +266,11 @@ void SampleBuilder::views(double t, double tau, Sample& out) {
   out.view_seq.assign(V, -1);
   const Pose pl = pose_.at(tau);
   if (!pl.valid) return;
-  // The footprint at t + Δ in the world: centred footprint_centre_x_m ahead of the rear axle,
-  // along the heading.
-  const double cx = pl.x + std::cos(pl.yaw) * cfg_.footprint_centre_x_m;
-  const double cy = pl.y + std::sin(pl.yaw) * cfg_.footprint_centre_x_m;
-  const auto& cam_t = cfg_.calibration.extrinsics.t_vc_m;
+  // The footprint at t + Δ: centred footprint_centre_x_m ahead of the rear axle, along the
+  // heading (features/footprint.hpp, the daemon's perception places it the same way).
+  const features::PlanarPose at{pl.x, pl.y, pl.yaw};
+  const features::FootprintSpec spec{cfg_.footprint_centre_x_m, cfg_.patch_length_m,
+                                     cfg_.patch_width_m};
   struct Candidate {
     std::size_t frame;
     features::Footprint fp;
@@ -282,18 +283,10 @@ void SampleBuilder::views(double t, double tau, Sample& out) {
   for (auto it = first; it != fr.end() && it->t <= t; ++it) {
     const Pose pf = pose_.at(it->t);
     if (!pf.valid || pf.segment != pl.segment) continue;
-    const double c = std::cos(pf.yaw), s = std::sin(pf.yaw);
-    features::Footprint fp;
-    fp.x_m = c * (cx - pf.x) + s * (cy - pf.y);
-    fp.y_m = -s * (cx - pf.x) + c * (cy - pf.y);
-    fp.yaw_rad = pl.yaw - pf.yaw;
-    fp.length_m = cfg_.patch_length_m;
-    fp.width_m = cfg_.patch_width_m;
-    if (std::hypot(fp.x_m - cam_t[0], fp.y_m - cam_t[1]) > cfg_.max_view_distance_m) continue;
+    const features::Footprint fp = features::footprint_in_frame({pf.x, pf.y, pf.yaw}, at, spec);
+    if (!features::within_view_range(fp, cfg_.calibration, cfg_.max_view_distance_m)) continue;
     const features::Attitude att{pf.roll, pf.pitch};
-    if (static_cast<double>(features::PatchMap::estimate_visible(camera_, att, fp, 4)) <
-        cfg_.min_visible)
-      continue;
+    if (!features::estimate_visible_enough(camera_, att, fp, cfg_.min_visible)) continue;
     cand.push_back({static_cast<std::size_t>(it - fr.begin()), fp, att});
   }
   // As different viewpoints as the candidates allow: spread evenly over them in time (the oldest
@@ -317,7 +310,7 @@ void SampleBuilder::views(double t, double tau, Sample& out) {
   for (std::size_t i : order) {
     if (static_cast<std::size_t>(out.views) == V) break;
     const Candidate& c = cand[i];
-    if (static_cast<double>(map.build(camera_, c.att, c.fp)) < cfg_.min_visible) continue;
+    if (!features::build_visible_enough(camera_, c.att, c.fp, cfg_.min_visible, map)) continue;
     const cv::Mat* img = frame(c.frame);
     if (img == nullptr) continue;
     const auto v = static_cast<std::size_t>(out.views);

@@ -13,6 +13,7 @@
 #include "cahsor/bridge/gps/local_frame.hpp"
 #include "cahsor/dataset/pose_track.hpp"
 #include "cahsor/dataset/recording.hpp"
+#include "cahsor/features/footprint.hpp"
 
 namespace cahsor::dataset {
 
@@ -31,18 +32,24 @@ struct DatasetConfig {
 
   // ---- sampling
   double sample_rate_hz = 10.0;  // 5..10
-  double horizon_s = 0.4;        // Δ: labels and footprint at t + Δ (the control latency)
+  double horizon_s =
+      features::training::kHorizonS;  // Δ: labels and footprint at t + Δ (the control latency)
   double label_window_s = 0.1;
-  double footprint_centre_x_m = 0.275;  // footprint centre ahead of the rear axle (body centre)
-  int imu_window = 400;                 // 2 s at 200 Hz (models/FORMAT.md 3.4)
-  double command_period_s = 0.02;       // the daemon's 50 Hz tick (FORMAT.md 3.6)
+  double footprint_centre_x_m =
+      features::training::kFootprintCentreXM;  // footprint centre ahead of the rear axle (body
+                                               // centre)
+  int imu_window = 400;                        // 2 s at 200 Hz (models/FORMAT.md 3.4)
+  double command_period_s = 0.02;              // the daemon's 50 Hz tick (FORMAT.md 3.6)
 
   // ---- views: past frames the footprint at t + Δ is cut from
   int max_views = 3;
-  int min_views = 2;                 // fewer qualifying: flagged kFewViews
-  double min_visible = 0.9;          // fraction of the patch's pixels inside the frame
-  double view_history_s = 4.0;       // frames taken in [t - this, t]
-  double max_view_distance_m = 4.0;  // camera to footprint centre (resolution falls with range)
+  int min_views = 2;  // fewer qualifying: flagged kFewViews
+  double min_visible =
+      features::training::kMinVisible;  // fraction of the patch's pixels inside the frame
+  double view_history_s = features::training::kViewHistoryS;  // frames taken in [t - this, t]
+  double max_view_distance_m =
+      features::training::kMaxViewDistanceM;  // camera to footprint centre (resolution falls with
+                                              // range)
 
   // ---- flags
   double rollover_tilt_deg = 45.0;  // tilt beyond this: rolled over

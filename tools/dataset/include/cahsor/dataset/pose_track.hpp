@@ -24,13 +24,14 @@
 #include <vector>
 
 #include "cahsor/dataset/recording.hpp"
+#include "cahsor/features/footprint.hpp"
 
 namespace cahsor::dataset {
 
 struct PoseOptions {
   double grid_hz = 200.0;
-  double wheelbase_m = 0.55;
-  double track_m = 0.48;
+  double wheelbase_m = features::kHunterWheelbaseM;
+  double track_m = features::kHunterTrackM;
   std::array<double, 3> gps_antenna_m{0.275, 0.0, 0.0};  // in the vehicle frame
   std::array<double, 3> imu_position_m{0.275, 0.0, 0.0};
   double cog_min_speed_mps = 1.0;  // course over ground below this: too noisy to correct heading
