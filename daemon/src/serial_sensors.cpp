@@ -66,8 +66,7 @@ void SerialSensorReader::step(int timeout_ms) {
 // ------------------------------------------------------------------ IMU
 ImuReader::ImuReader(const DaemonConfig& cfg, Channels& ch, const Clock& clock,
                      serial::Sleeper& sleeper)
-    : SerialSensorReader("imu", cfg.imu, clock, sleeper), ch_(ch), assembler_(out_) {
-  out_.ch = &ch;
+    : SerialSensorReader("imu", cfg.imu, clock, sleeper), ch_(ch), out_(ch), assembler_(out_) {
   out_.mounting = bridge::imu::Mounting(bridge::imu::MountingConfig{
       cfg.imu_mounting.roll_rad, cfg.imu_mounting.pitch_rad, cfg.imu_mounting.yaw_rad});
 }
@@ -75,6 +74,7 @@ ImuReader::ImuReader(const DaemonConfig& cfg, Channels& ch, const Clock& clock,
 void ImuReader::Out::on_sample(const bridge::imu::ImuSample& sensor_frame) {
   const bridge::imu::ImuSample s = mounting.to_vehicle(sensor_frame);
   ch->imu_ring.try_push(s);
+  window.push(s);
   // Only a period with both inertial measurements refreshes the IMU: a device that still sends
   // its time or magnetometer packets but no accelerometer/gyroscope is stale.
   constexpr std::uint32_t kInertial = bridge::imu::field::kAccel | bridge::imu::field::kGyro;
@@ -85,6 +85,7 @@ void ImuReader::Out::on_sample(const bridge::imu::ImuSample& sensor_frame) {
 void ImuReader::on_reopened() {
   parser_.reset();
   assembler_.reset();
+  out_.window.restart();
 }
 
 void ImuReader::on_bytes(std::span<const std::uint8_t> bytes, MonoTime t) {

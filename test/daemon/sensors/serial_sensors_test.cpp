@@ -181,6 +181,14 @@ TEMPLATE_TEST_CASE(
   for (int i = 0; i < 40 && TestType::last_t(*ch) == 0; ++i)
     step();
   CHECK(TestType::last_t(*ch) == to_ns(clock.now()));
+  if constexpr (std::is_same_v<TestType, ImuCase>) {
+    // The IMU window topic is written from the same step (imu_window_test.cpp has its rules).
+    auto w = std::make_unique<ImuWindow>();
+    REQUIRE(ch->imu_window.read(*w) >= 1);
+    CHECK(w->count >= 1);
+    CHECK(w->accel_mps2[0][2] == Approx(9.81f).margin(0.01f));
+    CHECK(w->t[w->count - 1] == w->stamp);
+  }
 
   // Unplugged: lost once, back-off again from 100 ms.
   pty.unplug();

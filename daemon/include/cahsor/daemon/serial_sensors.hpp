@@ -1,6 +1,7 @@
 #pragma once
 // The IMU and GPS threads' work, one loop iteration per step(): SerialLink (reopen with back-off)
-// -> parser -> sample ring + last-reception time, and the raw bytes to the *_RAW rings. The
+// -> parser -> sample ring + last-reception time (+ the IMU window topic, imu_window.hpp), and
+// the raw bytes to the *_RAW rings. The
 // threads call step() in a loop; tests drive it on a ManualClock with a Sleeper that advances
 // that clock, so the back-off schedule and the allocation count are checked exactly.
 //
@@ -17,6 +18,7 @@
 #include "cahsor/bridge/serial/serial_port.hpp"
 #include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/config.hpp"
+#include "cahsor/daemon/imu_window.hpp"
 
 namespace cahsor::daemon {
 
@@ -56,8 +58,10 @@ class ImuReader final : public SerialSensorReader {
 
  private:
   struct Out final : bridge::imu::SampleListener {
-    Channels* ch = nullptr;
+    explicit Out(Channels& c) : ch(&c), window(c.imu_window) {}
+    Channels* ch;
     bridge::imu::Mounting mounting;  // sensor axes -> vehicle frame
+    ImuWindowWriter window;          // ch.imu_window
     void on_sample(const bridge::imu::ImuSample& sensor_frame) override;
   };
   void on_reopened() override;

@@ -14,15 +14,24 @@
 
 namespace cahsor::daemon {
 
-// The last models::kImuWindow IMU samples (2 s at 200 Hz), oldest first, body frame, as the
-// inertial encoder takes them (models::Model::inertia: accel, gyro [400][3]).
+// The last models::kImuWindow IMU samples (2 s at 200 Hz), oldest first, vehicle frame, as the
+// inertial encoder takes them (models::Model::inertia: accel, gyro [400][3]) and as the dataset
+// builder writes its windows (tools/dataset: samples with both accelerometer and gyroscope, after
+// the IMU mounting). Each sample keeps its reception time and attitude, so perception finds the
+// attitude at a camera frame's time (imu_window.hpp: attitude_at). Written by ImuWindowWriter.
 struct ImuWindow {
   MonoTime stamp{};        // reception of the newest sample
   std::uint64_t seq = 0;   // the newest sample's ImuSample::seq
   std::int32_t count = 0;  // valid samples; the window is usable when count == models::kImuWindow
   float accel_mps2[models::kImuWindow][3] = {};
   float gyro_rads[models::kImuWindow][3] = {};
-  float roll_rad = 0.0f, pitch_rad = 0.0f;  // attitude of the newest sample
+  // Attitude of the newest sample that carried one (WitMotion 0x53 / 0x59).
+  float roll_rad = 0.0f, pitch_rad = 0.0f;
+  MonoTime t[models::kImuWindow] = {};  // reception of each sample
+  // roll, pitch of each sample (rad, vehicle frame; double as the parser gives them and the
+  // dataset builder keeps them); NaN for a sample without attitude.
+  double attitude_rad[models::kImuWindow][2] = {};
+  std::uint64_t resets = 0;  // times the window restarted (gap, device reopened)
 };
 
 // The vehicle's pose in the local ENU plane (origin: the first valid GNSS fix, or the start
@@ -45,6 +54,8 @@ struct PoseEstimate {
 // The terrain representation in force: ψVS (vision + speed) and ψI (inertial), each with the
 // time of the data it came from and its novelty score (models::QueryEngine::novelty). psi holds
 // [ψVS ‖ ψI] contiguously, so the VSI heads read psi, the VS heads psi, the I heads psi + kRep.
+// A part not (yet) computed has its stamp {} and its novelty 0; a part that could not be renewed
+// keeps its last value and stamp (the reader judges staleness by the stamps).
 struct RepresentationTopic {
   MonoTime vs_stamp{};  // capture of the camera frame ψVS was computed from ({} = none yet)
   MonoTime i_stamp{};   // newest IMU sample of the window ψI was computed from ({} = none yet)
@@ -53,6 +64,8 @@ struct RepresentationTopic {
   float novelty_vs = 0.0f, novelty_i = 0.0f, novelty_vsi = 0.0f;
   float patch_visible = 0.0f;  // fraction of the footprint inside the frame ψVS was cut from
   float speed_vx = 0.0f, speed_vy = 0.0f;  // the speed-encoder input ψVS was computed with
+  MonoTime vs_t{};  // t of ψVS: it describes the footprint at the predicted pose at t + Δ
+  float predict_ahead_s = 0.0f;  // that Δ (perception.predict_ahead_s)
 };
 
 // The planner's (MPPI) command for autonomous mode.
