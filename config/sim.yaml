@@ -64,6 +64,7 @@ perception:                    # ground patches cut from each frame (daemon/.../
   patch_length_m: 1.0          # the original CAHSOR footprint, 1.00 m x 0.66 m
   patch_width_m: 0.66
   vehicle_patch_ahead_m: 1.5   # shared control: the footprint the vehicle reaches next
+  predict_ahead_s: 0.4         # Δ: the representation's footprint at t + Δ (the dataset's horizon_s)
 
 vehicle:
   motion_feedback_timeout_ms: 100   # 0x221 every 20 ms

@@ -14,3 +14,10 @@ target_link_libraries(bench_human_to_can PRIVATE cahsor_daemon_core cahsor_bridg
 foreach(_b bench_queues bench_control_jitter bench_human_to_can)
   cahsor_target_warnings(${_b})
 endforeach()
+
+# Perception's cost per frame (representation.hpp): links the daemon library and the models.
+#   build/<dir>/daemon/bench/bench_perception [WEIGHTS]
+add_executable(bench_perception ${CMAKE_CURRENT_SOURCE_DIR}/bench_perception.cpp)
+target_link_libraries(bench_perception PRIVATE cahsor_daemon)
+target_compile_definitions(bench_perception PRIVATE CAHSOR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+cahsor_target_warnings(bench_perception)

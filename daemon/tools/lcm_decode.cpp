@@ -14,6 +14,7 @@
 #include <cahsor/imu_sample_t.hpp>
 #include <cahsor/model_prediction_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/representation_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/teleop_cmd_t.hpp>
@@ -155,6 +156,28 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
             m.extract_us, m.rows, m.cols, static_cast<double>(m.grid_visible_mean),
             static_cast<double>(m.vehicle_visible), static_cast<double>(m.vehicle_mean_rgb[0]),
             static_cast<double>(m.vehicle_mean_rgb[1]), static_cast<double>(m.vehicle_mean_rgb[2]));
+        o = b;
+        return true;
+      }};
+  p["CAHSOR_REPRESENTATION"] = {
+      "representation_t", [](const void* d, int n, std::string& o) {
+        char b[400];
+        cahsor::representation_t m{};
+        if (!decode(d, n, m)) return false;
+        std::snprintf(b, sizeof b,
+                      "seq=%lld vs_t_ns=%lld vs_frame_t_ns=%lld vs_frame_seq=%lld i_t_ns=%lld "
+                      "ahead_s=%.2f visible=%.2f speed=%.2f,%.2f novelty vs=%.2f i=%.2f vsi=%.2f "
+                      "vs_status=%d renewed vs=%d i=%d tried=%d maps=%d us patch=%d vs=%d i=%d "
+                      "novelty=%d step=%d",
+                      static_cast<long long>(m.seq), static_cast<long long>(m.vs_t_ns),
+                      static_cast<long long>(m.vs_frame_t_ns),
+                      static_cast<long long>(m.vs_frame_seq), static_cast<long long>(m.i_t_ns),
+                      static_cast<double>(m.predict_ahead_s), static_cast<double>(m.patch_visible),
+                      static_cast<double>(m.speed_vx), static_cast<double>(m.speed_vy),
+                      static_cast<double>(m.novelty_vs), static_cast<double>(m.novelty_i),
+                      static_cast<double>(m.novelty_vsi), m.vs_status, m.vs_renewed ? 1 : 0,
+                      m.i_renewed ? 1 : 0, m.frames_tried, m.maps_built, m.patch_us, m.vs_us,
+                      m.i_us, m.novelty_us, m.compute_us);
         o = b;
         return true;
       }};

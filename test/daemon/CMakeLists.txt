@@ -33,3 +33,6 @@ cahsor_catch_test(daemon_sensor_tests ${CMAKE_CURRENT_SOURCE_DIR}/sensors
 # Perception's deterministic part (patch extraction through the camera calibration).
 cahsor_catch_test(daemon_perception_tests ${CMAKE_CURRENT_SOURCE_DIR}/perception
   LIBS cahsor_daemon LABELS "unit;tsan")
+# The representation tests run the shipped weights (models/weights, models/MODEL_CARD.md).
+target_compile_definitions(daemon_perception_tests PRIVATE
+  CAHSOR_SHIPPED_WEIGHTS="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw")

@@ -315,6 +315,14 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     pc.patch_length_m = p.number<double>("patch_length_m", 1.0, 0.05, 5.0);
     pc.patch_width_m = p.number<double>("patch_width_m", 0.66, 0.05, 5.0);
     pc.vehicle_patch_ahead_m = p.number<double>("vehicle_patch_ahead_m", 1.5, 0.0, 20.0);
+    pc.predict_ahead_s = p.number<double>("predict_ahead_s", pc.predict_ahead_s, 0.0, 2.0);
+    pc.footprint_centre_x_m =
+        p.number<double>("footprint_centre_x_m", pc.footprint_centre_x_m, -2.0, 2.0);
+    pc.min_visible = p.number<double>("min_visible", pc.min_visible, 0.05, 1.0);
+    pc.history_s = p.number<double>("history_s", pc.history_s, 0.1, 30.0);
+    pc.max_view_distance_m =
+        p.number<double>("max_view_distance_m", pc.max_view_distance_m, 0.5, 50.0);
+    pc.history_frames = p.number<int>("history_frames", pc.history_frames, 1, 400);
     p.finish();
   }
   {
@@ -334,6 +342,8 @@ DaemonConfig build(YAML::Node root, const std::string& file,
         static_cast<std::uint8_t>(v.number<int>("rolling_count_max_step", 3, 1, 16));
     s.foreign_command_hold = v.millis("foreign_command_hold_ms", milliseconds{1000}, 100, 60000);
     s.tx_block_limit = static_cast<std::uint32_t>(v.number<int>("tx_block_limit", 5, 1, 100));
+    c.geometry.wheelbase_m = v.number<double>("wheelbase_m", c.geometry.wheelbase_m, 0.1, 5.0);
+    c.geometry.track_m = v.number<double>("track_m", c.geometry.track_m, 0.1, 5.0);
     v.finish();
   }
   {

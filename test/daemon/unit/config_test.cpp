@@ -78,6 +78,25 @@ TEST_CASE("Config: a minimal file fills the documented defaults") {
   CHECK(c.telemetry.lcm_url == "udpm://239.255.76.67:7667?ttl=0");
 }
 
+TEST_CASE("Config: perception's representation keys and the vehicle geometry") {
+  const DaemonConfig d = parse_config(kMinimal, "test.yaml");
+  CHECK(d.perception.predict_ahead_s == 0.4);  // the training conventions (representation_test)
+  CHECK(d.perception.history_frames == 40);
+  CHECK(d.geometry.wheelbase_m == 0.55);
+  const DaemonConfig c =
+      parse_config(kMinimal +
+                       "perception:\n  predict_ahead_s: 0.3\n  history_frames: 12\n"
+                       "vehicle:\n  wheelbase_m: 0.6\n",
+                   "test.yaml");
+  CHECK(c.perception.predict_ahead_s == 0.3);
+  CHECK(c.perception.history_frames == 12);
+  CHECK(c.perception.min_visible == 0.9);
+  CHECK(c.geometry.wheelbase_m == 0.6);
+  CHECK(c.geometry.track_m == 0.48);
+  CHECK_THAT(error_of(kMinimal + "perception:\n  min_visible: 0\n"),
+             Contains("perception.min_visible: 0 is out of range"));
+}
+
 TEST_CASE("Config: an unknown key names file, line, column and the dotted key") {
   const std::string bad =
       replace(kMinimal, "  max_steer_rad: 0.3\n", "  max_steer_rad: 0.3\n  max_sped: 3\n");

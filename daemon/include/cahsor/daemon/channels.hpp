@@ -64,6 +64,36 @@ struct PerceptionRecord {
   float vehicle_mean_rgb[3] = {};
 };
 
+// Why ψVS was or was not renewed at a step.
+enum class VsStatus : std::int8_t {
+  kRenewed = 0,
+  kNoFrame = 1,     // no new camera frame this step
+  kNoVehicle = 2,   // no fresh motion feedback: no odometry, no prediction
+  kNotVisible = 3,  // no frame of the history sees enough of the footprint
+  kModelError = 4,  // the encoder refused its input (non-finite speed)
+};
+const char* to_string(VsStatus s);
+
+// One step of perception's representation (representation.hpp), what telemetry publishes
+// (representation_t).
+struct RepresentationRecord {
+  MonoTime t{};
+  std::uint64_t seq = 0;  // representations published
+  MonoTime vs_t{}, vs_stamp{}, i_stamp{};
+  std::uint64_t vs_frame_seq = 0;
+  float predict_ahead_s = 0.0f;
+  float patch_visible = 0.0f;
+  float speed_vx = 0.0f, speed_vy = 0.0f;
+  float novelty_vs = 0.0f, novelty_i = 0.0f, novelty_vsi = 0.0f;
+  VsStatus vs_status = VsStatus::kNoFrame;
+  bool vs_renewed = false, i_renewed = false;
+  std::int16_t frames_tried = 0;  // history frames whose footprint was tested
+  std::int16_t maps_built = 0;    // full 64 x 64 tap maps built (features::PatchMap::build)
+  std::int32_t patch_us = 0;      // placing, selecting, building taps and cutting the patch
+  std::int32_t vs_us = 0, i_us = 0, novelty_us = 0;
+  std::int32_t compute_us = 0;  // the whole step
+};
+
 // An operator's fault-clear request (CAHSOR_FAULT_CLEAR on LCM, or the RC gesture); each write
 // is one request (the mailbox version counts them).
 struct FaultClearRequest {
@@ -106,6 +136,9 @@ struct Channels {
   SpscRing<bridge::gps::GnssFix, 64> gps_ring;     // writer: GPS
   SpscRing<SerialChunk, 128> gps_raw;              // writer: GPS
   SpscRing<PerceptionRecord, 64> perception_ring;  // writer: perception
+
+  // ---- to telemetry, from the learned parts ----
+  SpscRing<RepresentationRecord, 64> representation_ring;  // writer: perception
 
   HealthRegistry health;
 };

@@ -105,6 +105,24 @@ struct PerceptionConfig {
   double patch_length_m = 1.0;  // the original CAHSOR footprint: 1.00 m x 0.66 m
   double patch_width_m = 0.66;
   double vehicle_patch_ahead_m = 1.5;
+  // The representation (representation.hpp): the footprint the vehicle occupies at t + Δ, cut
+  // from the newest frame that sees enough of it. Defaults: the conventions the shipped weights
+  // were trained with (features::training, tools/dataset: sampling.horizon_s,
+  // footprint_centre_x_m, views.min_visible / history_s / max_distance_m); a weight file trained
+  // with other dataset parameters needs the same values here.
+  double predict_ahead_s = 0.4;         // Δ
+  double footprint_centre_x_m = 0.275;  // ahead of the rear axle
+  double min_visible = 0.9;             // fraction of the footprint's pixels inside the frame
+  double history_s = 4.0;               // frames taken in [t - history_s, t] are candidates
+  double max_view_distance_m = 4.0;     // camera to footprint centre
+  int history_frames = 40;              // frames kept, spread over history_s
+};
+
+// The vehicle's Ackermann geometry (perception's odometry and prediction). Defaults: the Hunter SE
+// (features::kHunterWheelbaseM / kHunterTrackM).
+struct VehicleGeometryConfig {
+  double wheelbase_m = 0.55;
+  double track_m = 0.48;
 };
 
 struct TelemetryConfig {
@@ -139,6 +157,7 @@ struct DaemonConfig {
   SerialSensorConfig gps;
   CameraConfig camera;
   PerceptionConfig perception;
+  VehicleGeometryConfig geometry;  // section vehicle: wheelbase_m, track_m
   TelemetryConfig telemetry;
   AuthConfig auth;
   FaultClearRequestConfig fault_clear;
