@@ -69,6 +69,7 @@ void PatchExtractor::init(PatchSet& out) const {
 }
 
 void PatchExtractor::extract(const cv::Mat& bgr, PatchSet& out) const {
+  out.grid_attitude = features::Attitude{};  // the taps were built level (constructor)
   const int g = cfg_.grid_rows * cfg_.grid_cols;
   for (int p = 0; p < g; ++p) {
     const features::PatchMap& m = maps_[static_cast<std::size_t>(p)];

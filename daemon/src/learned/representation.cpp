@@ -186,6 +186,17 @@ void RepresentationEstimator::remember(const CameraImage& frame, MonoTime now) {
   history_.commit();
 }
 
+bool RepresentationEstimator::describe(std::uint64_t frame_seq, PatchSet& out) const {
+  if (history_.size() == 0 || history_.newest(0).seq != frame_seq) return false;
+  const HistoryFrame& h = history_.newest(0);
+  out.capture = h.capture;
+  out.attitude = h.attitude;
+  out.attitude_valid = h.attitude_valid;
+  out.odom_pose = h.pose;
+  out.odom_segment = h.segment;
+  return true;
+}
+
 void RepresentationEstimator::speed_input(MonoTime now, float& vx, float& vy) {
   // The pose estimate's body-frame ground velocity when it is valid and fresh; else the wheels'
   // speed with no side slip (what Ackermann odometry knows).

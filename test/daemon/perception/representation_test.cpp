@@ -297,6 +297,18 @@ TEST_CASE(
   REQUIRE(expected_view(d, last_step, expected, visible) == static_cast<int>(last));
   CHECK(d.est->record().vs_frame_seq == last);
   CHECK(std::equal(expected.begin(), expected.end(), d.est->patch_bytes()));
+  // What places the frame in the world for the planner's cache (PatchSet).
+  PatchSet set;
+  CHECK_FALSE(d.est->describe(last - 1, set));  // only the newest
+  REQUIRE(d.est->describe(last, set));
+  CHECK(set.capture == d.captures[last]);
+  REQUIRE(set.attitude_valid);
+  CHECK(set.attitude.roll_rad == Approx(d.attitude(set.capture).roll_rad).epsilon(1e-12));
+  CHECK(set.attitude.pitch_rad == Approx(d.attitude(set.capture).pitch_rad).epsilon(1e-12));
+  CHECK(set.odom_segment == d.est->odometry().segment());
+  CHECK(set.odom_pose.x == Approx(d.pose(set.capture).x).margin(1e-9));
+  CHECK(set.odom_pose.y == Approx(d.pose(set.capture).y).margin(1e-9));
+  CHECK(set.odom_pose.yaw == Approx(d.pose(set.capture).yaw).margin(1e-9));
   CHECK(rep.i_stamp == MonoTime{});  // 1 s of IMU: the window is not full, no ψI
   CHECK(rep.novelty_i == 0.0f);
   CHECK(rep.novelty_vsi == 0.0f);

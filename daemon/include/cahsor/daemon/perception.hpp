@@ -11,10 +11,14 @@
 // frame each patch pixel is four taps of the frame written straight into preallocated float
 // buffers, no allocation (cv::remap allocates scratch per call, so the sampling is done there).
 //
-// What is not here yet, on purpose: the body attitude (the patch code takes the IMU's roll and
-// pitch; the daemon still cuts with the body level, taps fixed at start), the original's rolling
-// time history of grid rows and the under-vehicle patch from past frames (both need odometry
-// poses), and any model inference (the CAHSOR filter consumes PatchSet later).
+// The grid's taps stay fixed at start, cut with the body level: rebuilding every grid map per
+// frame with the frame's attitude would cost 1.6x the grid's cut on top of it (56 ms + 35 ms per
+// 160 x 120 frame on the 2-core development host, daemon/bench/bench_perception). A consumer that
+// needs attitude-true patches of a few cells (the planner's world-fixed cache: only new cells per
+// frame) cuts them itself with features::PatchMap and PatchSet::attitude (about 75 us of taps and
+// 50 us of cut per cell there). The shared-control patch
+// that the learned filter uses is not this one but the representation's (representation.hpp:
+// the footprint at t + Δ, through the attitude at the frame's time, and the models' encoders).
 
 #include <cstdint>
 #include <vector>
@@ -24,6 +28,7 @@
 #include "cahsor/bridge/camera/camera_config.hpp"
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/daemon/config.hpp"
+#include "cahsor/features/footprint.hpp"
 #include "cahsor/features/patch.hpp"
 
 namespace cahsor::daemon {
@@ -40,11 +45,23 @@ struct CameraImage {
 };
 
 // Perception's output for the learned filter and the planner.
+// To place the grid in the world (the planner's world-fixed cache): grid patch (r, c) is the
+// footprint centred (PatchExtractor::centre_x(r), centre_y(c)) in the level frame of the vehicle
+// at `capture`, cut with the body attitude `grid_attitude`; `attitude` is the IMU's at `capture`
+// and `odom_pose` the vehicle's pose then in perception's odometry plane (representation.hpp:
+// RepresentationEstimator::describe fills these three).
 struct PatchSet {
   std::uint64_t seq = 0;        // patch sets produced
   std::uint64_t frame_seq = 0;  // the CameraImage they were cut from
-  MonoTime frame_stamp{};
+  MonoTime frame_stamp{};       // its reception
   std::int64_t sender_t_ns = 0;
+  MonoTime capture{};                // its capture on this host (representation.hpp capture_time)
+  features::Attitude grid_attitude;  // the attitude the grid's taps were built with (level)
+  features::Attitude attitude;       // the IMU attitude at capture ...
+  bool attitude_valid = false;       // ... when the IMU window had one
+  features::PlanarPose odom_pose;    // the rear axle at capture, odometry plane ...
+  std::uint64_t odom_segment = 0;    // ... and its segment (0: no odometry; poses of different
+                                     // segments are not related)
   int rows = 0, cols = 0;
   std::vector<float> grid;          // [rows * cols][3][64][64], row-major over (row, col)
   std::vector<float> grid_visible;  // [rows * cols] fraction of each footprint inside the image

@@ -129,6 +129,11 @@ class RepresentationEstimator {
   // calibration's size), else nullptr. Writes ch.representation when ψVS or ψI was renewed.
   const RepresentationRecord& step(const CameraImage* frame, MonoTime now);
 
+  // Fills the PatchSet fields that place a frame in the world (capture, attitude, odometry pose:
+  // perception.hpp) for frame `frame_seq` when it is the newest in the history (the step just
+  // given it); false otherwise (fields untouched).
+  bool describe(std::uint64_t frame_seq, PatchSet& out) const;
+
   const RepresentationTopic& representation() const { return rep_; }
   const RepresentationRecord& record() const { return rec_; }
   // The patch ψVS was last computed from ([3][64][64] RGB in [0, 1]; and as the bytes it was cut
