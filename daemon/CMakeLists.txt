@@ -15,10 +15,8 @@ cahsor_glob_library(cahsor_daemon ${CMAKE_CURRENT_SOURCE_DIR}/src
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
   DEPS cahsor_daemon_core cahsor_bridge cahsor_models cahsor_features cahsor_daemon_lcmtypes
        cahsor_bridge_lcmtypes yaml-cpp)
-# The learned parts (src/learned: perception's representation, the shared-control filter) are
-# part of cahsor_daemon.
-file(GLOB _cahsor_learned_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/learned/*.cpp)
-target_sources(cahsor_daemon PRIVATE ${_cahsor_learned_srcs})
+# Perception's learned part (the representation: the encoders and novelty on each frame).
+target_sources(cahsor_daemon PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/learned/representation.cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   add_executable(cahsord ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   target_link_libraries(cahsord PRIVATE cahsor_daemon)

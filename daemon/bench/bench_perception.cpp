@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
   ManualClock mclock;  // the drive's time; the step's parts are timed on the steady clock below
   auto ch = std::make_unique<Channels>();
   auto model = std::make_shared<const models::Model>(models::Model::load(weights));
-  RepresentationEstimator est_m(cfg, model, *ch, SteadyClock::instance());
+  RepresentationEstimator est_m(cfg, *model, *ch, SteadyClock::instance());
   ImuWindowWriter imu(ch->imu_window);
   CameraImage cam;
   cam.bgr.create(camera.image_size(), CV_8UC3);

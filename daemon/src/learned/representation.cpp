@@ -144,14 +144,14 @@ const HistoryFrame& FrameHistory::newest(int i) const {
 
 // ------------------------------------------------------------------ RepresentationEstimator
 RepresentationEstimator::RepresentationEstimator(const DaemonConfig& cfg,
-                                                 std::shared_ptr<const models::Model> model,
-                                                 Channels& ch, const Clock& clock)
+                                                 const models::Model& model, Channels& ch,
+                                                 const Clock& clock)
     : cfg_(cfg.perception),
       feedback_timeout_(cfg.supervisor.motion_feedback_timeout),
       imu_timeout_(cfg.supervisor.imu.timeout),
-      model_(std::move(model)),
-      engine_(*model_),
-      ws_(*model_, 1),
+      model_(&model),
+      engine_(model),
+      ws_(model, 1),
       ch_(ch),
       clock_(clock),
       camera_(to_calibration(cfg.camera.calibration)),
@@ -169,8 +169,15 @@ RepresentationEstimator::RepresentationEstimator(const DaemonConfig& cfg,
                                                  const std::string& weights_path, Channels& ch,
                                                  const Clock& clock)
     : RepresentationEstimator(
-          cfg, std::make_shared<const models::Model>(models::Model::load(weights_path)), ch,
+          cfg, std::make_unique<const models::Model>(models::Model::load(weights_path)), ch,
           clock) {}
+
+RepresentationEstimator::RepresentationEstimator(const DaemonConfig& cfg,
+                                                 std::unique_ptr<const models::Model> owned,
+                                                 Channels& ch, const Clock& clock)
+    : RepresentationEstimator(cfg, *owned, ch, clock) {
+  owned_ = std::move(owned);
+}
 
 void RepresentationEstimator::remember(const CameraImage& frame, MonoTime now) {
   const MonoTime cap = capture_time(frame);

@@ -64,7 +64,7 @@ struct Drive {
   int steps_with_frames = 0;
 
   explicit Drive(double speed, double steering) : v(speed), steer(steering) {
-    est = std::make_unique<RepresentationEstimator>(cfg, shipped_model(), *ch, clock);
+    est = std::make_unique<RepresentationEstimator>(cfg, *shipped_model(), *ch, clock);
     cam.bgr.create(cfg.camera.calibration.height, cfg.camera.calibration.width, CV_8UC3);
   }
   features::Attitude attitude(MonoTime t) const {

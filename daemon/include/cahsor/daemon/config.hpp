@@ -90,6 +90,13 @@ struct CameraConfig {
   CameraCalibrationConfig calibration;
 };
 
+// The vehicle's Ackermann geometry (perception's odometry and prediction). Defaults: the Hunter SE
+// (features::kHunterWheelbaseM / kHunterTrackM).
+struct VehicleGeometryConfig {
+  double wheelbase_m = 0.55;
+  double track_m = 0.48;
+};
+
 // The perception thread's deterministic part: ground patches cut from each camera frame through
 // the calibration (perception.hpp). The grid is rows x cols patch centres on the ground ahead:
 // row r at x = grid_near_m + r * grid_row_step_m, column c at
@@ -104,7 +111,6 @@ struct PerceptionConfig {
   double grid_col_step_m = 0.1;
   double patch_length_m = 1.0;  // the original CAHSOR footprint: 1.00 m x 0.66 m
   double patch_width_m = 0.66;
-  double vehicle_patch_ahead_m = 1.5;
   // The representation (representation.hpp): the footprint the vehicle occupies at t + Δ, cut
   // from the newest frame that sees enough of it. Defaults: the conventions the shipped weights
   // were trained with (features::training, tools/dataset: sampling.horizon_s,
@@ -116,13 +122,7 @@ struct PerceptionConfig {
   double history_s = 4.0;               // frames taken in [t - history_s, t] are candidates
   double max_view_distance_m = 4.0;     // camera to footprint centre
   int history_frames = 40;              // frames kept, spread over history_s
-};
-
-// The vehicle's Ackermann geometry (perception's odometry and prediction). Defaults: the Hunter SE
-// (features::kHunterWheelbaseM / kHunterTrackM).
-struct VehicleGeometryConfig {
-  double wheelbase_m = 0.55;
-  double track_m = 0.48;
+  double vehicle_patch_ahead_m = 1.5;
 };
 
 struct TelemetryConfig {
@@ -151,13 +151,13 @@ struct DaemonConfig {
   std::string file;  // where it was loaded from
   std::string can_uri;
   ControlConfig control;
+  VehicleGeometryConfig geometry;  // section vehicle: wheelbase_m, track_m
   HumanConfig human;
   SerialSensorConfig imu;
   ImuMountingConfig imu_mounting;
   SerialSensorConfig gps;
   CameraConfig camera;
   PerceptionConfig perception;
-  VehicleGeometryConfig geometry;  // section vehicle: wheelbase_m, track_m
   TelemetryConfig telemetry;
   AuthConfig auth;
   FaultClearRequestConfig fault_clear;

@@ -116,10 +116,11 @@ representation_t to_lcm(const RepresentationRecord& r);
 
 class RepresentationEstimator {
  public:
-  // The model is shared (immutable after load; the filter may hold the same one).
-  RepresentationEstimator(const DaemonConfig& cfg, std::shared_ptr<const models::Model> model,
-                          Channels& ch, const Clock& clock);
-  // Loads the weight file (models::WeightFileError naming it on any problem).
+  // `model` is shared, not owned (immutable after load; the filter uses the same one): it must
+  // outlive the estimator (the composition root holds it).
+  RepresentationEstimator(const DaemonConfig& cfg, const models::Model& model, Channels& ch,
+                          const Clock& clock);
+  // Loads the weight file and owns it (models::WeightFileError naming it on any problem).
   RepresentationEstimator(const DaemonConfig& cfg, const std::string& weights_path, Channels& ch,
                           const Clock& clock);
   RepresentationEstimator(const RepresentationEstimator&) = delete;
@@ -146,6 +147,8 @@ class RepresentationEstimator {
   const models::Model& model() const { return *model_; }
 
  private:
+  RepresentationEstimator(const DaemonConfig& cfg, std::unique_ptr<const models::Model> owned,
+                          Channels& ch, const Clock& clock);
   void remember(const CameraImage& frame, MonoTime now);
   VsStatus renew_vs(MonoTime now);
   bool renew_i(MonoTime now, bool new_frame);
@@ -153,7 +156,8 @@ class RepresentationEstimator {
 
   PerceptionConfig cfg_;
   Duration feedback_timeout_, imu_timeout_;
-  std::shared_ptr<const models::Model> model_;
+  std::unique_ptr<const models::Model> owned_;  // the path constructor's
+  const models::Model* model_;
   models::QueryEngine engine_;
   models::Workspace ws_;
   Channels& ch_;
