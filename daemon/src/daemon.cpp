@@ -21,6 +21,7 @@
 #include "cahsor/daemon/human_reader.hpp"
 #include "cahsor/daemon/log.hpp"
 #include "cahsor/daemon/perception.hpp"
+#include "cahsor/daemon/representation.hpp"
 #include "cahsor/daemon/sd_notify.hpp"
 #include "cahsor/daemon/serial_sensors.hpp"
 #include "cahsor/daemon/service_notifier.hpp"
@@ -87,6 +88,9 @@ struct Daemon::Impl {
   // Camera -> perception -> (the learned filter): present only with a camera.
   std::unique_ptr<PatchExtractor> extractor;
   std::unique_ptr<VisionBuffers> vision;
+  // Perception's terrain representation (camera and model.weights): made here, so a bad weight
+  // file stops the daemon naming it before any thread starts.
+  std::unique_ptr<RepresentationEstimator> representation;
 
   Impl(DaemonConfig c, bridge::CanPort& p, const Clock& k, Pacer& pc)
       : cfg(std::move(c)), port(p), clock(k), pacer(pc) {
@@ -100,6 +104,9 @@ struct Daemon::Impl {
     if (cfg.camera.enabled) {
       extractor = std::make_unique<PatchExtractor>(cfg.camera.calibration, cfg.perception);
       vision = std::make_unique<VisionBuffers>(*extractor);
+      if (!cfg.model.weights.empty())
+        representation =
+            std::make_unique<RepresentationEstimator>(cfg, cfg.model.weights, *ch, clock);
     }
   }
 
@@ -186,12 +193,13 @@ struct Daemon::Impl {
     }
     if (cfg.camera.enabled) {
       r.spawn("cahsor-percept", kBigStack, [this, &r, s] {
-        Perception perception(*extractor, *vision, *ch, clock, pacer);
+        Perception perception(*extractor, *vision, *ch, clock, pacer, representation.get());
         r.loop(*s.perception, {"perception"}, [&] {
           const bool made = perception.step();
           return LoopStep{made, perception.overruns()};
         });
       });
+      if (!representation) log_info("perception: no representation (model.weights not set)");
     } else {
       log_info("perception: not started (camera.enabled = false)");
     }

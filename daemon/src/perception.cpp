@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "cahsor/daemon/representation.hpp"
+
 namespace cahsor::daemon {
 
 namespace {
@@ -87,8 +89,13 @@ VisionBuffers::VisionBuffers(const PatchExtractor& extractor) {
 }
 
 Perception::Perception(const PatchExtractor& extractor, VisionBuffers& buffers, Channels& ch,
-                       const Clock& clock, Pacer& pacer)
-    : ex_(extractor), buffers_(buffers), ch_(ch), clock_(clock), pacer_(pacer) {}
+                       const Clock& clock, Pacer& pacer, RepresentationEstimator* representation)
+    : ex_(extractor),
+      buffers_(buffers),
+      ch_(ch),
+      clock_(clock),
+      pacer_(pacer),
+      rep_(representation) {}
 
 namespace {
 
@@ -119,7 +126,10 @@ PerceptionRecord summary(const PatchSet& out) {
 
 bool Perception::step() {
   using namespace std::chrono_literals;
-  if (!buffers_.frames.take()) {
+  const bool frame = buffers_.frames.take();
+  // The representation first: it is what the control thread waits for.
+  if (rep_ != nullptr) rep_->step(frame ? &buffers_.frames.front() : nullptr, clock_.now());
+  if (!frame) {
     pacer_.sleep_until(clock_.now() + 5ms);
     return false;
   }
@@ -131,6 +141,11 @@ bool Perception::step() {
   out.frame_seq = img.seq;
   out.frame_stamp = img.stamp;
   out.sender_t_ns = img.sender_t_ns;
+  if (rep_ == nullptr || !rep_->describe(img.seq, out)) {
+    out.capture = capture_time(img);
+    out.attitude_valid = false;
+    out.odom_segment = 0;
+  }
   buffers_.patches.publish();
   const MonoTime t1 = clock_.now();
 

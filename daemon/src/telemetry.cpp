@@ -8,6 +8,7 @@
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/imu_sample_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/representation_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
@@ -18,6 +19,7 @@
 #include "cahsor/bridge/auth/lcm_auth.hpp"
 #include "cahsor/bridge/gps/local_frame.hpp"
 #include "cahsor/daemon/log.hpp"
+#include "cahsor/daemon/representation.hpp"
 
 namespace cahsor::daemon {
 
@@ -317,6 +319,9 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
       pe.vehicle_mean_rgb[i] = pr.vehicle_mean_rgb[i];
     pub("CAHSOR_PERCEPTION", pe);
   }
+  RepresentationRecord rr;
+  while (m.ch.representation_ring.try_pop(rr))
+    pub("CAHSOR_REPRESENTATION", to_lcm(rr));
   drain_raw(m.ch.imu_raw, m.cfg.imu.device, "CAHSOR_IMU_RAW");
   drain_raw(m.ch.gps_raw, m.cfg.gps.device, "CAHSOR_GPS_RAW");
 
@@ -367,6 +372,7 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
         {"gps", m.ch.gps_ring.counters()},
         {"gps_raw", m.ch.gps_raw.counters()},
         {"perception", m.ch.perception_ring.counters()},
+        {"representation", m.ch.representation_ring.counters()},
     };
     for (const QueueInfo& q : queues) {
       queue_stat_t qs;

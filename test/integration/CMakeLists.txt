@@ -7,7 +7,8 @@ target_link_libraries(daemon_integration_tests PRIVATE cahsor_catch_main cahsor_
   cahsor_bridge_imu cahsor_bridge_gps cahsor_bridge_camera cahsor_bridge_auth
   cahsor_daemon_lcmtypes util)
 target_include_directories(daemon_integration_tests PRIVATE ${CAHSOR_TEST_SUPPORT})
-target_compile_definitions(daemon_integration_tests PRIVATE CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}")
+target_compile_definitions(daemon_integration_tests PRIVATE CAHSOR_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  CAHSOR_SHIPPED_WEIGHTS="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw")
 cahsor_target_warnings(daemon_integration_tests)
 add_dependencies(daemon_integration_tests cahsord cahsor-lcm-decode cahsor-auth)
 

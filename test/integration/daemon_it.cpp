@@ -14,6 +14,7 @@
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/image_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/representation_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
 #include <cahsor/vehicle_state_t.hpp>
@@ -759,8 +760,11 @@ constexpr std::int64_t kCameraStaleFlag = std::int64_t{1} << (23 - 20);
 // daemon.
 TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on camera loss") {
   CameraPeer camera;
-  TelemetryWatch watch({"CAHSOR_PERCEPTION", "CAHSOR_HEALTH", "CAHSOR_SUPERVISOR"});
-  Rig r("camera", {}, true, kCameraConfig);
+  TelemetryWatch watch(
+      {"CAHSOR_PERCEPTION", "CAHSOR_HEALTH", "CAHSOR_SUPERVISOR", "CAHSOR_REPRESENTATION"});
+  // With the shipped model: perception computes the representation on the same frames.
+  Rig r("camera", {}, true,
+        kCameraConfig + "model:\n  weights: " + std::string(CAHSOR_SHIPPED_WEIGHTS) + "\n");
   r.engage_and_drive(60);
   auto supervisor = [&] { return newest<cahsor::supervisor_state_t>(watch, "CAHSOR_SUPERVISOR"); };
   auto active_fresh = [&] {
@@ -821,6 +825,35 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
     prev_seq = p.seq;
   }
   CHECK(recs.back().sender_t_ns == sent.back().t_ns);
+
+  // The representation: ψVS from published frames (the capture stamp is the sender's), at
+  // least 90 % of the footprint in view, with its novelty; ψI once the IMU window filled (2 s
+  // at 200 Hz); every step timed.
+  const auto reps = watch.decoded<cahsor::representation_t>("CAHSOR_REPRESENTATION");
+  REQUIRE(!reps.empty());
+  int vs = 0, in = 0;
+  for (const auto& p : reps) {
+    INFO("representation seq " << p.seq << " vs_status " << int{p.vs_status});
+    CHECK(p.predict_ahead_s == Approx(0.4f));
+    CHECK(p.compute_us >= 0);
+    if (p.vs_renewed) {
+      ++vs;
+      CHECK(p.vs_status == 0);
+      CHECK(colour.count(p.vs_frame_t_ns) == 1);
+      CHECK(p.vs_t_ns >= p.vs_frame_t_ns);
+      CHECK(p.patch_visible >= 0.9f);
+      CHECK(p.novelty_vs > 0.0f);
+      CHECK(p.speed_vx > 0.3f);  // the wheels' speed while driving
+    }
+    if (p.i_renewed) {
+      ++in;
+      CHECK(p.i_t_ns > 0);
+      CHECK(p.novelty_i > 0.0f);
+    }
+  }
+  CHECK(vs > 0);
+  CHECK(in > 0);
+  CHECK(reps.back().novelty_vsi > 0.0f);
 
   // Health: camera and perception ran; perception allocates nothing after start.
   const auto hs = watch.decoded<cahsor::thread_health_t>("CAHSOR_HEALTH");

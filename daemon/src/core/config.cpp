@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -324,6 +325,17 @@ DaemonConfig build(YAML::Node root, const std::string& file,
         p.number<double>("max_view_distance_m", pc.max_view_distance_m, 0.5, 50.0);
     pc.history_frames = p.number<int>("history_frames", pc.history_frames, 1, 400);
     p.finish();
+  }
+  {
+    Section m = top.sub("model");
+    c.model.weights = m.text("weights", "");
+    m.finish();
+    // Relative to the configuration file, so a clone or an install finds the file it ships.
+    const std::filesystem::path w(c.model.weights);
+    if (!c.model.weights.empty() && w.is_relative()) {
+      const std::filesystem::path dir = std::filesystem::path(c.file).parent_path();
+      if (!dir.empty()) c.model.weights = (dir / w).lexically_normal().string();
+    }
   }
   {
     Section v = top.sub("vehicle");

@@ -125,6 +125,15 @@ struct PerceptionConfig {
   double vehicle_patch_ahead_m = 1.5;
 };
 
+// The learned model (models/FORMAT.md), loaded once at start. The key is issue14-filter's (its
+// loader, load_model, also checks the file against the configuration); until that lands only
+// perception's representation reads it.
+struct ModelConfig {
+  // The .cahw weight file; a relative path is resolved against the configuration file's folder.
+  // "" = no model: no representation.
+  std::string weights;
+};
+
 struct TelemetryConfig {
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   Duration health_period{std::chrono::seconds{1}};
@@ -158,6 +167,7 @@ struct DaemonConfig {
   SerialSensorConfig gps;
   CameraConfig camera;
   PerceptionConfig perception;
+  ModelConfig model;
   TelemetryConfig telemetry;
   AuthConfig auth;
   FaultClearRequestConfig fault_clear;

@@ -107,14 +107,20 @@ struct VisionBuffers {
   explicit VisionBuffers(const PatchExtractor& extractor);
 };
 
+class RepresentationEstimator;  // representation.hpp
+
 // The perception thread's body: the newest camera frame -> every ground patch (PatchExtractor)
-// -> the patch cell, and a summary to perception_ring. step() returns false when no new frame was
-// waiting (it then waits 5 ms on the pacer). overruns() counts frames replaced before perception
-// took them. Real-time part: no allocation per frame.
+// -> the patch cell, and a summary to perception_ring; with a model, first the terrain
+// representation (RepresentationEstimator: ψVS, ψI, novelty -> ch.representation), which also
+// steps without a frame (odometry, ψI) and says where each frame was (PatchSet capture, attitude,
+// odometry pose). step() returns false when no new frame was waiting (it then waits 5 ms on the
+// pacer). overruns() counts frames replaced before perception took them. Real-time part: no
+// allocation per frame.
 class Perception {
  public:
+  // `representation` (optional, outlives this) runs in this thread.
   Perception(const PatchExtractor& extractor, VisionBuffers& buffers, Channels& ch,
-             const Clock& clock, Pacer& pacer);
+             const Clock& clock, Pacer& pacer, RepresentationEstimator* representation = nullptr);
   bool step();
   std::uint64_t overruns() const { return buffers_.frames.overwritten(); }
   std::uint64_t produced() const { return seq_; }
@@ -125,6 +131,7 @@ class Perception {
   Channels& ch_;
   const Clock& clock_;
   Pacer& pacer_;
+  RepresentationEstimator* rep_;
   std::uint64_t seq_ = 0;
 };
 
