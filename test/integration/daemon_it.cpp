@@ -776,6 +776,15 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
   // flags the camera stale (after camera.timeout_ms) and degrades; it comes back, and so does
   // ACTIVE.
   REQUIRE(eventually([&] { return active_fresh() && watch.count("CAHSOR_PERCEPTION") >= 3; }, 30s));
+  // Driving about 0.9 m/s, the footprint at t + 0.4 s is in the frames of about a second before:
+  // a ψVS once the vehicle has driven that far.
+  REQUIRE(eventually(
+      [&] {
+        for (const auto& p : watch.decoded<cahsor::representation_t>("CAHSOR_REPRESENTATION"))
+          if (p.vs_renewed) return true;
+        return false;
+      },
+      30s));
   const std::size_t sent_before_gap = camera.sent().size();
   camera.stream(false);
   REQUIRE(eventually(
@@ -843,7 +852,7 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
       CHECK(p.vs_t_ns >= p.vs_frame_t_ns);
       CHECK(p.patch_visible >= 0.9f);
       CHECK(p.novelty_vs > 0.0f);
-      CHECK(p.speed_vx > 0.3f);  // the wheels' speed while driving
+      CHECK(p.speed_vx >= 0.0f);  // forward only here (slowing down at the end included)
     }
     if (p.i_renewed) {
       ++in;
