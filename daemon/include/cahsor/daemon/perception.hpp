@@ -12,13 +12,14 @@
 // buffers, no allocation (cv::remap allocates scratch per call, so the sampling is done there).
 //
 // The grid's taps stay fixed at start, cut with the body level: rebuilding every grid map per
-// frame with the frame's attitude would cost 1.6x the grid's cut on top of it (56 ms + 35 ms per
-// 160 x 120 frame on the 2-core development host, daemon/bench/bench_perception). A consumer that
-// needs attitude-true patches of a few cells (the planner's world-fixed cache: only new cells per
-// frame) cuts them itself with features::PatchMap and PatchSet::attitude (about 75 us of taps and
-// 50 us of cut per cell there). The shared-control patch
-// that the learned filter uses is not this one but the representation's (representation.hpp:
-// the footprint at t + Δ, through the attitude at the frame's time, and the models' encoders).
+// frame with the frame's attitude would cost 1.3-1.6x the grid's cut on top of it (56-59 ms of
+// taps against a 35-45 ms cut per 160 x 120 frame on the shared 2-core development host,
+// daemon/bench/bench_perception). A consumer that needs attitude-true patches of a few cells (the
+// planner's world-fixed cache: only new cells per frame) cuts them itself with
+// features::PatchMap and PatchSet::attitude (about 75 us of taps and 50 us of cut per cell
+// there). The shared-control patch the learned filter uses is not this one but the
+// representation's (representation.hpp: the footprint at t + Δ, through the attitude at the
+// frame's time, and the models' encoders).
 
 #include <cstdint>
 #include <vector>
