@@ -73,6 +73,26 @@ degradation:
   no_representation_cap_mps: 0.8
   fault_clear_hold_ms: 1000
 
+model:                         # the learned model (models/FORMAT.md, models/MODEL_CARD.md)
+  # A relative path is relative to this file (a clone); the installed profile names the installed copy.
+  weights: ../models/weights/cahsor_tron.cahw
+  allow_random: false          # true only for tests: a variant-random file is test weights
+
+filter:                        # CAHSOR shared-control filter (daemon/src/learned/shared_control_filter.hpp)
+  enabled: true                # false = the envelope only
+  speed_candidates: 41         # from the human's speed down to 0, dense near the human's
+  steer_candidates: 25         # odd; the human's steering +- steer_span_rad, dense near it
+  steer_span_rad: 0.2          # 41 x 25 = 1025 candidates per tick (at least 1000)
+  representation_timeout_ms: 500  # older representation data: passed through, filter fault (cap)
+  limits:                      # on |predicted| sliding / roll / bumpiness; 0 = the weight file's
+    sliding_mps: 0             # default (labels.default_thresholds, the q95 of training labels)
+    roll_radps2: 0
+    bumpiness_mps3: 0
+  novelty_thresholds:          # above it: unknown terrain (cap); 0 = the file's default
+    vs: 0
+    i: 0
+    vsi: 0
+
 telemetry:
   lcm_url: udpm://239.255.76.67:7667?ttl=0
   health_period_ms: 1000
@@ -93,3 +113,30 @@ fault_clear:                   # operator fault clear: one 0x441 (daemon/.../veh
 
 watchdog:
   stall_timeout_ms: 200
+
+planner:                       # MPPI of autonomous mode (daemon/include/cahsor/daemon/planner/)
+  enabled: false               # true: the planner thread runs (needs waypoints; cahsor mode the model)
+  mode: cahsor                 # cahsor (the learned VS heads gate every rollout step) | vanilla
+  rate_hz: 10
+  samples: 550                 # the paper's 550 action samples x 8 steps
+  steps: 8
+  step_s: 0.15                 # 8 x 0.15 s = 1.2 s horizon (the original planner's step)
+  max_speed_mps: 4.8           # the paper's runs: 4.8 and 3.0
+  unknown: penalty             # ground the cache has not encoded: penalty | infeasible
+  max_sliding_mps: 0           # 0 = the weight file's thresholds (its label quantiles)
+  max_roll_radps2: 0
+  max_bumpiness_mps3: 0
+  wheelbase_m: 0.55            # Hunter SE; steering limit and slew from limits:
+  track_m: 0.48
+  speed_tau_s: 0.35            # first-order speed lag of the rollouts
+  waypoint_radius_m: 1.0       # the original planner's XY threshold
+  loop: false
+  course_channel: ""           # course_request_t (authenticated, needs auth.key_file); "" = off
+  cell_m: 0.25                 # world-fixed cache: 64 x 0.25 m cells around the vehicle
+  cache_cells: 64
+  min_visible: 0.9             # footprints less visible, or covering fewer image pixels, are
+  min_patch_pixels: 256        # unknown ground (not encoded from a few pixels)
+
+# waypoints:                   # the course: local ENU or geodetic, in order
+#   - {x_m: 20.0, y_m: 0.0}
+#   - {lat_deg: 30.2849, lon_deg: -97.7341}

@@ -17,16 +17,22 @@
 #include "cahsor/daemon/channels.hpp"
 #include "cahsor/daemon/control_core.hpp"
 #include "cahsor/daemon/control_loop.hpp"
+#include "cahsor/daemon/course_receiver.hpp"
 #include "cahsor/daemon/fault_clear_receiver.hpp"
 #include "cahsor/daemon/human_reader.hpp"
 #include "cahsor/daemon/log.hpp"
 #include "cahsor/daemon/perception.hpp"
+#include "cahsor/daemon/planner/planner_module.hpp"
+#include "cahsor/daemon/planner_loop.hpp"
 #include "cahsor/daemon/pose_estimator.hpp"
 #include "cahsor/daemon/representation.hpp"
 #include "cahsor/daemon/sd_notify.hpp"
 #include "cahsor/daemon/serial_sensors.hpp"
 #include "cahsor/daemon/service_notifier.hpp"
 #include "cahsor/daemon/telemetry.hpp"
+#include "filter_telemetry.hpp"
+#include "learned_model.hpp"
+#include "shared_control_filter.hpp"
 
 namespace cahsor::daemon {
 
@@ -43,9 +49,11 @@ sigset_t stop_signals() {
   return sigs;
 }
 
-// The operator key, when something on LCM needs it (teleop, fault clear). Throws naming the file.
+// The operator key, when something on LCM needs it (teleop, fault clear, a planner course).
+// Throws naming the file.
 std::optional<bridge::auth::Key> operator_key(const DaemonConfig& c) {
-  const bool needed = c.human.source == HumanSource::kLcm || !c.fault_clear.lcm_channel.empty();
+  const bool needed = c.human.source == HumanSource::kLcm || !c.fault_clear.lcm_channel.empty() ||
+                      (c.planner.enabled && !c.planner.course_channel.empty());
   if (!needed) return std::nullopt;
   return bridge::auth::load_key(c.auth.key_file);
 }
@@ -104,8 +112,16 @@ struct Daemon::Impl {
   // Camera -> perception -> (the learned filter): present only with a camera.
   std::unique_ptr<PatchExtractor> extractor;
   std::unique_ptr<VisionBuffers> vision;
-  // Perception's terrain representation (camera and model.weights): made here, so a bad weight
-  // file stops the daemon naming it before any thread starts.
+  // The learned model (model.weights), loaded at start when the shared-control filter or the
+  // planner's cahsor mode needs it, so a bad weight file stops the daemon before any thread runs.
+  std::unique_ptr<const models::Model> model;
+  // The CAHSOR shared-control filter before the envelope (filter.enabled).
+  std::unique_ptr<SharedControlFilter> filter;
+  CommandFilter* filters[1] = {nullptr};
+  // Autonomous mode (planner.enabled): made at start, stepped by the planner thread.
+  std::unique_ptr<planner::PlannerModule> planner;
+  // Perception's terrain representation (a camera and model.weights): on the one loaded model,
+  // made before any thread starts.
   std::unique_ptr<RepresentationEstimator> representation;
 
   Impl(DaemonConfig c, bridge::CanPort& p, const Clock& k, Pacer& pc)
@@ -117,19 +133,61 @@ struct Daemon::Impl {
     auth.epoch = bridge::auth::random_id();
     auth.key = operator_key(cfg);
     core = std::make_unique<ControlCore>(cfg.supervisor, port, *ch);
+    const bool planner_needs_model =
+        cfg.planner.enabled && cfg.planner.mode == PlannerMode::kCahsor;
+    // Perception's representation needs it whenever there is a camera and a weight file.
+    const bool representation_needs_model = cfg.camera.enabled && !cfg.model.weights.empty();
+    if (cfg.filter.enabled || planner_needs_model || representation_needs_model)
+      model = load_model(cfg);  // ConfigError naming the profile, model.weights and the file
+    if (cfg.filter.enabled) start_filter();
     if (cfg.camera.enabled) {
       extractor = std::make_unique<PatchExtractor>(cfg.camera.calibration, cfg.perception);
       vision = std::make_unique<VisionBuffers>(*extractor);
-      if (!cfg.model.weights.empty())
-        representation =
-            std::make_unique<RepresentationEstimator>(cfg, cfg.model.weights, *ch, clock);
+      if (model)
+        representation = std::make_unique<RepresentationEstimator>(cfg, *model, *ch, clock);
     }
+    if (cfg.planner.enabled) make_planner();
+  }
+
+  // The planner reads the pose estimate and, with a camera, perception's patch sets (it is their
+  // one reader), and writes ch.plan. Throws (the daemon does not start) when it cannot run.
+  void make_planner() {
+    planner::GridGeometry grid;
+    if (cfg.camera.enabled)
+      grid = planner::grid_geometry(to_calibration(cfg.camera.calibration), cfg.perception);
+    planner::PlannerPorts ports;
+    ports.pose = &ch->pose;
+    ports.patches = vision ? &vision->patches : nullptr;
+    ports.plan = &ch->plan;
+    ports.course_request = cfg.planner.course_channel.empty() ? nullptr : &ch->course_request;
+    planner =
+        std::make_unique<planner::PlannerModule>(cfg, model.get(), std::move(grid), ports, clock);
+    log_info("planner: %s MPPI, %d x %d rollouts, max %.1f m/s, %zu waypoints%s",
+             cfg.planner.mode == PlannerMode::kCahsor ? "cahsor" : "vanilla", cfg.planner.samples,
+             cfg.planner.steps, cfg.planner.max_speed_mps, cfg.waypoints.size(),
+             cfg.planner.loop ? " (loop)" : "");
+  }
+
+  void start_filter() {
+    filter =
+        std::make_unique<SharedControlFilter>(*model, shared_control_config(cfg, *model), clock);
+    filters[0] = filter.get();
+    core->supervisor().set_filters(filters);
+    core->set_filter_report(filter.get());
+    const SharedControlConfig& f = filter->config();
+    log_info(
+        "filter: CAHSOR shared control, %s (%s), %d candidates, limits sliding %.3g m/s "
+        "roll %.3g rad/s2 bumpiness %.3g m/s3",
+        cfg.model.weights.c_str(), model_id(model->metadata()).c_str(), filter->candidates(),
+        static_cast<double>(f.limits[0]), static_cast<double>(f.limits[1]),
+        static_cast<double>(f.limits[2]));
   }
 
   // Health slots, registered before any thread runs (null: not started).
   struct Slots {
     ThreadSlot *control, *can, *imu, *gps, *human, *camera, *perception, *sup, *tel, *fault_clear,
         *pose;
+    ThreadSlot *planner, *course;
   };
   Slots register_threads() {
     HealthRegistry& reg = ch->health;
@@ -146,6 +204,10 @@ struct Daemon::Impl {
     s.tel = reg.add("telemetry", false);
     s.pose = reg.add("pose", false);
     s.fault_clear = !cfg.fault_clear.lcm_channel.empty() ? reg.add("fault_clear", false) : nullptr;
+    // Not critical: a stalled planner is a stale plan, which the safety core stops on.
+    s.planner = reg.add("planner", false, cfg.planner.enabled);
+    s.course = cfg.planner.enabled && !cfg.planner.course_channel.empty() ? reg.add("course", false)
+                                                                          : nullptr;
     return s;
   }
 
@@ -207,6 +269,23 @@ struct Daemon::Impl {
           return LoopStep{};
         });
       });
+    }
+    if (s.course) {
+      r.spawn("cahsor-course", kBigStack, [this, &r, s] {
+        CourseReceiver receiver(cfg, auth, *ch, clock, pacer);
+        r.loop(*s.course, {"course", false}, [&] {
+          receiver.step(50);
+          return LoopStep{};
+        });
+      });
+    }
+    if (planner) {
+      r.spawn("cahsor-planner", kBigStack, [this, &r, s] {
+        PlannerLoop loop(*planner, cfg.planner.rate_hz, clock, pacer);
+        r.loop(*s.planner, {"planner"}, [&] { return loop.step(); });
+      });
+    } else {
+      log_info("planner: not started (planner.enabled = false)");
     }
     if (cfg.camera.enabled) {
       r.spawn("cahsor-percept", kBigStack, [this, &r, s] {
@@ -310,6 +389,7 @@ struct Daemon::Impl {
     // control thread's core.
     cv::setNumThreads(0);
     Telemetry tel(cfg, *ch, auth);
+    if (filter) tel.set_filter_model(model_id(model->metadata()));
     if (!tel.good()) log_error("telemetry: %s; continuing without telemetry", tel.error().c_str());
 
     const MonoTime start = clock.now();

@@ -8,6 +8,7 @@
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/imu_sample_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/plan_t.hpp>
 #include <cahsor/pose_t.hpp>
 #include <cahsor/representation_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
@@ -21,6 +22,7 @@
 #include "cahsor/bridge/gps/local_frame.hpp"
 #include "cahsor/daemon/log.hpp"
 #include "cahsor/daemon/representation.hpp"
+#include "filter_telemetry.hpp"
 
 namespace cahsor::daemon {
 
@@ -207,7 +209,9 @@ struct Telemetry::Impl {
   std::optional<bridge::gps::LocalEnuFrame> enu;  // the pose estimator's, once it has one
   std::uint64_t pose_seen = 0;                    // ch.pose version last published
   TickRecord last_tick{};
+  std::uint64_t plan_version = 0;  // the last plan published
   bool have_tick = false;
+  std::string filter_model;  // "" = the envelope only
   std::uint64_t rx_dropped_seen = 0;
 
   AuthContext auth;
@@ -223,6 +227,10 @@ Telemetry::Telemetry(const DaemonConfig& cfg, Channels& ch, const AuthContext& a
 }
 
 Telemetry::~Telemetry() = default;
+
+void Telemetry::set_filter_model(const std::string& model_id) {
+  impl_->filter_model = model_id;
+}
 
 bool Telemetry::good() const {
   return impl_->lcm.good();
@@ -243,13 +251,18 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
   filtered_command_t fc;
   supervisor_state_t ss;
   vehicle_state_t vs;
+  filter_decision_t fd;
   bridge::CanPortCounters can_port;
   m.ch.can_port.read(can_port);
   while (m.ch.ticks_ring.try_pop(m.last_tick)) {
     const TickRecord& r = m.last_tick;
     m.have_tick = true;
-    to_lcm(r, "envelope", fc);
+    to_lcm(r, m.filter_model.empty() ? "envelope" : "cahsor+envelope", fc);
     pub("CAHSOR_CMD", fc);
+    if (r.filter.outcome != FilterOutcome::kNotRun) {
+      to_lcm(r.filter, r.t, r.tick, m.filter_model, fd);
+      pub(kFilterChannel, fd);
+    }
     to_lcm(r.vehicle, r.t, vs);
     to_lcm(can_port, vs);
     pub("CAHSOR_VEHICLE_STATE", vs);
@@ -361,6 +374,31 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
   RepresentationRecord rr;
   while (m.ch.representation_ring.try_pop(rr))
     pub("CAHSOR_REPRESENTATION", to_lcm(rr));
+  // The planner's newest plan (a latest-value topic: one message per plan seen).
+  PlanCommand plan;
+  const std::uint64_t pv = m.ch.plan.read(plan);
+  if (pv != 0 && pv != Mailbox<PlanCommand>::kContended && pv != m.plan_version) {
+    m.plan_version = pv;
+    plan_t pl;
+    pl.t_ns = to_ns(plan.stamp);
+    pl.pose_t_ns = ns_or_zero(plan.pose_stamp);
+    pl.seq = static_cast<std::int64_t>(plan.seq);
+    pl.speed_mps = plan.speed_mps;
+    pl.steer_rad = plan.steer_rad;
+    pl.waypoint = plan.waypoint;
+    pl.course_done = plan.course_done;
+    pl.cost = plan.cost;
+    pl.samples = plan.samples;
+    pl.feasible_samples = plan.feasible_samples;
+    pl.queries = plan.queries;
+    pl.unknown_steps = plan.unknown_steps;
+    pl.infeasible_sliding = plan.infeasible_sliding;
+    pl.infeasible_roll = plan.infeasible_roll;
+    pl.infeasible_bumpiness = plan.infeasible_bumpiness;
+    pl.new_cells = plan.new_cells;
+    pl.cycle_us = plan.cycle_us;
+    pub("CAHSOR_PLAN", pl);
+  }
   drain_raw(m.ch.imu_raw, m.cfg.imu.device, "CAHSOR_IMU_RAW");
   drain_raw(m.ch.gps_raw, m.cfg.gps.device, "CAHSOR_GPS_RAW");
 

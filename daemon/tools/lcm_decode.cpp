@@ -7,13 +7,14 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cahsor/can_frame_batch_t.hpp>
+#include <cahsor/filter_decision_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/gps_fix_t.hpp>
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/image_t.hpp>
 #include <cahsor/imu_sample_t.hpp>
-#include <cahsor/model_prediction_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/plan_t.hpp>
 #include <cahsor/pose_t.hpp>
 #include <cahsor/representation_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
@@ -182,6 +183,23 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
         o = b;
         return true;
       }};
+  p["CAHSOR_PLAN"] = {
+      "plan_t", [](const void* d, int n, std::string& o) {
+        char b[400];
+        cahsor::plan_t m{};
+        if (!decode(d, n, m)) return false;
+        std::snprintf(b, sizeof b,
+                      "seq=%lld pose_t_ns=%lld speed=%.3f steer=%.4f waypoint=%d done=%d cost=%.3f "
+                      "feasible=%d/%d queries=%d unknown=%d over(sliding,roll,bump)=%d,%d,%d "
+                      "new_cells=%d cycle_us=%d",
+                      static_cast<long long>(m.seq), static_cast<long long>(m.pose_t_ns),
+                      m.speed_mps, m.steer_rad, m.waypoint, m.course_done ? 1 : 0,
+                      static_cast<double>(m.cost), m.feasible_samples, m.samples, m.queries,
+                      m.unknown_steps, m.infeasible_sliding, m.infeasible_roll,
+                      m.infeasible_bumpiness, m.new_cells, m.cycle_us);
+        o = b;
+        return true;
+      }};
   p["CAHSOR_POSE"] = {"pose_t", [](const void* d, int n, std::string& o) {
                         char b[320];
                         cahsor::pose_t m{};
@@ -236,12 +254,25 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
                               " enabled=" + std::to_string(m.enabled);
                           return true;
                         }};
-  p["CAHSOR_PREDICTION"] = {"model_prediction_t", [](const void* d, int n, std::string& o) {
-                              cahsor::model_prediction_t m{};
-                              if (!decode(d, n, m)) return false;
-                              o = m.model_id;
-                              return true;
-                            }};
+  p["CAHSOR_FILTER"] = {
+      "filter_decision_t", [](const void* d, int n, std::string& o) {
+        char b[512];
+        cahsor::filter_decision_t m{};
+        if (!decode(d, n, m)) return false;
+        auto f = [](float x) { return static_cast<double>(x); };
+        std::snprintf(b, sizeof b,
+                      "tick=%lld outcome=%d repr=%d binding=%d human=%.3f/%.3f chosen=%.3f/%.3f "
+                      "pred_human=%.3g,%.3g,%.3g pred_chosen=%.3g,%.3g,%.3g novelty=%.3g/%.3g "
+                      "high=%d cand=%d feasible=%d us=%.0f",
+                      static_cast<long long>(m.tick), m.outcome, m.representation, m.binding,
+                      m.human_speed_mps, m.human_steering_rad, m.chosen_speed_mps,
+                      m.chosen_steering_rad, f(m.pred_human[0]), f(m.pred_human[1]),
+                      f(m.pred_human[2]), f(m.pred_chosen[0]), f(m.pred_chosen[1]),
+                      f(m.pred_chosen[2]), f(m.novelty), f(m.novelty_threshold), m.novelty_high,
+                      m.num_candidates, m.num_feasible, static_cast<double>(m.compute_ns) * 1e-3);
+        o = b + (" model=" + m.model_id + " reason=" + reasons({m.reason}));
+        return true;
+      }};
   return p;
 }
 

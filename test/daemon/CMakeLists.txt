@@ -36,3 +36,16 @@ cahsor_catch_test(daemon_perception_tests ${CMAKE_CURRENT_SOURCE_DIR}/perception
 # The representation tests run the shipped weights (models/weights, models/MODEL_CARD.md).
 target_compile_definitions(daemon_perception_tests PRIVATE
   CAHSOR_SHIPPED_WEIGHTS="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw")
+
+# The shared-control filter and its start-up (src/learned) on the shipped weights and on the
+# golden generator's random ones (fixture cahsor_models_golden, test/models/golden).
+cahsor_catch_test(daemon_learned_tests ${CMAKE_CURRENT_SOURCE_DIR}/learned
+  LIBS cahsor_shared_control LABELS unit
+  DEFINES CAHSOR_SHIPPED_WEIGHTS_FILE="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw"
+  PROPERTIES FIXTURES_REQUIRED cahsor_models_golden)
+
+# The MPPI planner (rollouts, course, world-fixed cache, closed loop on the kinematic model, the
+# module on the shipped weights).
+cahsor_catch_test(daemon_planner_tests ${CMAKE_CURRENT_SOURCE_DIR}/planner
+  LIBS cahsor_planner cahsor_daemon LABELS unit
+  DEFINES CAHSOR_SHIPPED_MODEL="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw")

@@ -1,6 +1,7 @@
 // Configuration: the shipped profiles load; every kind of mistake stops with file, line, key.
 #include <catch2/catch.hpp>
 
+#include <cstdio>
 #include <string>
 
 #include "cahsor/daemon/config.hpp"
@@ -278,4 +279,114 @@ TEST_CASE("Config: driver and BMS actions, rolling count tolerance") {
                       "speed_limit"));
   CHECK_THAT(error_of(kMinimal + "vehicle:\n  rolling_count_max_step: 0\n"),
              Contains("vehicle.rolling_count_max_step: 0 is out of range [1, 16]"));
+}
+
+TEST_CASE("Config: model.weights and filter.* (the shared-control filter)") {
+  const DaemonConfig d = parse_config(kMinimal, "test.yaml");
+  CHECK_FALSE(d.filter.enabled);  // envelope only unless asked
+  CHECK(d.model.weights.empty());
+  CHECK_FALSE(d.model.allow_random);
+  CHECK(d.filter.speed_candidates * d.filter.steer_candidates >= 1000);
+  CHECK(d.filter.max_roll_radps2 == 0.0);  // 0: the weight file's default
+  CHECK(d.filter.representation_timeout == std::chrono::milliseconds{500});
+
+  // Enabled needs the weight file.
+  CHECK_THAT(error_of(kMinimal + "filter:\n  enabled: true\n"),
+             Contains("model.weights: missing (required)"));
+  const std::string on = kMinimal +
+                         "filter:\n  enabled: true\n  limits:\n    roll_radps2: 12.5\n"
+                         "  novelty_thresholds:\n    vsi: 40\nmodel:\n  weights: w/m.cahw\n";
+  // Relative to the configuration file's folder.
+  const DaemonConfig c = parse_config(on, "/etc/cahsord/vehicle.yaml");
+  CHECK(c.filter.enabled);
+  CHECK(c.model.weights == "/etc/cahsord/w/m.cahw");
+  CHECK(c.filter.max_roll_radps2 == 12.5);
+  CHECK(c.filter.novelty_vsi == 40.0);
+  CHECK(parse_config(on, "test.yaml").model.weights == "w/m.cahw");
+  CHECK(parse_config(replace(on, "w/m.cahw", "/abs/m.cahw"), "/etc/x.yaml").model.weights ==
+        "/abs/m.cahw");
+
+  CHECK_THAT(error_of(on, {"filter.steer_candidates=24"}), Contains("must be odd"));
+  CHECK_THAT(error_of(on, {"filter.speed_candidates=10"}), Contains("at least 1000 candidates"));
+  CHECK_THAT(error_of(on, {"filter.limits.roll_radps2=-1"}),
+             Contains("filter.limits.roll_radps2: -1 is out of range"));
+  CHECK_THAT(error_of(on, {"filter.limits.slide=1"}), Contains("filter.limits.slide: unknown key"));
+  CHECK_THAT(error_of(on, {"model.allow_random=maybe"}), Contains("is not a boolean"));
+}
+
+TEST_CASE("Config: the repository profiles point at the shipped weight file") {
+  for (const char* name : {"vehicle", "sim", "bench"}) {
+    INFO(name);
+    const DaemonConfig c = load_config(std::string(CAHSOR_CONFIG_DIR) + "/" + name + ".yaml");
+    CHECK_THAT(c.model.weights, Contains("models/weights/cahsor_tron.cahw"));
+    CHECK_FALSE(c.model.allow_random);
+    std::FILE* f = std::fopen(c.model.weights.c_str(), "rb");
+    CHECK(f != nullptr);  // resolvable from the clone, whatever the working directory
+    if (f != nullptr) std::fclose(f);
+  }
+}
+
+TEST_CASE("Config: planner defaults are the paper's MPPI; waypoints ENU or geodetic") {
+  const DaemonConfig c = parse_config(kMinimal, "test.yaml");
+  CHECK_FALSE(c.planner.enabled);
+  CHECK(c.planner.mode == PlannerMode::kCahsor);
+  CHECK(c.planner.samples == 550);
+  CHECK(c.planner.steps == 8);
+  CHECK(c.planner.max_speed_mps == 4.8);
+  CHECK(c.planner.unknown == UnknownTerrain::kPenalty);
+  CHECK(c.planner.pose_timeout == std::chrono::milliseconds{200});
+  CHECK(c.waypoints.empty());
+  const DaemonConfig w = parse_config(kMinimal + R"(planner:
+  enabled: true
+  mode: vanilla
+  max_speed_mps: 3.0
+  unknown: infeasible
+  threads: 2
+  cpus: [1, 1]
+waypoints:
+  - {x_m: 10, y_m: -2.5}
+  - {lat_deg: 30.5, lon_deg: -97.25}
+)",
+                                      "test.yaml");
+  CHECK(w.planner.enabled);
+  CHECK(w.planner.mode == PlannerMode::kVanilla);
+  CHECK(w.planner.max_speed_mps == 3.0);
+  CHECK(w.planner.unknown == UnknownTerrain::kInfeasible);
+  CHECK(w.planner.cpus == std::vector<int>{1, 1});
+  REQUIRE(w.waypoints.size() == 2);
+  CHECK_FALSE(w.waypoints[0].geodetic);
+  CHECK(w.waypoints[0].y_m == -2.5);
+  CHECK(w.waypoints[1].geodetic);
+  CHECK(w.waypoints[1].lon_deg == -97.25);
+  const DaemonConfig o = parse_config(kMinimal, "test.yaml", {"planner.max_speed_mps=3.0"});
+  CHECK(o.planner.max_speed_mps == 3.0);
+}
+
+TEST_CASE("Config: planner and waypoint mistakes are named") {
+  CHECK_THAT(error_of(kMinimal + "planner:\n  enabled: true\n"),
+             Contains("waypoints: planner.enabled needs at least one waypoint"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  max_speed_mps: 6\n"),
+             Contains("test.yaml:19:18: planner.max_speed_mps: 6 is out of range [0.1, 4.8]"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  mode: fast\n"),
+             Contains("planner.mode: 'fast' is not one of: cahsor, vanilla"));
+  CHECK_THAT(error_of(kMinimal + "waypoints:\n  - {x_m: 1}\n"),
+             Contains("waypoints[0].y_m: missing (required)"));
+  CHECK_THAT(error_of(kMinimal + "waypoints:\n  - {x_m: 1, y_m: 2, lat_deg: 3}\n"),
+             Contains("waypoints[0]: needs x_m, y_m or lat_deg, lon_deg"));
+  CHECK_THAT(error_of(kMinimal + "waypoints:\n  - {x_m: 1, y_m: 2, z_m: 3}\n"),
+             Contains("waypoints[0].z_m: unknown key"));
+  CHECK_THAT(error_of(kMinimal + "waypoints:\n  - {lat_deg: 91, lon_deg: 2}\n"),
+             Contains("waypoints[0].lat_deg: 91 is out of range [-90, 90]"));
+  CHECK_THAT(error_of(kMinimal + "waypoints: {x_m: 1}\n"),
+             Contains("waypoints: must be a sequence, not a mapping"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  cpus: [1]\n"),
+             Contains("planner.cpus: needs one CPU per planner.threads"));
+  CHECK_THAT(error_of(kMinimal + "control:\n  cpu: 1\nplanner:\n  cpus: [0, 1]\n"),
+             Contains("planner.cpus: includes control.cpu"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  cpus: [0, x]\n"),
+             Contains("planner.cpus[1]: is not an integer"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  course_channel: CAHSOR_COURSE\n"),
+             Contains("planner.course_channel: a course over LCM needs auth.key_file"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  cache_cells: 8\n"),
+             Contains("planner.cache_cells: the cache"));
 }

@@ -11,9 +11,11 @@
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/bridge/gps/gnss_fix.hpp"
 #include "cahsor/bridge/imu/imu_sample.hpp"
+#include "cahsor/daemon/filter_decision.hpp"
 #include "cahsor/daemon/health.hpp"
 #include "cahsor/daemon/inputs.hpp"
 #include "cahsor/daemon/mailbox.hpp"
+#include "cahsor/daemon/planner/course_request.hpp"
 #include "cahsor/daemon/spsc_ring.hpp"
 #include "cahsor/daemon/supervisor.hpp"
 #include "cahsor/daemon/topics.hpp"
@@ -38,6 +40,7 @@ struct TickRecord {
   bool can_enabled = false;
   bool motion_sent = false;  // the 0x111 left (send() == Ok)
   Reason tx_refused{};       // a frame of this tick the final check refused, or None
+  FilterDecision filter{};   // the shared-control filter's decision (outcome kNotRun: none)
 };
 
 // Raw serial bytes for the *_RAW channels.
@@ -115,10 +118,11 @@ struct Channels {
   Mailbox<FaultClearRequest> fault_clear_rc;   // writer: CAN rx (RC switch gesture)
 
   // ---- the learned parts (topics.hpp) ----
-  Mailbox<ImuWindow> imu_window;                // writer: IMU thread
-  Mailbox<PoseEstimate> pose;                   // writer: the pose estimator
-  Mailbox<RepresentationTopic> representation;  // writer: perception
-  Mailbox<PlanCommand> plan;                    // writer: the planner
+  Mailbox<ImuWindow> imu_window;                   // writer: IMU thread
+  Mailbox<PoseEstimate> pose;                      // writer: the pose estimator
+  Mailbox<RepresentationTopic> representation;     // writer: perception
+  Mailbox<PlanCommand> plan;                       // writer: the planner
+  Mailbox<planner::CourseRequest> course_request;  // writer: the LCM course receiver
 
   // ---- published by the control thread for the supervisor thread (STATUS=) ----
   std::atomic<std::int8_t> state{0};
