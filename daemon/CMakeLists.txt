@@ -39,6 +39,8 @@ cahsor_glob_library(cahsor_daemon ${CMAKE_CURRENT_SOURCE_DIR}/src
 # The thread bodies' modules (src/modules/, one per thread) are part of cahsor_daemon.
 file(GLOB _daemon_modules CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/modules/*.cpp)
 target_sources(cahsor_daemon PRIVATE ${_daemon_modules})
+# Perception's learned part (the representation: the encoders and novelty on each frame).
+target_sources(cahsor_daemon PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/learned/representation.cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   add_executable(cahsord ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
   target_link_libraries(cahsord PRIVATE cahsor_daemon)

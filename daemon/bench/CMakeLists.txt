@@ -23,3 +23,10 @@ target_link_libraries(bench_planner PRIVATE cahsor_planner cahsor_daemon)
 foreach(_b bench_queues bench_control_jitter bench_human_to_can bench_shared_control bench_planner)
   cahsor_target_warnings(${_b})
 endforeach()
+
+# Perception's cost per frame (representation.hpp): links the daemon library and the models.
+#   build/<dir>/daemon/bench/bench_perception [WEIGHTS]
+add_executable(bench_perception ${CMAKE_CURRENT_SOURCE_DIR}/bench_perception.cpp)
+target_link_libraries(bench_perception PRIVATE cahsor_daemon)
+target_compile_definitions(bench_perception PRIVATE CAHSOR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+cahsor_target_warnings(bench_perception)

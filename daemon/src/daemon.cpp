@@ -25,6 +25,7 @@
 #include "cahsor/daemon/planner/planner_module.hpp"
 #include "cahsor/daemon/planner_loop.hpp"
 #include "cahsor/daemon/pose_estimator.hpp"
+#include "cahsor/daemon/representation.hpp"
 #include "cahsor/daemon/sd_notify.hpp"
 #include "cahsor/daemon/serial_sensors.hpp"
 #include "cahsor/daemon/service_notifier.hpp"
@@ -67,9 +68,12 @@ CanRxConfig can_rx_config(const DaemonConfig& cfg) {
   return rc;
 }
 
-// Inputs are used as long as the supervisor calls them fresh. Geometry: the Hunter SE defaults.
+// Inputs are used as long as the supervisor calls them fresh. Geometry: vehicle.wheelbase_m /
+// track_m (the same the representation's odometry uses).
 PoseEstimatorConfig pose_config(const DaemonConfig& cfg) {
   PoseEstimatorConfig pc;
+  pc.wheelbase_m = cfg.geometry.wheelbase_m;
+  pc.track_m = cfg.geometry.track_m;
   pc.vehicle_timeout = cfg.supervisor.motion_feedback_timeout;
   pc.imu_timeout = cfg.supervisor.imu.timeout;
   pc.gps_timeout = cfg.supervisor.gps.timeout;
@@ -116,6 +120,9 @@ struct Daemon::Impl {
   CommandFilter* filters[1] = {nullptr};
   // Autonomous mode (planner.enabled): made at start, stepped by the planner thread.
   std::unique_ptr<planner::PlannerModule> planner;
+  // Perception's terrain representation (a camera and model.weights): on the one loaded model,
+  // made before any thread starts.
+  std::unique_ptr<RepresentationEstimator> representation;
 
   Impl(DaemonConfig c, bridge::CanPort& p, const Clock& k, Pacer& pc)
       : cfg(std::move(c)), port(p), clock(k), pacer(pc) {
@@ -128,12 +135,16 @@ struct Daemon::Impl {
     core = std::make_unique<ControlCore>(cfg.supervisor, port, *ch);
     const bool planner_needs_model =
         cfg.planner.enabled && cfg.planner.mode == PlannerMode::kCahsor;
-    if (cfg.filter.enabled || planner_needs_model)
+    // Perception's representation needs it whenever there is a camera and a weight file.
+    const bool representation_needs_model = cfg.camera.enabled && !cfg.model.weights.empty();
+    if (cfg.filter.enabled || planner_needs_model || representation_needs_model)
       model = load_model(cfg);  // ConfigError naming the profile, model.weights and the file
     if (cfg.filter.enabled) start_filter();
     if (cfg.camera.enabled) {
       extractor = std::make_unique<PatchExtractor>(cfg.camera.calibration, cfg.perception);
       vision = std::make_unique<VisionBuffers>(*extractor);
+      if (model)
+        representation = std::make_unique<RepresentationEstimator>(cfg, *model, *ch, clock);
     }
     if (cfg.planner.enabled) make_planner();
   }
@@ -278,12 +289,13 @@ struct Daemon::Impl {
     }
     if (cfg.camera.enabled) {
       r.spawn("cahsor-percept", kBigStack, [this, &r, s] {
-        Perception perception(*extractor, *vision, *ch, clock, pacer);
+        Perception perception(*extractor, *vision, *ch, clock, pacer, representation.get());
         r.loop(*s.perception, {"perception"}, [&] {
           const bool made = perception.step();
           return LoopStep{made, perception.overruns()};
         });
       });
+      if (!representation) log_info("perception: no representation (model.weights not set)");
     } else {
       log_info("perception: not started (camera.enabled = false)");
     }

@@ -10,6 +10,7 @@
 #include <cahsor/perception_t.hpp>
 #include <cahsor/plan_t.hpp>
 #include <cahsor/pose_t.hpp>
+#include <cahsor/representation_t.hpp>
 #include <cahsor/serial_chunk_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
@@ -20,6 +21,7 @@
 #include "cahsor/bridge/auth/lcm_auth.hpp"
 #include "cahsor/bridge/gps/local_frame.hpp"
 #include "cahsor/daemon/log.hpp"
+#include "cahsor/daemon/representation.hpp"
 #include "filter_telemetry.hpp"
 
 namespace cahsor::daemon {
@@ -369,6 +371,9 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
       pe.vehicle_mean_rgb[i] = pr.vehicle_mean_rgb[i];
     pub("CAHSOR_PERCEPTION", pe);
   }
+  RepresentationRecord rr;
+  while (m.ch.representation_ring.try_pop(rr))
+    pub("CAHSOR_REPRESENTATION", to_lcm(rr));
   // The planner's newest plan (a latest-value topic: one message per plan seen).
   PlanCommand plan;
   const std::uint64_t pv = m.ch.plan.read(plan);
@@ -444,6 +449,7 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
         {"gps", m.ch.gps_ring.counters()},
         {"gps_raw", m.ch.gps_raw.counters()},
         {"perception", m.ch.perception_ring.counters()},
+        {"representation", m.ch.representation_ring.counters()},
     };
     for (const QueueInfo& q : queues) {
       queue_stat_t qs;
