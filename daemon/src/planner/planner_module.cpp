@@ -182,7 +182,7 @@ bool PlannerModule::fresh_pose(MonoTime now, PoseEstimate& pose) {
 
 void PlannerModule::ingest(const PatchSet& ps) {
   PoseEstimate at;
-  if (!poses_.at(ps.frame_stamp, at)) return;
+  if (!poses_.at(ps.capture, at)) return;
   const int n = std::min(ps.rows * ps.cols, grid_.rows * grid_.cols);
   const double c = std::cos(at.yaw_rad), s = std::sin(at.yaw_rad);
   for (int i = 0; i < n; ++i) {

@@ -142,6 +142,7 @@ TEST_CASE(
       x = u01(rng);
     std::fill(ps.grid_visible.begin(), ps.grid_visible.end(), 1.0f);
     ps.frame_stamp = stamp;
+    ps.capture = stamp;  // the planner places a frame by its capture time
     ps.seq++;
     rig.patches.publish();
   };
