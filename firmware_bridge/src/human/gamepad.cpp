@@ -18,6 +18,7 @@ void GamepadMapper::reset() {
   speed_raw_ = 0;
   steer_raw_ = 0;
   deadman_ = false;
+  autonomy_ = false;
 }
 
 void GamepadMapper::set_axis_range(int axis, int min, int max) {
@@ -54,6 +55,10 @@ bool GamepadMapper::on_event(const js_event& e) {
   } else if (t == JS_EVENT_BUTTON && e.number == config_.deadman_button) {
     deadman_ = e.value != 0;
     return true;
+  } else if (t == JS_EVENT_BUTTON && config_.autonomy_button >= 0 &&
+             e.number == config_.autonomy_button) {
+    autonomy_ = e.value != 0;
+    return true;
   }
   return false;
 }
@@ -71,6 +76,10 @@ bool GamepadMapper::on_event(const input_event& e) {
   } else if (e.type == EV_KEY && e.code == config_.deadman_button) {
     deadman_ = e.value != 0;  // 1 press, 2 autorepeat, 0 release
     return true;
+  } else if (e.type == EV_KEY && config_.autonomy_button >= 0 &&
+             e.code == config_.autonomy_button) {
+    autonomy_ = e.value != 0;
+    return true;
   }
   return false;
 }
@@ -83,6 +92,7 @@ HumanCommand GamepadMapper::command(MonoTime stamp, std::uint64_t seq) const {
   c.speed_mps = normalised(config_.speed_axis, speed_raw_) * config_.max_speed_mps;
   c.steer_rad = normalised(config_.steer_axis, steer_raw_) * config_.max_steer_rad;
   c.enabled = deadman_;
+  c.autonomy = autonomy_;
   return c;
 }
 

@@ -72,6 +72,8 @@ HumanCommand map_rc(const hunter::RcState& rc, MonoTime stamp, std::uint64_t seq
     const auto pos = switch_of(rc, m.enable_switch);
     c.enabled = pos != hunter::SwitchPos::kInvalid && pos == m.enable_position;
   }
+  const auto autonomy = switch_of(rc, m.autonomy_switch);  // kInvalid for kNone
+  c.autonomy = autonomy != hunter::SwitchPos::kInvalid && autonomy == m.autonomy_position;
   return c;
 }
 

@@ -73,6 +73,17 @@ TEST_CASE("human: RC 0x241 reference frame maps to speed, steering and deadman")
   CHECK(a.enabled);
   CHECK(a.speed_mps == Approx(-(0.16 - 0.05) / 0.95 * 2.0));
   CHECK(a.steer_rad == Approx(-0.4));
+  // The autonomy switch (SWD down by default) is reported, never as the deadman.
+  CHECK_FALSE(a.autonomy);  // SWD up in the reference frame
+  rc2.swd = hunter::SwitchPos::kDown;
+  CHECK(map_rc(rc2, t, 6, m).autonomy);
+  CHECK_FALSE(map_rc(rc2, t, 6, m).enabled);  // SWA still up
+  rc2.swd = hunter::SwitchPos::kInvalid;
+  CHECK_FALSE(map_rc(rc2, t, 7, m).autonomy);
+  RcMapping no_auto;
+  no_auto.autonomy_switch = RcSwitch::kNone;
+  rc2.swd = hunter::SwitchPos::kDown;
+  CHECK_FALSE(map_rc(rc2, t, 8, no_auto).autonomy);
   RcSource src;
   CHECK(src.on_rc_state(rc2, t).seq == 1);
   CHECK(src.on_rc_state(rc2, t).seq == 2);
@@ -99,11 +110,53 @@ TEST_CASE("human: joystick API events map axes and deadman") {
   CHECK_FALSE(c.enabled);
   CHECK(m.on_event(ev(JS_EVENT_BUTTON, 4, 1)));
   CHECK(m.command(MonoTime{}, 2).enabled);
-  CHECK_FALSE(m.on_event(ev(JS_EVENT_BUTTON, 5, 1)));
+  CHECK_FALSE(m.on_event(ev(JS_EVENT_BUTTON, 6, 1)));  // unmapped button
   CHECK(m.on_event(ev(JS_EVENT_BUTTON, 4, 0)));
   CHECK_FALSE(m.command(MonoTime{}, 3).enabled);
   m.reset();
   CHECK(m.command(MonoTime{}, 4).speed_mps == 0.0);
+}
+
+TEST_CASE("human: the gamepad's autonomy button is reported apart from the deadman") {
+  GamepadConfig cfg;  // autonomy = button 5 (RB)
+  GamepadMapper m(cfg);
+  js_event e{};
+  e.type = JS_EVENT_BUTTON;
+  e.number = 5;
+  e.value = 1;
+  CHECK(m.on_event(e));
+  auto c = m.command(MonoTime{}, 1);
+  CHECK(c.autonomy);
+  CHECK_FALSE(c.enabled);  // the deadman is its own button
+  e.value = 0;
+  CHECK(m.on_event(e));
+  CHECK_FALSE(m.command(MonoTime{}, 2).autonomy);
+  e.value = 1;
+  m.on_event(e);
+  m.reset();  // an unplug releases it
+  CHECK_FALSE(m.command(MonoTime{}, 3).autonomy);
+  // evdev: a key code; -1 maps no button at all.
+  GamepadConfig ev_cfg;
+  ev_cfg.api = GamepadApi::kEvdev;
+  ev_cfg.deadman_button = BTN_TL;
+  ev_cfg.autonomy_button = BTN_TR;
+  GamepadMapper ev_m(ev_cfg);
+  input_event k{};
+  k.type = EV_KEY;
+  k.code = BTN_TR;
+  k.value = 1;
+  CHECK(ev_m.on_event(k));
+  CHECK(ev_m.command(MonoTime{}, 1).autonomy);
+  CHECK_FALSE(ev_m.command(MonoTime{}, 1).enabled);
+  GamepadConfig none;
+  none.autonomy_button = -1;
+  GamepadMapper n(none);
+  CHECK_FALSE(n.on_event(e));
+  CHECK_FALSE(n.command(MonoTime{}, 1).autonomy);
+  GamepadConfig ev_none = ev_cfg;
+  ev_none.autonomy_button = -1;
+  GamepadMapper en(ev_none);
+  CHECK_FALSE(en.on_event(k));
 }
 
 TEST_CASE("human: evdev events with a device-specific axis range") {

@@ -43,6 +43,8 @@ struct GamepadConfig {
   double max_steer_rad = hunter::kMaxSteerRad;  // Hunter SE inner-wheel limit
   // Joystick API: button number. Evdev: EV_KEY code (BTN_TL = 0x136, ...).
   int deadman_button = 4;
+  // The autonomy switch, held (button 5, RB, on the default pad); -1: none.
+  int autonomy_button = 5;
   Duration reopen_min = std::chrono::milliseconds{200};
   Duration reopen_max = std::chrono::seconds{2};
   // The device reports only changes; while it is open the source reports the held state again
@@ -53,12 +55,12 @@ struct GamepadConfig {
 class GamepadMapper {
  public:
   explicit GamepadMapper(GamepadConfig config);
-  // Each returns true when the event changed the mapped command (a mapped axis or the deadman).
+  // Each returns true when the event changed the mapped command (a mapped axis or button).
   bool on_event(const js_event& e);
   bool on_event(const input_event& e);
   void set_axis_range(int axis, int min, int max);  // evdev: from EVIOCGABS
   HumanCommand command(MonoTime stamp, std::uint64_t seq) const;
-  void reset();  // all axes centred, deadman released (after an unplug)
+  void reset();  // all axes centred, buttons released (after an unplug)
   const GamepadConfig& config() const { return config_; }
 
  private:
@@ -67,6 +69,7 @@ class GamepadMapper {
   GamepadConfig config_;
   int speed_raw_ = 0, steer_raw_ = 0;
   bool deadman_ = false;
+  bool autonomy_ = false;
 };
 
 enum class GamepadState : std::uint8_t { kClosed, kOpen, kLost };

@@ -1,5 +1,6 @@
 #pragma once
-// What every human-input source yields: a timestamped speed/steering request plus the deadman.
+// What every human-input source yields: a timestamped speed/steering request plus the deadman
+// and the autonomy switch (the supervisor decides what they mean; sources only report them).
 // Staleness is the consumer's decision (compare stamp with the clock); sources never time out a
 // command themselves. Source numbering matches daemon/lcmtypes/human_command_t.lcm.
 
@@ -17,9 +18,10 @@ struct HumanCommand {
   MonoTime stamp{};       // reception time of the input that produced it
   std::uint64_t seq = 0;  // per source
   HumanSource source = HumanSource::kNone;
-  double speed_mps = 0;  // + forward
-  double steer_rad = 0;  // inner-wheel angle, + left
-  bool enabled = false;  // deadman / engage held
+  double speed_mps = 0;   // + forward
+  double steer_rad = 0;   // inner-wheel angle, + left
+  bool enabled = false;   // deadman / engage held
+  bool autonomy = false;  // the autonomy switch on (RC switch, gamepad button; LCM teleop: none)
 };
 static_assert(std::is_trivially_copyable_v<HumanCommand>);
 

@@ -28,13 +28,16 @@ struct RcMapping {
   // The deadman: enabled while this switch is in this position (kNone: always enabled).
   RcSwitch enable_switch = RcSwitch::kSwa;
   hunter::SwitchPos enable_position = hunter::SwitchPos::kDown;
+  // The autonomy switch: on while this switch is in this position (kNone: never on).
+  RcSwitch autonomy_switch = RcSwitch::kSwd;
+  hunter::SwitchPos autonomy_position = hunter::SwitchPos::kDown;
 };
 
 // The position of one switch in a decoded 0x241 frame (kInvalid for RcSwitch::kNone).
 hunter::SwitchPos switch_of(const hunter::RcState& rc, RcSwitch s);
 
 // Maps one decoded 0x241 frame. An Invalid switch position (undocumented bit pattern) never
-// enables and selects the lowest speed range.
+// enables, never turns autonomy on and selects the lowest speed range.
 HumanCommand map_rc(const hunter::RcState& rc, MonoTime stamp, std::uint64_t seq,
                     const RcMapping& mapping);
 
