@@ -71,6 +71,12 @@ const char* to_string(ReasonCode c) {
       return "can_tx_blocked";
     case ReasonCode::kTxRefused:
       return "tx_refused";
+    case ReasonCode::kFilterFault:
+      return "filter_fault";
+    case ReasonCode::kUnknownTerrain:
+      return "unknown_terrain";
+    case ReasonCode::kPlannerStale:
+      return "planner_stale";
     case ReasonCode::kBooted:
       return "booted";
     case ReasonCode::kSensorsOk:
@@ -95,6 +101,12 @@ const char* to_string(ReasonCode c) {
       return "fault_clear_done";
     case ReasonCode::kEngageRefused:
       return "engage_refused";
+    case ReasonCode::kAutonomyEngaged:
+      return "autonomy_engaged";
+    case ReasonCode::kAutonomyRefused:
+      return "autonomy_refused";
+    case ReasonCode::kHumanTakeover:
+      return "human_takeover";
   }
   return "?";
 }

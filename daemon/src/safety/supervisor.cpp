@@ -56,6 +56,25 @@ const char* to_string(CountFault f) {
   return "?";
 }
 
+const char* to_string(CommandSource s) {
+  switch (s) {
+    case CommandSource::kNone:
+      return "none";
+    case CommandSource::kHuman:
+      return "human";
+    case CommandSource::kPlanner:
+      return "planner";
+  }
+  return "?";
+}
+
+CommandRequest human_request(const HumanCommand& h) {
+  return CommandRequest{.source = CommandSource::kHuman,
+                        .stamp = h.stamp,
+                        .command = Command{h.speed_mps, h.steer_rad},
+                        .engage = h.enabled};
+}
+
 const char* to_string(State s) {
   switch (s) {
     case State::kBoot:
@@ -121,9 +140,12 @@ Action Supervisor::action_for(Flag f, const SupervisorConfig& cfg) {
     case Flag::kBusErrorPassive:
     case Flag::kThreadStall:
     case Flag::kRcOverride:
+    case Flag::kPlannerStale:
       return Action::kControlledStop;
     case Flag::kImuStale:
     case Flag::kCameraStale:
+    case Flag::kFilterFault:
+    case Flag::kUnknownTerrain:
       return Action::kSpeedLimit;
     case Flag::kGpsStale:
       return cfg.gps_stale_cap_mps > 0.0 ? Action::kSpeedLimit : Action::kWarn;
@@ -284,6 +306,22 @@ void Supervisor::detect_can(const SupervisorInputs& in, Detection& d) const {
   if (in.tx.refused.code != ReasonCode::kNone) set(d, Flag::kTxRefused, in.tx.refused);
 }
 
+// The learned parts: the filter's health and the terrain's novelty (both reported by the filter),
+// and the planner while it drives.
+void Supervisor::detect_learned(const SupervisorInputs& in, Detection& d) const {
+  if (in.filter_fault.code != ReasonCode::kNone) set(d, Flag::kFilterFault, in.filter_fault);
+  if (in.novelty_high) {
+    set(d, Flag::kUnknownTerrain,
+        Reason::make(ReasonCode::kUnknownTerrain, "terrain novelty high: cap %.2f m/s",
+                     cfg_.unknown_terrain_cap_mps));
+  }
+  Reason why;
+  if (autonomous_ && stale(in.now, in.planner.stamp, cfg_.planner_timeout,
+                           ReasonCode::kPlannerStale, "planner command", why)) {
+    set(d, Flag::kPlannerStale, why);
+  }
+}
+
 Detection Supervisor::detect(const SupervisorInputs& in) const {
   Detection d;
   detect_human(in, d);
@@ -292,6 +330,7 @@ Detection Supervisor::detect(const SupervisorInputs& in) const {
   detect_feedback(in, d);
   detect_vehicle(in, d);
   detect_can(in, d);
+  detect_learned(in, d);
   if (d.not_ready.code == ReasonCode::kNone) d.not_ready = sensor_why;
   // Flag order in `reasons` must follow Flag order: the detectors ran in sections, so sort.
   FlagReasons sorted;
@@ -344,6 +383,8 @@ void Supervisor::degrade(const Detection& d, TickResult& r) const {
       d.has(Flag::kDriverFault) && cfg_.driver_fault_action == Action::kSpeedLimit;
   const bool bms_limits = d.has(Flag::kBmsAlarm) && cfg_.bms_alarm_action == Action::kSpeedLimit;
   if (driver_limits || bms_limits) cap = std::min(cap, cfg_.vehicle_warning_cap_mps);
+  if (d.has(Flag::kFilterFault)) cap = std::min(cap, cfg_.no_representation_cap_mps);
+  if (d.has(Flag::kUnknownTerrain)) cap = std::min(cap, cfg_.unknown_terrain_cap_mps);
   r.speed_cap_mps = cap;
 }
 
@@ -367,6 +408,8 @@ void Supervisor::go(State s, MonoTime now, const Reason& why, TickResult& r) {
   r.state_changed = true;
   r.transition = why;
   latch_.clear();  // an edge never survives a state change
+  autonomy_latch_.clear();
+  if (!engaged()) autonomous_ = false;  // autonomy lives only in ACTIVE / DEGRADED
 }
 
 Reason Supervisor::engage_refusal(const SupervisorInputs& in) const {
@@ -387,7 +430,7 @@ void Supervisor::step_ready(const SupervisorInputs& in, const Detection& d, cons
   } else if (!ready_ok) {
     go(State::kWaitingForSensors, in.now,
        d.not_ready.code != ReasonCode::kNone ? d.not_ready : p.top_nohuman_why, r);
-  } else if (!d.has(Flag::kHumanStale) && latch_.observe(in.human)) {
+  } else if (!d.has(Flag::kHumanStale) && latch_.observe(in.human.engage, in.human.stamp)) {
     const Reason refused = engage_refusal(in);
     if (refused.code != ReasonCode::kNone) {
       latch_.clear();
@@ -414,12 +457,62 @@ void Supervisor::step_engaged(const SupervisorInputs& in, const Policy& p, TickR
     go(State::kControlledStop, in.now, Reason::make(ReasonCode::kShutdown, "daemon stopping"), r);
   else if (p.top >= Action::kControlledStop)
     go(State::kControlledStop, in.now, p.top_why, r);
-  else if (!in.human.enabled)
+  else if (!in.human.engage)
     go(State::kControlledStop, in.now, Reason::make(ReasonCode::kDisengage, "engage released"), r);
   else if (p.top == Action::kSpeedLimit && state_ == State::kActive)
     go(State::kDegraded, in.now, p.top_why, r);
   else if (p.top < Action::kSpeedLimit && state_ == State::kDegraded)
     go(State::kActive, in.now, Reason::make(ReasonCode::kRecovered, "degradation cleared"), r);
+}
+
+namespace {
+bool deflected(const Command& c) {
+  return c.speed_mps != 0.0 || c.steer_rad != 0.0;  // the drivers remove their deadband
+}
+}  // namespace
+
+Reason Supervisor::autonomy_refusal(const SupervisorInputs& in) const {
+  const ReasonCode c = ReasonCode::kAutonomyRefused;
+  if (!cfg_.autonomy_enabled) return Reason::make(c, "autonomy refused: autonomy.enabled is off");
+  Reason why;
+  if (stale(in.now, in.planner.stamp, cfg_.planner_timeout, c, "planner command", why)) {
+    return Reason::make(c, "autonomy refused: %s", why.text.data());
+  }
+  if (!in.planner.engage) return Reason::make(c, "autonomy refused: the planner has no course");
+  if (deflected(in.human.command)) {
+    return Reason::make(c, "autonomy refused: sticks not centred (%.2f m/s, %.3f rad)",
+                        in.human.command.speed_mps, in.human.command.steer_rad);
+  }
+  return Reason{};
+}
+
+// Engaged, after this tick's transitions: the human is fresh with the deadman held (otherwise
+// step_engaged stopped), so every sample here counts for the autonomy latch.
+void Supervisor::step_autonomy(const SupervisorInputs& in, TickResult& r) {
+  if (autonomous_) {
+    const bool stick = deflected(in.human.command);
+    if (!stick && in.autonomy_switch) return;
+    autonomous_ = false;
+    // Engaging again needs a new release -> press; a switch released here is that release.
+    autonomy_latch_.clear();
+    r.autonomy = stick ? Reason::make(ReasonCode::kHumanTakeover,
+                                      "human takeover: stick at %.2f m/s, %.3f rad",
+                                      in.human.command.speed_mps, in.human.command.steer_rad)
+                       : Reason::make(ReasonCode::kHumanTakeover,
+                                      "human takeover: autonomy switch released");
+  }
+  if (!autonomy_latch_.observe(in.autonomy_switch, in.human.stamp)) return;
+  const Reason refused = autonomy_refusal(in);
+  const double apart_ms = ms(in.human.stamp - autonomy_latch_.release_t());
+  autonomy_latch_.clear();
+  if (refused.code != ReasonCode::kNone) {
+    r.autonomy = refused;
+    return;
+  }
+  autonomous_ = true;
+  r.autonomy =
+      Reason::make(ReasonCode::kAutonomyEngaged,
+                   "autonomy engaged: switch released then pressed (%.0f ms apart)", apart_ms);
 }
 
 void Supervisor::step_fault(const SupervisorInputs& in, const Policy& p, const Motion& m,
@@ -477,7 +570,8 @@ void Supervisor::step_state(const SupervisorInputs& in, const Detection& d, cons
 
 // ------------------------------------------------------------------------------ the command
 
-Command Supervisor::command(const SupervisorInputs& in, const Motion& m, TickResult& r) {
+Command Supervisor::command(const SupervisorInputs& in, const Motion& m, bool filter_fault,
+                            TickResult& r) {
   FilterContext ctx;
   ctx.now = in.now;
   ctx.dt_s = cfg_.control_period_s;
@@ -485,11 +579,15 @@ Command Supervisor::command(const SupervisorInputs& in, const Motion& m, TickRes
   ctx.representation = r.representation;
   ctx.vehicle = &in.vehicle;
   if (engaged()) {
-    Command cmd{in.human.speed_mps, in.human.steer_rad};
+    r.source = autonomous_ ? CommandSource::kPlanner : CommandSource::kHuman;
+    const Command asked = autonomous_ ? in.planner.command : in.human.command;
+    Command cmd = asked;
     for (CommandFilter* f : filters_)
       cmd = f->filter(cmd, ctx, r.clamps);
-    r.filtered = cmd;
-    return envelope_.filter(cmd, ctx, r.clamps);
+    // A faulty learned filter keeps running (it reports its own recovery), but the envelope
+    // alone judges the command until it does.
+    r.filtered = filter_fault ? asked : cmd;
+    return envelope_.filter(r.filtered, ctx, r.clamps);
   }
   if (state_ == State::kControlledStop || state_ == State::kFault) {
     if (m.fresh) envelope_.resync_stop(m.v_meas);
@@ -511,7 +609,9 @@ TickResult Supervisor::tick(const SupervisorInputs& in) {
   degrade(d, r);
   const Motion m = motion(in);
   step_state(in, d, p, m, r);
+  if (engaged()) step_autonomy(in, r);
   r.state = state_;
+  r.autonomous = autonomous_;
 
   // Operator fault clear (0x441).
   constexpr std::uint64_t kBlocking =
@@ -549,7 +649,7 @@ TickResult Supervisor::tick(const SupervisorInputs& in) {
     r.safe_to_exit = in.shutdown;
     return r;
   }
-  r.motion = command(in, m, r);
+  r.motion = command(in, m, d.has(Flag::kFilterFault), r);
   r.send_motion = true;
   // Never engaged here with shutdown set: step_state left ACTIVE/DEGRADED in this tick.
   r.safe_to_exit = in.shutdown && m.at_rest && r.motion.speed_mps == 0.0;

@@ -25,9 +25,9 @@ const char* to_string(FaultClearSource s) {
   return "?";
 }
 
-bool EngageLatch::observe(const HumanCommand& h) {
-  if (!h.enabled) {
-    if (!released_) release_t_ = h.stamp;
+bool EngageLatch::observe(bool pressed, MonoTime stamp) {
+  if (!pressed) {
+    if (!released_) release_t_ = stamp;
     released_ = true;
     return false;
   }

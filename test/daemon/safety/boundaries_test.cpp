@@ -177,7 +177,7 @@ TEST_CASE("Boundaries: a measured speed of exactly standstill_mps is not standst
   r.to_active();
   r.drive(1.0);
   r.car.follow = false;
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   r.steps(40);
   REQUIRE(r.sup.state() == State::kControlledStop);
   r.car.v = 0.05;
@@ -195,7 +195,7 @@ TEST_CASE("Boundaries: state_since is the time of the last transition") {
   CHECK(r.sup.state_since() == engaged_at);
   r.steps(10);
   CHECK(r.sup.state_since() == engaged_at);
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   r.step();
   CHECK(r.sup.state_since() == r.clock.now());
 }

@@ -22,14 +22,14 @@ namespace hunter = cahsor::bridge::hunter;
 TEST_CASE("Names: every reason code has its own name; an unknown value prints '?'") {
   std::set<std::string> names;
   int known = 0;
-  for (int c = -1; c <= 60; ++c) {
+  for (int c = -1; c <= 100; ++c) {
     const std::string n = to_string(static_cast<ReasonCode>(c));
     if (n == "?") continue;
     ++known;
     names.insert(n);
   }
   CHECK(known == static_cast<int>(names.size()));  // no two codes share a name
-  CHECK(known == 39);
+  CHECK(known == 45);
   CHECK(std::string(to_string(ReasonCode::kTxRefused)) == "tx_refused");
   CHECK(std::string(to_string(ReasonCode::kEngageRefused)) == "engage_refused");
   CHECK(std::string(to_string(static_cast<State>(42))) == "?");
@@ -37,6 +37,7 @@ TEST_CASE("Names: every reason code has its own name; an unknown value prints '?
   CHECK(std::string(to_string(static_cast<Representation>(42))) == "?");
   CHECK(std::string(to_string(static_cast<CountFault>(42))) == "?");
   CHECK(std::string(to_string(static_cast<FaultClearSource>(42))) == "?");
+  CHECK(std::string(to_string(static_cast<CommandSource>(42))) == "?");
   CHECK(std::string(to_string(CountFault::kRepeated)) == "repeated");
   CHECK(Supervisor::action_for(static_cast<Flag>(42), config()) == Action::kFault);
 }

@@ -10,29 +10,20 @@ using namespace cahsor;
 using namespace cahsor::daemon;
 using namespace std::chrono_literals;
 
-namespace {
-HumanCommand human(bool enabled, MonoTime t) {
-  HumanCommand h;
-  h.enabled = enabled;
-  h.stamp = t;
-  return h;
-}
-}  // namespace
-
 TEST_CASE("EngageLatch: a press counts only after a release; clear() forgets") {
   EngageLatch l;
   const MonoTime t0{1s};
-  CHECK_FALSE(l.observe(human(true, t0)));  // held: no release seen
+  CHECK_FALSE(l.observe(true, t0));  // held: no release seen
   CHECK_FALSE(l.armed());
-  CHECK_FALSE(l.observe(human(false, t0 + 20ms)));
+  CHECK_FALSE(l.observe(false, t0 + 20ms));
   CHECK(l.armed());
   CHECK(l.release_t() == t0 + 20ms);
-  CHECK_FALSE(l.observe(human(false, t0 + 40ms)));
+  CHECK_FALSE(l.observe(false, t0 + 40ms));
   CHECK(l.release_t() == t0 + 20ms);  // the first release of the run is kept
-  CHECK(l.observe(human(true, t0 + 60ms)));
+  CHECK(l.observe(true, t0 + 60ms));
   l.clear();
   CHECK_FALSE(l.armed());
-  CHECK_FALSE(l.observe(human(true, t0 + 80ms)));
+  CHECK_FALSE(l.observe(true, t0 + 80ms));
 }
 
 TEST_CASE("EnableProtocol: first 0x421 when ready and quiet, retries only out of CAN mode") {

@@ -73,6 +73,7 @@ struct Rig {
   SupervisorInputs in;
   SimVehicle car;
   bool human_live = true, imu_live = true, gps_live = true, camera_live = true;
+  bool planner_live = true;   // the planner's request is refreshed every tick
   bool vehicle_live = true;   // 0x221 (and, with system_live, 0x211) keep arriving
   bool system_live = true;    // 0x211 keeps arriving (when vehicle_live)
   bool port_blocked = false;  // the transmit queue is full: nothing goes out
@@ -80,13 +81,14 @@ struct Rig {
   std::vector<Command> sent;  // every 0x111 that went out
   int enables_sent = 0, fault_clears_sent = 0;
 
-  explicit Rig(const SupervisorConfig& c = config()) : sup(c) { in.human.enabled = false; }
+  explicit Rig(const SupervisorConfig& c = config()) : sup(c) { in.human.engage = false; }
 
   TickResult step() {
     clock.advance(20ms);
     const MonoTime now = clock.now();
     in.now = now;
-    if (human_live) in.human.stamp = now, ++in.human.seq;
+    if (human_live) in.human.stamp = now;
+    if (planner_live) in.planner.stamp = now;
     if (imu_live) in.sensors.imu = now;
     if (gps_live) in.sensors.gps = now;
     if (camera_live) in.sensors.camera = now;
@@ -135,9 +137,9 @@ struct Rig {
     step();  // the vehicle reports CAN mode
   }
   void engage() {
-    in.human.enabled = false;
+    in.human.engage = false;
     step();
-    in.human.enabled = true;
+    in.human.engage = true;
     step();
   }
   void to_active() {
@@ -146,7 +148,7 @@ struct Rig {
     REQUIRE(sup.state() == State::kActive);
   }
   void drive(double v, int ticks = 40) {
-    in.human.speed_mps = v;
+    in.human.command.speed_mps = v;
     steps(ticks);
   }
   bool engaged() const { return sup.engaged(); }

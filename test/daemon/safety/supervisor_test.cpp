@@ -52,7 +52,7 @@ TEST_CASE("Supervisor: 0x421 once when healthy, then 0x111 every tick, zero unti
   CHECK(t.send_enable);
   CHECK(t.send_motion);
   CHECK(t.motion == Command{});
-  r.in.human.speed_mps = 1.0;  // not engaged: ignored
+  r.in.human.command.speed_mps = 1.0;  // not engaged: ignored
   r.steps(50);
   CHECK(r.enables_sent == 1);
   CHECK(r.sent.size() == 51);
@@ -84,14 +84,14 @@ TEST_CASE("Supervisor: 0x421 is repeated only in READY while the vehicle is not 
 
 TEST_CASE("Supervisor: engage needs a release then a press, both in READY") {
   Rig r;
-  r.in.human.enabled = true;  // held from the start: no edge
+  r.in.human.engage = true;  // held from the start: no edge
   r.to_ready();
   r.steps(20);
   CHECK(r.sup.state() == State::kReady);
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   r.step();
   CHECK(r.sup.state() == State::kReady);
-  r.in.human.enabled = true;
+  r.in.human.engage = true;
   auto t = r.step();
   CHECK(t.state == State::kActive);
   CHECK(t.transition.code == ReasonCode::kEngageEdge);
@@ -107,10 +107,10 @@ TEST_CASE("Defect 1, scenario 1: a release -> press made during FAULT never enga
   r.step();
   REQUIRE(r.sup.state() == State::kFault);
   // During FAULT the operator releases and presses the deadman and holds full throttle.
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   r.steps(3);
-  r.in.human.enabled = true;
-  r.in.human.speed_mps = 2.0;
+  r.in.human.engage = true;
+  r.in.human.command.speed_mps = 2.0;
   r.steps(60);
   REQUIRE(r.sup.state() == State::kFault);
   r.in.vehicle.error_code = 0;  // the fault clears
@@ -130,9 +130,9 @@ TEST_CASE("Defect 1: an edge seen in WAITING or CONTROLLED_STOP is forgotten") {
   r.imu_live = false;  // waiting for the IMU
   r.steps(3);
   REQUIRE(r.sup.state() == State::kWaitingForSensors);
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   r.step();
-  r.in.human.enabled = true;  // press while waiting, held
+  r.in.human.engage = true;  // press while waiting, held
   r.step();
   r.imu_live = true;
   r.steps(100);
@@ -144,9 +144,9 @@ TEST_CASE("Defect 1: an edge seen in WAITING or CONTROLLED_STOP is forgotten") {
   r.in.stalled_threads = 1;  // controlled stop
   r.step();
   REQUIRE(r.sup.state() == State::kControlledStop);
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   r.step();
-  r.in.human.enabled = true;  // release -> press during the stop
+  r.in.human.engage = true;  // release -> press during the stop
   r.step();
   r.in.stalled_threads = 0;
   REQUIRE(r.until([&] { return r.sup.state() == State::kReady; }));
@@ -158,9 +158,9 @@ TEST_CASE("Defect 1, scenario 2: a 40 ms deadman bounce stops and never re-engag
   Rig r;
   r.to_active();
   r.drive(1.5);
-  r.in.human.enabled = false;  // bounce: two frames released
+  r.in.human.engage = false;  // bounce: two frames released
   r.steps(2);
-  r.in.human.enabled = true;
+  r.in.human.engage = true;
   REQUIRE(r.sup.state() == State::kControlledStop);
   REQUIRE(r.until([&] { return r.sup.state() == State::kReady; }));
   r.steps(200);
@@ -173,10 +173,10 @@ TEST_CASE("Defect 2: no engagement until the vehicle reports CAN mode") {
   r.car.accepts_enable = false;  // stays in standby after the first 0x421
   r.step();
   r.step();
-  r.in.human.speed_mps = 1.4;
-  r.in.human.enabled = false;
+  r.in.human.command.speed_mps = 1.4;
+  r.in.human.engage = false;
   r.step();
-  r.in.human.enabled = true;
+  r.in.human.engage = true;
   const TickResult t = r.step();
   CHECK(t.state == State::kReady);
   CHECK(t.engage_refused.code == ReasonCode::kEngageRefused);
@@ -228,8 +228,8 @@ TEST_CASE("Defect 2: engaging continues from the measured speed and steering") {
   r.car.follow = false;
   r.car.v = 0.03;  // creeping (under standstill_mps), the wheel turned by hand
   r.car.steer = 0.1;
-  r.in.human.speed_mps = 1.0;
-  r.in.human.steer_rad = 0.1;
+  r.in.human.command.speed_mps = 1.0;
+  r.in.human.command.steer_rad = 0.1;
   r.engage();
   REQUIRE(r.sup.state() == State::kActive);
   // First moving frame: from 0.03 by at most max_accel * dt = 0.1; the wheel stays at 0.1.
@@ -243,7 +243,7 @@ TEST_CASE("Defect 2: a stop ramp starts from the measured speed when the vehicle
   r.drive(1.5);
   r.car.follow = false;
   r.car.v = 0.2;  // the vehicle is much slower than the 1.5 commanded (e.g. climbing, stuck)
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   const TickResult t = r.step();
   REQUIRE(t.state == State::kControlledStop);
   // From 0.2 (not 1.5) down at stop_decel: 0.2 - 5 * 0.02 = 0.1.
@@ -254,7 +254,7 @@ TEST_CASE("Stops: the whole ramp decelerates at stop_decel, never faster, wheel 
   for (const bool fault : {false, true}) {
     Rig r;
     r.to_active();
-    r.in.human.steer_rad = 0.2;
+    r.in.human.command.steer_rad = 0.2;
     r.drive(2.0, 80);
     REQUIRE(r.car.v > 1.9);
     const std::size_t from = r.sent.size();
@@ -262,7 +262,7 @@ TEST_CASE("Stops: the whole ramp decelerates at stop_decel, never faster, wheel 
     if (fault)
       r.in.vehicle.error_code = 0x0008;
     else
-      r.in.human.enabled = false;
+      r.in.human.engage = false;
     REQUIRE(r.until([&] { return r.sent.back().speed_mps == 0.0; }, 200));
     const std::size_t to = r.sent.size();  // the ramp, up to its first zero frame
     REQUIRE(r.until([&] { return std::abs(r.car.v) < 0.01; }, 200));
@@ -288,7 +288,7 @@ TEST_CASE("Supervisor: active passes the human command through the envelope") {
   r.drive(1.5);
   CHECK(r.last.motion.speed_mps == Approx(1.5));
   CHECK(r.last.filtered.speed_mps == Approx(1.5));
-  r.in.human.speed_mps = 3.0;
+  r.in.human.command.speed_mps = 3.0;
   r.steps(30);
   CHECK(r.last.motion.speed_mps == Approx(2.0));
   CHECK(r.last.clamps.contains(ReasonCode::kClampSpeed));
@@ -397,9 +397,9 @@ TEST_CASE("Defect 4: shutdown while engaged stops under control and never engage
   CHECK_FALSE(t.safe_to_exit);
   REQUIRE(r.until([&] { return r.last.safe_to_exit; }));
   CHECK(r.last.motion.speed_mps == 0.0);
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   r.step();
-  r.in.human.enabled = true;
+  r.in.human.engage = true;
   t = r.step();
   CHECK(r.sup.state() == State::kReady);
   CHECK(t.engage_refused.view() == "engage refused: the daemon is stopping");
@@ -428,7 +428,7 @@ TEST_CASE("Supervisor: releasing engage stops under control") {
   Rig r;
   r.to_active();
   r.drive(1.0);
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   auto t = r.step();
   CHECK(t.state == State::kControlledStop);
   CHECK(t.transition.code == ReasonCode::kDisengage);
@@ -442,7 +442,7 @@ TEST_CASE("Supervisor: controlled stop waits for the measured standstill") {
   r.to_active();
   r.drive(1.0);
   r.car.follow = false;  // the vehicle keeps rolling
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   r.steps(40);
   CHECK(r.sup.state() == State::kControlledStop);
   CHECK(r.last.motion.speed_mps == 0.0);
@@ -700,7 +700,7 @@ TEST_CASE("Defect 14: a persistently full transmit queue escalates, and the ramp
   r.drive(1.0);
   const double last_out = r.sent.back().speed_mps;
   r.port_blocked = true;
-  r.in.human.speed_mps = 2.0;
+  r.in.human.command.speed_mps = 2.0;
   for (std::uint32_t i = 1; i <= 4; ++i) {
     r.in.tx.blocked_streak = i * 3;  // enable + motion + ... frames lost in a row
     r.step();
@@ -781,7 +781,7 @@ TEST_CASE("Supervisor: a fault during a controlled stop becomes FAULT") {
   Rig r;
   r.to_active();
   r.drive(1.0);
-  r.in.human.enabled = false;
+  r.in.human.engage = false;
   r.step();
   REQUIRE(r.sup.state() == State::kControlledStop);
   r.in.tx.down = true;

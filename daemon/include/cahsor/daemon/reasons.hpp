@@ -37,18 +37,25 @@ enum class ReasonCode : std::int16_t {
   kForeignCommander = 35,
   kCanTxBlocked = 36,
   kTxRefused = 37,
-  kBooted = 40,
-  kSensorsOk = 41,
-  kEngageEdge = 42,
-  kDisengage = 43,
-  kStopComplete = 44,
-  kRecovered = 45,
-  kShutdown = 46,
-  kFaultClearSent = 47,     // operator request accepted: 0x441 written
-  kFaultClearRefused = 48,  // operator request refused (moving, wrong state, cause present, ...)
-  kFaultClearFailed = 49,   // the vehicle still reports the fault after the 0x441
-  kFaultClearDone = 50,     // the vehicle reports no fault after the 0x441
-  kEngageRefused = 51,      // a release -> press seen in READY that could not engage
+  kFilterFault = 38,     // the learned filter failed this tick: envelope only, under a cap
+  kUnknownTerrain = 39,  // the terrain is novel to the model: the unknown-terrain cap
+  kPlannerStale = 40,    // autonomous and no fresh planner command: controlled stop
+  // 20..59: detection flags (bit code - 20 of supervisor_state_t.flags); state changes from 60.
+  kBooted = 60,
+  kSensorsOk = 61,
+  kEngageEdge = 62,
+  kDisengage = 63,
+  kStopComplete = 64,
+  kRecovered = 65,
+  kShutdown = 66,
+  kFaultClearSent = 67,     // operator request accepted: 0x441 written
+  kFaultClearRefused = 68,  // operator request refused (moving, wrong state, cause present, ...)
+  kFaultClearFailed = 69,   // the vehicle still reports the fault after the 0x441
+  kFaultClearDone = 70,     // the vehicle reports no fault after the 0x441
+  kEngageRefused = 71,      // a release -> press seen in READY that could not engage
+  kAutonomyEngaged = 72,  // autonomy switch released then pressed while engaged: the planner drives
+  kAutonomyRefused = 73,  // such an edge that could not engage autonomy (planner stale, off)
+  kHumanTakeover = 74,    // autonomous, and the human moved a stick or released the switch
 };
 
 const char* to_string(ReasonCode c);

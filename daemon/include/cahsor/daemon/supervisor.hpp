@@ -20,6 +20,18 @@
 // vehicle must report CAN command mode (0x211) for the press to count; otherwise the press is
 // refused with a reason and the operator presses again.
 //
+// Commands (Autoware's command gate: one gate for every source): the human and the planner each
+// hand in a CommandRequest with its stamp, judged stale against that source's own timeout; the
+// one that drives this tick passes the same filters, the same envelope and the final tx check.
+// Engaged, the human drives unless autonomy is engaged. Autonomy (a mode of ACTIVE/DEGRADED, not
+// a state) engages only on a release -> press of the human's autonomy switch, both seen in fresh
+// samples while engaged with the deadman held (the same latch rules as engagement), with
+// `autonomy_enabled` and a fresh planner request; a stale planner refuses the press with a reason.
+// It ends at once when the human moves a stick beyond the driver's deadband or releases the
+// switch (the human's command drives from that tick; only a new edge engages again), and with
+// every state change out of ACTIVE/DEGRADED. A planner that goes stale while autonomous raises
+// PLANNER_STALE: a controlled stop. The deadman stays the human's: released, the vehicle stops.
+//
 // Ramps start from the vehicle: engaging continues from the measured speed and steering; a stop
 // ramp (stop_decel, wheel held) drops to the measured speed when the vehicle is slower than the
 // command. The envelope advances only on frames that went out (on_transmit()).
@@ -64,7 +76,7 @@ enum class Action : std::int8_t {
 };
 const char* to_string(Action a);
 
-// Detection flags: bit (code - 20) of ReasonCode HumanStale..TxRefused.
+// Detection flags: bit (code - 20) of ReasonCode HumanStale..PlannerStale (contiguous).
 enum class Flag : std::uint8_t {
   kHumanStale = 0,
   kImuStale,
@@ -84,6 +96,9 @@ enum class Flag : std::uint8_t {
   kForeignCommander,
   kCanTxBlocked,
   kTxRefused,
+  kFilterFault,  // SupervisorInputs::filter_fault: the learned filter is bypassed (envelope only)
+  kUnknownTerrain,  // SupervisorInputs::novelty_high: the terrain is novel to the model
+  kPlannerStale,    // autonomous and the planner's request is stale
   kCount
 };
 inline constexpr std::size_t kFlagCount = static_cast<std::size_t>(Flag::kCount);
@@ -93,6 +108,22 @@ constexpr std::uint64_t flag_bit(Flag f) {
 constexpr ReasonCode flag_reason(Flag f) {
   return static_cast<ReasonCode>(static_cast<int>(ReasonCode::kHumanStale) + static_cast<int>(f));
 }
+
+// Who produced a command (filtered_command_t.SOURCE_*, supervisor_state_t.command_source).
+enum class CommandSource : std::int8_t { kNone = 0, kHuman = 1, kPlanner = 2 };
+const char* to_string(CommandSource s);
+
+// One command as every source hands it to the supervisor. Its staleness is judged against the
+// source's own timeout (SupervisorConfig::human_timeout, planner_timeout).
+struct CommandRequest {
+  CommandSource source = CommandSource::kNone;
+  MonoTime stamp{};  // reception (human) / end of the planning cycle (planner); {} = never
+  Command command{};
+  bool engage = false;  // human: the deadman held; planner: it has a course to drive
+};
+
+// The human's sample as a request (the deadman is its engage input).
+CommandRequest human_request(const HumanCommand& h);
 
 struct SensorWatch {
   bool enabled = false;   // configured at all
@@ -105,6 +136,8 @@ struct SupervisorConfig {
   double control_period_s = 0.02;
   HumanSource human_source = HumanSource::kRc;
   Duration human_timeout{std::chrono::milliseconds{100}};
+  bool autonomy_enabled = false;  // the planner may drive (autonomy.enabled)
+  Duration planner_timeout{std::chrono::milliseconds{250}};          // autonomy.planner_timeout_ms
   Duration motion_feedback_timeout{std::chrono::milliseconds{100}};  // 0x221, 20 ms period
   Duration system_feedback_timeout{std::chrono::milliseconds{500}};  // 0x211, 100 ms period
   SensorWatch imu{true, true, std::chrono::milliseconds{50}};
@@ -113,8 +146,9 @@ struct SupervisorConfig {
   double imu_stale_cap_mps = 1.0;     // VSI -> VS
   double camera_stale_cap_mps = 1.0;  // VSI -> I
   double gps_stale_cap_mps = 0.0;     // 0: GPS loss only warns (shared control does not use it)
-  double no_representation_cap_mps = 0.5;
-  double vehicle_warning_cap_mps = 1.0;  // driver / BMS flags whose action is kSpeedLimit
+  double no_representation_cap_mps = 0.5;  // also the cap while the learned filter is faulty
+  double unknown_terrain_cap_mps = 0.5;    // novelty above the filter's threshold
+  double vehicle_warning_cap_mps = 1.0;    // driver / BMS flags whose action is kSpeedLimit
   double standstill_mps = 0.05;
   std::uint16_t fault_mask = 0x07FB;  // 0x211 error bits that are a vehicle fault
   std::uint8_t driver_fault_mask = bridge::hunter::kDriverFaultMask;
@@ -137,7 +171,9 @@ struct TxHealth {
 
 struct SupervisorInputs {
   MonoTime now{};
-  HumanCommand human{};  // stamp == MonoTime{}: never received
+  CommandRequest human{.source = CommandSource::kHuman};  // stamp == MonoTime{}: never received
+  bool autonomy_switch = false;  // the human's autonomy switch, in the same sample as `human`
+  CommandRequest planner{.source = CommandSource::kPlanner};
   VehicleFeedback vehicle{};
   SensorTimes sensors{};
   bridge::BusState bus_state = bridge::BusState::kErrorActive;  // the port, live
@@ -145,6 +181,8 @@ struct SupervisorInputs {
   std::uint32_t stalled_threads = 0;  // bit per critical thread that stopped progressing
   bool shutdown = false;              // the daemon is stopping: stop under control, never engage
   FaultClearSource fault_clear_request = FaultClearSource::kNone;  // a new operator request
+  Reason filter_fault{};      // the learned filter failed this tick (code None: healthy)
+  bool novelty_high = false;  // the representation's novelty is above the filter's threshold
 };
 
 using FlagReasons = ReasonList<kFlagCount>;
@@ -160,10 +198,13 @@ struct Detection {
 struct TickResult {
   State state = State::kBoot;
   bool state_changed = false;
-  Reason transition;              // reason of the change (code None when unchanged)
-  Reason engage_refused;          // a release -> press in READY that could not engage, or None
-  bool send_enable = false;       // write 0x421 (CAN command mode) this tick
-  bool send_motion = false;       // write one 0x111 this tick
+  Reason transition;      // reason of the change (code None when unchanged)
+  Reason engage_refused;  // a release -> press in READY that could not engage, or None
+  Reason autonomy;        // this tick's autonomy event (engaged, refused, takeover), or None
+  CommandSource source = CommandSource::kNone;  // whose command the 0x111 carries (None: zero)
+  bool autonomous = false;                      // autonomy engaged after this tick
+  bool send_enable = false;                     // write 0x421 (CAN command mode) this tick
+  bool send_motion = false;                     // write one 0x111 this tick
   bool send_fault_clear = false;  // write one 0x441 (code config.fault_clear.code) this tick
   Reason fault_clear;             // this tick's fault-clear event (request outcome or result)
   Command motion{};               // what the 0x111 carries
@@ -207,6 +248,7 @@ class Supervisor {
   std::uint64_t transitions() const { return transitions_; }
   bool can_enabled() const { return enable_.talking(); }
   bool engaged() const { return state_ == State::kActive || state_ == State::kDegraded; }
+  bool autonomous() const { return autonomous_; }
   const Reason& last_transition() const { return last_transition_; }
   const SupervisorConfig& config() const { return cfg_; }
   const Envelope& envelope() const { return envelope_; }
@@ -222,9 +264,11 @@ class Supervisor {
   void step_ready(const SupervisorInputs& in, const Detection& d, const Policy& p, const Motion& m,
                   bool ready_ok, TickResult& r);
   void step_engaged(const SupervisorInputs& in, const Policy& p, TickResult& r);
+  void step_autonomy(const SupervisorInputs& in, TickResult& r);
+  Reason autonomy_refusal(const SupervisorInputs& in) const;
   void step_fault(const SupervisorInputs& in, const Policy& p, const Motion& m, TickResult& r);
   Reason engage_refusal(const SupervisorInputs& in) const;
-  Command command(const SupervisorInputs& in, const Motion& m, TickResult& r);
+  Command command(const SupervisorInputs& in, const Motion& m, bool filter_fault, TickResult& r);
   void go(State s, MonoTime now, const Reason& why, TickResult& r);
 
   // Detection, one source each.
@@ -233,6 +277,7 @@ class Supervisor {
   void detect_feedback(const SupervisorInputs& in, Detection& d) const;
   void detect_vehicle(const SupervisorInputs& in, Detection& d) const;
   void detect_can(const SupervisorInputs& in, Detection& d) const;
+  void detect_learned(const SupervisorInputs& in, Detection& d) const;
 
   SupervisorConfig cfg_;
   Envelope envelope_;
@@ -242,6 +287,8 @@ class Supervisor {
   std::uint64_t transitions_ = 0;
   Reason last_transition_{};
   EngageLatch latch_;
+  EngageLatch autonomy_latch_;
+  bool autonomous_ = false;
   EnableProtocol enable_;
   FaultClearProtocol fault_clear_;
   MonoTime fault_clear_since_{};

@@ -20,8 +20,10 @@ namespace cahsor::daemon {
 class EngageLatch {
  public:
   void clear() { released_ = false; }
-  // A fresh sample seen in READY. True on a press that follows a release seen in READY.
-  bool observe(const HumanCommand& h);
+  // A fresh sample of the input (pressed or not, its stamp) seen in the latch's state. True on a
+  // press that follows a release seen there. The supervisor keeps one for engagement (the
+  // deadman, READY) and one for autonomy (the autonomy switch, engaged).
+  bool observe(bool pressed, MonoTime stamp);
   bool armed() const { return released_; }
   MonoTime release_t() const { return release_t_; }
 
