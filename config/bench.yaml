@@ -47,9 +47,19 @@ limits:
 degradation:
   imu_stale_cap_mps: 0.3
   no_representation_cap_mps: 0.3
+  unknown_terrain_cap_mps: 0.3       # terrain novel to the model (novelty above filter threshold)
 
 telemetry:
   lcm_url: udpm://239.255.76.67:7667?ttl=0
+
+autonomy:                      # autonomous mode: the MPPI planner drives (daemon/README.md)
+  enabled: false
+  planner_timeout_ms: 250      # planner command older than this while autonomous -> stop
+  rc_switch: swd               # RC: autonomy on while SWD is in rc_position (its own switch)
+  rc_position: down
+  gamepad_button: 5            # gamepad: autonomy on while this button is held (5 = RB)
+  # engaging needs the deadman held and a release -> press of the switch while engaged;
+  # any stick beyond the deadband, or the switch released, gives the human the vehicle at once
 
 watchdog:
   stall_timeout_ms: 200

@@ -88,6 +88,7 @@ degradation:
   camera_stale_cap_mps: 1.5         # VSI -> I
   gps_stale_cap_mps: 0              # shared control does not use GPS: warn only
   no_representation_cap_mps: 0.8
+  unknown_terrain_cap_mps: 0.8       # terrain novel to the model (novelty above filter threshold)
   fault_clear_hold_ms: 1000
 
 telemetry:
@@ -107,6 +108,15 @@ fault_clear:                   # operator fault clear: one 0x441 (daemon/.../veh
   rc_position: up                   # ... is moving that switch into this position
   retry_ms: 1000                    # no second 0x441 before the vehicle answered or this passed
   code: 0x00                        # 0x441 B0: SE "clear all non-critical faults"
+
+autonomy:                      # autonomous mode: the MPPI planner drives (daemon/README.md)
+  enabled: true
+  planner_timeout_ms: 250      # planner command older than this while autonomous -> stop
+  rc_switch: swd               # RC: autonomy on while SWD is in rc_position (its own switch)
+  rc_position: down
+  gamepad_button: 5            # gamepad: autonomy on while this button is held (5 = RB)
+  # engaging needs the deadman held and a release -> press of the switch while engaged;
+  # any stick beyond the deadband, or the switch released, gives the human the vehicle at once
 
 watchdog:
   stall_timeout_ms: 200

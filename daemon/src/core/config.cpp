@@ -1,5 +1,7 @@
 #include "cahsor/daemon/config.hpp"
 
+#include "cahsor/bridge/human/gamepad.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -197,6 +199,51 @@ void apply_override(YAML::Node root, const std::string& ov) {
   chain.back()[parts.back()] = value;
 }
 
+// Autonomous mode (the planner drives): off unless enabled; engaged by the human's autonomy switch,
+// which must be a control of its own. Disabled, no switch is mapped at all.
+void autonomy(Section& top, DaemonConfig& c) {
+  using bridge::human::RcSwitch;
+  Section a = top.sub("autonomy");
+  SupervisorConfig& s = c.supervisor;
+  s.autonomy_enabled = a.boolean("enabled", false);
+  // A planner cycle is ~70 ms (15 Hz); a few missed cycles stop the vehicle.
+  s.planner_timeout = a.millis("planner_timeout_ms", milliseconds{250}, 20, 1000);
+  c.human.rc.autonomy_switch = rc_switch(a, "rc_switch", "swd");
+  c.human.rc.autonomy_position = switch_position(a, "rc_position", "down");
+  c.human.gamepad_autonomy_button = a.number<int>("gamepad_button", 5, -1, 1023);
+  a.finish();
+  if (!s.autonomy_enabled) {
+    c.human.rc.autonomy_switch = RcSwitch::kNone;
+    c.human.gamepad_autonomy_button = -1;
+    return;
+  }
+  const RcSwitch sw = c.human.rc.autonomy_switch;
+  switch (c.human.source) {
+    case HumanSource::kRc:
+      if (sw == RcSwitch::kNone)
+        a.fail(YAML::Mark::null_mark(), "rc_switch", "none: RC has no autonomy switch");
+      if (sw == c.human.rc.enable_switch)
+        a.fail(YAML::Mark::null_mark(), "rc_switch",
+               "is the engage switch (human.rc.enable_switch)");
+      if (sw == c.human.rc.speed_range_switch)
+        a.fail(YAML::Mark::null_mark(), "rc_switch", "is the speed range switch (SWC)");
+      if (sw == c.fault_clear.rc_switch)
+        a.fail(YAML::Mark::null_mark(), "rc_switch",
+               "is the fault-clear switch (fault_clear.rc_switch)");
+      break;
+    case HumanSource::kGamepad:
+      if (c.human.gamepad_autonomy_button < 0)
+        a.fail(YAML::Mark::null_mark(), "gamepad_button", "-1: the gamepad has no autonomy button");
+      if (c.human.gamepad_autonomy_button == bridge::human::GamepadConfig{}.deadman_button)
+        a.fail(YAML::Mark::null_mark(), "gamepad_button", "is the deadman button");
+      break;
+    case HumanSource::kLcm:
+    case HumanSource::kNone:
+      a.fail(YAML::Mark::null_mark(), "enabled",
+             "human.source lcm: teleop_cmd_t has no autonomy switch");
+  }
+}
+
 DaemonConfig build(YAML::Node root, const std::string& file,
                    const std::set<std::string>& overridden) {
   DaemonConfig c;
@@ -359,6 +406,7 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     s.camera_stale_cap_mps = d.number<double>("camera_stale_cap_mps", 1.0, 0.0, 4.8);
     s.gps_stale_cap_mps = d.number<double>("gps_stale_cap_mps", 0.0, 0.0, 4.8);
     s.no_representation_cap_mps = d.number<double>("no_representation_cap_mps", 0.5, 0.0, 4.8);
+    s.unknown_terrain_cap_mps = d.number<double>("unknown_terrain_cap_mps", 0.5, 0.0, 4.8);
     s.vehicle_warning_cap_mps = d.number<double>("vehicle_warning_cap_mps", 1.0, 0.0, 4.8);
     s.fault_clear_hold = d.millis("fault_clear_hold_ms", milliseconds{1000}, 0, 60000);
     d.finish();
@@ -398,6 +446,7 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     s.fault_clear.code = static_cast<std::uint8_t>(f.number<int>("code", 0x00, 0, 0xFF));
     f.finish();
   }
+  autonomy(top, c);
   {
     Section w = top.sub("watchdog");
     c.watchdog.stall_timeout = w.millis("stall_timeout_ms", milliseconds{200}, 40, 10000);

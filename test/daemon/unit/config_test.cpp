@@ -260,3 +260,47 @@ TEST_CASE("Config: driver and BMS actions, rolling count tolerance") {
   CHECK_THAT(error_of(kMinimal + "vehicle:\n  rolling_count_max_step: 0\n"),
              Contains("vehicle.rolling_count_max_step: 0 is out of range [1, 16]"));
 }
+
+TEST_CASE("Config: autonomy is off by default; enabled, its switch is a control of its own") {
+  using bridge::human::RcSwitch;
+  const DaemonConfig d = parse_config(kMinimal, "t.yaml");
+  CHECK_FALSE(d.supervisor.autonomy_enabled);
+  CHECK(d.supervisor.planner_timeout == std::chrono::milliseconds{250});
+  CHECK(d.human.rc.autonomy_switch == RcSwitch::kNone);  // off: nothing mapped
+  CHECK(d.human.gamepad_autonomy_button == -1);
+  CHECK(d.supervisor.unknown_terrain_cap_mps == 0.5);
+  const DaemonConfig c = parse_config(kMinimal +
+                                          "autonomy:\n  enabled: true\n  planner_timeout_ms: 300\n"
+                                          "degradation:\n  unknown_terrain_cap_mps: 0.9\n",
+                                      "t.yaml");
+  CHECK(c.supervisor.autonomy_enabled);
+  CHECK(c.supervisor.planner_timeout == std::chrono::milliseconds{300});
+  CHECK(c.human.rc.autonomy_switch == RcSwitch::kSwd);
+  CHECK(c.human.rc.autonomy_position == bridge::hunter::SwitchPos::kDown);
+  CHECK(c.human.gamepad_autonomy_button == 5);
+  CHECK(c.supervisor.unknown_terrain_cap_mps == 0.9);
+  const DaemonConfig b = parse_config(
+      kMinimal + "autonomy:\n  enabled: true\n  rc_switch: swb\n  rc_position: up\n", "t.yaml");
+  CHECK(b.human.rc.autonomy_switch == RcSwitch::kSwb);
+  CHECK(b.human.rc.autonomy_position == bridge::hunter::SwitchPos::kUp);
+  const std::string on = kMinimal + "autonomy:\n  enabled: true\n";
+  CHECK_THAT(error_of(on + "  rc_switch: swa\n"),
+             Contains("autonomy.rc_switch: is the engage switch"));
+  CHECK_THAT(error_of(on + "  rc_switch: swc\n"),
+             Contains("autonomy.rc_switch: is the speed range switch"));
+  CHECK_THAT(error_of(on + "  rc_switch: none\n"),
+             Contains("autonomy.rc_switch: none: RC has no autonomy switch"));
+  CHECK_THAT(error_of(on + "fault_clear:\n  rc_switch: swd\n"),
+             Contains("autonomy.rc_switch: is the fault-clear switch"));
+  // Off, the same switch may serve the fault-clear gesture.
+  CHECK_NOTHROW(parse_config(kMinimal + "fault_clear:\n  rc_switch: swd\n", "t.yaml"));
+  CHECK_THAT(error_of(on, {"human.source=gamepad", "autonomy.gamepad_button=-1"}),
+             Contains("autonomy.gamepad_button: -1: the gamepad has no autonomy button"));
+  CHECK_THAT(error_of(on, {"human.source=gamepad", "autonomy.gamepad_button=4"}),
+             Contains("autonomy.gamepad_button: is the deadman button"));
+  CHECK_NOTHROW(parse_config(on, "t.yaml", {"human.source=gamepad"}));
+  CHECK_THAT(error_of(on, {"human.source=lcm", "auth.key_file=/k"}),
+             Contains("autonomy.enabled: human.source lcm: teleop_cmd_t has no autonomy switch"));
+  CHECK_THAT(error_of(on + "  planner_timeout_ms: 5\n"),
+             Contains("autonomy.planner_timeout_ms: 5 is out of range"));
+}

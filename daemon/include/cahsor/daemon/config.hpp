@@ -44,7 +44,8 @@ struct HumanConfig {
   Duration gamepad_republish{std::chrono::milliseconds{20}};
   std::string lcm_channel = "CAHSOR_TELEOP";
   double lcm_max_speed_mps = 1.5;
-  bridge::human::RcMapping rc;
+  bridge::human::RcMapping rc;      // rc.autonomy_*: from autonomy.rc_switch / rc_position
+  int gamepad_autonomy_button = 5;  // autonomy.gamepad_button; -1: none (autonomy off)
 };
 
 // Operator messages on LCM (teleop, fault clear) are authenticated: HMAC-SHA256 with the key in
