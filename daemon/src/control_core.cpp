@@ -6,6 +6,18 @@ namespace cahsor::daemon {
 
 namespace hunter = bridge::hunter;
 
+namespace {
+
+// The planner's command as a request: it asks to drive while it has a waypoint to go to.
+CommandRequest plan_request(const PlanCommand& p) {
+  return CommandRequest{.source = CommandSource::kPlanner,
+                        .stamp = p.stamp,
+                        .command = Command{p.speed_mps, p.steer_rad},
+                        .engage = p.waypoint >= 0 && !p.course_done};
+}
+
+}  // namespace
+
 ControlCore::ControlCore(const SupervisorConfig& cfg, bridge::CanPort& port, Channels& ch)
     : sup_(cfg), tx_check_(cfg), port_(port), ch_(ch) {}
 
@@ -45,7 +57,10 @@ SupervisorInputs ControlCore::read_inputs(MonoTime now) {
   in.now = now;
   if (ch_.human.read(human_) == ch_.human.kContended) ++counters_.mailbox_contended;
   if (ch_.vehicle.read(vehicle_) == ch_.vehicle.kContended) ++counters_.mailbox_contended;
-  in.human = human_;
+  if (ch_.plan.read(plan_) == ch_.plan.kContended) ++counters_.mailbox_contended;
+  in.human = human_request(human_);
+  in.autonomy_switch = human_.autonomy;
+  in.planner = plan_request(plan_);
   in.vehicle = vehicle_;
   auto t_of = [](const std::atomic<std::int64_t>& a) {
     const std::int64_t ns = a.load(std::memory_order_acquire);
@@ -109,7 +124,7 @@ MonoTime ControlCore::tick(MonoTime now, const Clock& clock) {
   rec_.t = now;
   rec_.tick = tick_;
   rec_.result = r;
-  rec_.human = in.human;
+  rec_.human = human_;
   rec_.vehicle = in.vehicle;
   rec_.state_since = sup_.state_since();
   rec_.transitions = sup_.transitions();

@@ -52,6 +52,7 @@ void to_lcm(const TickRecord& r, const std::string& filter_name, filtered_comman
   o.tick = static_cast<std::int64_t>(r.tick);
   o.state = static_cast<std::int8_t>(t.state);
   o.filter_name = filter_name;
+  o.command_source = static_cast<std::int8_t>(t.source);
   o.human_t_ns = ns_or_zero(r.human.stamp);
   o.human_speed_mps = r.human.speed_mps;
   o.human_steering_rad = r.human.steer_rad;
@@ -83,6 +84,8 @@ void to_lcm(const TickRecord& r, supervisor_state_t& o) {
   o.speed_cap_mps = t.speed_cap_mps;
   o.can_enabled = r.can_enabled;
   o.engaged = t.state == State::kActive || t.state == State::kDegraded;
+  o.command_source = static_cast<std::int8_t>(t.source);
+  o.autonomous = t.autonomous;
   o.active.clear();
   for (const Reason& a : t.active)
     o.active.push_back(to_lcm(a));
@@ -256,7 +259,8 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
       }
     }
     // Events of the tick, each as its own supervisor message with its reason.
-    for (const Reason* e : {&r.result.fault_clear, &r.result.engage_refused, &r.tx_refused}) {
+    for (const Reason* e :
+         {&r.result.fault_clear, &r.result.engage_refused, &r.result.autonomy, &r.tx_refused}) {
       if (e->code == ReasonCode::kNone) continue;
       to_lcm(r, ss);
       ss.reason = to_lcm(*e);

@@ -54,6 +54,7 @@ class ControlCore {
   // Last good topic values: a read that gives up keeps them.
   HumanCommand human_{};
   VehicleFeedback vehicle_{};
+  PlanCommand plan_{};
   std::uint64_t tick_ = 0;
   std::uint64_t fault_clear_lcm_seen_ = 0, fault_clear_rc_seen_ = 0;  // request mailbox versions
   TickRecord rec_{};  // reused: a TickRecord is large
