@@ -132,6 +132,7 @@ void to_lcm(const HumanCommand& h, human_command_t& o) {
   o.speed_mps = h.speed_mps;
   o.steering_rad = h.steer_rad;
   o.engage = h.enabled;
+  o.autonomy = h.autonomy;
 }
 
 void to_lcm(const bridge::imu::ImuSample& s, imu_sample_t& o) {

@@ -92,9 +92,10 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
                              cahsor::human_command_t m{};
                              if (!decode(d, n, m)) return false;
                              std::snprintf(b, sizeof b,
-                                           "seq=%lld source=%d speed=%.3f steer=%.3f engage=%d",
+                                           "seq=%lld source=%d speed=%.3f steer=%.3f engage=%d "
+                                           "autonomy=%d",
                                            static_cast<long long>(m.seq), m.source, m.speed_mps,
-                                           m.steering_rad, m.engage);
+                                           m.steering_rad, m.engage, m.autonomy);
                              o = b;
                              return true;
                            }};
