@@ -14,6 +14,7 @@
 #include <cahsor/human_command_t.hpp>
 #include <cahsor/image_t.hpp>
 #include <cahsor/perception_t.hpp>
+#include <cahsor/reason_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
 #include <cahsor/vehicle_state_t.hpp>
@@ -32,6 +33,7 @@
 
 using namespace cahsor;
 using namespace cahsor::itest;
+using R = cahsor::reason_t;  // reason codes by name: their numbers are not part of a test
 namespace hunter = cahsor::bridge::hunter;
 
 namespace {
@@ -227,8 +229,8 @@ TEST_CASE("cahsord is silent until healthy then sends 0x421 once and 0x111 at 50
     CHECK(sp == 0.0);  // not engaged: hold still
   CHECK(r.finish() == 0);
   const auto ts = r.transitions();
-  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_WAITING_FOR_SENSORS, 40));
-  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_READY, 41));
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_WAITING_FOR_SENSORS, R::BOOTED));
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_READY, R::SENSORS_OK));
 
   // The 50 Hz claim, from the daemon's own accounting (no wall-clock comparison): from the first
   // 0x111 on, every control tick wrote exactly one (motion frames = ticks since it), and the
@@ -297,9 +299,9 @@ TEST_CASE("cahsord stops under control when RC input goes stale") {
   CHECK(r.last_speed() == 0.0);
   CHECK(r.finish() == 0);
   const auto ts = r.transitions();
-  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_ACTIVE, 42));
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_ACTIVE, R::ENGAGE_EDGE));
   CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_CONTROLLED_STOP, 20));
-  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_READY, 44));
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_READY, R::STOP_COMPLETE));
 }
 
 TEST_CASE("cahsord stops and reports on vehicle fault bits and re-engages only on a new edge") {
@@ -325,7 +327,7 @@ TEST_CASE("cahsord stops and reports on vehicle fault bits and re-engages only o
     }
   }
   CHECK(reported);
-  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_WAITING_FOR_SENSORS, 45));
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_WAITING_FOR_SENSORS, R::RECOVERED));
 }
 
 // ---- the safety review's black-box behaviours (issue: safety core) ----
@@ -838,7 +840,7 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
   std::vector<cahsor::supervisor_state_t> ts;
   for (const auto& m : watch.decoded<cahsor::supervisor_state_t>("CAHSOR_SUPERVISOR"))
     if (m.reason.code != 0) ts.push_back(m);
-  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_ACTIVE, 42));
+  CHECK(has_transition(ts, cahsor::supervisor_state_t::STATE_ACTIVE, R::ENGAGE_EDGE));
   bool degraded = false, recovered = false;
   for (const auto& t : ts) {
     if (t.state == cahsor::supervisor_state_t::STATE_DEGRADED && t.reason.code == 23) {
@@ -846,7 +848,8 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
       CHECK(t.representation == cahsor::supervisor_state_t::REPR_I);
       CHECK(t.reason.text.find("camera frame stale") != std::string::npos);
     }
-    if (degraded && t.state == cahsor::supervisor_state_t::STATE_ACTIVE && t.reason.code == 45)
+    if (degraded && t.state == cahsor::supervisor_state_t::STATE_ACTIVE &&
+        t.reason.code == R::RECOVERED)
       recovered = true;
   }
   CHECK(degraded);
@@ -1029,20 +1032,20 @@ TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator 
   // The published story, in order: refused (driving) -> FAULT -> sent -> done -> WAITING
   // (recovered) -> READY; then sent (RC) -> failed -> sent -> done.
   const auto ts = r.transitions();
-  const std::size_t refused = reason_index(ts, 48);
+  const std::size_t refused = reason_index(ts, R::FAULT_CLEAR_REFUSED);
   const std::size_t fault = reason_index(ts, 25, refused);
-  const std::size_t sent = reason_index(ts, 47, fault);
-  const std::size_t done = reason_index(ts, 50, sent);
-  const std::size_t waiting = reason_index(ts, 45, done);
-  const std::size_t ready = reason_index(ts, 41, waiting);
+  const std::size_t sent = reason_index(ts, R::FAULT_CLEAR_SENT, fault);
+  const std::size_t done = reason_index(ts, R::FAULT_CLEAR_DONE, sent);
+  const std::size_t waiting = reason_index(ts, R::RECOVERED, done);
+  const std::size_t ready = reason_index(ts, R::SENSORS_OK, waiting);
   CHECK(ready < ts.size());
   CHECK(ts[sent].reason.text.find("fault clear (LCM)") != std::string::npos);
   CHECK(ts[sent].state == cahsor::supervisor_state_t::STATE_FAULT);
   CHECK(ts[waiting].state == cahsor::supervisor_state_t::STATE_WAITING_FOR_SENSORS);
-  const std::size_t sent_rc = reason_index(ts, 47, ready);
-  const std::size_t failed = reason_index(ts, 49, sent_rc);
-  const std::size_t sent_rc2 = reason_index(ts, 47, failed);
-  const std::size_t done2 = reason_index(ts, 50, sent_rc2);
+  const std::size_t sent_rc = reason_index(ts, R::FAULT_CLEAR_SENT, ready);
+  const std::size_t failed = reason_index(ts, R::FAULT_CLEAR_FAILED, sent_rc);
+  const std::size_t sent_rc2 = reason_index(ts, R::FAULT_CLEAR_SENT, failed);
+  const std::size_t done2 = reason_index(ts, R::FAULT_CLEAR_DONE, sent_rc2);
   CHECK(done2 < ts.size());
   if (sent_rc < ts.size())
     CHECK(ts[sent_rc].reason.text.find("fault clear (RC)") != std::string::npos);

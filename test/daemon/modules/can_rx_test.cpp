@@ -186,3 +186,24 @@ TEST_CASE("CanRx: bus events update the bus state") {
   b.rx->step(0ms);
   CHECK(b.vehicle().bus_state == bridge::BusState::kErrorActive);
 }
+
+TEST_CASE("CanRx: the RC's autonomy switch (SWD) reaches the human topic beside the deadman") {
+  Bench b;
+  hunter::RcState s = b.rc(1);
+  s.swd = hunter::SwitchPos::kDown;
+  b.feed(s);
+  CHECK(b.human().autonomy);
+  CHECK(b.human().enabled);
+  s.swd = hunter::SwitchPos::kUp;
+  s.count = 2;
+  b.feed(s);
+  CHECK_FALSE(b.human().autonomy);
+  // Mapped off (autonomy.enabled false): SWD means nothing.
+  CanRxConfig off;
+  off.rc.autonomy_switch = bridge::human::RcSwitch::kNone;
+  Bench o(off);
+  s.swd = hunter::SwitchPos::kDown;
+  s.count = 3;
+  o.feed(s);
+  CHECK_FALSE(o.human().autonomy);
+}

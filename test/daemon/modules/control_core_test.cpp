@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <chrono>
+#include <string>
 #include <variant>
 
 #include "cahsor/bridge/can/hunter_codec.hpp"
@@ -33,12 +34,14 @@ struct Bench {
   test::FakeCanPort port;
   Channels ch;
   ManualClock clock;
-  ControlCore core{config(), port, ch};
+  ControlCore core;
   VehicleFeedback v;
   HumanCommand h;
-  std::size_t seen = 0;  // frames of port.sent already applied to the vehicle
+  PlanCommand plan;
+  bool plan_live = false;  // the planner writes ch.plan every tick
+  std::size_t seen = 0;    // frames of port.sent already applied to the vehicle
   bool follow = true;
-  Bench() {
+  explicit Bench(const SupervisorConfig& c = config()) : core(c, port, ch) {
     v.control_mode = hunter::ControlMode::kStandby;
     h.enabled = false;
   }
@@ -47,6 +50,11 @@ struct Bench {
     v.motion_t = v.system_t = h.stamp = clock.now();
     ch.vehicle.write(v);
     ch.human.write(h);
+    if (plan_live) {
+      plan.stamp = clock.now();
+      ++plan.seq;
+      ch.plan.write(plan);
+    }
     core.tick(clock.now(), clock);
     for (; seen < port.sent.size(); ++seen) {
       const auto d = hunter::HunterCodec::decode_frame(port.sent[seen]);
@@ -172,3 +180,100 @@ TEST_CASE("Defect 9: a topic read that meets a write in flight keeps the last go
   CHECK(b.core.counters().mailbox_contended == 6);
 }
 #endif
+
+namespace {
+// The newest tick record the control core handed to telemetry.
+TickRecord newest(Channels& ch) {
+  TickRecord r, last;
+  while (ch.ticks_ring.try_pop(r))
+    last = r;
+  return last;
+}
+double last_speed(const test::FakeCanPort& port) {
+  const auto d = hunter::HunterCodec::decode_frame(port.sent.back());
+  return std::get<hunter::MotionCommand>(*d.message).speed_mps;
+}
+}  // namespace
+
+TEST_CASE("ControlCore: the planner's plan drives once autonomy is engaged; a stick takes over") {
+  SupervisorConfig c = config();
+  c.autonomy_enabled = true;
+  Bench b(c);
+  b.plan.speed_mps = 1.0;
+  b.plan.waypoint = 0;
+  b.plan_live = true;
+  b.to_active(0.0);
+  CHECK(newest(b.ch).result.source == CommandSource::kHuman);
+  CHECK(last_speed(b.port) == 0.0);  // the planner's 1 m/s is not used
+  // The autonomy switch, released then pressed, in the human topic.
+  b.h.autonomy = false;
+  b.tick();
+  b.h.autonomy = true;
+  b.tick();
+  REQUIRE(b.core.supervisor().autonomous());
+  b.ticks(30);
+  TickRecord r = newest(b.ch);
+  CHECK(r.result.source == CommandSource::kPlanner);
+  CHECK(r.result.autonomous);
+  CHECK(r.human.autonomy);
+  CHECK(last_speed(b.port) == Approx(1.0).margin(0.001));
+  CHECK(b.core.counters().tx_refused == 0);  // the planner's frames pass the final check
+  // A stick beyond the deadband: the human's command from this tick.
+  b.h.speed_mps = 0.4;
+  b.tick();
+  r = newest(b.ch);
+  CHECK_FALSE(r.result.autonomous);
+  CHECK(r.result.source == CommandSource::kHuman);
+  CHECK(r.result.autonomy.code == ReasonCode::kHumanTakeover);
+  b.ticks(30);
+  CHECK(last_speed(b.port) == Approx(0.4).margin(0.001));
+}
+
+TEST_CASE("ControlCore: a planner that stops writing ch.plan stops the vehicle (PLANNER_STALE)") {
+  SupervisorConfig c = config();
+  c.autonomy_enabled = true;
+  c.planner_timeout = 100ms;
+  Bench b(c);
+  b.plan.speed_mps = 1.0;
+  b.plan.waypoint = 2;
+  b.plan_live = true;
+  b.to_active(0.0);
+  b.h.autonomy = false;
+  b.tick();
+  b.h.autonomy = true;
+  b.ticks(31);
+  REQUIRE(b.core.supervisor().autonomous());
+  b.plan_live = false;
+  b.ticks(6);  // 120 ms > 100 ms
+  CHECK(b.state() == State::kControlledStop);
+  CHECK(b.core.supervisor().last_transition().code == ReasonCode::kPlannerStale);
+  b.ticks(30);
+  CHECK(last_speed(b.port) == 0.0);
+  CHECK(b.core.counters().tx_refused == 0);
+}
+
+TEST_CASE("ControlCore: a plan at the end of its course never engages autonomy") {
+  SupervisorConfig c = config();
+  c.autonomy_enabled = true;
+  Bench b(c);
+  b.plan.speed_mps = 1.0;
+  b.plan.waypoint = 3;
+  b.plan.course_done = true;
+  b.plan_live = true;
+  b.to_active(0.0);
+  b.h.autonomy = false;
+  b.tick();
+  b.h.autonomy = true;
+  b.tick();
+  CHECK_FALSE(b.core.supervisor().autonomous());
+  CHECK_THAT(std::string(newest(b.ch).result.autonomy.view()),
+             Catch::Matchers::Contains("no course"));
+  // No waypoint at all, likewise.
+  b.plan.course_done = false;
+  b.plan.waypoint = -1;
+  b.h.autonomy = false;
+  b.tick();
+  b.h.autonomy = true;
+  b.tick();
+  CHECK_FALSE(b.core.supervisor().autonomous());
+}
