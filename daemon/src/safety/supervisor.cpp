@@ -492,9 +492,9 @@ void Supervisor::step_autonomy(const SupervisorInputs& in, TickResult& r) {
   if (autonomous_) {
     const bool stick = deflected(in.human.command);
     if (!stick && in.autonomy_switch) return;
+    // The latch was cleared when autonomy engaged: engaging again needs a new release -> press,
+    // and a switch released here is that release.
     autonomous_ = false;
-    // Engaging again needs a new release -> press; a switch released here is that release.
-    autonomy_latch_.clear();
     r.autonomy = stick ? Reason::make(ReasonCode::kHumanTakeover,
                                       "human takeover: stick at %.2f m/s, %.3f rad",
                                       in.human.command.speed_mps, in.human.command.steer_rad)
