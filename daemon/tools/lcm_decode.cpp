@@ -48,12 +48,11 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
         char b[512];
         cahsor::filtered_command_t m{};
         if (!decode(d, n, m)) return false;
-        std::snprintf(b, sizeof b,
-                      "tick=%lld state=%d src=%d human=%.3f/%.3f out=%.3f/%.3f sent=%d cap=%.2f",
-                      static_cast<long long>(m.tick), m.state, m.command_source, m.human_speed_mps,
-                      m.human_steering_rad, m.out_speed_mps, m.out_steering_rad, m.frame_sent,
-                      m.speed_cap_mps);
-        o = b + (" clamps=" + reasons(m.reasons));
+        std::snprintf(
+            b, sizeof b, "tick=%lld state=%d human=%.3f/%.3f out=%.3f/%.3f sent=%d cap=%.2f",
+            static_cast<long long>(m.tick), m.state, m.human_speed_mps, m.human_steering_rad,
+            m.out_speed_mps, m.out_steering_rad, m.frame_sent, m.speed_cap_mps);
+        o = b + (" clamps=" + reasons(m.reasons)) + " src=" + std::to_string(m.command_source);
         return true;
       }};
   p["CAHSOR_SUPERVISOR"] = {
@@ -63,11 +62,13 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
         if (!decode(d, n, m)) return false;
         std::snprintf(b, sizeof b,
                       "state=%d prev=%d transitions=%lld flags=0x%llx action=%d repr=%d cap=%.2f "
-                      "can=%d engaged=%d src=%d autonomous=%d",
+                      "can=%d engaged=%d",
                       m.state, m.previous_state, static_cast<long long>(m.transitions),
                       static_cast<unsigned long long>(m.flags), m.action, m.representation,
-                      m.speed_cap_mps, m.can_enabled, m.engaged, m.command_source, m.autonomous);
-        o = b + (" reason=" + reasons({m.reason}) + " active=" + reasons(m.active));
+                      m.speed_cap_mps, m.can_enabled, m.engaged);
+        o = b + (" reason=" + reasons({m.reason}) + " active=" + reasons(m.active)) +
+            " src=" + std::to_string(m.command_source) +
+            " autonomous=" + std::to_string(int{m.autonomous});
         return true;
       }};
   p["CAHSOR_VEHICLE_STATE"] = {
