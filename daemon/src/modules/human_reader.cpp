@@ -41,6 +41,7 @@ std::unique_ptr<HumanInput> open_human_input(const DaemonConfig& cfg,
     g.max_speed_mps = cfg.supervisor.limits.max_speed_fwd_mps;
     g.max_steer_rad = cfg.supervisor.limits.max_steer_rad;
     g.republish_period = cfg.human.gamepad_republish;
+    g.autonomy_button = cfg.human.gamepad_autonomy_button;  // -1 when autonomy is off
     return std::make_unique<GamepadInput>(g, clock);
   }
   if (cfg.human.source != HumanSource::kLcm) return nullptr;

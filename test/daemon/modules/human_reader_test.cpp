@@ -2,8 +2,15 @@
 // (control) and the human ring (telemetry); a poll without one changes nothing.
 #include <catch2/catch.hpp>
 
+#include <fcntl.h>
+#include <linux/joystick.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <chrono>
+#include <cstdlib>
 #include <deque>
+#include <string>
 
 #include "cahsor/daemon/human_reader.hpp"
 
@@ -60,4 +67,34 @@ TEST_CASE("open_human_input: none for the RC source (CAN rx writes the human top
   DaemonConfig cfg;
   cfg.human.source = HumanSource::kRc;
   CHECK(open_human_input(cfg, std::nullopt, 1, SteadyClock::instance()) == nullptr);
+}
+
+TEST_CASE("open_human_input: the gamepad maps the configured autonomy button") {
+  char dir[] = "/tmp/cahsor_hr_XXXXXX";
+  REQUIRE(::mkdtemp(dir) != nullptr);
+  const std::string path = std::string(dir) + "/js0";
+  REQUIRE(::mkfifo(path.c_str(), 0600) == 0);
+  DaemonConfig cfg;
+  cfg.human.source = HumanSource::kGamepad;
+  cfg.human.gamepad_device = path;
+  cfg.human.gamepad_autonomy_button = 7;  // autonomy.gamepad_button
+  const auto in = open_human_input(cfg, std::nullopt, 1, SteadyClock::instance());
+  REQUIRE(in != nullptr);
+  CHECK_FALSE(in->poll(0));  // opens the FIFO
+  const int w = ::open(path.c_str(), O_WRONLY | O_NONBLOCK);
+  REQUIRE(w >= 0);
+  js_event e{};
+  e.type = JS_EVENT_BUTTON;
+  e.number = 7;
+  e.value = 1;
+  REQUIRE(::write(w, &e, sizeof e) == static_cast<ssize_t>(sizeof e));
+  std::optional<HumanCommand> c;
+  for (int i = 0; i < 200 && !c; ++i)
+    c = in->poll(20);
+  REQUIRE(c);
+  CHECK(c->autonomy);
+  CHECK_FALSE(c->enabled);
+  ::close(w);
+  ::unlink(path.c_str());
+  ::rmdir(dir);
 }
