@@ -55,7 +55,7 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
             b, sizeof b, "tick=%lld state=%d human=%.3f/%.3f out=%.3f/%.3f sent=%d cap=%.2f",
             static_cast<long long>(m.tick), m.state, m.human_speed_mps, m.human_steering_rad,
             m.out_speed_mps, m.out_steering_rad, m.frame_sent, m.speed_cap_mps);
-        o = b + (" clamps=" + reasons(m.reasons));
+        o = b + (" clamps=" + reasons(m.reasons)) + " src=" + std::to_string(m.command_source);
         return true;
       }};
   p["CAHSOR_SUPERVISOR"] = {
@@ -69,7 +69,9 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
                       m.state, m.previous_state, static_cast<long long>(m.transitions),
                       static_cast<unsigned long long>(m.flags), m.action, m.representation,
                       m.speed_cap_mps, m.can_enabled, m.engaged);
-        o = b + (" reason=" + reasons({m.reason}) + " active=" + reasons(m.active));
+        o = b + (" reason=" + reasons({m.reason}) + " active=" + reasons(m.active)) +
+            " src=" + std::to_string(m.command_source) +
+            " autonomous=" + std::to_string(int{m.autonomous});
         return true;
       }};
   p["CAHSOR_VEHICLE_STATE"] = {
@@ -94,9 +96,10 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
                              cahsor::human_command_t m{};
                              if (!decode(d, n, m)) return false;
                              std::snprintf(b, sizeof b,
-                                           "seq=%lld source=%d speed=%.3f steer=%.3f engage=%d",
+                                           "seq=%lld source=%d speed=%.3f steer=%.3f engage=%d "
+                                           "autonomy=%d",
                                            static_cast<long long>(m.seq), m.source, m.speed_mps,
-                                           m.steering_rad, m.engage);
+                                           m.steering_rad, m.engage, m.autonomy);
                              o = b;
                              return true;
                            }};

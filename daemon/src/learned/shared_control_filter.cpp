@@ -175,7 +175,7 @@ bool SharedControlFilter::predictions_finite(int first, int n, const char* rname
   for (int i = 3 * first; i < 3 * (first + n); ++i) {
     if (!std::isfinite(pred_[static_cast<std::size_t>(i)])) {
       pass(desired, FilterOutcome::kFault,
-           Reason::make(ReasonCode::kFilterFault, "%s heads: non-finite %s, candidate %d", rname,
+           Reason::make(ReasonCode::kFilterModelFault, "%s heads: non-finite %s, candidate %d", rname,
                         kHeadNames[i % 3], i / 3),
            true, &reasons);
       return false;
@@ -245,7 +245,7 @@ Command SharedControlFilter::filter(const Command& desired, const FilterContext&
   decision_.novelty_threshold = cfg_.novelty_thresholds[models::index_of(set)];
   if (!std::isfinite(novelty)) {
     return pass(desired, FilterOutcome::kFault,
-                Reason::make(ReasonCode::kFilterFault, "%s novelty not finite", rname), true,
+                Reason::make(ReasonCode::kFilterModelFault, "%s novelty not finite", rname), true,
                 &reasons);
   }
   decision_.novelty_high = novelty > decision_.novelty_threshold;
@@ -268,7 +268,7 @@ Command SharedControlFilter::filter(const Command& desired, const FilterContext&
   if (st.ok()) st = engine_.set_history(history_, fixed_);
   if (!st.ok()) {
     return pass(desired, FilterOutcome::kFault,
-                Reason::make(ReasonCode::kFilterFault, "%s heads: %s (index %d)", rname, st.what(),
+                Reason::make(ReasonCode::kFilterModelFault, "%s heads: %s (index %d)", rname, st.what(),
                              st.index),
                 true, &reasons);
   }

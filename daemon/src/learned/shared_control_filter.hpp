@@ -30,7 +30,7 @@
 //    has no trained heads for it: passed through (kFilterBypass), and fault() set so the
 //    supervisor applies its envelope-only cap;
 //  - a model error (QueryStatus) or a non-finite prediction or novelty: passed through
-//    (kFilterFault), fault() set.
+//    (kFilterModelFault), fault() set.
 // Novelty of the representation in force above its threshold sets novelty_high() (the
 // supervisor's unknown-terrain cap); the filter still filters.
 //

@@ -41,8 +41,8 @@ const char* to_string(ReasonCode c) {
       return "filter_no_feasible";
     case ReasonCode::kFilterBypass:
       return "filter_bypass";
-    case ReasonCode::kFilterFault:
-      return "filter_fault";
+    case ReasonCode::kFilterModelFault:
+      return "filter_model_fault";
     case ReasonCode::kHumanStale:
       return "human_stale";
     case ReasonCode::kImuStale:
@@ -79,6 +79,12 @@ const char* to_string(ReasonCode c) {
       return "can_tx_blocked";
     case ReasonCode::kTxRefused:
       return "tx_refused";
+    case ReasonCode::kFilterFault:
+      return "filter_fault";
+    case ReasonCode::kUnknownTerrain:
+      return "unknown_terrain";
+    case ReasonCode::kPlannerStale:
+      return "planner_stale";
     case ReasonCode::kBooted:
       return "booted";
     case ReasonCode::kSensorsOk:
@@ -103,6 +109,12 @@ const char* to_string(ReasonCode c) {
       return "fault_clear_done";
     case ReasonCode::kEngageRefused:
       return "engage_refused";
+    case ReasonCode::kAutonomyEngaged:
+      return "autonomy_engaged";
+    case ReasonCode::kAutonomyRefused:
+      return "autonomy_refused";
+    case ReasonCode::kHumanTakeover:
+      return "human_takeover";
   }
   return "?";
 }

@@ -283,8 +283,8 @@ TEST_CASE("SharedControlFilter: each representation kind reads its half of psi",
   vs.ctx.representation = Representation::kI;
   CHECK(vs.run(u) == u);
   CHECK(vs.f.decision().outcome == FilterOutcome::kFault);
-  CHECK(vs.f.fault().code == ReasonCode::kFilterFault);
-  CHECK(vs.reasons.contains(ReasonCode::kFilterFault));
+  CHECK(vs.f.fault().code == ReasonCode::kFilterModelFault);
+  CHECK(vs.reasons.contains(ReasonCode::kFilterModelFault));
   vs.ctx.representation = Representation::kVsi;
   CHECK(vs.run(u) == u);
   CHECK(vs.f.decision().outcome == FilterOutcome::kFault);
@@ -309,7 +309,7 @@ TEST_CASE("SharedControlFilter: each representation kind reads its half of psi",
   Rig nov(path, config(kLoose, kLoose, kLoose));
   nov.rep.novelty_vsi = std::numeric_limits<float>::quiet_NaN();
   CHECK(nov.run(u) == u);
-  CHECK(nov.f.fault().code == ReasonCode::kFilterFault);
+  CHECK(nov.f.fault().code == ReasonCode::kFilterModelFault);
 }
 
 TEST_CASE("SharedControlFilter: no representation, stale or absent data pass through", "[filter]") {
