@@ -219,9 +219,11 @@ Command SharedControlFilter::filter(const Command& desired, const FilterContext&
                 Reason::make(ReasonCode::kFilterBypass, "no representation data (%s)", rname), true,
                 &reasons);
   }
+  // ψVS is as old as the pose it was predicted from (vs_t), not as its frame: the footprint at
+  // t + Δ is legitimately cut from a frame up to a few seconds older (representation.hpp).
   const bool need_vs = set != models::HeadSet::kI, need_i = set != models::HeadSet::kVs;
-  const MonoTime stamp = need_vs && need_i ? std::min(rd->vs_stamp, rd->i_stamp)
-                         : need_vs         ? rd->vs_stamp
+  const MonoTime stamp = need_vs && need_i ? std::min(rd->vs_t, rd->i_stamp)
+                         : need_vs         ? rd->vs_t
                                            : rd->i_stamp;
   decision_.representation_seq = rd->seq;
   decision_.representation_stamp = stamp;

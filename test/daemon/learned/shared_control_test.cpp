@@ -61,7 +61,7 @@ RepresentationTopic representation(MonoTime now, unsigned seed) {
     for (int i = 0; i < m::kRep; ++i)
       p[i] *= inv;
   }
-  r.vs_stamp = r.i_stamp = now - std::chrono::milliseconds{20};
+  r.vs_stamp = r.vs_t = r.i_stamp = now - std::chrono::milliseconds{20};
   r.seq = 7;
   r.novelty_vs = r.novelty_vsi = 30.0f;
   r.novelty_i = 15.0f;
@@ -337,7 +337,12 @@ TEST_CASE("SharedControlFilter: no representation, stale or absent data pass thr
   CHECK(r.f.decision().outcome == FilterOutcome::kNoFeasible);
   CHECK(r.f.fault().code == ReasonCode::kNone);
 
-  r.ctx.now = r.rep.vs_stamp + std::chrono::milliseconds{501};  // older than max_age
+  // A fresh prediction's ψVS cut from an older frame is fresh: the footprint at t + Δ is seen in
+  // frames up to seconds before t; ψVS is as old as t (vs_t), not as its frame.
+  r.rep.vs_stamp = r.rep.vs_t - std::chrono::milliseconds{1500};
+  r.run(u);
+  CHECK(r.f.fault().code == ReasonCode::kNone);
+  r.ctx.now = r.rep.vs_t + std::chrono::milliseconds{501};  // older than max_age
   CHECK(r.run(u) == u);
   CHECK(r.f.decision().outcome == FilterOutcome::kBypass);
   CHECK_THAT(std::string(r.f.fault().view()), Catch::Matchers::Contains("stale"));
