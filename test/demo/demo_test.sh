@@ -11,6 +11,7 @@ src=$1 bin=$2 out=$3
 /usr/bin/python3 "$(dirname "$0")/check_summary.py" "$out"
 
 log=$out/envelope/run/telemetry.lcmlog
+rm -rf "$out/dataset"
 if "$bin/daemon/cahsor-lcm-decode" "$log" --summary | grep -q CAHSOR_SIM_TRUTH; then
   echo "demo_test: $log carries the simulator's truth; it should be cahsord's recording only"
   exit 1
