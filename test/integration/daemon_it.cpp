@@ -17,8 +17,8 @@
 #include <cahsor/image_t.hpp>
 #include <cahsor/perception_t.hpp>
 #include <cahsor/pose_t.hpp>
-#include <cahsor/representation_t.hpp>
 #include <cahsor/reason_t.hpp>
+#include <cahsor/representation_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
 #include <cahsor/vehicle_state_t.hpp>

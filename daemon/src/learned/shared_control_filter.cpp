@@ -175,8 +175,8 @@ bool SharedControlFilter::predictions_finite(int first, int n, const char* rname
   for (int i = 3 * first; i < 3 * (first + n); ++i) {
     if (!std::isfinite(pred_[static_cast<std::size_t>(i)])) {
       pass(desired, FilterOutcome::kFault,
-           Reason::make(ReasonCode::kFilterModelFault, "%s heads: non-finite %s, candidate %d", rname,
-                        kHeadNames[i % 3], i / 3),
+           Reason::make(ReasonCode::kFilterModelFault, "%s heads: non-finite %s, candidate %d",
+                        rname, kHeadNames[i % 3], i / 3),
            true, &reasons);
       return false;
     }
@@ -270,8 +270,8 @@ Command SharedControlFilter::filter(const Command& desired, const FilterContext&
   if (st.ok()) st = engine_.set_history(history_, fixed_);
   if (!st.ok()) {
     return pass(desired, FilterOutcome::kFault,
-                Reason::make(ReasonCode::kFilterModelFault, "%s heads: %s (index %d)", rname, st.what(),
-                             st.index),
+                Reason::make(ReasonCode::kFilterModelFault, "%s heads: %s (index %d)", rname,
+                             st.what(), st.index),
                 true, &reasons);
   }
   // The human's command first: when it is feasible it is the argmin (distance 0), and the tick
