@@ -1139,6 +1139,9 @@ TEST_CASE("cahsord clears a latched vehicle fault with 0x441 on a safe operator 
   const MonoTime swd_up = SteadyClock::instance().now();
   REQUIRE(
       eventually([&] { return rc_swd_seen(watch, batches, swd_up, hunter::SwitchPos::kUp); }, 30s));
+  // An operator's second gesture: at least kFaultClearMinInterval after the last 0x441 (a sooner
+  // one is refused with its reason, FaultClearProtocol).
+  std::this_thread::sleep_for(150ms);
   r.peer.rc_swd_down = true;  // second gesture, cause gone
   REQUIRE(eventually([&] { return r.peer.count(hunter::kIdFaultClear) == 3; }));
   REQUIRE(eventually([&] {  // the vehicle's answer (its next 0x211) to the third one

@@ -14,7 +14,6 @@ namespace hunter = bridge::hunter;
 namespace {
 
 constexpr double kQuantum = 0.001;  // one count of 0x111's speed (m/s) and steering (rad)
-constexpr Duration kMinFaultClearInterval = std::chrono::milliseconds{100};
 
 bool never(MonoTime t) {
   return t == MonoTime{};
@@ -170,7 +169,7 @@ Reason TxCheck::check_fault_clear(std::uint8_t code, const TxContext& ctx) const
   if (!facts(ctx).at_rest)
     return Reason::make(ReasonCode::kTxRefused,
                         "0x441 while the vehicle is not at measured standstill");
-  if (!never(last_fault_clear_) && ctx.now - last_fault_clear_ < kMinFaultClearInterval)
+  if (!never(last_fault_clear_) && ctx.now - last_fault_clear_ < kFaultClearMinInterval)
     return Reason::make(
         ReasonCode::kTxRefused, "0x441 again after %.0f ms",
         std::chrono::duration<double, std::milli>(ctx.now - last_fault_clear_).count());

@@ -82,6 +82,9 @@ Reason FaultClearProtocol::judge(const FaultClearView& view) const {
   if (pending_ && view.now - sent_ < cfg_.retry)
     return Reason::make(c, "the previous fault clear (%.0f ms ago) has no answer yet",
                         ms(view.now - sent_));
+  if (sent_ != MonoTime{} && view.now - sent_ < kFaultClearMinInterval)
+    return Reason::make(c, "the previous fault clear was %.0f ms ago (%.0f ms apart at least)",
+                        ms(view.now - sent_), ms(kFaultClearMinInterval));
   if (!view.feedback_fresh) return Reason::make(c, "vehicle feedback is not fresh");
   if (!view.stopped)
     return Reason::make(c, "vehicle moving (%.3f m/s, command %.3f m/s)", view.measured_mps,

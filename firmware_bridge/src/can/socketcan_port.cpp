@@ -163,10 +163,13 @@ std::optional<ReceivedFrame> SocketCanPort::receive(Duration timeout) {
       rx.frame.can_id = cf.can_id;
       rx.frame.dlc = cf.len;
       std::memcpy(rx.frame.data.data(), cf.data, sizeof cf.data);
+      // The realtime clock is read before the monotonic one: a preemption between the two reads
+      // then makes the frame's age look shorter (its time later, still before this call
+      // returns), never longer (a time before the frame was sent).
+      timespec real_now{};
+      if (kernel_ts) ::clock_gettime(CLOCK_REALTIME, &real_now);
       rx.rx_time = std::chrono::steady_clock::now();
       if (kernel_ts) {
-        timespec real_now{};
-        ::clock_gettime(CLOCK_REALTIME, &real_now);
         const KernelStamp k = kernel_to_monotonic(*kernel_ts, real_now, rx.rx_time);
         rx.rx_time = k.t;
         if (k.kind == StampKind::kOld) m.st.rx_old_stamps.fetch_add(1, std::memory_order_relaxed);

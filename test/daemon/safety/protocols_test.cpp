@@ -133,6 +133,25 @@ TEST_CASE("FaultClearProtocol: one at a time until answered or the retry passed"
   CHECK(b.event.code == ReasonCode::kNone);
 }
 
+TEST_CASE("FaultClearProtocol: an answered clear is not followed by another within 100 ms") {
+  // The final check refuses two 0x441 closer than kFaultClearMinInterval; the protocol must not
+  // ask for one (it would become a TX_REFUSED fault instead of a refused request).
+  ClearBench b;
+  REQUIRE(b.ask());
+  b.p.on_sent(b.view.now);
+  b.v.system_t = b.view.now + 20ms;  // answered quickly, the cause still there
+  b.view.now += 20ms;
+  CHECK_FALSE(b.ask(FaultClearSource::kNone));
+  CHECK(b.event.code == ReasonCode::kFaultClearFailed);
+  b.view.now += 79ms;  // 99 ms after the first
+  CHECK_FALSE(b.ask(FaultClearSource::kRc));
+  CHECK(b.event.view() ==
+        "fault clear (RC) refused: the previous fault clear was 99 ms ago (100 "
+        "ms apart at least)");
+  b.view.now += 1ms;  // exactly the spacing
+  CHECK(b.ask(FaultClearSource::kRc));
+}
+
 TEST_CASE("FaultClearProtocol: names of the sources") {
   CHECK(std::string(to_string(FaultClearSource::kNone)) == "none");
   CHECK(std::string(to_string(FaultClearSource::kLcm)) == "LCM");

@@ -68,6 +68,11 @@ class EnableProtocol {
 enum class FaultClearSource : std::uint8_t { kNone = 0, kLcm = 1, kRc = 2 };
 const char* to_string(FaultClearSource s);
 
+// The least spacing of two 0x441 frames. The final transmit check refuses a closer one
+// (tx_check.cpp), so the protocol withholds it first: an operator's request that comes sooner is
+// refused with its reason, never turned into a TX_REFUSED fault.
+inline constexpr Duration kFaultClearMinInterval = std::chrono::milliseconds{100};
+
 struct FaultClearConfig {
   Duration retry{std::chrono::seconds{1}};  // no second 0x441 sooner (no answer yet)
   std::uint8_t code = 0x00;                 // 0x441 B0: SE "all non-critical faults"
