@@ -16,9 +16,6 @@
 // the start of this run (independent FMAs in registers, best of many short tries, as
 // bench_models does) times the threads. The rollouts, the cache bookkeeping and the weighting
 // count as time but not as FLOP: they are the planner's overhead over its bound.
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
 #include <pthread.h>
 #include <sched.h>
 #include <time.h>
@@ -32,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "../../models/bench/flop_peak.hpp"
 #include "bench_util.hpp"
 #include "cahsor/daemon/config.hpp"
 #include "cahsor/daemon/perception.hpp"
@@ -44,70 +42,6 @@ using namespace cahsor::daemon;
 using namespace cahsor::daemon::planner;
 
 namespace {
-
-#if defined(__x86_64__)
-template <typename Body>
-double peak_of(Body body, double flop_per_iter) {
-  double best = 0.0;
-  for (int t = 0; t < 2000; ++t) {
-    const long iters = 50000;
-    const auto a = std::chrono::steady_clock::now();
-    body(iters);
-    const auto b = std::chrono::steady_clock::now();
-    best = std::max(best, flop_per_iter * static_cast<double>(iters) /
-                              std::chrono::duration<double>(b - a).count() / 1e9);
-  }
-  return best;
-}
-
-__attribute__((target("avx512f"))) void fma_loop_512(long iters) {
-  __m512 acc[12];
-  for (int i = 0; i < 12; ++i)
-    acc[i] = _mm512_set1_ps(1.0f + 1e-3f * static_cast<float>(i));
-  const __m512 m = _mm512_set1_ps(0.999999f), c = _mm512_set1_ps(1e-7f);
-  for (long k = 0; k < iters; ++k) {
-#pragma GCC unroll 12
-    for (int i = 0; i < 12; ++i)
-      acc[i] = _mm512_fmadd_ps(acc[i], m, c);
-  }
-  __m512 s = acc[0];
-  for (int i = 1; i < 12; ++i)
-    s = _mm512_add_ps(s, acc[i]);
-  alignas(64) float lanes[16];
-  _mm512_store_ps(lanes, s);
-  volatile float sink = lanes[0];
-  (void)sink;
-}
-
-__attribute__((target("avx2,fma"))) void fma_loop_256(long iters) {
-  __m256 acc[12];
-  for (int i = 0; i < 12; ++i)
-    acc[i] = _mm256_set1_ps(1.0f + 1e-3f * static_cast<float>(i));
-  const __m256 m = _mm256_set1_ps(0.999999f), c = _mm256_set1_ps(1e-7f);
-  for (long k = 0; k < iters; ++k) {
-#pragma GCC unroll 12
-    for (int i = 0; i < 12; ++i)
-      acc[i] = _mm256_fmadd_ps(acc[i], m, c);
-  }
-  __m256 s = acc[0];
-  for (int i = 1; i < 12; ++i)
-    s = _mm256_add_ps(s, acc[i]);
-  alignas(32) float lanes[8];
-  _mm256_store_ps(lanes, s);
-  volatile float sink = lanes[0];
-  (void)sink;
-}
-#endif
-
-double measured_peak(models::Isa isa) {
-#if defined(__x86_64__)
-  if (isa == models::Isa::kAvx2) return peak_of(fma_loop_256, 12.0 * 8 * 2);
-  if (models::isa_supported(models::Isa::kAvx512)) return peak_of(fma_loop_512, 12.0 * 16 * 2);
-#else
-  (void)isa;
-#endif
-  return 0.0;
-}
 
 // Useful multiply-adds (models/FORMAT.md §3; bench_models.cpp has the same figures).
 constexpr double kConvMacs = 8.0 * 27 * 4096 + 2 * 8.0 * 72 * 1024 + 16.0 * 72 * 1024 +
@@ -213,7 +147,7 @@ int main(int argc, char** argv) {
                     grid_geometry(to_calibration(cfg.camera.calibration), cfg.perception),
                     PlannerPorts{&pose, &patches, &plan}, clock);
 
-    const double peak = measured_peak(*isa);
+    const double peak = models::bench::measured_peak(*isa);
     const double period = 1.0 / cfg.planner.rate_hz;
     std::printf(
         "# cahsor planner bench: backend %s, %d threads, %d x %d rollouts, %.1f m/s, a frame "
