@@ -5,16 +5,23 @@
 # library stays baseline x86-64 / ARMv8-A and runs on any CPU of the family.
 file(GLOB _models_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 set(_isa_srcs "")
+# -O3 for the shipped kernels; -O1 in sanitizer and fuzzing trees, which test correctness, not
+# speed: the instrumented -O3 build of one backend takes ten times as long to compile (about
+# 150 s against 15 s for kernels_avx512.cpp under ASan + UBSan), the longest step of CI's build.
+set(_isa_opt "-O3")
+if(CAHSOR_SANITIZE OR CAHSOR_FUZZ)
+  set(_isa_opt "-O1")
+endif()
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   set(_avx2 ${CMAKE_CURRENT_SOURCE_DIR}/src/x86/kernels_avx2.cpp)
   set(_avx512 ${CMAKE_CURRENT_SOURCE_DIR}/src/x86/kernels_avx512.cpp)
-  set_source_files_properties(${_avx2} PROPERTIES COMPILE_OPTIONS "-O3;-mavx2;-mfma")
+  set_source_files_properties(${_avx2} PROPERTIES COMPILE_OPTIONS "${_isa_opt};-mavx2;-mfma")
   set_source_files_properties(${_avx512} PROPERTIES COMPILE_OPTIONS
-    "-O3;-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl;-mfma;-mavx2;-mprefer-vector-width=512")
+    "${_isa_opt};-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl;-mfma;-mavx2;-mprefer-vector-width=512")
   list(APPEND _isa_srcs ${_avx2} ${_avx512})
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
   set(_neon ${CMAKE_CURRENT_SOURCE_DIR}/src/arm/kernels_neon.cpp)
-  set_source_files_properties(${_neon} PROPERTIES COMPILE_OPTIONS "-O3")
+  set_source_files_properties(${_neon} PROPERTIES COMPILE_OPTIONS "${_isa_opt}")
   list(APPEND _isa_srcs ${_neon})
 endif()
 

@@ -23,7 +23,7 @@ if(CAHSOR_MODELS_GOLDEN_DIR)
       COMMAND test_models_golden "[golden],[factorised],[.shipped]")
     set_tests_properties(models_golden_${_name} PROPERTIES
       ENVIRONMENT "CAHSOR_GOLDEN_WEIGHTS=${_w};CAHSOR_GOLDEN_VECTORS=${CAHSOR_MODELS_GOLDEN_DIR}/vectors_${_name}.cahw"
-      FIXTURES_REQUIRED cahsor_models_golden_${_name} LABELS unit TIMEOUT 900)
+      FIXTURES_REQUIRED cahsor_models_golden_${_name} LABELS "unit;shipped" TIMEOUT 900)
   endforeach()
   # QueryPool's threads under ThreadSanitizer (tools/test's tsan stage builds cahsor_tsan_tests).
   cahsor_catch_test(test_models_tsan ${_models_args} GLOB "tsan_*.cpp" LABELS tsan

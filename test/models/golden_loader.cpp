@@ -11,6 +11,7 @@
 
 #include "cahsor/models/networks.hpp"
 #include "cahsor/models/query.hpp"
+#include "file_bytes.hpp"
 
 using namespace cahsor::models;
 using Catch::Matchers::Contains;
@@ -20,11 +21,8 @@ namespace {
 const std::string kDir = CAHSOR_MODELS_GOLDEN_DIR;
 const std::string kWeights = kDir + "/weights_seed7.cahw";
 
-std::vector<std::byte> read_all(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::vector<char> c((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  std::vector<std::byte> b(c.size());
-  std::memcpy(b.data(), c.data(), c.size());
+const std::vector<std::byte>& weights_bytes() {  // read once; each section copies it
+  static const std::vector<std::byte> b = cahsor::test::file_bytes<std::byte>(kWeights);
   return b;
 }
 
@@ -153,7 +151,7 @@ TEST_CASE("loader: metadata of the random file (variant, provenance, statistics)
 }
 
 TEST_CASE("loader: truncated files are refused, at every kind of cut", "[loader]") {
-  const auto b = read_all(kWeights);
+  const auto& b = weights_bytes();
   for (std::size_t cut : {std::size_t{0}, std::size_t{7}, std::size_t{63},
                           std::size_t{64 + 128 * 3}, b.size() / 2, b.size() - 9, b.size() - 1}) {
     std::vector<std::byte> t(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(cut));
@@ -164,7 +162,7 @@ TEST_CASE("loader: truncated files are refused, at every kind of cut", "[loader]
 }
 
 TEST_CASE("loader: damaged bytes are refused naming what was damaged", "[loader]") {
-  const auto good = read_all(kWeights);
+  const auto& good = weights_bytes();
   SECTION("tensor data: CRC names the tensor") {
     auto b = good;
     b[tensor_offset(b, "vs.vision.skip3.conv2.weight") + 40] ^= std::byte{0x10};
@@ -244,7 +242,7 @@ TEST_CASE("loader: container-valid files with wrong contents are refused by the 
 }
 
 TEST_CASE("loader: wrong metadata values are refused naming tensor, element and byte", "[loader]") {
-  const auto good = read_all(kWeights);
+  const auto& good = weights_bytes();
   auto b = good;
   set_float(b, "novelty_vsi.variances", 5, 0.0f);
   const std::size_t at = tensor_offset(b, "novelty_vsi.variances") + 20;

@@ -5,8 +5,10 @@
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "cahsor/daemon/config.hpp"
+#include "file_bytes.hpp"
 #include "learned_model.hpp"
 
 using namespace cahsor;
@@ -73,10 +75,10 @@ TEST_CASE("load_model: cahsord refuses a bad, random or mismatched weight file b
   // A damaged copy: the loader's message (file, what) behind the key.
   const std::string bad = std::string(CAHSOR_BINARY_DIR) + "/learned_model_test_bad.cahw";
   {
-    std::ifstream in(kShipped, std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<char> bytes = cahsor::test::file_bytes(kShipped);
     bytes[bytes.size() / 2] ^= 0x5A;
-    std::ofstream(bad, std::ios::binary) << bytes;
+    std::ofstream(bad, std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   }
   CHECK_THAT(refusal(config_with(bad)), Contains("model.weights: ") && Contains(bad));
   std::remove(bad.c_str());

@@ -35,7 +35,7 @@ foreach(_w IN LISTS _shipped)
       ${CAHSOR_PYTHON} -m cahsor_nets.golden --weights ${_w}
       --out ${CAHSOR_MODELS_GOLDEN_DIR}/vectors_${_name}.cahw)
   set_tests_properties(models_golden_generate_${_name} PROPERTIES
-    FIXTURES_SETUP cahsor_models_golden_${_name} LABELS unit TIMEOUT 300)
+    FIXTURES_SETUP cahsor_models_golden_${_name} LABELS "unit;shipped" TIMEOUT 300)
 endforeach()
 
 add_test(NAME models_python_unittest

@@ -243,8 +243,9 @@ class Pipeline:
 
     def do_check(self):
         """The C++ path on the fresh weight file: golden vectors for it from PyTorch, then the
-        golden C++ tests (loader, every network, the factorised query path, the shipped-file
-        record) on that pair."""
+        [golden] C++ tests (every network, the factorised MPPI and shared-control queries, the
+        novelty scores against PyTorch) and the shipped-file record on that pair. The [factorised]
+        self-consistency checks on a trained file are models_golden_<name>'s, on the shipped one."""
         w = self.path("study", "tron.cahw")
         vec = self.path("vectors_tron.cahw")
         env = {"PYTHONPATH": os.path.join(REPO, "tools", "train"), "PYTHONDONTWRITEBYTECODE": "1"}
@@ -255,7 +256,7 @@ class Pipeline:
             # The golden tests also read the random-weight pair of their fixture.
             run([PY, "-m", "cahsor_nets.golden", "--out-dir", golden_dir, "--seed", "7"],
                 self.path("golden_fixture.log"), env)
-        run([test, "[golden],[factorised],[.shipped]"], self.path("check_cpp.log"),
+        run([test, "[golden],[.shipped]"], self.path("check_cpp.log"),
             {"CAHSOR_GOLDEN_WEIGHTS": w, "CAHSOR_GOLDEN_VECTORS": vec})
         log(f"C++ loader accepts {w}; C++ and PyTorch agree (test_models_golden, {self.path('check_cpp.log')})")
 
