@@ -120,8 +120,8 @@ struct Daemon::Impl {
   CommandFilter* filters[1] = {nullptr};
   // Autonomous mode (planner.enabled): made at start, stepped by the planner thread.
   std::unique_ptr<planner::PlannerModule> planner;
-  // Perception's terrain representation (a camera and model.weights): on the one loaded model,
-  // made before any thread starts.
+  // The terrain representation (model.weights, with a camera or the filter): on the one loaded
+  // model, made before any thread starts.
   std::unique_ptr<RepresentationEstimator> representation;
 
   Impl(DaemonConfig c, bridge::CanPort& p, const Clock& k, Pacer& pc)
@@ -143,9 +143,10 @@ struct Daemon::Impl {
     if (cfg.camera.enabled) {
       extractor = std::make_unique<PatchExtractor>(cfg.camera.calibration, cfg.perception);
       vision = std::make_unique<VisionBuffers>(*extractor);
-      if (model)
-        representation = std::make_unique<RepresentationEstimator>(cfg, *model, *ch, clock);
     }
+    // With a camera for telemetry and the filter; without one, ψI alone for the filter.
+    if (model && (cfg.camera.enabled || cfg.filter.enabled))
+      representation = std::make_unique<RepresentationEstimator>(cfg, *model, *ch, clock);
     if (cfg.planner.enabled) make_planner();
   }
 
@@ -198,8 +199,8 @@ struct Daemon::Impl {
     s.gps = cfg.gps.enabled ? reg.add("gps", true) : nullptr;
     s.human = cfg.human.source != HumanSource::kRc ? reg.add("human", true) : nullptr;
     s.camera = cfg.camera.enabled ? reg.add("camera", false) : nullptr;
-    // Registered either way so health says whether it runs (it needs the camera).
-    s.perception = reg.add("perception", false, cfg.camera.enabled);
+    // Registered either way so health says whether it runs (a camera, or the filter's ψI).
+    s.perception = reg.add("perception", false, cfg.camera.enabled || representation != nullptr);
     s.sup = reg.add("supervisor", false);
     s.tel = reg.add("telemetry", false);
     s.pose = reg.add("pose", false);
@@ -296,6 +297,12 @@ struct Daemon::Impl {
         });
       });
       if (!representation) log_info("perception: no representation (model.weights not set)");
+    } else if (representation) {
+      r.spawn("cahsor-percept", kBigStack, [this, &r, s] {
+        InertialPerception perception(*representation, clock, pacer);
+        r.loop(*s.perception, {"perception"}, [&] { return LoopStep{perception.step(), 0}; });
+      });
+      log_info("perception: the inertial representation only (camera.enabled = false)");
     } else {
       log_info("perception: not started (camera.enabled = false)");
     }

@@ -158,4 +158,11 @@ bool Perception::step() {
   return true;
 }
 
+bool InertialPerception::step() {
+  using namespace std::chrono_literals;
+  const bool renewed = rep_.step(nullptr, clock_.now()).i_renewed;
+  pacer_.sleep_until(clock_.now() + 10ms);  // a tenth of the inertia period
+  return renewed;
+}
+
 }  // namespace cahsor::daemon

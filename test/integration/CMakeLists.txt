@@ -30,13 +30,17 @@ set(_cases
   "cahsord runs the shared-control filter and publishes every decision on CAHSOR_FILTER"
   "cahsord waits for absent serial devices without busy looping or allocating"
   "cahsord camera and perception follow LCM JPEG frames and degrade on camera loss"
-  "cahsord clears a latched vehicle fault with 0x441 on a safe operator request")
+  "cahsord clears a latched vehicle fault with 0x441 on a safe operator request"
+  # learned_it.cpp
+  "cahsord filter degrades with its inputs: camera loss to I; IMU loss to VS; both to the cap"
+  "cahsord caps the speed on terrain novel to the model (unknown-terrain cap)")
 # The stall cases need the test-only fault hook (CAHSOR_TEST_STALL), compiled only with
 # CAHSOR_TEST_HOOKS: a shipped build has no such hook, and these tests do not exist there.
 if(CAHSOR_TEST_HOOKS)
   list(APPEND _cases
     "cahsord stops under control and withholds WATCHDOG when the IMU thread stalls"
-    "cahsord with a hung control thread stops 0x111 and WATCHDOG")
+    "cahsord with a hung control thread stops 0x111 and WATCHDOG"
+    "cahsord autonomy: the planner drives; a stick takes over; a stalled planner stops")
 endif()
 foreach(_c IN LISTS _cases)
   add_test(NAME "${_c}" COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run

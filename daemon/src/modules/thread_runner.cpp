@@ -1,6 +1,7 @@
 #include "cahsor/daemon/thread_runner.hpp"
 
 #include <time.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstdlib>
@@ -37,7 +38,10 @@ StallHook StallHook::from_environment() {
     const auto colon = s.find(':');
     if (colon != std::string::npos) {
       h.thread = s.substr(0, colon);
-      h.after = std::chrono::milliseconds{std::strtoll(s.c_str() + colon + 1, nullptr, 10)};
+      if (s.compare(colon + 1, 1, "@") == 0)
+        h.when_exists = s.substr(colon + 2);
+      else
+        h.after = std::chrono::milliseconds{std::strtoll(s.c_str() + colon + 1, nullptr, 10)};
     }
   }
 #endif
@@ -54,7 +58,10 @@ ThreadRunner::~ThreadRunner() {
 
 bool ThreadRunner::stall([[maybe_unused]] const char* name, [[maybe_unused]] MonoTime now) {
 #ifdef CAHSOR_TEST_HOOKS
-  if (stall_.thread != name || now - start_ < stall_.after) return false;
+  if (stall_.thread != name) return false;
+  const bool due = stall_.when_exists.empty() ? now - start_ >= stall_.after
+                                              : ::access(stall_.when_exists.c_str(), F_OK) == 0;
+  if (!due) return false;
   log_warn("test fault hook: thread '%s' stalls now (CAHSOR_TEST_STALL) t_ns=%lld", name,
            static_cast<long long>(to_ns(now)));
   while (running())

@@ -3,9 +3,15 @@
 // test-only stall hook.
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <memory>
+#include <string>
 
 #include "cahsor/daemon/thread_runner.hpp"
 #include "manual_pacer.hpp"
@@ -131,7 +137,7 @@ TEST_CASE("ThreadRunner: the stall hook hangs the named thread without progress 
   HealthRegistry reg;
   ThreadSlot* slot = reg.add("control", true);
   const MonoTime start = clock.now();
-  ThreadRunner r(clock, pacer, start, StallHook{"control", 100ms});
+  ThreadRunner r(clock, pacer, start, StallHook{"control", 100ms, ""});
   pacer.runner = &r;
   pacer.stop_after = 4;
   int steps = 0;
@@ -147,11 +153,39 @@ TEST_CASE("ThreadRunner: the stall hook hangs the named thread without progress 
   CHECK(pacer.waits == 4);  // then it slept 50 ms at a time until stop
 
   // Another thread's name is not stalled.
-  ThreadRunner r2(clock, pacer, start, StallHook{"imu", 0ms});
+  ThreadRunner r2(clock, pacer, start, StallHook{"imu", 0ms, ""});
   int n = 0;
   CHECK_FALSE(r2.loop(*slot, {"control"}, [&] {
     if (++n == 2) r2.request_stop();
     return LoopStep{};
   }));
+}
+
+TEST_CASE("ThreadRunner: the stall hook's file trigger stalls once the file exists") {
+  const std::string file = "/tmp/cahsor-thread-runner-stall-" + std::to_string(::getpid());
+  std::remove(file.c_str());
+  ::setenv("CAHSOR_TEST_STALL", ("planner:@" + file).c_str(), 1);
+  const StallHook hook = StallHook::from_environment();
+  ::unsetenv("CAHSOR_TEST_STALL");
+  CHECK(hook.thread == "planner");
+  CHECK(hook.when_exists == file);
+
+  ManualClock clock;
+  StoppingPacer pacer(clock);
+  HealthRegistry reg;
+  ThreadSlot* slot = reg.add("planner", false);
+  ThreadRunner r(clock, pacer, clock.now(), hook);
+  pacer.runner = &r;
+  pacer.stop_after = 3;
+  int steps = 0;
+  const bool hung = r.loop(*slot, {"planner"}, [&] {
+    clock.advance(1s);  // time alone never stalls it
+    if (++steps == 5) std::ofstream(file) << "stall";
+    return LoopStep{};
+  });
+  std::remove(file.c_str());
+  CHECK(hung);
+  CHECK(steps == 5);  // the step that made the file is the last
+  CHECK(slot->loops.load() == 5);
 }
 #endif

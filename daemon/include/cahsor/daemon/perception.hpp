@@ -136,4 +136,19 @@ class Perception {
   std::uint64_t seq_ = 0;
 };
 
+// Without a camera: the representation alone, so a profile with the filter on and no camera
+// still has ψI (the filter then runs on I, the supervisor's camera-less representation). Renews
+// it from the IMU window whenever it is due (RepresentationEstimator's inertia period).
+class InertialPerception {
+ public:
+  InertialPerception(RepresentationEstimator& representation, const Clock& clock, Pacer& pacer)
+      : rep_(representation), clock_(clock), pacer_(pacer) {}
+  bool step();  // true when ψI was renewed
+
+ private:
+  RepresentationEstimator& rep_;
+  const Clock& clock_;
+  Pacer& pacer_;
+};
+
 }  // namespace cahsor::daemon

@@ -10,7 +10,9 @@
 //
 // Test-only fault hook, compiled only with CMake CAHSOR_TEST_HOOKS=ON (never in a shipped
 // binary): CAHSOR_TEST_STALL=<thread>:<ms> makes that thread stop making progress <ms> after
-// start (it keeps sleeping until stop, so the watchdog path is exercised exactly as a hang).
+// start (it keeps sleeping until stop, so the watchdog path is exercised exactly as a hang);
+// CAHSOR_TEST_STALL=<thread>:@<file> once <file> exists, so a test stalls it at a point of its
+// own script (autonomy engaged, say) instead of at a time a loaded machine may not have reached.
 
 #include <pthread.h>
 
@@ -43,10 +45,12 @@ class SteadyPacer final : public Pacer {
   static SteadyPacer& instance();
 };
 
-// CAHSOR_TEST_STALL=<thread>:<ms>; empty (never armed) in builds without CAHSOR_TEST_HOOKS.
+// CAHSOR_TEST_STALL=<thread>:<ms> or <thread>:@<file>; empty (never armed) in builds without
+// CAHSOR_TEST_HOOKS.
 struct StallHook {
   std::string thread;
   Duration after{};
+  std::string when_exists;  // non-empty: stall once this file exists (after is then unused)
   static StallHook from_environment();
 };
 
