@@ -68,6 +68,9 @@ void pin_to(int cpu) {
   (void)pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
 }
 
+// The first cycles fill the cache; the steady state after them is measured.
+constexpr int kWarmupCycles = 5;
+
 struct Opts {
   std::string weights, config = "config/sim.yaml", isa;
   double speed = 4.8;
@@ -107,7 +110,14 @@ int main(int argc, char** argv) {
       return usage();
     }
   }
-  if (o.weights.empty() || o.cycles < 2 || o.threads < 1) return usage();
+  if (o.weights.empty() || o.threads < 1) return usage();
+  if (o.cycles <= kWarmupCycles) {
+    std::fprintf(stderr,
+                 "bench_planner: --cycles %d: the first %d cycles only fill the cache; "
+                 "give more to measure any\n",
+                 o.cycles, kWarmupCycles);
+    return 2;
+  }
   try {
     const auto isa = o.isa.empty() ? models::default_isa() : models::parse_isa(o.isa);
     if (!isa || !models::isa_supported(*isa)) {
@@ -181,7 +191,7 @@ int main(int argc, char** argv) {
       m.step();
       const auto b = std::chrono::steady_clock::now();
       const double cpu1 = process_cpu_ms();
-      if (c < 5) continue;  // the first frames fill the cache; the steady state is measured
+      if (c < kWarmupCycles) continue;
       const double ms = std::chrono::duration<double, std::milli>(b - a).count();
       const double flop =
           2.0 * (m.stats().new_cells * kCellMacs + m.stats().last.queries * kQueryMacs);

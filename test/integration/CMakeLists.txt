@@ -32,7 +32,7 @@ set(_cases
   "cahsord camera and perception follow LCM JPEG frames and degrade on camera loss"
   "cahsord clears a latched vehicle fault with 0x441 on a safe operator request"
   # learned_it.cpp
-  "cahsord filter degrades with its inputs: camera loss to I; IMU loss to VS; both to the cap"
+  "cahsord filter degrades with its inputs: camera loss to I then IMU loss to VS then both to the cap"
   "cahsord caps the speed on terrain novel to the model (unknown-terrain cap)")
 # The stall cases need the test-only fault hook (CAHSOR_TEST_STALL), compiled only with
 # CAHSOR_TEST_HOOKS: a shipped build has no such hook, and these tests do not exist there.
@@ -40,12 +40,15 @@ if(CAHSOR_TEST_HOOKS)
   list(APPEND _cases
     "cahsord stops under control and withholds WATCHDOG when the IMU thread stalls"
     "cahsord with a hung control thread stops 0x111 and WATCHDOG"
-    "cahsord autonomy: the planner drives; a stick takes over; a stalled planner stops")
+    "cahsord autonomy: the planner drives then a stick takes over then a stalled planner stops")
 endif()
+# (A case name must not hold a ';': CMake would split it into two list items.)
 foreach(_c IN LISTS _cases)
   add_test(NAME "${_c}" COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
            $<TARGET_FILE:daemon_integration_tests> "${_c}")
-  set_tests_properties("${_c}" PROPERTIES LABELS "integration" TIMEOUT 120)
+  # A name Catch does not find runs nothing and exits 0: that is a failure here.
+  set_tests_properties("${_c}" PROPERTIES LABELS "integration" TIMEOUT 120
+    FAIL_REGULAR_EXPRESSION "No test cases matched")
 endforeach()
 
 # tools/lcm-spy (Debian's launcher is broken on Java 17) loads every project type headless.

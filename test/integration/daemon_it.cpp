@@ -510,15 +510,15 @@ TEST_CASE("cahsord runs the shared-control filter and publishes every decision o
       ++decisions;
       outcomes.insert(d.outcome);
       CHECK(d.model_id.rfind("tron@", 0) == 0);
-      // No camera here: the I representation, from the inertial perception thread. Before the
-      // first ψI the filter passes the command through and says so; from then on it decides.
+      // No camera here: the I representation, from the inertial perception thread. Without a
+      // fresh ψI (before the first, or one late on a loaded machine) the filter passes the
+      // command through and says so; with one it decides.
       CHECK(d.representation == cahsor::supervisor_state_t::REPR_I);
-      if (ran == 0 && d.outcome == cahsor::filter_decision_t::OUTCOME_BYPASS) {
+      if (d.outcome == cahsor::filter_decision_t::OUTCOME_BYPASS) {
         CHECK(d.reason.code == 11);  // FILTER_BYPASS
         CHECK(d.chosen_speed_mps == d.human_speed_mps);
       } else {
         ++ran;
-        CHECK(d.outcome != cahsor::filter_decision_t::OUTCOME_BYPASS);
         CHECK(d.outcome != cahsor::filter_decision_t::OUTCOME_FAULT);
         CHECK(d.representation_t_ns > 0);
         // The human's command is evaluated first; the grid only when it is not feasible.

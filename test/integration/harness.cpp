@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <pty.h>
 #include <signal.h>
+#include <spawn.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -225,23 +226,53 @@ std::vector<FakeNotifySocket::Msg> FakeNotifySocket::messages() {
 }
 
 // ------------------------------------------------------------------ Process
+// posix_spawn, not fork + exec: the test process has threads (the peer, the pty writers, LCM
+// receivers), and a forked child that allocates before exec can block for good on a lock another
+// thread held at the fork (it did under ASan: an lcm-logger child that never ran, and a test
+// that waited on it until CTest's timeout). Everything the child needs is made here, before.
 Process::Process(std::vector<std::string> argv, std::vector<std::string> env,
                  const std::string& log_path)
     : log_path_(log_path) {
-  pid_ = ::fork();
-  if (pid_ == 0) {
-    const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(fd, 1);
-    ::dup2(fd, 2);
-    for (const auto& e : env)
-      ::putenv(const_cast<char*>(e.c_str()));
-    std::vector<char*> args;
-    for (auto& a : argv)
-      args.push_back(a.data());
-    args.push_back(nullptr);
-    ::execvp(args[0], args.data());
-    std::fprintf(stderr, "exec %s: %s\n", args[0], std::strerror(errno));
-    ::_exit(127);
+  std::vector<std::string> envs;
+  for (char** e = environ; *e != nullptr; ++e)
+    envs.emplace_back(*e);
+  for (const auto& e : env) {  // an entry given here replaces the inherited one
+    const std::string key = e.substr(0, e.find('=') + 1);
+    std::erase_if(envs, [&](const std::string& x) { return x.rfind(key, 0) == 0; });
+    envs.push_back(e);
+  }
+  std::vector<char*> args, envp;
+  for (auto& a : argv)
+    args.push_back(a.data());
+  args.push_back(nullptr);
+  for (auto& e : envs)
+    envp.push_back(e.data());
+  envp.push_back(nullptr);
+
+  posix_spawn_file_actions_t files;
+  posix_spawn_file_actions_init(&files);
+  posix_spawn_file_actions_addopen(&files, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&files, 1, 2);
+  // The child starts with no signal blocked and SIGINT/SIGTERM at their defaults, whatever the
+  // spawning thread had.
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none, defaults;
+  sigemptyset(&none);
+  sigemptyset(&defaults);
+  sigaddset(&defaults, SIGINT);
+  sigaddset(&defaults, SIGTERM);
+  posix_spawnattr_setsigmask(&attr, &none);
+  posix_spawnattr_setsigdefault(&attr, &defaults);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+  const int rc = ::posix_spawnp(&pid_, args[0], &files, &attr, args.data(), envp.data());
+  posix_spawnattr_destroy(&attr);
+  posix_spawn_file_actions_destroy(&files);
+  if (rc != 0) {
+    std::ofstream(log_path) << "spawn " << argv[0] << ": " << std::strerror(rc) << "\n";
+    pid_ = -1;
+    reaped_ = true;
+    status_ = 127 << 8;  // as the shell reports a command it could not run
   }
 }
 Process::~Process() {

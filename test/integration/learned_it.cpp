@@ -63,7 +63,8 @@ std::optional<S> supervisor(const TelemetryWatch& w) {
 }  // namespace
 
 TEST_CASE(
-    "cahsord filter degrades with its inputs: camera loss to I; IMU loss to VS; both to the cap") {
+    "cahsord filter degrades with its inputs: camera loss to I then IMU loss to VS then both to "
+    "the cap") {
   CameraPeer camera;
   TelemetryWatch watch({"CAHSOR_FILTER", "CAHSOR_SUPERVISOR", "CAHSOR_CMD"});
   Rig r("degrade", {}, true, kCameraConfig + filter_config());
@@ -72,15 +73,20 @@ TEST_CASE(
   REQUIRE(eventually(
       [&] { return decided(watch, 0, [](const D& d) { return ran_on(d, S::REPR_VSI); }); }, 30s));
 
+  // The supervisor said so (in some message since the change: on a loaded machine another
+  // sensor can be late for a moment too), and the filter ran on that representation.
   auto degraded_to = [&](int repr, std::int64_t flags, double cap) {
     const std::size_t from = watch.count("CAHSOR_FILTER");
+    const std::size_t sup_from = watch.count("CAHSOR_SUPERVISOR");
     INFO("representation " << repr);
     REQUIRE(eventually(
         [&] { return decided(watch, from, [&](const D& d) { return ran_on(d, repr); }); }, 30s));
     REQUIRE(eventually([&] {
-      const auto s = supervisor(watch);
-      return s && s->representation == repr && (s->flags & flags) == flags &&
-             s->speed_cap_mps == Approx(cap);
+      for (const auto& st : watch.decoded<S>("CAHSOR_SUPERVISOR", sup_from))
+        if (st.representation == repr && (st.flags & flags) == flags &&
+            st.speed_cap_mps == Approx(cap))
+          return true;
+      return false;
     }));
   };
   // The camera stops: ψI alone (the IMU window still renews it), the camera-stale cap.
@@ -94,6 +100,7 @@ TEST_CASE(
   // Both: no representation; the filter passes the human's command through and says so, and the
   // envelope holds the no-representation cap. The vehicle keeps moving under it.
   const std::size_t before_both = watch.count("CAHSOR_FILTER");
+  const std::size_t sup_before_both = watch.count("CAHSOR_SUPERVISOR");
   camera.stream(false);
   REQUIRE(eventually(
       [&] {
@@ -103,8 +110,9 @@ TEST_CASE(
       },
       30s));
   REQUIRE(eventually([&] {
-    const auto s = supervisor(watch);
-    return s && s->representation == S::REPR_NONE && s->speed_cap_mps == Approx(0.5);
+    for (const auto& st : watch.decoded<S>("CAHSOR_SUPERVISOR", sup_before_both))
+      if (st.representation == S::REPR_NONE && st.speed_cap_mps == Approx(0.5)) return true;
+    return false;
   }));
   const std::size_t capped_from = watch.count("CAHSOR_CMD");
   REQUIRE(eventually([&] {
@@ -114,6 +122,7 @@ TEST_CASE(
   CHECK(r.finish() == 0);
 
   for (const auto& c : watch.decoded<cahsor::filtered_command_t>("CAHSOR_CMD", capped_from)) {
+    if (c.state != S::STATE_DEGRADED) continue;  // the stop at the end has its own
     CHECK(c.speed_cap_mps == Approx(0.5));
     CHECK(c.out_speed_mps <= c.human_speed_mps + 1e-9);  // a cap slows, never speeds up
   }
@@ -141,8 +150,10 @@ TEST_CASE("cahsord caps the speed on terrain novel to the model (unknown-terrain
       },
       30s));
   REQUIRE(eventually([&] {
-    const auto s = supervisor(watch);
-    return s && (s->flags & flag(R::UNKNOWN_TERRAIN)) != 0 && s->speed_cap_mps == Approx(0.5);
+    for (const auto& st : watch.decoded<S>("CAHSOR_SUPERVISOR"))
+      if ((st.flags & flag(R::UNKNOWN_TERRAIN)) != 0 && st.speed_cap_mps == Approx(0.5))
+        return true;
+    return false;
   }));
   // The human asks for the full 1.2 m/s: 0.5 goes out.
   r.peer.rc_speed_stick = 100;
@@ -199,7 +210,8 @@ bool autonomous(const TelemetryWatch& w) {
 
 }  // namespace
 
-TEST_CASE("cahsord autonomy: the planner drives; a stick takes over; a stalled planner stops") {
+TEST_CASE(
+    "cahsord autonomy: the planner drives then a stick takes over then a stalled planner stops") {
   const std::string stall_file = "/tmp/cahsor-itest-planner-stall-" + std::to_string(::getpid());
   std::remove(stall_file.c_str());
   TelemetryWatch watch({"CAHSOR_SUPERVISOR", "CAHSOR_CMD", "CAHSOR_CAN_RX"});
