@@ -7,6 +7,9 @@
 #   listed and run inside tools/netns-run (it opens sockets). DEFINES: extra compile definitions;
 #   PROPERTIES: extra test properties (e.g. FIXTURES_REQUIRED <fixture>). Labels: unit (fast),
 #   contract, integration (spawns processes), tsan, netns.
+# tools/test builds the product in unity batches (CMAKE_UNITY_BUILD); tests stay one translation
+# unit per file: their file-local helpers share names (Bench, kWait, kShipped, ...) on purpose.
+set(CMAKE_UNITY_BUILD OFF)
 set(CAHSOR_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(CAHSOR_TEST_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support)
 

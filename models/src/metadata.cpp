@@ -5,15 +5,13 @@
 #include <cstring>
 #include <limits>
 
+#include "size_cast.hpp"
+
 namespace cahsor::models {
 
 namespace {
 
 using Type = JsonValue::Type;
-
-std::size_t zu(int v) {
-  return static_cast<std::size_t>(v);
-}
 
 [[noreturn]] void fail(const WeightFile& f, const std::string& what) {
   throw WeightFileError(f.path() + ": " + what);

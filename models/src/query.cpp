@@ -8,12 +8,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "size_cast.hpp"
+
 namespace cahsor::models {
 
 namespace {
-std::size_t zu(int v) {
-  return static_cast<std::size_t>(v);
-}
 constexpr int kH = kHeadCount * kHeadHidden1;   // 768 stacked first-layer units
 constexpr int kH2 = kHeadCount * kHeadHidden2;  // 192
 constexpr int kYld = kRep + kCmdRaw;            // a VS query's product row: [y ‖ ‖y‖σ·r]

@@ -9,13 +9,6 @@ namespace hunter = bridge::hunter;
 
 namespace {
 
-double ms(Duration d) {
-  return std::chrono::duration<double, std::milli>(d).count();
-}
-bool never(MonoTime t) {
-  return t == MonoTime{};
-}
-
 // Stale when never received or older than the timeout; `why` says which, with the age.
 bool stale(MonoTime now, MonoTime t, Duration timeout, ReasonCode code, const char* what,
            Reason& why) {
@@ -25,7 +18,7 @@ bool stale(MonoTime now, MonoTime t, Duration timeout, ReasonCode code, const ch
   }
   const Duration age = now - t;
   if (age > timeout) {
-    why = Reason::make(code, "%s stale: %.1f ms > %.1f ms", what, ms(age), ms(timeout));
+    why = Reason::make(code, "%s stale: %.1f ms > %.1f ms", what, to_ms(age), to_ms(timeout));
     return true;
   }
   return false;
@@ -445,7 +438,7 @@ void Supervisor::step_ready(const SupervisorInputs& in, const Detection& d, cons
     go(p.top == Action::kSpeedLimit ? State::kDegraded : State::kActive, in.now,
        Reason::make(ReasonCode::kEngageEdge,
                     "engaged: engage released then pressed in ready (%.0f ms apart)",
-                    ms(in.human.stamp - latch_.release_t())),
+                    to_ms(in.human.stamp - latch_.release_t())),
        r);
   }
 }
@@ -503,7 +496,7 @@ void Supervisor::step_autonomy(const SupervisorInputs& in, TickResult& r) {
   }
   if (!autonomy_latch_.observe(in.autonomy_switch, in.human.stamp)) return;
   const Reason refused = autonomy_refusal(in);
-  const double apart_ms = ms(in.human.stamp - autonomy_latch_.release_t());
+  const double apart_ms = to_ms(in.human.stamp - autonomy_latch_.release_t());
   autonomy_latch_.clear();
   if (refused.code != ReasonCode::kNone) {
     r.autonomy = refused;
@@ -526,7 +519,7 @@ void Supervisor::step_fault(const SupervisorInputs& in, const Policy& p, const M
     fault_clearing_ = false;  // the next FAULT starts its hold afresh
     go(State::kWaitingForSensors, in.now,
        Reason::make(ReasonCode::kRecovered, "faults clear for %.0f ms",
-                    ms(in.now - fault_clear_since_)),
+                    to_ms(in.now - fault_clear_since_)),
        r);
   }
 }

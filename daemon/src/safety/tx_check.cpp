@@ -15,10 +15,6 @@ namespace {
 
 constexpr double kQuantum = 0.001;  // one count of 0x111's speed (m/s) and steering (rad)
 
-bool never(MonoTime t) {
-  return t == MonoTime{};
-}
-
 bool all_zero(std::span<const std::uint8_t> bytes) {
   return std::all_of(bytes.begin(), bytes.end(), [](std::uint8_t b) { return b == 0; });
 }

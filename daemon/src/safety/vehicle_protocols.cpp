@@ -4,15 +4,6 @@
 
 namespace cahsor::daemon {
 
-namespace {
-bool never(MonoTime t) {
-  return t == MonoTime{};
-}
-double ms(Duration d) {
-  return std::chrono::duration<double, std::milli>(d).count();
-}
-}  // namespace
-
 const char* to_string(FaultClearSource s) {
   switch (s) {
     case FaultClearSource::kNone:
@@ -81,10 +72,10 @@ Reason FaultClearProtocol::judge(const FaultClearView& view) const {
     return Reason::make(c, "state %s (only in fault or controlled stop)", view.state);
   if (pending_ && view.now - sent_ < cfg_.retry)
     return Reason::make(c, "the previous fault clear (%.0f ms ago) has no answer yet",
-                        ms(view.now - sent_));
+                        to_ms(view.now - sent_));
   if (sent_ != MonoTime{} && view.now - sent_ < kFaultClearMinInterval)
     return Reason::make(c, "the previous fault clear was %.0f ms ago (%.0f ms apart at least)",
-                        ms(view.now - sent_), ms(kFaultClearMinInterval));
+                        to_ms(view.now - sent_), to_ms(kFaultClearMinInterval));
   if (!view.feedback_fresh) return Reason::make(c, "vehicle feedback is not fresh");
   if (!view.stopped)
     return Reason::make(c, "vehicle moving (%.3f m/s, command %.3f m/s)", view.measured_mps,

@@ -8,7 +8,6 @@ namespace cahsor::bridge::gps {
 
 namespace {
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr double kKnotsToMps = 1852.0 / 3600.0;
 
 double correction_age_bucket_s(std::uint8_t code) {

@@ -6,7 +6,6 @@
 namespace cahsor::bridge::gps {
 
 namespace {
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr double kE2 = kWgs84F * (2.0 - kWgs84F);  // first eccentricity squared
 }  // namespace
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <Eigen/Dense>
 
@@ -11,10 +12,8 @@ namespace cahsor::dataset {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 double wrap(double a) {
-  return std::remainder(a, 2 * kPi);
+  return std::remainder(a, 2 * std::numbers::pi);
 }
 
 // Inputs on the grid.
@@ -201,7 +200,7 @@ void heading_segment(const Recording& rec, const PoseOptions& o, const std::vect
         continue;
       }
       double z = std::atan2(vy, vx);
-      if (gi.wheel_speed < 0) z += kPi;
+      if (gi.wheel_speed < 0) z += std::numbers::pi;
       const double innov = wrap(z - x(0));
       const double r = std::pow(0.05 / speed, 2) + 1e-4;
       if (P(0, 0) < 1e-2 && innov * innov > 9.0 * (P(0, 0) + r)) {

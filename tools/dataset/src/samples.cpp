@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -15,7 +16,6 @@
 namespace cahsor::dataset {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kG = 9.80665;
 constexpr std::size_t kCacheFrames = 96;
 
@@ -97,8 +97,8 @@ void SampleBuilder::make_times() {
 }
 
 void SampleBuilder::make_events() {
-  const double roll_cos = std::cos(cfg_.rollover_tilt_deg * kPi / 180.0);
-  const double lift_cos = std::cos(cfg_.lift_tilt_deg * kPi / 180.0);
+  const double roll_cos = std::cos(cfg_.rollover_tilt_deg * std::numbers::pi / 180.0);
+  const double lift_cos = std::cos(cfg_.lift_tilt_deg * std::numbers::pi / 180.0);
   const std::size_t n = rec_.imu.size();
   // Rolled over: tilted beyond rollover_tilt, until upright for upright_settle_s.
   for (std::size_t i = 0; i < n;) {

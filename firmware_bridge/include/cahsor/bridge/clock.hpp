@@ -49,5 +49,13 @@ inline std::int64_t to_ns(MonoTime t) {
 inline MonoTime from_ns(std::int64_t ns) {
   return MonoTime{Duration{ns}};
 }
+// MonoTime{} stands for "never received".
+inline bool never(MonoTime t) {
+  return t == MonoTime{};
+}
+// A duration in milliseconds, for messages.
+inline double to_ms(Duration d) {
+  return std::chrono::duration<double, std::milli>(d).count();
+}
 
 }  // namespace cahsor

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <numbers>
 #include <optional>
 #include <type_traits>
 
@@ -17,6 +18,8 @@
 #include "cahsor/bridge/gps/ubx.hpp"
 
 namespace cahsor::bridge::gps {
+
+inline constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 enum class FixType : std::uint8_t {  // NAV-PVT fixType
   kNone = 0,
