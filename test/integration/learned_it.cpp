@@ -30,11 +30,6 @@ namespace hunter = cahsor::bridge::hunter;
 
 namespace {
 
-// supervisor_state_t.flags: bit (reason code - 20) per active detection flag.
-constexpr std::int64_t flag(int code) {
-  return std::int64_t{1} << (code - 20);
-}
-
 // The filter on the shipped weights; `filter_keys` more filter.* lines.
 std::string filter_config(const std::string& filter_keys = "") {
   return "filter:\n  enabled: true\n" + filter_keys +
@@ -51,9 +46,7 @@ bool ran_on(const D& d, int repr) {
 // A decision from index `from` on that satisfies `pred`.
 template <typename Pred>
 bool decided(const TelemetryWatch& w, std::size_t from, Pred pred) {
-  for (const auto& d : w.decoded<D>("CAHSOR_FILTER", from))
-    if (pred(d)) return true;
-  return false;
+  return seen_since<D>(w, "CAHSOR_FILTER", from, pred);
 }
 
 std::optional<S> supervisor(const TelemetryWatch& w) {
@@ -82,11 +75,10 @@ TEST_CASE(
     REQUIRE(eventually(
         [&] { return decided(watch, from, [&](const D& d) { return ran_on(d, repr); }); }, 30s));
     REQUIRE(eventually([&] {
-      for (const auto& st : watch.decoded<S>("CAHSOR_SUPERVISOR", sup_from))
-        if (st.representation == repr && (st.flags & flags) == flags &&
-            st.speed_cap_mps == Approx(cap))
-          return true;
-      return false;
+      return seen_since<S>(watch, "CAHSOR_SUPERVISOR", sup_from, [&](const S& st) {
+        return st.representation == repr && (st.flags & flags) == flags &&
+               st.speed_cap_mps == Approx(cap);
+      });
     }));
   };
   // The camera stops: ψI alone (the IMU window still renews it), the camera-stale cap.
@@ -110,9 +102,9 @@ TEST_CASE(
       },
       30s));
   REQUIRE(eventually([&] {
-    for (const auto& st : watch.decoded<S>("CAHSOR_SUPERVISOR", sup_before_both))
-      if (st.representation == S::REPR_NONE && st.speed_cap_mps == Approx(0.5)) return true;
-    return false;
+    return seen_since<S>(watch, "CAHSOR_SUPERVISOR", sup_before_both, [](const S& st) {
+      return st.representation == S::REPR_NONE && st.speed_cap_mps == Approx(0.5);
+    });
   }));
   const std::size_t capped_from = watch.count("CAHSOR_CMD");
   REQUIRE(eventually([&] {
@@ -150,18 +142,17 @@ TEST_CASE("cahsord caps the speed on terrain novel to the model (unknown-terrain
       },
       30s));
   REQUIRE(eventually([&] {
-    for (const auto& st : watch.decoded<S>("CAHSOR_SUPERVISOR"))
-      if ((st.flags & flag(R::UNKNOWN_TERRAIN)) != 0 && st.speed_cap_mps == Approx(0.5))
-        return true;
-    return false;
+    return seen_since<S>(watch, "CAHSOR_SUPERVISOR", 0, [](const S& st) {
+      return (st.flags & flag(R::UNKNOWN_TERRAIN)) != 0 && st.speed_cap_mps == Approx(0.5);
+    });
   }));
   // The human asks for the full 1.2 m/s: 0.5 goes out.
   r.peer.rc_speed_stick = 100;
   const std::size_t from = watch.count("CAHSOR_CMD");
   REQUIRE(eventually([&] {
-    for (const auto& c : watch.decoded<cahsor::filtered_command_t>("CAHSOR_CMD", from))
-      if (c.human_speed_mps > 1.1 && c.frame_sent && c.out_speed_mps == Approx(0.5)) return true;
-    return false;
+    return seen_since<cahsor::filtered_command_t>(watch, "CAHSOR_CMD", from, [](const auto& c) {
+      return c.human_speed_mps > 1.1 && c.frame_sent && c.out_speed_mps == Approx(0.5);
+    });
   }));
   CHECK(r.finish() == 0);
   bool flagged = false;
@@ -185,22 +176,11 @@ const std::string kAutonomyConfig =
 
 // Deadman pressed with the sticks centred, until the supervisor says it is engaged.
 void engage_centred(Rig& r, const TelemetryWatch& w) {
-  REQUIRE(eventually([&] { return r.peer.count(hunter::kIdMotionCommand) > 10; }, 30s));
   r.peer.rc_speed_stick = 0;
-  for (int press = 0; press < 3; ++press) {
-    r.peer.rc_engage = false;
-    std::this_thread::sleep_for(200ms);
-    r.peer.rc_engage = true;
-    if (eventually(
-            [&] {
-              const auto s = supervisor(w);
-              return s && s->engaged;
-            },
-            10s))
-      return;
-    UNSCOPED_INFO("press " << press + 1 << " did not engage");
-  }
-  FAIL("three presses did not engage");
+  r.press_until([&] {
+    const auto s = supervisor(w);
+    return s && s->engaged;
+  });
 }
 
 bool autonomous(const TelemetryWatch& w) {

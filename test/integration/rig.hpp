@@ -88,16 +88,21 @@ struct Rig {
       ++n;
     return n;
   }
-  std::vector<cahsor::thread_health_t> health() const {
-    std::vector<cahsor::thread_health_t> out;
+  // Every message on `channel` in the recording, decoded (each must decode whole).
+  template <typename Msg>
+  std::vector<Msg> recorded(const std::string& channel) const {
+    std::vector<Msg> out;
     for (const auto& e : read_log(dir + "/telemetry.lcmlog")) {
-      if (e.channel != "CAHSOR_HEALTH") continue;
-      cahsor::thread_health_t m;
+      if (e.channel != channel) continue;
+      Msg m;
       const int n = static_cast<int>(e.data.size());
       REQUIRE(m.decode(e.data.data(), 0, n) == n);
       out.push_back(m);
     }
     return out;
+  }
+  std::vector<cahsor::thread_health_t> health() const {
+    return recorded<cahsor::thread_health_t>("CAHSOR_HEALTH");
   }
   bool got(const std::string& msg) {
     for (const auto& m : notify.messages())
@@ -125,13 +130,18 @@ struct Rig {
   // tests of engagement, not here.
   // `moving`: the speed that counts as driving (lower where a cap is below 0.5 m/s).
   void engage_and_drive(int stick, double moving = 0.5) {
-    REQUIRE(eventually([&] { return peer.count(bridge::hunter::kIdMotionCommand) > 10; }, 30s));
     peer.rc_speed_stick = stick;
+    press_until([&] { return peer.speed() > moving; });
+  }
+  // The deadman released and pressed, up to three times, until `engaged()` holds.
+  template <typename Pred>
+  void press_until(Pred engaged) {
+    REQUIRE(eventually([&] { return peer.count(bridge::hunter::kIdMotionCommand) > 10; }, 30s));
     for (int press = 0; press < 3; ++press) {
       peer.rc_engage = false;
       std::this_thread::sleep_for(200ms);
       peer.rc_engage = true;
-      if (eventually([&] { return peer.speed() > moving; }, 10s)) return;
+      if (eventually(engaged, 10s)) return;
       UNSCOPED_INFO("press " << press + 1 << " did not engage");
     }
     FAIL("three presses did not engage");
@@ -144,14 +154,8 @@ struct Rig {
     return rc;
   }
   std::vector<cahsor::supervisor_state_t> transitions() const {
-    std::vector<cahsor::supervisor_state_t> out;
-    for (const auto& e : read_log(dir + "/telemetry.lcmlog")) {
-      if (e.channel != "CAHSOR_SUPERVISOR") continue;
-      cahsor::supervisor_state_t m;
-      REQUIRE(m.decode(e.data.data(), 0, static_cast<int>(e.data.size())) ==
-              static_cast<int>(e.data.size()));
-      if (m.reason.code != 0) out.push_back(m);
-    }
+    auto out = recorded<cahsor::supervisor_state_t>("CAHSOR_SUPERVISOR");
+    std::erase_if(out, [](const cahsor::supervisor_state_t& m) { return m.reason.code == 0; });
     return out;
   }
 };
@@ -275,8 +279,19 @@ std::optional<Msg> newest(const TelemetryWatch& w, const std::string& channel) {
   return v.back();
 }
 
+// A message on `channel` from index `from` on that satisfies `pred`.
+template <typename Msg, typename Pred>
+bool seen_since(const TelemetryWatch& w, const std::string& channel, std::size_t from, Pred pred) {
+  for (const auto& m : w.decoded<Msg>(channel, from))
+    if (pred(m)) return true;
+  return false;
+}
+
 // supervisor_state_t.flags: bit (reason code - 20) per active detection flag.
-inline constexpr std::int64_t kCameraStaleFlag = std::int64_t{1} << (23 - 20);
+constexpr std::int64_t flag(int code) {
+  return std::int64_t{1} << (code - 20);
+}
+inline constexpr std::int64_t kCameraStaleFlag = flag(23);
 
 // True when the daemon received an RC frame (CAHSOR_CAN_RX, batches from index `from` on) after
 // `after` with SWD in `pos`.
