@@ -140,6 +140,14 @@ planner:                       # MPPI of autonomous mode (daemon/include/cahsor/
   track_m: 0.48
   speed_tau_s: 0.35            # first-order speed lag of the rollouts
   waypoint_radius_m: 1.0       # the original planner's XY threshold
+  heading_weight: 2.0          # per step and rad the heading misses the waypoint beyond
+  heading_free_rad: 0.785      # this (facing away: turn, do not creep)
+  approach_radius_m: 2.3       # within this of a waypoint at most approach_speed_mps (the
+  approach_speed_mps: 3.0      # original planner's): corners are not taken at full speed
+  max_lateral_accel_mps2: 3.0  # steering at speed v limited to v^2 * curvature <= this: the
+                               # kinematic rollouts know no friction (0 = no bound)
+  max_speed_lead_mps: 1.0      # speeds at most the measured one + this: a command far above it
+                               # spins the rear wheels (traction; 0 = no bound)
   loop: false
   course_channel: ""           # course_request_t (authenticated, needs auth.key_file); "" = off
   cell_m: 0.25                 # world-fixed cache: 64 x 0.25 m cells around the vehicle

@@ -305,6 +305,12 @@ void planner_section(Section& top, DaemonConfig& c) {
     p.speed_weight = s.number<double>("speed_weight", 1.0, 0.0, 1e3);
     p.smooth_weight = s.number<double>("smooth_weight", 0.5, 0.0, 1e3);
     p.unknown_weight = s.number<double>("unknown_weight", 1.0, 0.0, 1e3);
+    p.heading_weight = s.number<double>("heading_weight", 2.0, 0.0, 1e3);
+    p.heading_free_rad = s.number<double>("heading_free_rad", 0.785, 0.0, 3.2);
+    p.approach_radius_m = s.number<double>("approach_radius_m", 2.3, 0.0, 50.0);
+    p.approach_speed_mps = s.number<double>("approach_speed_mps", 3.0, 0.1, 4.8);
+    p.max_lateral_accel_mps2 = s.number<double>("max_lateral_accel_mps2", 3.0, 0.0, 20.0);
+    p.max_speed_lead_mps = s.number<double>("max_speed_lead_mps", 1.0, 0.0, 4.8);
     p.unknown = s.text("unknown", "penalty", false, {"penalty", "infeasible"}) == "infeasible"
                     ? UnknownTerrain::kInfeasible
                     : UnknownTerrain::kPenalty;

@@ -8,7 +8,12 @@ namespace cahsor::daemon::planner {
 
 namespace {
 constexpr double kTwoPi = 6.28318530717958647692;
+
+// |bearing from (x, y) to the goal − yaw| in [0, π].
+double heading_error(double x, double y, double yaw, const Goal& goal) {
+  return std::abs(std::remainder(std::atan2(goal.y_m - y, goal.x_m - x) - yaw, kTwoPi));
 }
+}  // namespace
 
 Mppi::Mppi(const PlannerConfig& cfg, const AckermannParams& vehicle, const Thresholds& thresholds)
     : cfg_(cfg),
@@ -53,7 +58,6 @@ double Mppi::normal() {
 // Sample 0 is the nominal sequence itself (clamped), the others nominal + noise.
 void Mppi::sample_controls(double v_cap) {
   const double lo = std::min(cfg_.min_speed_mps, v_cap);
-  const double smax = model_.params().max_steer_rad;
   for (int k = 0; k < k_; ++k) {
     for (int t = 0; t < t_; ++t) {
       const auto i = (static_cast<std::size_t>(k) * static_cast<std::size_t>(t_) +
@@ -62,7 +66,8 @@ void Mppi::sample_controls(double v_cap) {
       const double ev = k == 0 ? 0.0 : cfg_.sigma_speed_mps * normal();
       const double es = k == 0 ? 0.0 : cfg_.sigma_steer_rad * normal();
       u_[i] = std::clamp(nominal_[2 * static_cast<std::size_t>(t)] + ev, lo, v_cap);
-      u_[i + 1] = std::clamp(nominal_[2 * static_cast<std::size_t>(t) + 1] + es, -smax, smax);
+      const double sl = steer_limit_at(model_.params(), u_[i], cfg_.max_lateral_accel_mps2);
+      u_[i + 1] = std::clamp(nominal_[2 * static_cast<std::size_t>(t) + 1] + es, -sl, sl);
     }
   }
 }
@@ -83,6 +88,8 @@ double Mppi::rollout_sample(int k, const VehicleState& s0, const Goal& goal, con
     cost += cfg_.goal_weight * std::hypot(s.x - goal.x_m, s.y - goal.y_m);
     cost -= cfg_.speed_weight * s.v / vmax;
     cost += cfg_.smooth_weight * ((v - pv) * (v - pv) + (d - ps) * (d - ps));
+    cost += cfg_.heading_weight *
+            std::max(0.0, heading_error(s.x, s.y, s.yaw, goal) - cfg_.heading_free_rad);
     if (terrain) {
       int row = -1;
       if (map->lookup(s.x, s.y, row) == CellState::kEncoded) {
@@ -91,7 +98,10 @@ double Mppi::rollout_sample(int k, const VehicleState& s0, const Goal& goal, con
         q.v = static_cast<float>(v);
         q.steer = static_cast<float>(d);
         q.speed_vx = static_cast<float>(s.v);
-        q.speed_vy = 0.0f;  // the kinematic model does not slide
+        // The kinematic model does not slide: every step carries the measured lateral speed,
+        // as the original planner gives every step the measured velocity. With 0 here the
+        // heads, whose sliding estimate rests mostly on it, saw no slide in a spin.
+        q.speed_vy = static_cast<float>(s0.vy);
         // The heads' history is the commands sent 20 ms apart before this one: the command of
         // the previous step, held for its whole step (the previous output for the first step).
         for (auto& h : q.history.last)
@@ -145,10 +155,11 @@ PlanResult Mppi::plan(const VehicleState& s, const Goal& goal, const TerrainMap*
   PlanResult r;
   const bool terrain = map != nullptr && predictor != nullptr;
   double v_cap = cfg_.max_speed_mps;
-  if (goal.final) {
-    const double d = std::hypot(s.x - goal.x_m, s.y - goal.y_m);
-    v_cap = std::min(v_cap, std::sqrt(2.0 * cfg_.stop_decel_mps2 * d));
-  }
+  const double d = std::hypot(s.x - goal.x_m, s.y - goal.y_m);
+  if (d < cfg_.approach_radius_m) v_cap = std::min(v_cap, cfg_.approach_speed_mps);
+  if (cfg_.max_speed_lead_mps > 0.0)
+    v_cap = std::min(v_cap, std::max(0.0, s.v) + cfg_.max_speed_lead_mps);
+  if (goal.final) v_cap = std::min(v_cap, std::sqrt(2.0 * cfg_.stop_decel_mps2 * d));
   sample_controls(v_cap);
   nq_ = 0;
   for (int k = 0; k < k_; ++k)
@@ -181,7 +192,9 @@ PlanResult Mppi::plan(const VehicleState& s, const Goal& goal, const TerrainMap*
   } else {
     update_nominal(s_min);
     r.speed_mps = nominal_[0];
-    r.steer_rad = nominal_[1];
+    // A weighted mean of bounded (speed, steering) pairs can exceed the bound a little.
+    const double sl = steer_limit_at(model_.params(), r.speed_mps, cfg_.max_lateral_accel_mps2);
+    r.steer_rad = std::clamp(nominal_[1], -sl, sl);
     // Shift for the next cycle: the last command is repeated.
     std::rotate(nominal_.begin(), nominal_.begin() + 2, nominal_.end());
     const auto last = static_cast<std::size_t>(2 * (t_ - 1));

@@ -251,6 +251,7 @@ void PlannerModule::step() {
     s.y = pose.y_m;
     s.yaw = pose.yaw_rad;
     s.v = pose.vx_mps;
+    s.vy = pose.vy_mps;
     s.steer = last_steer_;
     const PlanResult r = mppi_.plan(s, course_.goal(), engine_ ? &map_ : nullptr, predictor_.get());
     stats_.last = r;

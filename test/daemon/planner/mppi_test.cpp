@@ -22,12 +22,13 @@ struct Drive {
   int min_feasible = 1 << 30;
 };
 
-// Drives the course with MPPI until it is done or `limit_s` passed.
-Drive drive(Mppi& mppi, Course& course, const TerrainMap* map, StepPredictor* pred,
-            double limit_s) {
+// Drives the course with MPPI until it is done or `limit_s` passed, from `s`. A command below
+// `stall_mps` does not move the vehicle (mud: a proportional speed loop against rolling
+// resistance).
+Drive drive(Mppi& mppi, Course& course, const TerrainMap* map, StepPredictor* pred, double limit_s,
+            VehicleState s = {}, double stall_mps = 0.0) {
   AckermannParams p = hunter();
   const AckermannModel sim(p, 0.02);
-  VehicleState s;
   Drive d;
   double v_cmd = 0, steer_cmd = 0;
   for (int tick = 0; tick * 0.02 < limit_s; ++tick) {
@@ -42,7 +43,7 @@ Drive drive(Mppi& mppi, Course& course, const TerrainMap* map, StepPredictor* pr
         d.min_feasible = std::min(d.min_feasible, r.feasible);
       }
     }
-    s = sim.step(s, v_cmd, steer_cmd);
+    s = sim.step(s, v_cmd < stall_mps ? 0.0 : v_cmd, steer_cmd);
     d.track.push_back({s.x, s.y});
     d.seconds = tick * 0.02;
     if (course.done() && std::abs(s.v) < 0.05) break;
@@ -79,6 +80,117 @@ TEST_CASE("MPPI, vanilla: heads for the waypoint and stops on it", "[planner]") 
     CHECK(r < closest + 1.0);
     closest = std::min(closest, r);
   }
+}
+
+TEST_CASE("MPPI turns round to a waypoint behind it instead of creeping", "[planner]") {
+  // Facing away on mud (a command under 0.4 m/s does not move the vehicle): with the distance
+  // and speed terms alone the cheapest plan was a creep that went nowhere (HIL: 20 s at 0.15 m/s).
+  PlannerConfig c = config();
+  c.max_speed_mps = 4.8;
+  VehicleState start;
+  start.yaw = 2.6;
+  Course course({Waypoint{false, 12.0, -5.0}}, 1.0, false);
+  Mppi mppi(c, hunter(), Thresholds{});
+  CHECK(drive(mppi, course, nullptr, nullptr, 30.0, start, 0.4).reached);
+  c.heading_weight = 0.0;
+  Mppi without(c, hunter(), Thresholds{});
+  Course again({Waypoint{false, 12.0, -5.0}}, 1.0, false);
+  CHECK_FALSE(drive(without, again, nullptr, nullptr, 30.0, start, 0.4).reached);
+}
+
+TEST_CASE("MPPI slows to the approach speed near a waypoint", "[planner]") {
+  PlannerConfig c = config();
+  c.max_speed_mps = 4.8;
+  Mppi mppi(c, hunter(), Thresholds{});
+  VehicleState s;
+  s.v = 4.5;
+  for (int i = 0; i < 40; ++i) {
+    const PlanResult far = mppi.plan(s, Goal{20.0, 0.0, false}, nullptr, nullptr);
+    REQUIRE(far.speed_mps <= 4.8);
+  }
+  CHECK(mppi.plan(s, Goal{20.0, 0.0, false}, nullptr, nullptr).speed_mps > 3.5);
+  for (int i = 0; i < 3; ++i) {
+    const PlanResult near = mppi.plan(s, Goal{2.0, 0.0, false}, nullptr, nullptr);
+    REQUIRE(near.speed_mps <= c.approach_speed_mps + 1e-12);
+  }
+}
+
+TEST_CASE("MPPI asks for at most the measured speed plus the lead", "[planner]") {
+  PlannerConfig c = config();
+  c.max_speed_mps = 4.8;
+  Mppi mppi(c, hunter(), Thresholds{});
+  VehicleState s;
+  s.v = 0.8;  // the wheels spin: the vehicle makes 0.8 m/s whatever is asked
+  double top = 0.0;
+  for (int i = 0; i < 30; ++i)
+    top = std::max(top, mppi.plan(s, Goal{30.0, 0.0, false}, nullptr, nullptr).speed_mps);
+  CHECK(top <= 0.8 + c.max_speed_lead_mps + 1e-12);
+  CHECK(top > 0.8 + c.max_speed_lead_mps - 0.3);  // and it does ask for that much
+  c.max_speed_lead_mps = 0.0;
+  Mppi unbounded(c, hunter(), Thresholds{});
+  top = 0.0;
+  for (int i = 0; i < 30; ++i)
+    top = std::max(top, unbounded.plan(s, Goal{30.0, 0.0, false}, nullptr, nullptr).speed_mps);
+  CHECK(top > 3.0);
+}
+
+TEST_CASE("MPPI keeps the lateral acceleration of its commands within the bound", "[planner]") {
+  PlannerConfig c = config();
+  c.max_speed_mps = 4.8;
+  c.approach_radius_m = 0.0;
+  const AckermannParams p = hunter();
+  // A goal ahead and to the left, at speed: the sharpest turn pays, up to the bound.
+  auto worst = [&](double bound) {
+    c.max_lateral_accel_mps2 = bound;
+    Mppi mppi(c, p, Thresholds{});
+    VehicleState s;
+    s.v = 4.0;
+    double a = 0.0;
+    for (int i = 0; i < 40; ++i) {
+      const PlanResult r = mppi.plan(s, Goal{5.0, 4.0, false}, nullptr, nullptr);
+      a = std::max(a, r.speed_mps * r.speed_mps * std::abs(ackermann_curvature(p, r.steer_rad)));
+    }
+    return a;
+  };
+  CHECK(worst(3.0) <= 3.0 + 1e-9);
+  CHECK(worst(0.0) > 6.0);  // without it: full lock at speed
+}
+
+TEST_CASE("The steering limit at speed meets the lateral acceleration exactly", "[planner]") {
+  const AckermannParams p = hunter();
+  CHECK(steer_limit_at(p, 0.0, 3.0) == p.max_steer_rad);
+  CHECK(steer_limit_at(p, 4.8, 0.0) == p.max_steer_rad);
+  CHECK(steer_limit_at(p, 1.0, 3.0) == p.max_steer_rad);  // walking pace: full lock is gentle
+  for (double v : {2.5, 3.5, 4.8}) {
+    const double d = steer_limit_at(p, v, 3.0);
+    CHECK(d < p.max_steer_rad);
+    CHECK(v * v * ackermann_curvature(p, d) == Approx(3.0).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("MPPI gives the heads the measured lateral speed at every step", "[planner]") {
+  const PlannerConfig c = config();
+  Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+  TerrainMap map(test_map());
+  encode_rect(map, -4, 12, -6, 6);
+  struct Recorder final : StepPredictor {
+    cahsor::models::QueryStatus predict(const cahsor::models::Query* q, int n,
+                                        float* out) override {
+      for (int i = 0; i < n; ++i) {
+        vy.push_back(q[i].speed_vy);
+        out[3 * i] = out[3 * i + 1] = out[3 * i + 2] = 0.0f;
+      }
+      return {};
+    }
+    std::vector<float> vy;
+  } rec;
+  VehicleState s;
+  s.v = 2.0;
+  s.vy = -0.7;
+  mppi.plan(s, Goal{10.0, 0.0, false}, &map, &rec);
+  REQUIRE(rec.vy.size() == 550u * 8u);
+  for (float v : rec.vy)
+    REQUIRE(v == -0.7f);
 }
 
 TEST_CASE("MPPI on an all-feasible encoded world: every step queried, same goal reached",

@@ -38,10 +38,10 @@ def set_priority(rt):
 
 
 class Run:
-    def __init__(self, method, world_set, seed, course_name, laps, quick=False):
+    def __init__(self, method, world_set, seed, course_name, laps, quick=False, tuning=False):
         self.method = methods.BY_NAME[method]
         self.world_set, self.seed, self.course_name = world_set, seed, course_name
-        self.laps, self.quick = laps, quick
+        self.laps, self.quick, self.tuning = laps, quick, tuning
 
     @property
     def key(self):
@@ -53,20 +53,18 @@ def quick_duration_s():
     return 40.0
 
 
-def plan(method_names, world_set, seeds, laps, quick, heldout_terrain_seed=None):
+def plan(method_names, world_set, seeds, laps, quick, heldout_terrain_seed=None, tuning=False):
     """Runs of the methods on the worlds: Table 1's on the loop6 course (and, on one world, on
     the world's own loop, which crosses gravel and mud), the shared-control ones on the world's
-    loop the scripted human drives."""
+    loop the scripted human drives. tuning: on the validation worlds (worlds.TUNING_SET)."""
     runs = []
     for name in method_names:
         m = methods.BY_NAME[name]
         for s in seeds:
-            if m.kind == "autonomous":
-                runs.append(Run(name, world_set, s, "loop6", laps, quick))
-            else:
-                runs.append(Run(name, world_set, s, "world", laps, quick))
+            course = "loop6" if m.kind == "autonomous" else "world"
+            runs.append(Run(name, world_set, s, course, laps, quick, tuning))
         if m.kind == "autonomous" and heldout_terrain_seed is not None and not quick:
-            runs.append(Run(name, world_set, heldout_terrain_seed, "world", laps, quick))
+            runs.append(Run(name, world_set, heldout_terrain_seed, "world", laps, quick, tuning))
     return runs
 
 
@@ -225,7 +223,7 @@ def execute(run, build, out, cache, progress, force=False, preflight_only=False)
     os.makedirs(rdir, exist_ok=True)
     sim = os.path.join(build, "tools", "sim", "hunter-sim")
     with _WORLD_LOCK:  # parallel runs on one world: generate it once
-        world = worlds.load_world(sim, run.world_set, run.seed, cache)
+        world = worlds.load_world(sim, run.world_set, run.seed, cache, run.tuning)
     course = worlds.course(world, run.course_name)
     rpath = os.path.join(rdir, "result.json")
     try:

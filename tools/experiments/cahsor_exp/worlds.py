@@ -26,6 +26,8 @@ from . import lcmlog
 
 ROOT = lcmlog.ROOT
 FORBIDDEN_SETS = ("train", "val")   # training and model selection: never an experiment world
+TUNING_SET = "val"   # the planner's own settings are tuned here (experiments run --tuning), never
+                     # on the held-out worlds, and a tuning run never lands on the results page
 TRAINING_TYPES = ("pavement", "grass", "rocks")
 LEGEND = {"P": "pavement", "G": "grass", "R": "rocks", "X": "gravel", "M": "mud"}
 WGS84_A = 6378137.0
@@ -114,9 +116,12 @@ def parse_world_txt(text):
     return w
 
 
-def load_world(sim, world_set, seed, cache_dir):
-    """The world (set, seed) as hunter-sim generates it (cached in cache_dir)."""
-    if world_set in FORBIDDEN_SETS:
+def load_world(sim, world_set, seed, cache_dir, tuning=False):
+    """The world (set, seed) as hunter-sim generates it (cached in cache_dir); tuning: the
+    validation set, and only it."""
+    if tuning and world_set != TUNING_SET:
+        raise ValueError("tuning runs on the '%s' worlds only, not '%s'" % (TUNING_SET, world_set))
+    if world_set in FORBIDDEN_SETS and not tuning:
         raise ValueError("world set '%s' was used for training or model selection: experiments "
                          "run on held-out worlds only (heldout_location)" % world_set)
     d = os.path.join(cache_dir, "%s-%d" % (world_set, seed))

@@ -196,6 +196,15 @@ waypoint 15 25
             with self.assertRaisesRegex(ValueError, "training"):
                 worlds.load_world("/nonexistent", s, 1, self.id())
 
+    def test_tuning_runs_on_the_validation_worlds_only(self):
+        for s in ("train", "heldout_location"):
+            with self.assertRaisesRegex(ValueError, "tuning runs on the 'val' worlds only"):
+                worlds.load_world("/nonexistent", s, 1, self.id(), tuning=True)
+        # val passes the check and reaches the generator (which does not exist here).
+        with tempfile.TemporaryDirectory() as d, self.assertRaises((OSError, ValueError)) as e:
+            worlds.load_world("/nonexistent", "val", 101, d, tuning=True)
+        self.assertNotIn("tuning runs", str(e.exception))
+
 
 if __name__ == "__main__":
     unittest.main()

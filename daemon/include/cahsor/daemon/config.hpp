@@ -179,6 +179,23 @@ struct PlannerConfig {
   double speed_weight = 1.0;    // reward per step at max_speed_mps
   double smooth_weight = 0.5;   // per (m/s)^2 and rad^2 of change between steps
   double unknown_weight = 1.0;  // per step on unknown ground at max_speed_mps (kPenalty)
+  // Per step and radian by which the heading misses the waypoint's bearing beyond
+  // heading_free_rad (Nav2 MPPI's path-angle critic). Facing away, every forward move first
+  // lengthens the distance, so the distance and speed terms alone make creeping the cheapest plan,
+  // and on mud a creeping command does not move the vehicle at all: this term pays for turning.
+  double heading_weight = 2.0;
+  double heading_free_rad = 0.785;
+  // Within approach_radius_m of a waypoint the speed is at most approach_speed_mps (the original
+  // planner's 2.3 m and 3.0 m/s): a turn at a waypoint is not taken at full speed.
+  double approach_radius_m = 2.3;
+  double approach_speed_mps = 3.0;
+  // Lateral acceleration a sampled command may ask for (steering limited to v²·κ ≤ this; 0 = no
+  // bound): the kinematic rollouts know no friction, and full lock at speed spins the vehicle.
+  double max_lateral_accel_mps2 = 3.0;
+  // A sampled speed is at most the measured speed plus this (0 = no bound): the drive is a speed
+  // loop on the rear wheels, and a command far above the speed the vehicle makes spins them (on
+  // grass or mud the rear then slides out and the vehicle turns donuts at full command).
+  double max_speed_lead_mps = 1.0;
   UnknownTerrain unknown = UnknownTerrain::kPenalty;
   // Thresholds of the learned heads; 0 = the weight file's defaults (its label quantiles).
   double max_sliding_mps = 0.0;

@@ -31,6 +31,7 @@ struct VehicleState {
   double x = 0.0, y = 0.0, yaw = 0.0;  // rear-axle centre, ENU, heading (0 = east, CCW +)
   double v = 0.0;                      // forward speed, m/s
   double steer = 0.0;                  // inner-wheel angle, + left
+  double vy = 0.0;  // measured lateral speed, + left: the model does not slide, it carries it
 };
 
 inline double ackermann_curvature(const AckermannParams& p, double steer_inner) {
@@ -38,6 +39,17 @@ inline double ackermann_curvature(const AckermannParams& p, double steer_inner) 
   if (d < 1e-9) return 0.0;
   const double k = 1.0 / (p.wheelbase_m / std::tan(d) + p.track_m / 2.0);
   return steer_inner > 0 ? k : -k;
+}
+
+// The largest inner-wheel angle whose turn at speed v stays within lateral acceleration a
+// (v²·κ ≤ a), capped at the steering limit. The kinematic model has no tyre: without this bound
+// it turns as tightly at 4.8 m/s as at walking pace, and the vehicle it plans for spins out.
+inline double steer_limit_at(const AckermannParams& p, double v, double a_lat) {
+  const double v2 = v * v;
+  if (a_lat <= 0.0 || v2 < 1e-9) return p.max_steer_rad;
+  const double r = v2 / a_lat - p.track_m / 2.0;  // the rear-axle radius, less half the track
+  if (r <= 0.0) return p.max_steer_rad;
+  return std::min(p.max_steer_rad, std::atan(p.wheelbase_m / r));
 }
 
 class AckermannModel {

@@ -12,11 +12,17 @@
 //   goal_weight · ‖p_t − goal‖                      progress to the waypoint
 // − speed_weight · v_t / max_speed                   speed
 // + smooth_weight · ‖u_t − u_(t−1)‖²                 smoothness (u_0: the previous output)
+// + heading_weight · max(0, |bearing_t − yaw_t| − heading_free)   facing the waypoint
 // + unknown_weight · v_t / max_speed                 per step on an unknown cell (kPenalty), or
 //                                                    the sample is infeasible (kInfeasible)
-// Speeds are sampled in [min_speed, cap], cap = max_speed, or sqrt(2 · stop_decel · d) on the way
-// to a final waypoint d metres away (the course ends at a standstill on it).
-// With no feasible sample the output is a stop (speed 0, steering held), feasible = 0.
+// Steering is sampled within the limit and within the lateral-acceleration bound at the step's
+// commanded speed (steer_limit_at: v²·κ ≤ max_lateral_accel).
+// Speeds are sampled in [min_speed, cap], cap = max_speed, at most the measured speed plus
+// max_speed_lead (traction), approach_speed within approach_radius of the waypoint, and sqrt(2 ·
+// stop_decel · d) on the way to a final waypoint d metres away (the course ends at a standstill on
+// it). Each query's speed is the step's forward speed and the measured lateral speed
+// (VehicleState::vy), which the kinematic rollout cannot predict. With no feasible sample the
+// output is a stop (speed 0, steering held), feasible = 0.
 //
 // Pure: no I/O, no clock, no thread of its own; the terrain comes in through a TerrainMap and a
 // StepPredictor (the learned heads, or a test's table). Deterministic for a given seed and input
