@@ -1,12 +1,16 @@
 // The perception thread's module (Perception::step) on a ManualClock: one patch set and one
 // telemetry summary per new frame, nothing (and a 5 ms wait) without one, frames replaced before
-// perception took them counted as overruns, no allocation per frame.
+// perception took them counted as overruns, no allocation per frame. Without a camera
+// (InertialPerception::step): ψI from the IMU window every inertia period, nothing once the IMU
+// is stale.
 #include <catch2/catch.hpp>
 
 #include <chrono>
 
 #include "cahsor/daemon/alloc_counter.hpp"
+#include "cahsor/daemon/imu_window.hpp"
 #include "cahsor/daemon/perception.hpp"
+#include "cahsor/daemon/representation.hpp"
 #include "manual_pacer.hpp"
 #include "sim_camera.hpp"
 
@@ -85,4 +89,62 @@ TEST_CASE("Perception: each new frame is one patch set and one summary, without 
   CHECK(r.frames_skipped == 1);
   CHECK(r.vehicle_mean_rgb[1] == Approx(1.0f));
   CHECK(b.p.produced() == 2);
+}
+
+TEST_CASE("InertialPerception: psi_I from the IMU window every 100 ms and none once it is stale") {
+  const models::Model model = models::Model::load(CAHSOR_SHIPPED_WEIGHTS);
+  ManualClock clock;
+  cahsor::test::ManualPacer pacer{clock};
+  auto ch = std::make_unique<Channels>();
+  ImuWindowWriter imu(ch->imu_window);
+  DaemonConfig cfg;  // no camera
+  RepresentationEstimator est(cfg, model, *ch, clock);
+  InertialPerception ip(est, clock, pacer);
+  MonoTime next_sample = clock.now();
+  std::uint64_t k = 0;
+  // The IMU at 200 Hz up to now (the thread's 10 ms waits in between).
+  auto feed = [&] {
+    for (; next_sample <= clock.now(); next_sample += 5ms, ++k) {
+      bridge::imu::ImuSample s;
+      s.rx_time = next_sample;
+      s.seq = k;
+      s.present = bridge::imu::field::kAccel | bridge::imu::field::kGyro;
+      s.accel_mps2 = {0.2 * std::sin(0.3 * static_cast<double>(k)), 0.1, 9.81};
+      s.gyro_rads = {0.01, 0.02 * std::cos(0.2 * static_cast<double>(k)), 0.05};
+      imu.push(s);
+    }
+  };
+  const MonoTime t0 = clock.now();
+  int renewed = 0;
+  MonoTime first{};
+  std::uint64_t allocations = 0;
+  while (clock.now() < t0 + 4s) {
+    feed();
+    const MonoTime before_step = clock.now();
+    const std::uint64_t a = thread_allocations();
+    const bool r = ip.step();
+    if (first != MonoTime{}) allocations += thread_allocations() - a;
+    CHECK(clock.now() == before_step + 10ms);  // one loop: a tenth of the inertia period
+    if (!r) continue;
+    ++renewed;
+    if (first == MonoTime{}) first = before_step;
+    RepresentationTopic rep;
+    REQUIRE(ch->representation.read(rep) != 0);
+    CHECK(rep.i_stamp == imu.window().stamp);  // the newest sample of the window it used
+    CHECK(rep.vs_stamp == MonoTime{});         // no camera: never a ψVS
+  }
+  // The window is full after 400 samples (2 s); then one ψI every 100 ms.
+  CHECK(first - t0 >= 1990ms);
+  CHECK(first - t0 <= 2010ms);
+  CHECK(renewed >= 20);
+  CHECK(renewed <= 21);
+  CHECK(allocations == 0);
+  // The IMU stops: the window goes stale and nothing is renewed from it.
+  const MonoTime stop = clock.now();
+  int after_stale = 0;
+  while (clock.now() < stop + 1s) {
+    const bool r = ip.step();
+    if (r && clock.now() - stop > 200ms) ++after_stale;
+  }
+  CHECK(after_stale == 0);
 }
