@@ -305,10 +305,14 @@ std::string Process::log() const {
 }
 
 // ------------------------------------------------------------------ helpers
+// mkdtemp, not name + pid: a later run gets an earlier run's pid again, and the directory that
+// run left behind still held its operator.key, which the key writer (O_EXCL, rightly) refuses to
+// overwrite (a CI run failed so: "operator.key: cannot create: File exists").
 std::string make_workdir(const std::string& name) {
-  const std::string dir = "/tmp/cahsor-itest-" + name + "-" + std::to_string(getpid());
-  ::mkdir(dir.c_str(), 0755);
-  return dir;
+  std::string templ = "/tmp/cahsor-itest-" + name + "-XXXXXX";
+  if (::mkdtemp(templ.data()) == nullptr)
+    throw std::runtime_error(templ + ": mkdtemp: " + std::strerror(errno));
+  return templ;
 }
 
 std::string write_config(const std::string& dir, const std::string& imu, const std::string& gps,

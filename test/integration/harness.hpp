@@ -136,7 +136,7 @@ class Process {
   bool reaped_ = false;
 };
 
-// A fresh working directory under /tmp for one test.
+// A fresh working directory under /tmp for one test, never one an earlier run left behind.
 std::string make_workdir(const std::string& name);
 std::string write_config(const std::string& dir, const std::string& imu, const std::string& gps,
                          std::uint16_t daemon_port, std::uint16_t peer_port,
