@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "cahsor/bridge/gps/local_frame.hpp"
+
 namespace cahsor::daemon::planner {
 
 namespace {
@@ -11,7 +13,7 @@ constexpr double kTwoPi = 6.28318530717958647692;
 
 // |bearing from (x, y) to the goal − yaw| in [0, π].
 double heading_error(double x, double y, double yaw, const Goal& goal) {
-  return std::abs(std::remainder(std::atan2(goal.y_m - y, goal.x_m - x) - yaw, kTwoPi));
+  return std::abs(bridge::gps::wrap_pi(std::atan2(goal.y_m - y, goal.x_m - x) - yaw));
 }
 }  // namespace
 

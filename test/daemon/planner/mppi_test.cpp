@@ -118,20 +118,22 @@ TEST_CASE("MPPI slows to the approach speed near a waypoint", "[planner]") {
 TEST_CASE("MPPI asks for at most the measured speed plus the lead", "[planner]") {
   PlannerConfig c = config();
   c.max_speed_mps = 4.8;
-  Mppi mppi(c, hunter(), Thresholds{});
-  VehicleState s;
-  s.v = 0.8;  // the wheels spin: the vehicle makes 0.8 m/s whatever is asked
-  double top = 0.0;
-  for (int i = 0; i < 30; ++i)
-    top = std::max(top, mppi.plan(s, Goal{30.0, 0.0, false}, nullptr, nullptr).speed_mps);
-  CHECK(top <= 0.8 + c.max_speed_lead_mps + 1e-12);
-  CHECK(top > 0.8 + c.max_speed_lead_mps - 0.3);  // and it does ask for that much
-  c.max_speed_lead_mps = 0.0;
-  Mppi unbounded(c, hunter(), Thresholds{});
-  top = 0.0;
-  for (int i = 0; i < 30; ++i)
-    top = std::max(top, unbounded.plan(s, Goal{30.0, 0.0, false}, nullptr, nullptr).speed_mps);
-  CHECK(top > 3.0);
+  const double lead = c.max_speed_lead_mps;
+  // The highest speed asked in 30 cycles, the wheels spinning: 0.8 m/s whatever is asked.
+  auto top = [&](double bound) {
+    c.max_speed_lead_mps = bound;
+    Mppi mppi(c, hunter(), Thresholds{});
+    VehicleState s;
+    s.v = 0.8;
+    double t = 0.0;
+    for (int i = 0; i < 30; ++i)
+      t = std::max(t, mppi.plan(s, Goal{30.0, 0.0, false}, nullptr, nullptr).speed_mps);
+    return t;
+  };
+  const double bounded = top(lead);
+  CHECK(bounded <= 0.8 + lead + 1e-12);
+  CHECK(bounded > 0.8 + lead - 0.3);  // and it does ask for that much
+  CHECK(top(0.0) > 3.0);
 }
 
 TEST_CASE("MPPI keeps the lateral acceleration of its commands within the bound", "[planner]") {
