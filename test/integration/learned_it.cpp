@@ -1,8 +1,8 @@
 // cahsord's learned control in HIL, against the scripted vehicle and sensors of rig.hpp: the
-// shared-control filter degrading with its inputs (camera loss -> I, IMU loss -> VS, both -> the
-// envelope with the no-representation cap), terrain novel to the model -> the unknown-terrain cap,
-// and autonomous mode (the MPPI planner drives; a stick takes the vehicle back; a planner that
-// stops planning -> controlled stop).
+// shared-control filter degrading with its inputs (camera loss -> I, IMU loss -> VS for as long as
+// it lasts, both -> the envelope with the no-representation cap), terrain novel to the model -> the
+// unknown-terrain cap, and autonomous mode (the MPPI planner drives; a stick takes the vehicle
+// back; a planner that stops planning -> controlled stop).
 //
 // As in daemon_it.cpp, each step waits for the daemon's own account of it (its telemetry as
 // published), never for a wall-clock gap; the limits only bound a hung daemon.
@@ -13,6 +13,7 @@
 #include <cahsor/filter_decision_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/reason_t.hpp>
+#include <cahsor/representation_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cstdio>
 #include <fstream>
@@ -59,7 +60,8 @@ TEST_CASE(
     "cahsord filter degrades with its inputs: camera loss to I then IMU loss to VS then both to "
     "the cap") {
   CameraPeer camera;
-  TelemetryWatch watch({"CAHSOR_FILTER", "CAHSOR_SUPERVISOR", "CAHSOR_CMD"});
+  TelemetryWatch watch(
+      {"CAHSOR_FILTER", "CAHSOR_SUPERVISOR", "CAHSOR_CMD", "CAHSOR_REPRESENTATION"});
   Rig r("degrade", {}, true, kCameraConfig + filter_config());
   r.engage_and_drive(60);
   // Camera and IMU fresh: VSI, once the vehicle has driven far enough for a ψVS.
@@ -87,8 +89,29 @@ TEST_CASE(
   camera.stream(true);
   degraded_to(S::REPR_VSI, 0, 1.2);  // back: the configured limit
   // The IMU stops: ψVS alone, the IMU-stale cap.
+  const std::size_t reps_from = watch.count("CAHSOR_REPRESENTATION");
   r.imu.streaming = false;
+  const MonoTime imu_stopped = SteadyClock::instance().now();
   degraded_to(S::REPR_VS, flag(R::IMU_STALE), 1.0);
+  // ... and it stays on ψVS while the IMU is gone: from frames captured seconds after the IMU's
+  // last sample, cut at the body level (not from the last frames that had an IMU attitude).
+  const std::int64_t later_ns = to_ns(imu_stopped + 3s);
+  REQUIRE(eventually(
+      [&] {
+        return seen_since<cahsor::representation_t>(
+            watch, "CAHSOR_REPRESENTATION", reps_from, [&](const cahsor::representation_t& m) {
+              return m.vs_renewed && m.vs_attitude_level && m.vs_frame_t_ns > later_ns;
+            });
+      },
+      30s));
+  const std::size_t vs_later_from = watch.count("CAHSOR_FILTER");
+  REQUIRE(eventually(
+      [&] {
+        return decided(watch, vs_later_from, [&](const D& d) {
+          return ran_on(d, S::REPR_VS) && d.representation_t_ns > later_ns;
+        });
+      },
+      30s));
   // Both: no representation; the filter passes the human's command through and says so, and the
   // envelope holds the no-representation cap. The vehicle keeps moving under it.
   const std::size_t before_both = watch.count("CAHSOR_FILTER");

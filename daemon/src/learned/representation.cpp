@@ -68,6 +68,7 @@ representation_t to_lcm(const RepresentationRecord& r) {
   m.i_t_ns = ns(r.i_stamp);
   m.predict_ahead_s = r.predict_ahead_s;
   m.patch_visible = r.patch_visible;
+  m.vs_attitude_level = r.vs_attitude_level;
   m.speed_vx = r.speed_vx;
   m.speed_vy = r.speed_vy;
   m.novelty_vs = r.novelty_vs;
@@ -190,7 +191,13 @@ void RepresentationEstimator::remember(const CameraImage& frame, MonoTime now) {
   h.segment = odom_.valid() ? odom_.segment() : 0;  // 0: no odometry, never a candidate
   h.pose = odom_.at(std::min(cap, now));
   h.attitude_valid = attitude_at(imu_, cap, h.attitude);
+  h.attitude_level = !h.attitude_valid && imu_lost_at(cap);
+  if (!h.attitude_valid) h.attitude = {};
   history_.commit();
+}
+
+bool RepresentationEstimator::imu_lost_at(MonoTime capture) const {
+  return imu_.count <= 0 || (capture > imu_.stamp && capture - imu_.stamp > imu_timeout_);
 }
 
 bool RepresentationEstimator::describe(std::uint64_t frame_seq, PatchSet& out) const {
@@ -226,7 +233,7 @@ VsStatus RepresentationEstimator::renew_vs(MonoTime now) {
   for (int i = 0; i < history_.size() && chosen == nullptr; ++i) {
     const HistoryFrame& h = history_.newest(i);
     if (h.capture < oldest) break;  // the rest are older still
-    if (h.segment != odom_.segment() || !h.attitude_valid) continue;
+    if (h.segment != odom_.segment() || !(h.attitude_valid || h.attitude_level)) continue;
     ++rec_.frames_tried;
     const features::Footprint fp = features::footprint_in_frame(h.pose, at, spec_);
     if (!features::within_view_range(fp, camera_.calibration(), cfg_.max_view_distance_m)) continue;
@@ -258,6 +265,7 @@ VsStatus RepresentationEstimator::renew_vs(MonoTime now) {
   rep_.vs_stamp = chosen->capture;
   rep_.vs_t = now;
   rep_.patch_visible = map_.visible();
+  rep_.vs_attitude_level = chosen->attitude_level;
   rep_.speed_vx = speed[0];
   rep_.speed_vy = speed[1];
   vs_frame_seq_ = chosen->seq;
@@ -315,6 +323,7 @@ const RepresentationRecord& RepresentationEstimator::step(const CameraImage* fra
   rec_.i_stamp = rep_.i_stamp;
   rec_.predict_ahead_s = rep_.predict_ahead_s;
   rec_.patch_visible = rep_.patch_visible;
+  rec_.vs_attitude_level = rep_.vs_attitude_level;
   rec_.speed_vx = rep_.speed_vx;
   rec_.speed_vy = rep_.speed_vy;
   rec_.novelty_vs = rep_.novelty_vs;

@@ -54,6 +54,8 @@ struct Drive {
   std::unique_ptr<RepresentationEstimator> est;
   double v = 1.0, steer = 0.1;
   bool feedback = true;
+  bool imu_on = true;        // false: the IMU unplugged (no samples)
+  bool imu_attitude = true;  // false: samples without roll/pitch (a gap in a live IMU)
   MonoTime t0 = clock.now();
   MonoTime odom_start{};
   std::vector<cv::Mat> frames;  // by seq
@@ -88,15 +90,15 @@ struct Drive {
       bridge::imu::ImuSample s;
       s.rx_time = now;
       s.seq = static_cast<std::uint64_t>(k);
-      s.present =
-          bridge::imu::field::kAccel | bridge::imu::field::kGyro | bridge::imu::field::kAttitude;
+      s.present = bridge::imu::field::kAccel | bridge::imu::field::kGyro |
+                  (imu_attitude ? bridge::imu::field::kAttitude : 0);
       s.accel_mps2 = {0.3 * std::sin(0.1 * k), 0.1 * std::cos(0.37 * k),
                       9.81 + 0.5 * std::sin(0.9 * k)};
       s.gyro_rads = {0.02 * std::sin(0.5 * k), 0.01, v * 0.1};
       const features::Attitude a = attitude(now);
       s.roll_rad = a.roll_rad;
       s.pitch_rad = a.pitch_rad;
-      imu->push(s);
+      if (imu_on) imu->push(s);
       if (feedback && ms % 20 == 0) {
         VehicleFeedback fb;
         fb.t = fb.motion_t = now;
@@ -354,4 +356,51 @@ TEST_CASE(
   const representation_t m = to_lcm(r);
   CHECK(m.vs_status == 2);
   CHECK(m.vs_t_ns == 0);
+}
+
+TEST_CASE(
+    "representation: with the IMU lost, ψVS goes on from frames cut at the body level; a frame "
+    "in a gap of a live IMU is not cut") {
+  Drive d(3.5, -0.05);  // fast: the newest frame sees the footprint
+  d.run(1055ms);        // the last step (1050 ms) is a frame's
+  REQUIRE(d.est->record().vs_status == VsStatus::kRenewed);
+  CHECK_FALSE(d.est->representation().vs_attitude_level);
+  const MonoTime imu_last = d.clock.now() - 5ms;
+
+  d.imu_on = false;
+  d.run(4055ms);  // 3 s without the IMU
+  const RepresentationTopic& rep = d.est->representation();
+  const RepresentationRecord& rec = d.est->record();
+  REQUIRE(rec.vs_status == VsStatus::kRenewed);
+  const std::size_t last = d.frames.size() - 1;
+  CHECK(rec.vs_frame_seq == last);  // the newest frame, captured 3 s after the IMU's last sample
+  CHECK(rep.vs_stamp == d.captures[last]);
+  CHECK(rep.vs_stamp > imu_last + 2s);
+  CHECK(rep.vs_attitude_level);
+  CHECK(rec.vs_attitude_level);
+  CHECK(to_lcm(rec).vs_attitude_level);
+  // The dataset's cut of that frame at the body level, byte for byte.
+  std::vector<std::uint8_t> level;
+  float visible = 0;
+  const MonoTime last_step = d.captures[last] + 3ms;
+  REQUIRE(dataset_view(d.cfg, d.pose(d.captures[last]), d.pose(last_step + 400ms),
+                       features::Attitude{}, d.frames[last], level, visible));
+  CHECK(std::equal(level.begin(), level.end(), d.est->patch_bytes()));
+  // ψI is not renewed without the IMU; the PatchSet says there was no IMU attitude.
+  CHECK(rep.i_stamp <= imu_last);
+  PatchSet set;
+  REQUIRE(d.est->describe(last, set));
+  CHECK_FALSE(set.attitude_valid);
+
+  // The IMU live but without attitude: its frames are not cut (as the dataset drops such samples),
+  // and no older frame sees the footprint at this speed.
+  Drive g(3.5, -0.05);
+  g.run(1055ms);
+  REQUIRE(g.est->record().vs_status == VsStatus::kRenewed);
+  const MonoTime before_gap = g.est->representation().vs_stamp;
+  g.imu_attitude = false;
+  g.run(2055ms);
+  CHECK(g.est->record().vs_status == VsStatus::kNotVisible);
+  CHECK(g.est->representation().vs_stamp == before_gap);
+  CHECK_FALSE(g.est->representation().vs_attitude_level);
 }

@@ -86,6 +86,7 @@ struct RepresentationRecord {
   std::uint64_t vs_frame_seq = 0;
   float predict_ahead_s = 0.0f;
   float patch_visible = 0.0f;
+  bool vs_attitude_level = false;  // ψVS's patch cut at the body level (the IMU was lost)
   float speed_vx = 0.0f, speed_vy = 0.0f;
   float novelty_vs = 0.0f, novelty_i = 0.0f, novelty_vsi = 0.0f;
   VsStatus vs_status = VsStatus::kNoFrame;

@@ -13,6 +13,11 @@
 //     within max_view_distance_m, through the calibration and the IMU attitude at that frame's
 //     capture time (ImuWindow: attitude_at), with the dataset builder's own code
 //     (features::footprint_in_frame, estimate/build_visible_enough, PatchMap::cut);
+//   - with the IMU lost (no sample within the IMU timeout before the frame's capture, or none at
+//     all), the frame is cut at the body level (roll = pitch = 0: the ground taken to be the plane
+//     the wheels stand on) and the record says so (vs_attitude_level), so that the filter keeps
+//     ψVS for as long as the IMU is gone (IMU stale -> VS). A frame in a gap of a live IMU is not
+//     cut (the dataset builder drops such samples: tools/dataset README, imu_gap);
 //   - ψVS = Model::vs(patch, (vx, vy)): (vx, vy) the body-frame ground velocity from the pose
 //     estimate (ch.pose) when it is valid and fresh, else (wheel speed, 0) (the dataset's is the
 //     rear-axle ground velocity at t);
@@ -84,10 +89,11 @@ struct HistoryFrame {
   cv::Mat bgr;  // preallocated, the calibration's size
   MonoTime capture{};
   std::uint64_t seq = 0;
-  features::PlanarPose pose;  // odometry at capture
-  std::uint64_t segment = 0;  // odometry segment of `pose`
-  features::Attitude attitude;
-  bool attitude_valid = false;
+  features::PlanarPose pose;    // odometry at capture
+  std::uint64_t segment = 0;    // odometry segment of `pose`
+  features::Attitude attitude;  // the IMU's at capture; or the body level, see attitude_level
+  bool attitude_valid = false;  // the IMU window had an attitude at capture
+  bool attitude_level = false;  // it did not and the IMU was lost: cut at the body level
 };
 
 // The last `capacity` frames, consecutive ones at least `spacing` apart (a newer frame replaces the
@@ -150,6 +156,8 @@ class RepresentationEstimator {
   RepresentationEstimator(const DaemonConfig& cfg, std::unique_ptr<const models::Model> owned,
                           Channels& ch, const Clock& clock);
   void remember(const CameraImage& frame, MonoTime now);
+  // No IMU sample within the IMU timeout before `capture` (or none at all).
+  bool imu_lost_at(MonoTime capture) const;
   VsStatus renew_vs(MonoTime now);
   bool renew_i(MonoTime now, bool new_frame);
   void speed_input(MonoTime now, float& vx, float& vy);

@@ -65,6 +65,9 @@ struct RepresentationTopic {
   float psi[2 * models::kRep] = {};
   float novelty_vs = 0.0f, novelty_i = 0.0f, novelty_vsi = 0.0f;
   float patch_visible = 0.0f;  // fraction of the footprint inside the frame ψVS was cut from
+  // That frame was cut at the body level (roll = pitch = 0): the IMU had been lost when it was
+  // captured (representation.hpp).
+  bool vs_attitude_level = false;
   float speed_vx = 0.0f, speed_vy = 0.0f;  // the speed-encoder input ψVS was computed with
   MonoTime vs_t{};  // t of ψVS: it describes the footprint at the predicted pose at t + Δ
   float predict_ahead_s = 0.0f;  // that Δ (perception.predict_ahead_s)
