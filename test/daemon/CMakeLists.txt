@@ -42,6 +42,7 @@ target_compile_definitions(daemon_perception_tests PRIVATE
 cahsor_catch_test(daemon_learned_tests ${CMAKE_CURRENT_SOURCE_DIR}/learned
   LIBS cahsor_shared_control LABELS unit
   DEFINES CAHSOR_SHIPPED_WEIGHTS_FILE="${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw"
+          CAHSOR_E2E_VS_WEIGHTS_FILE="${CMAKE_SOURCE_DIR}/models/weights/cahsor_e2e_vs.cahw"
   PROPERTIES FIXTURES_REQUIRED cahsor_models_golden)
 
 # The MPPI planner (rollouts, course, world-fixed cache, closed loop on the kinematic model, the

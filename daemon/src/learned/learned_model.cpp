@@ -17,7 +17,8 @@ namespace {
 
 std::unique_ptr<const models::Model> load_model(const DaemonConfig& c,
                                                 const models::Kernels& kernels) {
-  if (c.model.weights.empty()) refuse(c, "not set (filter.enabled needs the weight file)");
+  if (c.model.weights.empty())
+    refuse(c, "not set (filter.enabled and planner.mode cahsor need the weight file)");
   std::unique_ptr<const models::Model> m;
   try {
     m = std::make_unique<const models::Model>(models::Model::load(c.model.weights, kernels));
@@ -30,10 +31,17 @@ std::unique_ptr<const models::Model> load_model(const DaemonConfig& c,
                   " holds random test weights (variant 'random'), not a trained model; "
                   "model.allow_random: true is for tests only");
   }
-  if (!md.has_head_set(models::HeadSet::kVsi)) {
-    refuse(c, c.model.weights + " (variant '" + md.variant +
-                  "') has no trained vsi heads: the shared-control filter needs them");
-  }
+  // Each user needs its own head set (the filter VSI, degrading to VS and I; the planner VS); a
+  // file trained for one representation only (e.g. variant end-to-end-vs) serves the planner.
+  auto need = [&](models::HeadSet set, const char* name, const char* user) {
+    if (!md.has_head_set(set)) {
+      refuse(c, c.model.weights + " (variant '" + md.variant + "') has no trained " + name +
+                    " heads: " + user + " needs them");
+    }
+  };
+  if (c.filter.enabled) need(models::HeadSet::kVsi, "vsi", "the shared-control filter");
+  if (c.planner.enabled && c.planner.mode == PlannerMode::kCahsor)
+    need(models::HeadSet::kVs, "vs", "the planner (planner.mode cahsor)");
   const double period = c.supervisor.control_period_s;
   if (std::fabs(md.command_period_s - period) > 1e-3 * period) {
     char b[160];

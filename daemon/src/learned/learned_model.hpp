@@ -14,7 +14,7 @@ namespace cahsor::daemon {
 
 // Loads and checks model.weights: a file the loader refuses (WeightFileError), a variant-"random"
 // file without model.allow_random, a command_period_s that is not the control period, or a file
-// without the vsi head set.
+// without the head set its users need (filter.enabled: vsi; planner.mode cahsor: vs).
 std::unique_ptr<const models::Model> load_model(
     const DaemonConfig& c, const models::Kernels& kernels = models::default_kernels());
 

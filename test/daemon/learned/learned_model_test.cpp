@@ -1,5 +1,6 @@
-// Start-up of the learned filter: model.weights loaded and checked, cahsord's refusal names the
-// configuration file, the key and the weight file; filter.* resolved against the file.
+// Start-up of the learned parts: model.weights loaded and checked (the head set each user needs),
+// cahsord's refusal names the configuration file, the key and the weight file; filter.* resolved
+// against the file.
 #include <catch2/catch.hpp>
 
 #include <cstdio>
@@ -89,4 +90,26 @@ TEST_CASE("load_model: cahsord refuses a bad, random or mismatched weight file b
 
   DaemonConfig none = config_with("");
   CHECK_THAT(refusal(none), Contains("model.weights: not set"));
+}
+
+TEST_CASE("load_model: a file with the vs heads only serves the planner, not the filter",
+          "[filter]") {
+  const std::string e2e = CAHSOR_E2E_VS_WEIGHTS_FILE;
+  DaemonConfig filter = config_with(e2e);
+  CHECK_THAT(refusal(filter), Contains("profile.yaml: model.weights: " + e2e) &&
+                                  Contains("variant 'end-to-end-vs'") &&
+                                  Contains("no trained vsi heads: the shared-control filter"));
+  DaemonConfig planner = config_with(e2e);
+  planner.filter.enabled = false;
+  planner.planner.enabled = true;
+  planner.planner.mode = PlannerMode::kCahsor;
+  const auto m = load_model(planner);
+  REQUIRE(m != nullptr);
+  CHECK(m->variant() == "end-to-end-vs");
+  CHECK(m->metadata().has_head_set(models::HeadSet::kVs));
+  CHECK_FALSE(m->metadata().has_head_set(models::HeadSet::kVsi));
+  // The shipped TRON file serves both.
+  DaemonConfig both = config_with(kShipped);
+  both.planner = planner.planner;
+  CHECK(refusal(both) == "(loaded)");
 }

@@ -18,7 +18,8 @@ from . import lcmlog
 
 ROOT = lcmlog.ROOT
 TRON = "models/weights/cahsor_tron.cahw"
-# Weight files the training pipeline would have to export for the baselines of Table 1.
+# Weight files of the baselines of Table 1: tools/train-all exports E2E VS (variant
+# end-to-end-vs); STERLING V would need a vision-only representation the format does not have.
 STERLING_V = "models/weights/cahsor_sterling_v.cahw"
 E2E_VS = "models/weights/cahsor_e2e_vs.cahw"
 VEHICLE_LIMIT = ["limits.max_speed_fwd_mps=4.8"]
@@ -78,11 +79,10 @@ METHODS = [
     Method("mppi-4.8", "autonomous", "4.8 m/s MPPI (vanilla)", CAMERA, planner_speed=4.8),
     Method("mppi-4.8-sterling", "autonomous", "4.8 m/s MPPI + STERLING (V)", CAMERA,
            weights=STERLING_V, planner_speed=4.8, planner_model="sterling_v",
-           needs="a STERLING V weight file (tools/train exports only TRON)"),
+           needs="a STERLING V weight file (the weight format has no vision-only representation)"),
     Method("mppi-4.8-e2e", "autonomous",
            "4.8 m/s MPPI + end-to-end VS model (stands in for Lee et al.)", CAMERA,
-           weights=E2E_VS, planner_speed=4.8, planner_model="e2e_vs",
-           needs="an end-to-end VS weight file (tools/train exports only TRON)"),
+           weights=E2E_VS, planner_speed=4.8, planner_model="e2e_vs"),
     Method("mppi-3.0", "autonomous", "3.0 m/s MPPI (vanilla)", CAMERA, planner_speed=3.0),
     Method("mppi-3.0-cahsor", "autonomous", "3.0 m/s MPPI + CAHSOR (TRON VS)", CAMERA,
            weights=TRON, planner_speed=3.0, planner_model="tron_vs"),

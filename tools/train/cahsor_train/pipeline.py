@@ -16,7 +16,8 @@ Stages (each with a progress bar, each timed):
   ddp      with --ddp-check: the profile ddp's own small data, then cahsor_train.ddp_check (the
            same training on 1 and on 2 processes) for the results page
   results  cahsor_train.results: tools/train/RESULTS.md + tools/train/results/*.png, the
-           weight file to models/weights/cahsor_tron.cahw and models/MODEL_CARD.md
+           weight file to models/weights/cahsor_tron.cahw (and E2E VS's, for Table 1, to
+           models/weights/cahsor_e2e_vs.cahw) and models/MODEL_CARD.md
 With --quick (profile quick) everything stays in the work directory and the last stage instead
 checks the weight file with the C++ path: golden vectors for it from PyTorch, then
 test_models_golden on the pair (the loader accepts it; every network agrees within 1e-4).
@@ -42,6 +43,8 @@ from .study import PROFILES, load_profile
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
 SHIPPED = os.path.join(REPO, "models", "weights", "cahsor_tron.cahw")
+# Table 1's end-to-end planner model (study.ship_e2e_vs), shipped beside it.
+SHIPPED_E2E_VS = os.path.join(REPO, "models", "weights", "cahsor_e2e_vs.cahw")
 
 
 def log(msg: str) -> None:
@@ -236,6 +239,8 @@ class Pipeline:
         if not self.a.quick:
             os.makedirs(os.path.dirname(SHIPPED), exist_ok=True)
             shutil.copyfile(weights, SHIPPED)
+            if os.path.exists(self.path("study", "e2e_vs.cahw")):
+                shutil.copyfile(self.path("study", "e2e_vs.cahw"), SHIPPED_E2E_VS)
             weights, card = SHIPPED, os.path.join(REPO, "models", "MODEL_CARD.md")
         run([PY, "-m", "cahsor_train.card", "--study", self.path("study"), "--weights", weights,
              "--out", card, "--pipeline", self.path("pipeline.json")], self.path("card.log"), env)

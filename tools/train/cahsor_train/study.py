@@ -10,7 +10,9 @@ WORK/data/{train,val,eval}/ are dataset directories (tools/dataset); the logs th
 from are in --logs (for the simulator's truth: terrain types, properties). Outputs in --out:
 study.npz (labels, truth columns, every variant's predictions on val and eval, embeddings,
 novelty scores), study.json (statistics, histories, timings, provenance), tron.pt (the shipped
-model's checkpoint) and tron.cahw (its weight file).
+model's checkpoint) and tron.cahw (its weight file); with e2e-vs, e2e_vs.pt and e2e_vs.cahw (the
+end-to-end VS model as a weight file for the planner, Table 1's stand-in for Lee et al.: head set
+vs only, its unused slots from --e2e-base).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import numpy as np
 import torch
 import yaml
 
+from cahsor_nets import container as ccontainer
 from cahsor_nets import export as cexport
 from cahsor_nets import metadata as cmeta
 from cahsor_nets.nets import CahsorNets
@@ -39,6 +42,8 @@ from .variants import select
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PROFILES = os.path.join(os.path.dirname(HERE), "profiles.yaml")
+SHIPPED = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(HERE))), "models", "weights",
+                       "cahsor_tron.cahw")
 N_TERRAIN = 5
 
 
@@ -125,6 +130,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=13)
     ap.add_argument("--threads", type=int, default=0, help="torch threads (0: 2 / processes, >= 1)")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--e2e-base", default=SHIPPED,
+                    help="weight file whose inertia encoder, projector and I/VSI heads fill the "
+                         "unused slots of e2e_vs.cahw (default: the shipped TRON file)")
     args = ap.parse_args(argv)
 
     d = Dist()
@@ -178,12 +186,15 @@ def main(argv=None) -> int:
         record("oracle", predict_heads(h, onehot(val), val.cmd), predict_heads(h, onehot(ev), ev.cmd), r)
 
     # ---- end-to-end
+    e2e_vs = None
     for v in variants:
         if v.group != "end-to-end":
             continue
         m, r = train_e2e(v.rep, train, val, stats, hp["e2e"], d, _seed(args.seed, v.name), v.name,
                          progress)
         record(v.name, predict_e2e(m, val, 256, d), predict_e2e(m, ev, 256, d), r)
+        if v.name == "e2e-vs":
+            e2e_vs = m
 
     extras: dict[str, np.ndarray] = {}
     shipped = None
@@ -237,6 +248,9 @@ def main(argv=None) -> int:
         if method == "tron":
             shipped = (net, heads, reps, rep_of)
 
+    e2e_file = None
+    if e2e_vs is not None:
+        e2e_file = e2e_weights(e2e_vs, args.e2e_base, train, val, d, progress)
     ship_rows = None
     if shipped is not None:
         # The statistics of the shipped file are of the whole training set (every rank's shard).
@@ -272,6 +286,8 @@ def main(argv=None) -> int:
     }
     if shipped is not None and {"VS", "I", "VSI"} <= set(shipped[1]):
         info["shipped"] = ship(shipped, ship_rows, val, ev, yv, ye, info, args, out)
+    if e2e_file is not None:
+        info["e2e_vs"] = ship_e2e_vs(*e2e_file, preds["e2e-vs"], val, ev, yv, ye, info, args)
     np.savez_compressed(os.path.join(args.out, "study.npz"), **out)
     with open(os.path.join(args.out, "study.json"), "w") as f:
         json.dump(info, f, indent=1, sort_keys=True)
@@ -337,6 +353,82 @@ def ship(shipped, rows: dict, val: Split, ev: Split, yv, ye, info, args, out) ->
     with open(ckpt, "rb") as f:
         digest = hashlib.sha256(f.read()).hexdigest()
     cexport.export(model, path, meta, {"type": "checkpoint", "path": "tron.pt", "sha256": digest})
+    return {"weights": path, "checkpoint": ckpt, "metrics": metrics}
+
+
+def e2e_weights(m, base_path: str, train: Split, val: Split, d: Dist, progress: bool):
+    """E2E VS as a CahsorNets for the planner (Table 1's end-to-end row): its vision-speed encoder
+    and heads in the vs slots; the inertia encoder, projector and I/VSI heads, which the format
+    always holds (FORMAT.md 3.6) and the daemon does not use for this file (head_sets ["vs"]), are
+    those of `base_path`, a trained file. The rows the novelty statistics are fitted on (view 0 of
+    the training split, every rank's shard) and the validation rows they are calibrated on: this
+    file's own encoders."""
+    base = ccontainer.read(base_path)
+    model = cexport.load_folded(base.tensors)
+    model.vs.load_state_dict(m.enc.vs.state_dict())
+    model.heads_vs.load_state_dict(m.heads.state_dict())
+    model.eval()
+    fns = {"vs": lambda p, s, a, g: model.vs(p, s), "i": lambda p, s, a, g: model.inertia(a, g)}
+    reps = {}
+    for key, fn in fns.items():
+        reps[key] = {"train": encode(fn, train, False, 256, d, key == "vs", f"e2e-vs file {key} train",
+                                     progress),
+                     "val": encode(fn, val, False, 256, d, key == "vs", f"e2e-vs file {key} val",
+                                   progress)}
+    for split in ("train", "val"):
+        reps.setdefault("vsi", {})[split] = torch.cat([reps["vs"][split], reps["i"][split]], dim=-1)
+    rows = {key: d.gather_rows(r["train"].double().numpy()) for key, r in reps.items()}
+    rows["labels"] = d.gather_rows(train.labels.double().numpy())
+    with open(base_path, "rb") as f:
+        base_sha = hashlib.sha256(f.read()).hexdigest()
+    return model, reps, rows, os.path.basename(base_path), base_sha
+
+
+def ship_e2e_vs(model, reps, rows, base_name, base_sha, pred: dict, val: Split, ev: Split, yv, ye,
+                info, args) -> dict:
+    """Writes e2e_vs.cahw (variant end-to-end-vs, head set vs) with its novelty and label
+    statistics and provenance, as ship() does for TRON; `pred` the variant's recorded predictions."""
+    novelty = {key: cmeta.fit_novelty(rows[key], calibration=reps[key]["val"].double().numpy())
+               for key in ("vs", "i", "vsi")}
+    metrics = {}
+    for split, y, name in ((val, yv, "val"), (ev, ye, "heldout_location")):
+        z = torch.from_numpy(pred["val" if name == "val" else "eval"])
+        keep = (torch.from_numpy(split.training_terrain) if name != "val"
+                else torch.ones(len(split), dtype=torch.bool))
+        per = (z[keep] - y[keep]).square().mean(0)
+        metrics[f"vs_{name}_mse_z"] = {
+            "sliding": float(per[0]), "roll": float(per[1]), "bumpiness": float(per[2]),
+            "combined_0.3s_0.4r_0.4b": float((per * torch.tensor(HEAD_WEIGHTS)).sum())}
+    meta = {
+        "variant": "end-to-end-vs",
+        "head_sets": ["vs"],
+        "command_period_s": cmeta.COMMAND_PERIOD_S,
+        "training": {
+            "git_commit": info["git_commit"],
+            "data_manifest_sha256": info["manifest_sha256"]["train"],
+            "data_manifests_sha256": info["manifest_sha256"],
+            "seeds": {"base": args.seed, "e2e-vs": _seed(args.seed, "e2e-vs")},
+            "metrics": metrics,
+            "samples": info["samples"],
+            "profile": info["profile"],
+            "best_epoch": info["best_epoch"].get("e2e-vs"),
+            "selection": "lowest loss on the val worlds "
+                         f"{sorted(int(w) for w in np.unique(val.world_seed))}; held-out worlds never used",
+            "method": "vision-speed encoder and heads trained together from the head loss, no "
+                      "self-supervised stage (Table 1's stand-in for Lee et al., whose code is not public)",
+            "unused_slots": {"parts": ["inertia", "projector", "heads_i", "heads_vsi"],
+                             "from": base_name, "sha256": base_sha},
+        },
+        "quantile_levels": list(cmeta.QUANTILE_LEVELS),
+        "labels": cmeta.label_statistics(rows["labels"]),
+        "novelty": novelty,
+    }
+    ckpt = os.path.join(args.out, "e2e_vs.pt")
+    torch.save({"state_dict": model.state_dict(), "metadata": meta}, ckpt)
+    with open(ckpt, "rb") as f:
+        digest = hashlib.sha256(f.read()).hexdigest()
+    path = os.path.join(args.out, "e2e_vs.cahw")
+    cexport.export(model, path, meta, {"type": "checkpoint", "path": "e2e_vs.pt", "sha256": digest})
     return {"weights": path, "checkpoint": ckpt, "metrics": metrics}
 
 

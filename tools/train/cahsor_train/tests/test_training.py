@@ -13,7 +13,7 @@ import torch.multiprocessing as mp
 
 from cahsor_nets import container, export
 from cahsor_nets.nets import command_features, tron_loss
-from cahsor_train import augment, dataset, models, results, study, synthetic, tensors
+from cahsor_train import augment, dataset, loops, models, results, study, synthetic, tensors
 from cahsor_train.dist import GatherWithGrad
 from cahsor_train.loops import Hyper, predict_heads, train_heads
 from cahsor_train.dist import Dist
@@ -175,6 +175,45 @@ class StudyTest(unittest.TestCase):
             for s in ("Table 2 analog", "Per terrain", "novelty", "TRON VSI", "persistence"):
                 self.assertIn(s, text)
             self.assertTrue(os.path.exists(os.path.join(tmp, "page", "results", "novelty.png")))
+        finally:
+            shutil.rmtree(tmp)
+
+    def test_e2e_vs_weight_file(self):
+        """e2e-vs becomes a weight file the planner can load: its encoder and heads in the vs
+        slots, the other slots the base file's, variant end-to-end-vs with head set vs only."""
+        tmp = tempfile.mkdtemp()
+        try:
+            synthetic.make(tmp, seed=9, n_train=96, n_val=40, n_eval=48)
+            base = os.path.join(tmp, "base.cahw")
+            export.export_random(3, base)
+            out = os.path.join(tmp, "study")
+            rc = study.main(["--data", tmp, "--logs", os.path.join(tmp, "logs"), "--out", out,
+                             "--profile", "test", "--variants", "e2e-vs", "--e2e-base", base,
+                             "--no-progress", "--threads", "1"])
+            self.assertEqual(rc, 0)
+            wf = container.read(os.path.join(out, "e2e_vs.cahw"))
+            prov = wf.provenance
+            self.assertEqual(prov["variant"], "end-to-end-vs")
+            self.assertEqual(prov["head_sets"], ["vs"])
+            self.assertIn("vs_heldout_location_mse_z", prov["training"]["metrics"])
+            self.assertEqual(prov["training"]["unused_slots"]["from"], "base.cahw")
+            b = container.read(base).tensors
+            for name in ("inertia.", "projector.", "heads_i.", "heads_vsi."):
+                keys = [k for k in b if k.startswith(name)]
+                self.assertTrue(keys)
+                for k in keys:
+                    np.testing.assert_array_equal(wf.tensors[k], b[k])
+            self.assertFalse(np.array_equal(wf.tensors["heads_vs.sliding.fc1.weight"],
+                                            b["heads_vs.sliding.fc1.weight"]))
+            # The file's vs encoder and heads predict what the study recorded for e2e-vs.
+            z = np.load(os.path.join(out, "study.npz"))
+            ev, _ = study.load_split("eval", os.path.join(tmp, "eval"), os.path.join(tmp, "logs"),
+                                     out, Dist(), training=False, shard=False)
+            m = export.load_folded(wf.tensors)
+            rep = loops.encode(lambda p, sp, a, g: m.vs(p, sp), ev, False, 64, Dist(), True,
+                               progress=False)
+            zz = predict_heads(m.heads_vs, rep, ev.cmd).numpy()
+            np.testing.assert_allclose(zz, z["pred_e2e-vs_eval"], rtol=1e-3, atol=1e-3)
         finally:
             shutil.rmtree(tmp)
 
