@@ -48,6 +48,7 @@ degradation:
   imu_stale_cap_mps: 0.3
   no_representation_cap_mps: 0.3
   unknown_terrain_cap_mps: 0.3       # terrain novel to the model (novelty above filter threshold)
+  unknown_terrain_hold_ms: 1000      # ... held this long after the novelty was last above it
 
 model:                         # the learned model (models/FORMAT.md, models/MODEL_CARD.md)
   # A relative path is relative to this file (a clone); the installed profile names the installed copy.

@@ -90,6 +90,7 @@ degradation:
   gps_stale_cap_mps: 0              # shared control does not use GPS: warn only
   no_representation_cap_mps: 0.8
   unknown_terrain_cap_mps: 0.8       # terrain novel to the model (novelty above filter threshold)
+  unknown_terrain_hold_ms: 1000      # ... held this long after the novelty was last above it
   fault_clear_hold_ms: 1000
 
 model:                         # the learned model (models/FORMAT.md, models/MODEL_CARD.md)

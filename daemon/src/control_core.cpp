@@ -75,7 +75,8 @@ SupervisorInputs ControlCore::read_inputs(MonoTime now) {
   // The learned filter's verdict on the previous tick (it runs inside the supervisor's tick).
   if (report_ != nullptr) {
     in.filter_fault = report_->fault();
-    in.novelty_high = report_->novelty_high();
+    if (report_->novelty_high()) novelty_high_t_ = now;
+    in.novelty_high_t = novelty_high_t_;
   }
   in.vehicle = vehicle_;
   auto t_of = [](const std::atomic<std::int64_t>& a) {

@@ -586,6 +586,7 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     s.gps_stale_cap_mps = d.number<double>("gps_stale_cap_mps", 0.0, 0.0, 4.8);
     s.no_representation_cap_mps = d.number<double>("no_representation_cap_mps", 0.5, 0.0, 4.8);
     s.unknown_terrain_cap_mps = d.number<double>("unknown_terrain_cap_mps", 0.5, 0.0, 4.8);
+    s.unknown_terrain_hold = d.millis("unknown_terrain_hold_ms", milliseconds{1000}, 0, 60000);
     s.vehicle_warning_cap_mps = d.number<double>("vehicle_warning_cap_mps", 1.0, 0.0, 4.8);
     s.fault_clear_hold = d.millis("fault_clear_hold_ms", milliseconds{1000}, 0, 60000);
     d.finish();

@@ -303,7 +303,7 @@ void Supervisor::detect_can(const SupervisorInputs& in, Detection& d) const {
 // and the planner while it drives.
 void Supervisor::detect_learned(const SupervisorInputs& in, Detection& d) const {
   if (in.filter_fault.code != ReasonCode::kNone) set(d, Flag::kFilterFault, in.filter_fault);
-  if (in.novelty_high) {
+  if (fresh(in.now, in.novelty_high_t, cfg_.unknown_terrain_hold)) {
     set(d, Flag::kUnknownTerrain,
         Reason::make(ReasonCode::kUnknownTerrain, "terrain novelty high: cap %.2f m/s",
                      cfg_.unknown_terrain_cap_mps));

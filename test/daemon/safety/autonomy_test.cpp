@@ -304,7 +304,7 @@ TEST_CASE("Issue 14, autonomy: a degradation caps the planner and keeps autonomy
   AutoRig r;
   r.to_autonomous();
   r.steps(60);
-  r.in.novelty_high = true;
+  r.novelty_high = true;
   r.step();
   CHECK(r.sup.state() == State::kDegraded);
   CHECK(r.sup.autonomous());
@@ -312,9 +312,8 @@ TEST_CASE("Issue 14, autonomy: a degradation caps the planner and keeps autonomy
   CHECK(r.last.source == CommandSource::kPlanner);
   CHECK(r.last.speed_cap_mps == 0.7);
   CHECK(r.car.v == Approx(0.7).margin(0.05));
-  r.in.novelty_high = false;
-  r.step();
-  CHECK(r.sup.state() == State::kActive);
+  r.novelty_high = false;
+  CHECK(r.until([&] { return r.sup.state() == State::kActive; }, 60));  // after the hold
   CHECK(r.sup.autonomous());
 }
 
@@ -361,7 +360,7 @@ TEST_CASE("Issue 14: unknown terrain limits speed at the unknown-terrain cap") {
   AutoRig r;
   r.to_active();
   r.drive(1.6, 60);
-  r.in.novelty_high = true;
+  r.novelty_high = true;
   r.step();
   CHECK(r.last.flags & flag_bit(Flag::kUnknownTerrain));
   CHECK_THAT(std::string(r.last.active[0].view()), StartsWith("terrain novelty high: cap 0.70"));
@@ -375,8 +374,39 @@ TEST_CASE("Issue 14: unknown terrain limits speed at the unknown-terrain cap") {
   r.step();
   CHECK(r.last.speed_cap_mps == 0.5);
   r.in.filter_fault = Reason{};
-  r.in.novelty_high = false;
-  r.step();
-  CHECK(r.sup.state() == State::kActive);
+  r.novelty_high = false;
+  CHECK(r.until([&] { return r.sup.state() == State::kActive; }, 60));  // after the hold
   CHECK(r.last.speed_cap_mps == 2.0);
+}
+
+TEST_CASE(
+    "Issue 14: the unknown-terrain cap is held for unknown_terrain_hold after the novelty was "
+    "last high (a novelty flickering at its threshold does not toggle it)") {
+  auto flicker = [](AutoRig& r) {
+    r.to_active();
+    r.drive(1.6, 60);
+    const std::uint64_t before = r.sup.transitions();
+    for (int i = 0; i < 100; ++i) {  // 2 s: above the threshold every other tick
+      r.novelty_high = i % 2 == 0;
+      r.step();
+    }
+    return r.sup.transitions() - before;
+  };
+  SupervisorConfig c = autonomy_config();
+  REQUIRE(c.unknown_terrain_hold == 1s);  // the default
+  AutoRig r(c);
+  const std::uint64_t held = flicker(r);
+  CHECK(held == 1);  // once into DEGRADED, and it stays there
+  CHECK(r.sup.state() == State::kDegraded);
+  CHECK(r.car.v == Approx(0.7).margin(0.05));
+  // Low since the last tick: still held until 1 s after the last high tick, then released.
+  const MonoTime last_high = r.in.novelty_high_t;
+  r.novelty_high = false;
+  REQUIRE(r.until([&] { return r.sup.state() == State::kActive; }, 100));
+  CHECK(r.in.now - last_high > 1s);
+  CHECK(r.in.now - last_high <= 1s + 20ms);
+  // Without the hold every flip is a state change.
+  c.unknown_terrain_hold = 0s;
+  AutoRig r0(c);
+  CHECK(flicker(r0) >= 90);
 }

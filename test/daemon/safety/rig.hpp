@@ -77,6 +77,7 @@ struct Rig {
   bool vehicle_live = true;   // 0x221 (and, with system_live, 0x211) keep arriving
   bool system_live = true;    // 0x211 keeps arriving (when vehicle_live)
   bool port_blocked = false;  // the transmit queue is full: nothing goes out
+  bool novelty_high = false;  // the filter finds the terrain novel (in.novelty_high_t each tick)
   TickResult last;
   std::vector<Command> sent;  // every 0x111 that went out
   int enables_sent = 0, fault_clears_sent = 0;
@@ -92,6 +93,7 @@ struct Rig {
     if (imu_live) in.sensors.imu = now;
     if (gps_live) in.sensors.gps = now;
     if (camera_live) in.sensors.camera = now;
+    if (novelty_high) in.novelty_high_t = now;
     if (vehicle_live) {
       in.vehicle.motion_t = now;
       if (system_live) in.vehicle.system_t = now;

@@ -399,9 +399,11 @@ TEST_CASE("Config: autonomy is off by default; enabled, its switch is a control 
   CHECK(d.human.rc.autonomy_switch == RcSwitch::kNone);  // off: nothing mapped
   CHECK(d.human.gamepad_autonomy_button == -1);
   CHECK(d.supervisor.unknown_terrain_cap_mps == 0.5);
+  CHECK(d.supervisor.unknown_terrain_hold == std::chrono::milliseconds{1000});
   const DaemonConfig c = parse_config(kMinimal +
                                           "autonomy:\n  enabled: true\n  planner_timeout_ms: 300\n"
-                                          "degradation:\n  unknown_terrain_cap_mps: 0.9\n",
+                                          "degradation:\n  unknown_terrain_cap_mps: 0.9\n"
+                                          "  unknown_terrain_hold_ms: 250\n",
                                       "t.yaml");
   CHECK(c.supervisor.autonomy_enabled);
   CHECK(c.supervisor.planner_timeout == std::chrono::milliseconds{300});
@@ -409,6 +411,7 @@ TEST_CASE("Config: autonomy is off by default; enabled, its switch is a control 
   CHECK(c.human.rc.autonomy_position == bridge::hunter::SwitchPos::kDown);
   CHECK(c.human.gamepad_autonomy_button == 5);
   CHECK(c.supervisor.unknown_terrain_cap_mps == 0.9);
+  CHECK(c.supervisor.unknown_terrain_hold == std::chrono::milliseconds{250});
   const DaemonConfig b = parse_config(
       kMinimal + "autonomy:\n  enabled: true\n  rc_switch: swb\n  rc_position: up\n", "t.yaml");
   CHECK(b.human.rc.autonomy_switch == RcSwitch::kSwb);

@@ -59,6 +59,7 @@ class ControlCore {
   RepresentationTopic representation_{};  // last good copy of ch.representation
   std::uint64_t representation_version_ = 0;
   const FilterReport* report_ = nullptr;
+  MonoTime novelty_high_t_{};  // the last tick the filter reported novelty above its threshold
   PlanCommand plan_{};
   std::uint64_t tick_ = 0;
   std::uint64_t fault_clear_lcm_seen_ = 0, fault_clear_rc_seen_ = 0;  // request mailbox versions

@@ -147,8 +147,11 @@ struct SupervisorConfig {
   double camera_stale_cap_mps = 1.0;  // VSI -> I
   double gps_stale_cap_mps = 0.0;     // 0: GPS loss only warns (shared control does not use it)
   double no_representation_cap_mps = 0.5;  // also the cap while the learned filter is faulty
-  double unknown_terrain_cap_mps = 0.5;    // novelty above the filter's threshold
-  double vehicle_warning_cap_mps = 1.0;    // driver / BMS flags whose action is kSpeedLimit
+  double unknown_terrain_cap_mps = 0.5;    // novelty above the filter's threshold ...
+  // ... and for this long after it was last above (hysteresis: a novelty that hovers at its
+  // threshold holds the cap steady instead of toggling it tick by tick).
+  Duration unknown_terrain_hold{std::chrono::seconds{1}};
+  double vehicle_warning_cap_mps = 1.0;  // driver / BMS flags whose action is kSpeedLimit
   double standstill_mps = 0.05;
   std::uint16_t fault_mask = 0x07FB;  // 0x211 error bits that are a vehicle fault
   std::uint8_t driver_fault_mask = bridge::hunter::kDriverFaultMask;
@@ -182,8 +185,10 @@ struct SupervisorInputs {
   bool shutdown = false;              // the daemon is stopping: stop under control, never engage
   FaultClearSource fault_clear_request = FaultClearSource::kNone;  // a new operator request
   const RepresentationTopic* representation_data = nullptr;        // for the filters (this tick)
-  Reason filter_fault{};      // the learned filter failed this tick (code None: healthy)
-  bool novelty_high = false;  // the representation's novelty is above the filter's threshold
+  Reason filter_fault{};  // the learned filter failed this tick (code None: healthy)
+  // The last tick the learned filter found the representation's novelty above its threshold
+  // ({} = never).
+  MonoTime novelty_high_t{};
 };
 
 using FlagReasons = ReasonList<kFlagCount>;
