@@ -641,6 +641,14 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
         return false;
       },
       30s));
+  // ... and a ψI once the IMU window has filled (2 s at 200 Hz; later on a loaded machine).
+  REQUIRE(eventually(
+      [&] {
+        for (const auto& p : watch.decoded<cahsor::representation_t>("CAHSOR_REPRESENTATION"))
+          if (p.i_renewed) return true;
+        return false;
+      },
+      30s));
   const std::size_t sent_before_gap = camera.sent().size();
   camera.stream(false);
   REQUIRE(eventually(

@@ -10,6 +10,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cahsor/filter_decision_t.hpp>
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/reason_t.hpp>
@@ -69,7 +70,13 @@ TEST_CASE(
       [&] { return decided(watch, 0, [](const D& d) { return ran_on(d, S::REPR_VSI); }); }, 30s));
 
   // The supervisor said so (in some message since the change: on a loaded machine another
-  // sensor can be late for a moment too), and the filter ran on that representation.
+  // sensor can be late for a moment too), and the filter ran on that representation. Where the
+  // terrain is novel to the representation in force, the unknown-terrain cap (0.5) is the
+  // tighter one, and it is held a second after each novel tick (degradation.
+  // unknown_terrain_hold_ms).
+  auto cap_of = [](const S& st, double cap) {
+    return (st.flags & flag(R::UNKNOWN_TERRAIN)) != 0 ? std::min(cap, 0.5) : cap;
+  };
   auto degraded_to = [&](int repr, std::int64_t flags, double cap) {
     const std::size_t from = watch.count("CAHSOR_FILTER");
     const std::size_t sup_from = watch.count("CAHSOR_SUPERVISOR");
@@ -79,7 +86,7 @@ TEST_CASE(
     REQUIRE(eventually([&] {
       return seen_since<S>(watch, "CAHSOR_SUPERVISOR", sup_from, [&](const S& st) {
         return st.representation == repr && (st.flags & flags) == flags &&
-               st.speed_cap_mps == Approx(cap);
+               st.speed_cap_mps == Approx(cap_of(st, cap));
       });
     }));
   };
