@@ -1,8 +1,10 @@
 # The profiles go to etc/cahsord, the shipped weight file to share/cahsord/weights. In the
 # repository a profile names the weights relative to itself (../models/weights/...), which a clone
 # or a build tree resolves; the installed copy names the installed file instead, rewritten here.
+# models/weights/cahsor_e2e_vs.cahw is the experiments' end-to-end baseline (tools/experiments),
+# not the product's model: it is not installed.
 file(GLOB _configs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.yaml)
-file(GLOB _weights CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/models/weights/*.cahw)
+set(_weights ${CMAKE_SOURCE_DIR}/models/weights/cahsor_tron.cahw)
 set(_weights_dir ${CMAKE_INSTALL_DATADIR}/cahsord/weights)
 set(_installed ${CMAKE_CURRENT_BINARY_DIR}/installed)
 set(_out)
