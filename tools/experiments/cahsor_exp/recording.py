@@ -18,11 +18,12 @@ from . import lcmlog, metrics
 
 # Bump when what analyse() computes changes: the report analyses older results again from their
 # recordings (the recordings are the data; result.json is derived).
-ANALYSIS_VERSION = 4
+ANALYSIS_VERSION = 5
 SIM_EPOCH_S = 1000.0       # tools/sim recorder.hpp: sim_mono_ns(t) = (t + 1000 s) in ns
 RC_PERIOD_S = 0.02         # hunter-sim's 0x241 period
 SETTLE_S = 1.0             # the spawn landing and the deadman press (t < 1.3 s) are not the drive
 ENGAGED_STATES = (3, 4)    # supervisor_state_t ACTIVE, DEGRADED
+STOP_STATES = {5: "controlled_stop", 6: "fault"}  # supervisor_state_t CONTROLLED_STOP, FAULT
 CLAMP_NAMES = {1: "speed", 2: "speed_cap", 3: "accel", 4: "jerk", 5: "steer", 6: "steer_rate",
                7: "not_finite", 8: "bad_period"}
 
@@ -116,6 +117,17 @@ def load_daemon(path):
     return d
 
 
+def stops(sup, t0, t_end):
+    """Every entry into a controlled stop or a fault during the run (the end of the run, after
+    the simulator stopped, is not part of it): time, state and the supervisor's reason. A stop
+    nobody asked for (a late 0x221, a stalled thread) says the run measured the machine too."""
+    out = []
+    for prev, cur in zip(sup[:-1], sup[1:]):
+        if cur[1] in STOP_STATES and prev[1] != cur[1] and 0 <= cur[0] - t0 <= t_end:
+            out.append({"t_s": round(cur[0] - t0, 2), "state": STOP_STATES[cur[1]], "why": cur[3]})
+    return out
+
+
 def analyse(truth, daemon, course, laps_wanted=None, lap_radius=3.0):
     """Every metric of one run. `course`: worlds.course(). Returns a JSON-able dict and the
     time series the plots need."""
@@ -175,6 +187,7 @@ def analyse(truth, daemon, course, laps_wanted=None, lap_radius=3.0):
                 for code, name in CLAMP_NAMES.items()},
             "supervisor_changes": sum(1 for a, b in zip(daemon["sup"][:-1], daemon["sup"][1:])
                                       if a[1] != b[1] and 0 <= b[0] - t0 <= t[-1]),
+            "stops": stops(daemon["sup"], t0, float(t[-1])),
         }
         if daemon["filter_channel_seen"]:
             run = [(lab, out) for ft, lab, out in daemon["filter"] if 0 <= ft - t0 <= t[-1]]

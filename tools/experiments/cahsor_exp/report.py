@@ -145,6 +145,27 @@ def pct(x):
     return "n/a" if x is None else "%.0f %%" % (100 * x)
 
 
+def run_health(rs):
+    """The page's list of runs that stopped mid-run (recording.stops): a late frame or a stalled
+    thread on a loaded machine stops the vehicle, and such a run measured the machine too."""
+    L = ["## Runs that stopped mid-run", ""]
+    hit = [r for r in rs if r["status"] == "done" and (r.get("daemon") or {}).get("stops")]
+    if not hit:
+        L += ["None: no run entered a controlled stop or a fault before its end.", ""]
+        return L
+    L.append("Each entry into a controlled stop or a fault before the run's end (the supervisor's "
+             "reason); the vehicle stood until the human or the autonomy switch re-engaged it.")
+    L.append("")
+    L.append("| run | stops | first reasons |")
+    L.append("|---|---|---|")
+    for r in hit:
+        st = r["daemon"]["stops"]
+        whys = sorted({"%s: %s" % (x["state"], short_why(x["why"])) for x in st})
+        L.append("| %s | %d | %s |" % (r["key"], len(st), "; ".join(whys[:3]).replace("|", "\\|")))
+    L.append("")
+    return L
+
+
 def write(out, results_md, build, wall_s):
     rs = load_results(out)
     if not rs:
@@ -392,6 +413,7 @@ def write(out, results_md, build, wall_s):
             L.append("")
             L.append("![%s](%s)" % (title, os.path.relpath(path, os.path.dirname(results_md))))
             L.append("")
+    L += run_health(rs)
     disc = os.path.join(os.path.dirname(results_md), "RESULTS.discussion.md")
     L.append("## Discussion")
     L.append("")

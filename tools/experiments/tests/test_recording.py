@@ -112,6 +112,18 @@ class Recordings(unittest.TestCase):
         self.assertEqual(dm["filter_stage"]["count"], 0)
         self.assertIsNone(dm["binding_share"])  # no CAHSOR_FILTER: n/a
 
+    def test_stops_during_the_run_only(self):
+        # (daemon time, state, representation, reason): t0 = 100 s, the run 50 s long.
+        sup = [(100.5, 3, 0, "engaged"), (110.0, 6, 0, "motion feedback 0x221 stale: 118 ms"),
+               (111.0, 6, 0, "still"), (112.0, 1, 0, "faults clear"), (120.0, 3, 0, "engaged"),
+               (130.0, 5, 0, "critical thread stalled (mask 0x8)"), (131.0, 2, 0, "standstill"),
+               (151.0, 6, 0, "after the simulator stopped")]
+        st = recording.stops(sup, 100.0, 50.0)
+        self.assertEqual([(x["t_s"], x["state"]) for x in st],
+                         [(10.0, "fault"), (30.0, "controlled_stop")])
+        self.assertEqual(st[1]["why"], "critical thread stalled (mask 0x8)")
+        self.assertEqual(recording.stops(sup[:1], 100.0, 50.0), [])
+
     def test_a_damaged_log_names_the_offset(self):
         p = os.path.join(self.dir.name, "bad.lcmlog")
         with open(p, "wb") as f:

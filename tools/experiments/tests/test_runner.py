@@ -78,5 +78,19 @@ class Resume(unittest.TestCase):
         self.assertTrue(runner.same_run(dict(old, spec=spec, loops_completed=0), spec))
 
 
+
+class RunHealthTest(unittest.TestCase):
+    def test_the_page_lists_the_runs_that_stopped_mid_run(self):
+        from cahsor_exp import report
+        calm = {"key": "m/a", "status": "done", "daemon": {"stops": []}}
+        hit = {"key": "m/b", "status": "done", "daemon": {"stops": [
+            {"t_s": 10.0, "state": "fault", "why": "motion feedback 0x221 stale: 118 ms"},
+            {"t_s": 30.0, "state": "fault", "why": "motion feedback 0x221 stale: 118 ms"}]}}
+        text = "\n".join(report.run_health([calm, hit]))
+        self.assertIn("| m/b | 2 | fault: motion feedback 0x221 stale: 118 ms |", text)
+        self.assertNotIn("m/a", text)
+        self.assertIn("None:", "\n".join(report.run_health([calm])))
+
+
 if __name__ == "__main__":
     unittest.main()
