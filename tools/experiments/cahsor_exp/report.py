@@ -146,15 +146,20 @@ def pct(x):
 
 
 def run_health(rs):
-    """The page's list of runs that stopped mid-run (recording.stops): a late frame or a stalled
-    thread on a loaded machine stops the vehicle, and such a run measured the machine too."""
+    """The page's list of runs that stopped mid-run (recording.stops): the scripted operator's
+    re-engagements after a standstill, and the stops a late frame or a stalled thread on a loaded
+    machine causes (such a run measured the machine too)."""
     L = ["## Runs that stopped mid-run", ""]
     hit = [r for r in rs if r["status"] == "done" and (r.get("daemon") or {}).get("stops")]
     if not hit:
         L += ["None: no run entered a controlled stop or a fault before its end.", ""]
         return L
-    L.append("Each entry into a controlled stop or a fault before the run's end (the supervisor's "
-             "reason); the vehicle stood until the human or the autonomy switch re-engaged it.")
+    L.append("Each entry into a controlled stop or a fault before the run's end, with the "
+             "supervisor's reason. `engage released` is hunter-sim's scripted operator: when the "
+             "vehicle has stood still for 1.5 s while the operator wants it to move, they flip "
+             "the deadman up and down again, as a person would; the method had stopped the "
+             "vehicle (a planner or filter that found nothing feasible, or a vehicle stuck). "
+             "Any other reason (a late 0x221, a stalled thread) is the machine, not the method.")
     L.append("")
     L.append("| run | stops | first reasons |")
     L.append("|---|---|---|")
