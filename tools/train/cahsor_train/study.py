@@ -367,7 +367,7 @@ def e2e_weights(m, base_path: str, train: Split, val: Split, d: Dist, progress: 
     model = cexport.load_folded(base.tensors)
     model.vs.load_state_dict(m.enc.vs.state_dict())
     model.heads_vs.load_state_dict(m.heads.state_dict())
-    model.eval()
+    model.to(d.device).eval()  # the split's batches go to d.device (encode)
     fns = {"vs": lambda p, s, a, g: model.vs(p, s), "i": lambda p, s, a, g: model.inertia(a, g)}
     reps = {}
     for key, fn in fns.items():
@@ -424,6 +424,7 @@ def ship_e2e_vs(model, reps, rows, base_name, base_sha, pred: dict, val: Split, 
         "novelty": novelty,
     }
     ckpt = os.path.join(args.out, "e2e_vs.pt")
+    model.cpu()
     torch.save({"state_dict": model.state_dict(), "metadata": meta}, ckpt)
     with open(ckpt, "rb") as f:
         digest = hashlib.sha256(f.read()).hexdigest()
