@@ -634,21 +634,19 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
   REQUIRE(eventually([&] { return active_fresh() && watch.count("CAHSOR_PERCEPTION") >= 3; }, 30s));
   // Driving about 0.9 m/s, the footprint at t + 0.4 s is in the frames of about a second before:
   // a ψVS once the vehicle has driven that far.
-  REQUIRE(eventually(
-      [&] {
-        for (const auto& p : watch.decoded<cahsor::representation_t>("CAHSOR_REPRESENTATION"))
-          if (p.vs_renewed) return true;
-        return false;
-      },
-      30s));
+  // `part`: a flag of representation_t; true once a published record has it set.
+  auto renewed = [&](auto part) {
+    return eventually(
+        [&] {
+          for (const auto& p : watch.decoded<cahsor::representation_t>("CAHSOR_REPRESENTATION"))
+            if (p.*part) return true;
+          return false;
+        },
+        30s);
+  };
+  REQUIRE(renewed(&cahsor::representation_t::vs_renewed));
   // ... and a ψI once the IMU window has filled (2 s at 200 Hz; later on a loaded machine).
-  REQUIRE(eventually(
-      [&] {
-        for (const auto& p : watch.decoded<cahsor::representation_t>("CAHSOR_REPRESENTATION"))
-          if (p.i_renewed) return true;
-        return false;
-      },
-      30s));
+  REQUIRE(renewed(&cahsor::representation_t::i_renewed));
   const std::size_t sent_before_gap = camera.sent().size();
   camera.stream(false);
   REQUIRE(eventually(
