@@ -316,44 +316,71 @@ def ship(shipped, rows: dict, val: Split, ev: Split, yv, ye, info, args, out) ->
                                                                    rep_of(key, "val").double().numpy())
     metrics = {}
     for key in ("VS", "I", "VSI"):
-        h = heads[key]
-        for split, y, name in ((val, yv, "val"), (ev, ye, "heldout_location")):
-            z = predict_heads(h, rep_of(key, "val" if name == "val" else "eval"), split.cmd)
-            keep = torch.from_numpy(split.training_terrain) if name != "val" else torch.ones(len(split), dtype=torch.bool)
-            per = (z[keep] - y[keep]).square().mean(0)
-            metrics[f"{key.lower()}_{name}_mse_z"] = {
-                "sliding": float(per[0]), "roll": float(per[1]), "bumpiness": float(per[2]),
-                "combined_0.3s_0.4r_0.4b": float((per * torch.tensor(HEAD_WEIGHTS)).sum())}
-    meta = {
-        "variant": "tron",
-        "head_sets": ["vs", "i", "vsi"],
+        metrics.update(mse_metrics(
+            key.lower(), lambda part: predict_heads(heads[key], rep_of(key, part),
+                                                    (val if part == "val" else ev).cmd),
+            val, ev, yv, ye))
+    meta = file_metadata("tron", ["vs", "i", "vsi"], {
+        "seeds": {"base": args.seed, "tron": _seed(args.seed, "tron"),
+                  "heads_vs": _seed(args.seed, "tron-vs"), "heads_i": _seed(args.seed, "tron-i"),
+                  "heads_vsi": _seed(args.seed, "tron-vsi")},
+        "processes": info["processes"],
+        "best_epochs": {k: v for k, v in info["best_epoch"].items() if k.startswith("tron")},
+    }, metrics, rows["labels"], novelty, info, val)
+    return write_weights(model, meta, args.out, "tron")
+
+
+def mse_metrics(prefix: str, predict, val: Split, ev: Split, yv, ye) -> dict:
+    """Per-head test MSE of the standardised labels, for the weight file's training record:
+    `prefix`_val_mse_z on the val split and `prefix`_heldout_location_mse_z on the held-out
+    worlds' training terrain types; predict(part) gives the predictions on part "val" or "eval"."""
+    out = {}
+    for split, y, part, name in ((val, yv, "val", "val"), (ev, ye, "eval", "heldout_location")):
+        z = predict(part)
+        keep = (torch.from_numpy(split.training_terrain) if part == "eval"
+                else torch.ones(len(split), dtype=torch.bool))
+        per = (z[keep] - y[keep]).square().mean(0)
+        out[f"{prefix}_{name}_mse_z"] = {
+            "sliding": float(per[0]), "roll": float(per[1]), "bumpiness": float(per[2]),
+            "combined_0.3s_0.4r_0.4b": float((per * torch.tensor(HEAD_WEIGHTS)).sum())}
+    return out
+
+
+def file_metadata(variant: str, head_sets: list, training: dict, metrics: dict, labels, novelty,
+                  info: dict, val: Split) -> dict:
+    """A weight file's metadata (FORMAT.md 1.5): the run's provenance, `training`'s own keys
+    (seeds, ...) and the statistics."""
+    return {
+        "variant": variant,
+        "head_sets": head_sets,
         "command_period_s": cmeta.COMMAND_PERIOD_S,
         "training": {
             "git_commit": info["git_commit"],
             "data_manifest_sha256": info["manifest_sha256"]["train"],
             "data_manifests_sha256": info["manifest_sha256"],
-            "seeds": {"base": args.seed, "tron": _seed(args.seed, "tron"),
-                      "heads_vs": _seed(args.seed, "tron-vs"), "heads_i": _seed(args.seed, "tron-i"),
-                      "heads_vsi": _seed(args.seed, "tron-vsi")},
             "metrics": metrics,
             "samples": info["samples"],
             "profile": info["profile"],
-            "processes": info["processes"],
-            "best_epochs": {k: v for k, v in info["best_epoch"].items() if k.startswith("tron")},
             "selection": "lowest loss on the val worlds "
                          f"{sorted(int(w) for w in np.unique(val.world_seed))}; held-out worlds never used",
+            **training,
         },
         "quantile_levels": list(cmeta.QUANTILE_LEVELS),
-        "labels": cmeta.label_statistics(rows["labels"]),
+        "labels": cmeta.label_statistics(labels),
         "novelty": novelty,
     }
-    ckpt = os.path.join(args.out, "tron.pt")
+
+
+def write_weights(model, meta: dict, out: str, stem: str) -> dict:
+    """`stem`.pt (state dict and metadata) and `stem`.cahw from it, with the checkpoint's SHA-256."""
+    ckpt = os.path.join(out, stem + ".pt")
+    model.cpu()
     torch.save({"state_dict": model.state_dict(), "metadata": meta}, ckpt)
-    path = os.path.join(args.out, "tron.cahw")
     with open(ckpt, "rb") as f:
         digest = hashlib.sha256(f.read()).hexdigest()
-    cexport.export(model, path, meta, {"type": "checkpoint", "path": "tron.pt", "sha256": digest})
-    return {"weights": path, "checkpoint": ckpt, "metrics": metrics}
+    path = os.path.join(out, stem + ".cahw")
+    cexport.export(model, path, meta, {"type": "checkpoint", "path": stem + ".pt", "sha256": digest})
+    return {"weights": path, "checkpoint": ckpt, "metrics": meta["training"]["metrics"]}
 
 
 def e2e_weights(m, base_path: str, train: Split, val: Split, d: Dist, progress: bool):
@@ -390,47 +417,16 @@ def ship_e2e_vs(model, reps, rows, base_name, base_sha, pred: dict, val: Split, 
     statistics and provenance, as ship() does for TRON; `pred` the variant's recorded predictions."""
     novelty = {key: cmeta.fit_novelty(rows[key], calibration=reps[key]["val"].double().numpy())
                for key in ("vs", "i", "vsi")}
-    metrics = {}
-    for split, y, name in ((val, yv, "val"), (ev, ye, "heldout_location")):
-        z = torch.from_numpy(pred["val" if name == "val" else "eval"])
-        keep = (torch.from_numpy(split.training_terrain) if name != "val"
-                else torch.ones(len(split), dtype=torch.bool))
-        per = (z[keep] - y[keep]).square().mean(0)
-        metrics[f"vs_{name}_mse_z"] = {
-            "sliding": float(per[0]), "roll": float(per[1]), "bumpiness": float(per[2]),
-            "combined_0.3s_0.4r_0.4b": float((per * torch.tensor(HEAD_WEIGHTS)).sum())}
-    meta = {
-        "variant": "end-to-end-vs",
-        "head_sets": ["vs"],
-        "command_period_s": cmeta.COMMAND_PERIOD_S,
-        "training": {
-            "git_commit": info["git_commit"],
-            "data_manifest_sha256": info["manifest_sha256"]["train"],
-            "data_manifests_sha256": info["manifest_sha256"],
-            "seeds": {"base": args.seed, "e2e-vs": _seed(args.seed, "e2e-vs")},
-            "metrics": metrics,
-            "samples": info["samples"],
-            "profile": info["profile"],
-            "best_epoch": info["best_epoch"].get("e2e-vs"),
-            "selection": "lowest loss on the val worlds "
-                         f"{sorted(int(w) for w in np.unique(val.world_seed))}; held-out worlds never used",
-            "method": "vision-speed encoder and heads trained together from the head loss, no "
-                      "self-supervised stage (Table 1's stand-in for Lee et al., whose code is not public)",
-            "unused_slots": {"parts": ["inertia", "projector", "heads_i", "heads_vsi"],
-                             "from": base_name, "sha256": base_sha},
-        },
-        "quantile_levels": list(cmeta.QUANTILE_LEVELS),
-        "labels": cmeta.label_statistics(rows["labels"]),
-        "novelty": novelty,
-    }
-    ckpt = os.path.join(args.out, "e2e_vs.pt")
-    model.cpu()
-    torch.save({"state_dict": model.state_dict(), "metadata": meta}, ckpt)
-    with open(ckpt, "rb") as f:
-        digest = hashlib.sha256(f.read()).hexdigest()
-    path = os.path.join(args.out, "e2e_vs.cahw")
-    cexport.export(model, path, meta, {"type": "checkpoint", "path": "e2e_vs.pt", "sha256": digest})
-    return {"weights": path, "checkpoint": ckpt, "metrics": metrics}
+    metrics = mse_metrics("vs", lambda part: torch.from_numpy(pred[part]), val, ev, yv, ye)
+    meta = file_metadata("end-to-end-vs", ["vs"], {
+        "seeds": {"base": args.seed, "e2e-vs": _seed(args.seed, "e2e-vs")},
+        "best_epoch": info["best_epoch"].get("e2e-vs"),
+        "method": "vision-speed encoder and heads trained together from the head loss, no "
+                  "self-supervised stage (Table 1's stand-in for Lee et al., whose code is not public)",
+        "unused_slots": {"parts": ["inertia", "projector", "heads_i", "heads_vsi"],
+                         "from": base_name, "sha256": base_sha},
+    }, metrics, rows["labels"], novelty, info, val)
+    return write_weights(model, meta, args.out, "e2e_vs")
 
 
 if __name__ == "__main__":
