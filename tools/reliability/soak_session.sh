@@ -4,7 +4,8 @@
 #   tools/reliability/soak_session.sh BUILD_DIR RUN_DIR DURATION_S SEED SAMPLE_S NICE
 # Starts a notify socket (systemd's side of sd_notify, WATCHDOG_USEC as the unit's WatchdogSec),
 # lcm-logger (the daemon's health and supervisor channels only: an hour of every channel would be
-# gigabytes), cahsord with config/sim.yaml and the camera on, hunter-sim hil (real time,
+# gigabytes), cahsord with config/sim.yaml, the camera on and the CAHSOR filter on the shipped
+# weights (shared control as it ships: tools/run-demo's cahsor arm), hunter-sim hil (real time,
 # scripted human on RC 0x241, IMU/GPS on ptys, camera on LCM) and the /proc sampler; when the
 # simulator's run ends the daemon gets SIGTERM (controlled stop), then the logger.
 set -euo pipefail
@@ -34,7 +35,7 @@ for _ in $(seq 100); do [ -S "$run/notify.sock" ] && break; sleep 0.05; done
 
 NOTIFY_SOCKET="$run/notify.sock" WATCHDOG_USEC=2000000 \
   nice -n "$niceness" "$build/daemon/cahsord" --config "$root/config/sim.yaml" \
-  --imu "$run/dev/imu" --gps "$run/dev/gps" --set camera.enabled=true >"$run/cahsord.log" 2>&1 &
+  --imu "$run/dev/imu" --gps "$run/dev/gps" --set camera.enabled=true --set filter.enabled=true >"$run/cahsord.log" 2>&1 &
 daemon_pid=$!
 pids+=("$daemon_pid")
 for _ in $(seq 600); do
