@@ -43,6 +43,8 @@ camera:
   device: ""
   channel: CAHSOR_CAMERA
   timeout_ms: 300
+  freeze_timeout_ms: 500       # frames keep coming with one image: stale once it is older than
+  freeze_min_distance_m: 0.25  # this and the vehicle drove this far since (0 ms: not checked)
   calibration:                 # hunter-sim's pinhole (config/sim/sensors.yaml camera:)
     width: 160
     height: 120
@@ -69,7 +71,8 @@ perception:                    # ground patches cut from each frame (daemon/.../
 vehicle:
   motion_feedback_timeout_ms: 100   # 0x221 every 20 ms
   system_feedback_timeout_ms: 500   # 0x211 every 100 ms
-  fault_mask: 0x07FB                # 0x211 error bits that stop the vehicle (not RC-lost 0x0004)
+  fault_mask: 0x07FB                # 0x211 error bits that fault with a normal state byte (not
+                                    # RC-lost 0x0004); state "exception" faults whatever the bits
   enable_retry_ms: 1000
   mode_grace_ms: 1000
 

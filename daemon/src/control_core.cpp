@@ -1,5 +1,7 @@
 #include "cahsor/daemon/control_core.hpp"
 
+#include <cmath>
+
 #include "cahsor/bridge/can/hunter_codec.hpp"
 
 namespace cahsor::daemon {
@@ -52,6 +54,25 @@ bool ControlCore::transmit(const bridge::CanFrame& f, MonoTime now, const TxCont
   return false;
 }
 
+// The camera-freeze check's distance (SupervisorInputs::camera_moved_m): the measured speed over
+// the time since the last tick, from the newest frame whose image changed; a speed under
+// standstill_mps (sensor noise at rest) or not fresh adds nothing.
+double ControlCore::camera_moved_m(MonoTime now) {
+  const SupervisorConfig& c = sup_.config();
+  const std::int64_t changed = ch_.camera_changed_t_ns.load(std::memory_order_acquire);
+  const double v = std::fabs(vehicle_.linear_velocity_mps);
+  const bool fresh =
+      !never(vehicle_.motion_t) && now - vehicle_.motion_t <= c.motion_feedback_timeout;
+  if (changed != camera_changed_seen_) {
+    camera_changed_seen_ = changed;
+    moved_m_ = 0.0;
+  } else if (fresh && v >= c.standstill_mps && !never(last_tick_)) {
+    moved_m_ += v * std::chrono::duration<double>(now - last_tick_).count();
+  }
+  last_tick_ = now;
+  return moved_m_;
+}
+
 SupervisorInputs ControlCore::read_inputs(MonoTime now) {
   SupervisorInputs in;
   in.now = now;
@@ -86,6 +107,8 @@ SupervisorInputs ControlCore::read_inputs(MonoTime now) {
   in.sensors.imu = t_of(ch_.imu_t_ns);
   in.sensors.gps = t_of(ch_.gps_t_ns);
   in.sensors.camera = t_of(ch_.camera_t_ns);
+  in.sensors.camera_changed = t_of(ch_.camera_changed_t_ns);
+  in.camera_moved_m = camera_moved_m(now);
   in.bus_state = port_.bus_state();
   in.tx = tx_;
   in.stalled_threads = ch_.stalled.load(std::memory_order_acquire);

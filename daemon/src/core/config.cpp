@@ -324,7 +324,7 @@ void planner_section(Section& top, DaemonConfig& c) {
     p.stop_decel_mps2 = s.number<double>("stop_decel_mps2", 1.0, 0.1, 10.0);
     p.loop = s.boolean("loop", false);
     p.seed = static_cast<std::uint32_t>(s.number<std::int64_t>("seed", 1, 0, 0xFFFFFFFF));
-    p.threads = s.number<int>("threads", 2, 1, 16);
+    p.threads = s.number<int>("threads", 2, 1, 8);  // workers: health slots (health.hpp)
     p.cpus = s.int_list("cpus", 0, 1023);
     if (!p.cpus.empty() && static_cast<int>(p.cpus.size()) != p.threads)
       s.fail(YAML::Mark::null_mark(), "cpus", "needs one CPU per planner.threads");
@@ -497,6 +497,13 @@ DaemonConfig build(YAML::Node root, const std::string& file,
     s.camera.enabled = c.camera.enabled;
     s.camera.required = cam.boolean("required", false);
     s.camera.timeout = cam.millis("timeout_ms", milliseconds{300}, 5, 10000);
+    s.camera_freeze.timeout = cam.millis("freeze_timeout_ms", milliseconds{500}, 0, 10000);
+    // Shorter than a frame period would call a healthy camera frozen between two frames.
+    if (s.camera_freeze.timeout > Duration::zero() && s.camera_freeze.timeout < s.camera.timeout) {
+      cam.fail(YAML::Mark::null_mark(), "freeze_timeout_ms",
+               "must be 0 (off) or at least camera.timeout_ms");
+    }
+    s.camera_freeze.min_distance_m = cam.number<double>("freeze_min_distance_m", 0.25, 0.05, 10.0);
     // The calibration is required with the camera: perception cuts its patches through it.
     Section k = cam.sub("calibration");
     CameraCalibrationConfig& cc = c.camera.calibration;

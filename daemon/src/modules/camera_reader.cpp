@@ -1,5 +1,8 @@
 #include "cahsor/daemon/camera_reader.hpp"
 
+#include <functional>
+#include <string_view>
+
 #include <opencv2/imgproc.hpp>
 
 namespace cahsor::daemon {
@@ -58,6 +61,18 @@ void CameraReader::convert(const camera::CameraFrame& frame, CameraImage& img) {
   img.seq = frame.seq;
 }
 
+namespace {
+
+// The converted image's bytes (what perception cuts from), hashed: equal hashes of consecutive
+// frames mean the camera sent the same image again (a collision costs one missed change). The
+// frame cell's images are allocated whole (Mat::create), so their rows are contiguous.
+std::size_t fingerprint(const cv::Mat& bgr) {
+  return std::hash<std::string_view>{}(
+      std::string_view(reinterpret_cast<const char*>(bgr.data), bgr.total() * bgr.elemSize()));
+}
+
+}  // namespace
+
 bool CameraReader::step(int timeout_ms) {
   const camera::GrabStatus got = src_.grab(frame_, timeout_ms);
   if (got == camera::GrabStatus::kLost || got == camera::GrabStatus::kEndOfStream)
@@ -67,7 +82,14 @@ bool CameraReader::step(int timeout_ms) {
   convert(frame_, img);
   const bool record = recorder_ && frame_.stamp >= next_record_;
   if (record) img.bgr.copyTo(recorded_img_);  // encoded after perception has the frame
+  const std::size_t print = fingerprint(img.bgr);
+  const bool changed = frames_ == 0 || print != last_print_;
+  last_print_ = print;
   cell_.publish();
+  if (changed)
+    ch_.camera_changed_t_ns.store(to_ns(frame_.stamp), std::memory_order_release);
+  else
+    ++repeats_;
   ch_.camera_t_ns.store(to_ns(frame_.stamp), std::memory_order_release);
   ++frames_;
   if (record) {

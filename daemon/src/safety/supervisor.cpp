@@ -196,6 +196,24 @@ void Supervisor::detect_sensors(const SupervisorInputs& in, Detection& d, Reason
   watch(cfg_.imu, in.sensors.imu, Flag::kImuStale, "IMU sample");
   watch(cfg_.gps, in.sensors.gps, Flag::kGpsStale, "GPS fix");
   watch(cfg_.camera, in.sensors.camera, Flag::kCameraStale, "camera frame");
+  // A frozen image needs a moving vehicle, so it never holds back READY (`why`).
+  Reason frozen;
+  if (!d.has(Flag::kCameraStale) && camera_frozen(in, frozen)) set(d, Flag::kCameraStale, frozen);
+}
+
+// Frames keep coming but their image is older than camera_freeze.timeout and the vehicle has
+// driven camera_freeze.min_distance_m since it changed: a standstill of any length does not
+// count. Never changed ({}): no frame yet, which `watch` reports.
+bool Supervisor::camera_frozen(const SupervisorInputs& in, Reason& why) const {
+  const CameraFreezeWatch& w = cfg_.camera_freeze;
+  if (!cfg_.camera.enabled || w.timeout <= Duration::zero() || never(in.sensors.camera_changed))
+    return false;
+  const Duration age = in.now - in.sensors.camera_changed;
+  if (age <= w.timeout || in.camera_moved_m < w.min_distance_m) return false;
+  why = Reason::make(ReasonCode::kCameraStale,
+                     "camera image unchanged for %.1f ms > %.1f ms over %.2f m driven", to_ms(age),
+                     to_ms(w.timeout), in.camera_moved_m);
+  return true;
 }
 
 // Vehicle feedback: lost only once it has been seen; before that we are just waiting.

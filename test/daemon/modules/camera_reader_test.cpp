@@ -125,3 +125,28 @@ TEST_CASE("CameraReader: camera.record_hz republishes at most at that rate, none
   CHECK(quiet.step(100));
   CHECK(off.rec.at.empty());
 }
+
+TEST_CASE("CameraReader: a frame with the previous frame's image is fresh but not changed") {
+  Bench b;
+  CameraReader r(b.src, b.frames, b.ch, b.clock, b.pacer, nullptr, 0.0);
+  const MonoTime t0 = b.clock.now();
+  const cv::Mat grey(120, 160, CV_8UC3, cv::Scalar(90, 90, 90));
+  b.src.frame(t0, 1, grey.clone());
+  REQUIRE(r.step(100));
+  CHECK(b.ch.camera_changed_t_ns.load() == to_ns(t0));
+  // The same image again (a frozen capture re-sending its buffer): new stamp and sequence.
+  const MonoTime t1 = t0 + 100ms;
+  b.src.frame(t1, 2, grey.clone());
+  REQUIRE(r.step(100));
+  CHECK(b.ch.camera_t_ns.load() == to_ns(t1));
+  CHECK(b.ch.camera_changed_t_ns.load() == to_ns(t0));
+  CHECK(r.repeats() == 1);
+  // One pixel differs: a new image.
+  cv::Mat moved = grey.clone();
+  moved.at<cv::Vec3b>(119, 159) = cv::Vec3b(91, 90, 90);
+  const MonoTime t2 = t0 + 200ms;
+  b.src.frame(t2, 3, moved);
+  REQUIRE(r.step(100));
+  CHECK(b.ch.camera_changed_t_ns.load() == to_ns(t2));
+  CHECK(r.repeats() == 1);
+}

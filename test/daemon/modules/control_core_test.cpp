@@ -38,8 +38,10 @@ struct Bench {
   VehicleFeedback v;
   HumanCommand h;
   PlanCommand plan;
-  bool plan_live = false;  // the planner writes ch.plan every tick
-  std::size_t seen = 0;    // frames of port.sent already applied to the vehicle
+  bool plan_live = false;       // the planner writes ch.plan every tick
+  bool camera_live = false;     // a camera frame every tick (ch.camera_t_ns)
+  bool camera_changing = true;  // ... whose image is new (ch.camera_changed_t_ns)
+  std::size_t seen = 0;         // frames of port.sent already applied to the vehicle
   bool follow = true;
   explicit Bench(const SupervisorConfig& c = config()) : core(c, port, ch) {
     v.control_mode = hunter::ControlMode::kStandby;
@@ -50,6 +52,10 @@ struct Bench {
     v.motion_t = v.system_t = h.stamp = clock.now();
     ch.vehicle.write(v);
     ch.human.write(h);
+    if (camera_live) {
+      ch.camera_t_ns.store(to_ns(clock.now()));
+      if (camera_changing) ch.camera_changed_t_ns.store(to_ns(clock.now()));
+    }
     if (plan_live) {
       plan.stamp = clock.now();
       ++plan.seq;
@@ -326,4 +332,30 @@ TEST_CASE("ControlCore: a plan at the end of its course never engages autonomy")
   b.h.autonomy = true;
   b.tick();
   CHECK_FALSE(b.core.supervisor().autonomous());
+}
+
+TEST_CASE(
+    "ControlCore: a frozen camera image is stale once the measured speed drove 0.25 m on it") {
+  SupervisorConfig c = config();
+  c.camera.enabled = true;
+  Bench b(c);
+  b.camera_live = true;
+  b.tick();  // the first image
+  b.camera_changing = false;
+  b.to_active(0.0);
+  b.ticks(100);  // 2 s at standstill with one image: nothing to detect
+  CHECK(b.state() == State::kActive);
+  // 1 m/s as measured (0x221) from here: 0.02 m per tick; degraded on the tick that has 0.25 m.
+  b.h.speed_mps = 1.0;
+  b.follow = false;
+  b.v.linear_velocity_mps = 1.0;
+  b.ticks(12);  // 0.24 m
+  CHECK(b.state() == State::kActive);
+  b.ticks(2);
+  CHECK(b.state() == State::kDegraded);
+  CHECK(b.core.supervisor().last_transition().code == ReasonCode::kCameraStale);
+  // A new image resets the distance: the camera is healthy again.
+  b.camera_changing = true;
+  b.ticks(60);
+  CHECK(b.state() == State::kActive);
 }

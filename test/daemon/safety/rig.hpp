@@ -73,11 +73,12 @@ struct Rig {
   SupervisorInputs in;
   SimVehicle car;
   bool human_live = true, imu_live = true, gps_live = true, camera_live = true;
-  bool planner_live = true;   // the planner's request is refreshed every tick
-  bool vehicle_live = true;   // 0x221 (and, with system_live, 0x211) keep arriving
-  bool system_live = true;    // 0x211 keeps arriving (when vehicle_live)
-  bool port_blocked = false;  // the transmit queue is full: nothing goes out
-  bool novelty_high = false;  // the filter finds the terrain novel (in.novelty_high_t each tick)
+  bool camera_frozen = false;  // frames keep coming with the image of the last unfrozen one
+  bool planner_live = true;    // the planner's request is refreshed every tick
+  bool vehicle_live = true;    // 0x221 (and, with system_live, 0x211) keep arriving
+  bool system_live = true;     // 0x211 keeps arriving (when vehicle_live)
+  bool port_blocked = false;   // the transmit queue is full: nothing goes out
+  bool novelty_high = false;   // the filter finds the terrain novel (in.novelty_high_t each tick)
   TickResult last;
   std::vector<Command> sent;  // every 0x111 that went out
   int enables_sent = 0, fault_clears_sent = 0;
@@ -93,6 +94,13 @@ struct Rig {
     if (imu_live) in.sensors.imu = now;
     if (gps_live) in.sensors.gps = now;
     if (camera_live) in.sensors.camera = now;
+    // As ControlCore::camera_moved_m: metres driven since the image last changed.
+    if (camera_live && !camera_frozen) {
+      in.sensors.camera_changed = now;
+      in.camera_moved_m = 0.0;
+    } else if (vehicle_live && std::fabs(car.v) >= sup.config().standstill_mps) {
+      in.camera_moved_m += std::fabs(car.v) * 0.02;
+    }
     if (novelty_high) in.novelty_high_t = now;
     if (vehicle_live) {
       in.vehicle.motion_t = now;

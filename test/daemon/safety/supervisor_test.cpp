@@ -494,6 +494,63 @@ TEST_CASE("Supervisor: camera stale degrades VSI -> I; both stale -> no represen
   CHECK(n.sup.state() == State::kActive);
 }
 
+TEST_CASE("Supervisor: a camera repeating one image while the vehicle drives is stale") {
+  Rig r;
+  r.to_active();
+  r.drive(1.5, 60);
+  REQUIRE(r.car.v > 1.0);
+  r.camera_frozen =
+      true;     // frames keep arriving (in.sensors.camera fresh), the image does not change
+  r.steps(25);  // 500 ms: not beyond camera_freeze.timeout 500 ms
+  CHECK(r.sup.state() == State::kActive);
+  CHECK(r.last.representation == Representation::kVsi);
+  r.step();  // 520 ms
+  CHECK(r.sup.state() == State::kDegraded);
+  CHECK(r.last.representation == Representation::kI);
+  CHECK(r.last.speed_cap_mps == Approx(0.8));
+  REQUIRE(r.last.active.size() == 1);
+  CHECK(r.last.active[0].code == ReasonCode::kCameraStale);
+  CHECK_THAT(std::string(r.last.active[0].view()), Contains("camera image unchanged for 520.0 ms"));
+  // Obeying the cap, or stopping, does not make the frozen image new.
+  r.drive(0.0, 100);
+  CHECK(r.car.v == Approx(0.0).margin(0.01));
+  CHECK(r.sup.state() == State::kDegraded);
+  CHECK(r.last.representation == Representation::kI);
+  // A new image ends it (as a new frame ends a lost camera).
+  r.camera_frozen = false;
+  CHECK(r.until([&] { return r.sup.state() == State::kActive; }, 100));
+  CHECK(r.last.representation == Representation::kVsi);
+}
+
+TEST_CASE("Supervisor: an unchanged image at standstill is no camera freeze until 0.25 m driven") {
+  Rig r;
+  r.to_active();
+  r.camera_frozen = true;  // a parked vehicle in constant light: the same image for 5 s
+  r.steps(250);
+  CHECK(r.sup.state() == State::kActive);
+  CHECK(r.last.representation == Representation::kVsi);
+  // It drives off: frozen once it has driven camera_freeze.min_distance_m 0.25 on that image.
+  r.in.human.command.speed_mps = 1.5;
+  double before = 0.0;
+  while (r.sup.state() == State::kActive && r.in.camera_moved_m < 1.0) {
+    before = r.in.camera_moved_m;
+    r.step();
+  }
+  CHECK(r.sup.state() == State::kDegraded);
+  CHECK(before < 0.25);
+  CHECK(r.in.camera_moved_m >= 0.25);
+  CHECK(r.last.representation == Representation::kI);
+  // With the check off (camera.freeze_timeout_ms 0) nothing is detected.
+  SupervisorConfig c = config();
+  c.camera_freeze.timeout = Duration::zero();
+  Rig off(c);
+  off.to_active();
+  off.drive(1.5, 60);
+  off.camera_frozen = true;
+  off.steps(100);
+  CHECK(off.sup.state() == State::kActive);
+}
+
 TEST_CASE("Supervisor: GPS stale only warns in shared control, limits speed when configured") {
   Rig r;
   r.to_active();

@@ -255,8 +255,21 @@ TEST_CASE("Defect 11 / 5: bounds that keep the daemon inside the vehicle's own t
   CHECK(
       parse_config(kMinimal, "t", {"camera.source=video", "camera.record_hz=5"}).camera.record_hz ==
       5.0);
+  // The camera-freeze check: on by default, 0 ms turns it off, never under a frame's timeout.
+  const DaemonConfig fz = parse_config(
+      kMinimal, "t", {"camera.freeze_timeout_ms=800", "camera.freeze_min_distance_m=1.2"});
+  CHECK(fz.supervisor.camera_freeze.timeout == std::chrono::milliseconds{800});
+  CHECK(fz.supervisor.camera_freeze.min_distance_m == 1.2);
+  CHECK(parse_config(kMinimal, "t", {"camera.freeze_timeout_ms=0"})
+            .supervisor.camera_freeze.timeout == Duration::zero());
+  CHECK_THAT(error_of(kMinimal, {"camera.freeze_timeout_ms=200"}),
+             Contains("camera.freeze_timeout_ms: must be 0 (off) or at least camera.timeout_ms"));
+  CHECK_THAT(error_of(kMinimal, {"camera.freeze_min_distance_m=0"}),
+             Contains("camera.freeze_min_distance_m: 0 is out of range [0.05, 10]"));
   const DaemonConfig d = parse_config(kMinimal, "t");
   CHECK(d.camera.record_hz == 0.0);
+  CHECK(d.supervisor.camera_freeze.timeout == std::chrono::milliseconds{500});
+  CHECK(d.supervisor.camera_freeze.min_distance_m == 0.25);
   CHECK(d.control.shutdown_timeout == std::chrono::seconds{3});
   CHECK(d.human.gamepad_republish == std::chrono::milliseconds{20});
   CHECK(d.rolling_count_max_step == 3);

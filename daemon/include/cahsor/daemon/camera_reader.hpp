@@ -1,11 +1,13 @@
 #pragma once
 // The camera thread's body. step() grabs the newest frame from the source (V4L2, file or LCM),
 // converts it to BGR at the calibration's size into the frame cell (TripleBuffer<CameraImage>, read
-// by perception) and stamps camera_t_ns. With camera.record_hz > 0 it also hands that image, at
-// most at that rate, to a FrameRecorder (the daemon's publishes it as JPEG on camera.channel, so a
-// V4L2 or file camera is in the recording too; the configuration allows record_hz only for such a
-// camera). A lost or ended source returns at once, so step() then waits 100 ms: no spinning.
-// Not a hot thread: the JPEG codecs allocate per frame (reported, not asserted).
+// by perception) and stamps camera_t_ns, and camera_changed_t_ns when the image is not the one
+// before it (the supervisor's camera-freeze check: supervisor.hpp CameraFreezeWatch). With
+// camera.record_hz > 0 it also hands that image, at most at that rate, to a FrameRecorder (the
+// daemon's publishes it as JPEG on camera.channel, so a V4L2 or file camera is in the recording
+// too; the configuration allows record_hz only for such a camera). A lost or ended source returns
+// at once, so step() then waits 100 ms: no spinning. Not a hot thread: the JPEG codecs allocate per
+// frame (reported, not asserted).
 
 #include <memory>
 
@@ -50,6 +52,8 @@ class CameraReader {
   bool step(int timeout_ms);
   std::uint64_t frames() const { return frames_; }
   std::uint64_t recorded() const { return recorded_; }
+  // Frames whose image hashed equal to the previous frame's (the same image again).
+  std::uint64_t repeats() const { return repeats_; }
 
  private:
   void convert(const bridge::camera::CameraFrame& frame, CameraImage& img);
@@ -64,7 +68,8 @@ class CameraReader {
   MonoTime next_record_{};
   bridge::camera::CameraFrame frame_;
   cv::Mat color_, recorded_img_;
-  std::uint64_t frames_ = 0, recorded_ = 0;
+  std::size_t last_print_ = 0;
+  std::uint64_t frames_ = 0, recorded_ = 0, repeats_ = 0;
 };
 
 }  // namespace cahsor::daemon

@@ -107,16 +107,17 @@ struct FaultClearRequest {
 
 struct Channels {
   // ---- into the control thread ----
-  Mailbox<HumanCommand> human;                 // writer: the human source's thread (CAN rx for RC)
-  Mailbox<VehicleFeedback> vehicle;            // writer: CAN rx
-  std::atomic<std::int64_t> imu_t_ns{0};       // writer: IMU thread (last sample reception)
-  std::atomic<std::int64_t> gps_t_ns{0};       // writer: GPS thread
-  Mailbox<bridge::gps::GnssFix> gps_fix;       // writer: GPS thread (every solution; for pose)
-  std::atomic<std::int64_t> camera_t_ns{0};    // writer: camera thread
-  std::atomic<std::uint32_t> stalled{0};       // writer: supervisor thread
-  std::atomic<bool> shutdown{false};           // writer: main
-  Mailbox<FaultClearRequest> fault_clear_lcm;  // writer: fault-clear receiver (LCM)
-  Mailbox<FaultClearRequest> fault_clear_rc;   // writer: CAN rx (RC switch gesture)
+  Mailbox<HumanCommand> human;               // writer: the human source's thread (CAN rx for RC)
+  Mailbox<VehicleFeedback> vehicle;          // writer: CAN rx
+  std::atomic<std::int64_t> imu_t_ns{0};     // writer: IMU thread (last sample reception)
+  std::atomic<std::int64_t> gps_t_ns{0};     // writer: GPS thread
+  Mailbox<bridge::gps::GnssFix> gps_fix;     // writer: GPS thread (every solution; for pose)
+  std::atomic<std::int64_t> camera_t_ns{0};  // writer: camera thread
+  std::atomic<std::int64_t> camera_changed_t_ns{0};  // writer: camera thread (image not a repeat)
+  std::atomic<std::uint32_t> stalled{0};             // writer: supervisor thread
+  std::atomic<bool> shutdown{false};                 // writer: main
+  Mailbox<FaultClearRequest> fault_clear_lcm;        // writer: fault-clear receiver (LCM)
+  Mailbox<FaultClearRequest> fault_clear_rc;         // writer: CAN rx (RC switch gesture)
 
   // ---- the learned parts (topics.hpp) ----
   Mailbox<ImuWindow> imu_window;                   // writer: IMU thread

@@ -43,6 +43,7 @@ class ControlCore {
 
  private:
   SupervisorInputs read_inputs(MonoTime now);
+  double camera_moved_m(MonoTime now);
   // The final check, then the port. True when the frame went out.
   bool transmit(const bridge::CanFrame& f, MonoTime now, const TxContext& ctx);
 
@@ -60,6 +61,10 @@ class ControlCore {
   std::uint64_t representation_version_ = 0;
   const FilterReport* report_ = nullptr;
   MonoTime novelty_high_t_{};  // the last tick the filter reported novelty above its threshold
+  // The camera-freeze distance: metres driven since the image last changed (camera_moved_m).
+  std::int64_t camera_changed_seen_ = 0;
+  double moved_m_ = 0.0;
+  MonoTime last_tick_{};
   PlanCommand plan_{};
   std::uint64_t tick_ = 0;
   std::uint64_t fault_clear_lcm_seen_ = 0, fault_clear_rc_seen_ = 0;  // request mailbox versions

@@ -66,9 +66,10 @@ struct VehicleFeedback {
 
 // Last-reception times of the sensors the supervisor watches.
 struct SensorTimes {
-  MonoTime imu{};  // last sample with accelerometer and gyroscope
-  MonoTime gps{};  // last fix with a valid GNSS position
-  MonoTime camera{};
+  MonoTime imu{};             // last sample with accelerometer and gyroscope
+  MonoTime gps{};             // last fix with a valid GNSS position
+  MonoTime camera{};          // last frame
+  MonoTime camera_changed{};  // last frame whose image differed from the one before it
 };
 
 }  // namespace cahsor::daemon

@@ -131,6 +131,17 @@ struct SensorWatch {
   Duration timeout{};
 };
 
+// A camera that keeps sending one image (a frozen driver or capture pipeline re-sending its last
+// buffer) is stale although its frames are new. A vehicle standing still may legitimately see
+// the same image, so it is frozen only when the image is older than `timeout` and the vehicle
+// has driven min_distance_m since it changed (camera.freeze_timeout_ms, freeze_min_distance_m;
+// timeout 0: not checked). The distance only grows until a new image: slowing down under a cap,
+// or stopping, does not make a frozen camera look healthy again.
+struct CameraFreezeWatch {
+  Duration timeout{std::chrono::milliseconds{500}};
+  double min_distance_m = 0.25;
+};
+
 struct SupervisorConfig {
   EnvelopeLimits limits;
   double control_period_s = 0.02;
@@ -143,6 +154,7 @@ struct SupervisorConfig {
   SensorWatch imu{true, true, std::chrono::milliseconds{50}};
   SensorWatch gps{true, false, std::chrono::milliseconds{500}};
   SensorWatch camera{false, false, std::chrono::milliseconds{300}};
+  CameraFreezeWatch camera_freeze;
   double imu_stale_cap_mps = 1.0;     // VSI -> VS
   double camera_stale_cap_mps = 1.0;  // VSI -> I
   double gps_stale_cap_mps = 0.0;     // 0: GPS loss only warns (shared control does not use it)
@@ -189,6 +201,9 @@ struct SupervisorInputs {
   // The last tick the learned filter found the representation's novelty above its threshold
   // ({} = never).
   MonoTime novelty_high_t{};
+  // Metres driven (measured speed over the control ticks, standstill left out) since the newest
+  // frame whose image changed (kept by ControlCore; the camera-freeze check).
+  double camera_moved_m = 0.0;
 };
 
 using FlagReasons = ReasonList<kFlagCount>;
@@ -280,6 +295,7 @@ class Supervisor {
   // Detection, one source each.
   void detect_human(const SupervisorInputs& in, Detection& d) const;
   void detect_sensors(const SupervisorInputs& in, Detection& d, Reason& why) const;
+  bool camera_frozen(const SupervisorInputs& in, Reason& why) const;
   void detect_feedback(const SupervisorInputs& in, Detection& d) const;
   void detect_vehicle(const SupervisorInputs& in, Detection& d) const;
   void detect_can(const SupervisorInputs& in, Detection& d) const;
