@@ -147,6 +147,7 @@ struct Daemon::Impl {
     // With a camera for telemetry and the filter; without one, ψI alone for the filter.
     if (model && (cfg.camera.enabled || cfg.filter.enabled))
       representation = std::make_unique<RepresentationEstimator>(cfg, *model, *ch, clock);
+    slots = register_threads();  // the daemon's own first; the planner's pool workers after
     if (cfg.planner.enabled) make_planner();
   }
 
@@ -161,6 +162,7 @@ struct Daemon::Impl {
     ports.patches = vision ? &vision->patches : nullptr;
     ports.plan = &ch->plan;
     ports.course_request = cfg.planner.course_channel.empty() ? nullptr : &ch->course_request;
+    ports.health = &ch->health;
     planner =
         std::make_unique<planner::PlannerModule>(cfg, model.get(), std::move(grid), ports, clock);
     log_info("planner: %s MPPI, %d x %d rollouts, max %.1f m/s, %zu waypoints%s",
@@ -190,6 +192,7 @@ struct Daemon::Impl {
         *pose;
     ThreadSlot *planner, *course;
   };
+  Slots slots{};  // registered in the constructor
   Slots register_threads() {
     HealthRegistry& reg = ch->health;
     Slots s{};
@@ -400,7 +403,6 @@ struct Daemon::Impl {
     if (!tel.good()) log_error("telemetry: %s; continuing without telemetry", tel.error().c_str());
 
     const MonoTime start = clock.now();
-    const Slots slots = register_threads();
     ServiceNotifier notifier({cfg.watchdog.stall_timeout, cfg.control.rate_hz, cfg.can_uri}, sd,
                              *ch, start);
     ThreadRunner runner(clock, pacer, start, StallHook::from_environment());

@@ -359,8 +359,8 @@ QueryStatus QueryEngine::novelty(HeadSet kind, const float* rep, float& distance
 // QueryPool
 // ------------------------------------------------------------------------------------------
 QueryPool::QueryPool(const QueryEngine& engine, int threads, int chunk,
-                     const std::vector<int>& cpus)
-    : e_(&engine) {
+                     const std::vector<int>& cpus, PoolObserver* observer)
+    : e_(&engine), observer_(observer) {
   if (threads < 1) threads = 1;
   ws_.reserve(zu(threads));
   for (int i = 0; i < threads; ++i)
@@ -404,6 +404,7 @@ void QueryPool::work(int self) {
 }
 
 void QueryPool::worker_main(int self) {
+  if (observer_ != nullptr) observer_->worker_started(self);
   std::uint64_t seen = 0;
   for (;;) {
     {
@@ -413,6 +414,7 @@ void QueryPool::worker_main(int self) {
       seen = generation_;
     }
     work(self);
+    if (observer_ != nullptr) observer_->batch_done(self);
     {
       std::lock_guard<std::mutex> lk(mu_);
       if (--pending_ == 0) cv_done_.notify_one();

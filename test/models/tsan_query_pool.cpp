@@ -2,6 +2,7 @@
 // query kinds interleaved, results identical to the single-thread engine every time.
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <random>
 #include <string>
 #include <vector>
@@ -40,11 +41,22 @@ TEST_CASE("QueryPool: concurrent chunks equal the single-thread engine, repeated
   REQUIRE(e.query_vs(cache, q.data(), nq, ref_vs.data(), qws).ok());
   REQUIRE(e.query_fixed(HeadSet::kVsi, rep.data(), hist, cmd.data(), nq, ref_fx.data(), qws, fixed)
               .ok());
-  QueryPool pool(e, 2, 16);
-  for (int round = 0; round < 20; ++round) {
-    REQUIRE(pool.query_vs(cache, q.data(), nq, out.data()).ok());
-    REQUIRE(out == ref_vs);
-    REQUIRE(pool.query_fixed(HeadSet::kVsi, rep.data(), hist, cmd.data(), nq, out.data()).ok());
-    REQUIRE(out == ref_fx);
+  // The observer hears each worker on that worker's thread (the daemon's health slots).
+  struct Counts final : PoolObserver {
+    std::atomic<int> started{0}, batches{0}, other{0};
+    void worker_started(int w) override { (w == 1 ? started : other).fetch_add(1); }
+    void batch_done(int w) override { (w == 1 ? batches : other).fetch_add(1); }
+  } seen;
+  {
+    QueryPool pool(e, 2, 16, {}, &seen);
+    for (int round = 0; round < 20; ++round) {
+      REQUIRE(pool.query_vs(cache, q.data(), nq, out.data()).ok());
+      REQUIRE(out == ref_vs);
+      REQUIRE(pool.query_fixed(HeadSet::kVsi, rep.data(), hist, cmd.data(), nq, out.data()).ok());
+      REQUIRE(out == ref_fx);
+    }
   }
+  CHECK(seen.started == 1);
+  CHECK(seen.batches == 40);  // every batch wakes every worker, chunks left for it or not
+  CHECK(seen.other == 0);     // the caller's thread (0) is not a worker
 }

@@ -7,9 +7,11 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <utility>
 
+#include "cahsor/daemon/alloc_counter.hpp"
 #include "cahsor/features/ground_camera.hpp"
 
 namespace cahsor::daemon::planner {
@@ -138,6 +140,33 @@ bool PoseHistory::at(MonoTime t, PoseEstimate& out) const {
   return true;
 }
 
+PoolHealth::PoolHealth(HealthRegistry& reg, int threads, const Clock& clock)
+    : slots_(static_cast<std::size_t>(std::max(threads, 1)), nullptr),
+      base_(slots_.size(), 0),
+      clock_(clock) {
+  for (std::size_t i = 1; i < slots_.size(); ++i) {
+    slots_[i] = reg.add("planner_w" + std::to_string(i), false);
+    if (slots_[i] == nullptr)
+      throw std::runtime_error("planner: no health slot left for QueryPool worker " +
+                               std::to_string(i) + " (planner.threads too large)");
+  }
+}
+
+void PoolHealth::worker_started(int worker) {
+  const auto i = static_cast<std::size_t>(worker);
+  if (i >= slots_.size() || slots_[i] == nullptr) return;
+  base_[i] = thread_allocations();
+  slots_[i]->allocations.store(0, std::memory_order_relaxed);
+}
+
+void PoolHealth::batch_done(int worker) {
+  const auto i = static_cast<std::size_t>(worker);
+  if (i >= slots_.size() || slots_[i] == nullptr) return;
+  slots_[i]->progress(clock_.now());
+  slots_[i]->allocations.store(static_cast<std::int64_t>(thread_allocations() - base_[i]),
+                               std::memory_order_relaxed);
+}
+
 PlannerModule::PlannerModule(const DaemonConfig& cfg, const models::Model* model, GridGeometry grid,
                              PlannerPorts ports, const Clock& clock)
     : cfg_(cfg.planner),
@@ -164,7 +193,10 @@ PlannerModule::PlannerModule(const DaemonConfig& cfg, const models::Model* model
   staging_ = std::make_unique<models::PatchCache>(cfg_.max_new_cells);
   staged_patches_.assign(static_cast<std::size_t>(cfg_.max_new_cells) * kPatchFloats, 0.0f);
   // The pool's threads: worker i on cpus_[i] (this thread's own CPU is the caller's business).
-  pool_ = std::make_unique<models::QueryPool>(*engine_, cfg_.threads, 128, cpus_);
+  if (ports_.health != nullptr)
+    pool_health_ = std::make_unique<PoolHealth>(*ports_.health, cfg_.threads, clock_);
+  pool_ =
+      std::make_unique<models::QueryPool>(*engine_, cfg_.threads, 128, cpus_, pool_health_.get());
   predictor_ = std::make_unique<PoolPredictor>(*pool_, *cache_);
 }
 

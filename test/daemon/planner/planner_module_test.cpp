@@ -125,9 +125,16 @@ TEST_CASE(
   c.planner.samples = 64;  // a sanitizer build: a smaller cycle, the same code
   c.planner.min_patch_pixels = 40.0;
   c.planner.max_new_cells = 765;  // a whole grid at once
+  c.planner.threads = 2;          // this thread and one QueryPool worker, in health
   PatchExtractor ex(test::sim_camera(), c.perception);
   rig.patches.init([&](PatchSet& p) { ex.init(p); });
-  PlannerModule m(c, &model, sim_grid(c), rig.ports(true), rig.clock);
+  HealthRegistry health;
+  PlannerPorts ports = rig.ports(true);
+  ports.health = &health;
+  PlannerModule m(c, &model, sim_grid(c), ports, rig.clock);
+  REQUIRE(health.size() == 1);
+  CHECK(health[0].view() == "planner_w1");
+  CHECK_FALSE(health[0].critical);
   const Thresholds t = m.thresholds();
   const auto& d = model.metadata().label_default_thresholds;
   CHECK(t.sliding_mps == d[0]);
@@ -189,6 +196,10 @@ TEST_CASE(
   CHECK(cmd.new_cells == m.stats().new_cells);
   CHECK(m.stats().cells_encoded > static_cast<std::uint64_t>(first));  // new ground came in
   CHECK(cmd.feasible_samples == m.stats().last.feasible);
+  // The worker reported every batch it was woken for, at this cycle's time, allocating nothing.
+  CHECK(health[0].loops.load() > 0);
+  CHECK(health[0].last_progress_ns.load() == to_ns(rig.clock.now()));
+  CHECK(health[0].allocations.load() == 0);
 }
 
 TEST_CASE("PlannerModule: the pose at a frame's time comes from the pose history", "[planner]") {

@@ -37,7 +37,7 @@ struct ThreadSlot {
 
 class HealthRegistry {
  public:
-  static constexpr std::size_t kMaxThreads = 16;
+  static constexpr std::size_t kMaxThreads = 24;  // the daemon's 13 at most + 7 pool workers
   // Start-up only (before the threads run). Returns nullptr when full. A slot added with
   // started = false is reported (health says it is off) but never watched for progress.
   ThreadSlot* add(std::string_view name, bool critical, bool started = true);

@@ -146,6 +146,16 @@ class QueryEngine {
   const Model* m_;
 };
 
+// Told about each pool worker on that worker's own thread, so that its owner can watch it (the
+// daemon's health slots) without the pool knowing how. Called without the pool's lock.
+class PoolObserver {
+ public:
+  virtual ~PoolObserver() = default;
+  virtual void worker_started(int worker) = 0;  // once, before the worker's first batch
+  virtual void batch_done(int worker) = 0;      // after every batch it was woken for (chunks
+                                                // left for it or not)
+};
+
 // Runs query batches on `threads` threads (the caller's plus threads − 1 workers started here),
 // one QueryWorkspace each, chunks handed out through an atomic counter. Not re-entrant: one
 // batch at a time (the owning control or planner thread).
@@ -153,9 +163,10 @@ class QueryPool {
  public:
   // cpus (optional): worker i (1 ≤ i < threads) is pinned to cpus[i] when given; workers
   // otherwise inherit the creating thread's affinity (so a caller pinned to one CPU must pass
-  // them, or both threads share that CPU).
+  // them, or both threads share that CPU). observer (optional, outlives the pool): told about
+  // workers 1 ≤ i < threads.
   QueryPool(const QueryEngine& engine, int threads, int chunk = 128,
-            const std::vector<int>& cpus = {});
+            const std::vector<int>& cpus = {}, PoolObserver* observer = nullptr);
   ~QueryPool();
   QueryPool(const QueryPool&) = delete;
   QueryPool& operator=(const QueryPool&) = delete;
@@ -179,6 +190,7 @@ class QueryPool {
   void worker_main(int self);
 
   const QueryEngine* e_;
+  PoolObserver* observer_;
   std::vector<QueryWorkspace> ws_;
   FixedRep fixed_;
   Job job_;

@@ -11,7 +11,8 @@
 // stops the vehicle (planner stale). A finished course writes a stop with course_done.
 //
 // The learned heads run through a QueryPool whose workers are pinned away from the control CPU
-// (planner_cpus); the control thread only ever reads the plan mailbox. The models library's
+// (planner_cpus) and report to health as planner_w1, ... (PoolHealth); the control thread only
+// ever reads the plan mailbox. The models library's
 // exceptions (a failed load, a bad query) stay in this module's thread. Vanilla mode takes no
 // model at all. Nothing allocates in step() after the constructor.
 
@@ -22,6 +23,7 @@
 
 #include "cahsor/bridge/clock.hpp"
 #include "cahsor/daemon/config.hpp"
+#include "cahsor/daemon/health.hpp"
 #include "cahsor/daemon/mailbox.hpp"
 #include "cahsor/daemon/perception.hpp"
 #include "cahsor/daemon/planner/course.hpp"
@@ -85,6 +87,25 @@ struct PlannerPorts {
   Mailbox<PlanCommand>* plan = nullptr;
   // An operator's new course (replaces the configured one); nullptr: none accepted.
   const Mailbox<CourseRequest>* course_request = nullptr;
+  // Where the QueryPool workers' health slots (planner_w1, ...) are added; nullptr: not watched.
+  HealthRegistry* health = nullptr;
+};
+
+// The QueryPool workers in health, one slot each (not critical: a hung worker holds up the
+// planner thread, whose stale plan the safety core stops on): progress after every batch, and
+// the allocations the worker made since it started (the heads allocate nothing). Both written on
+// the worker's own thread, as every thread writes its own slot.
+class PoolHealth final : public models::PoolObserver {
+ public:
+  // Adds planner_w1 .. planner_w<threads-1> to `reg` (start-up only).
+  PoolHealth(HealthRegistry& reg, int threads, const Clock& clock);
+  void worker_started(int worker) override;
+  void batch_done(int worker) override;
+
+ private:
+  std::vector<ThreadSlot*> slots_;   // [worker]; nullptr for 0 (the planner thread's own slot)
+  std::vector<std::uint64_t> base_;  // each worker's allocation count when it started
+  const Clock& clock_;
 };
 
 struct PlannerStats {
@@ -138,6 +159,7 @@ class PlannerModule {
   std::unique_ptr<models::QueryEngine> engine_;
   std::unique_ptr<models::Workspace> ws_;
   std::unique_ptr<models::PatchCache> cache_, staging_;
+  std::unique_ptr<PoolHealth> pool_health_;  // before pool_: its workers report to it
   std::unique_ptr<models::QueryPool> pool_;
   std::unique_ptr<PoolPredictor> predictor_;
   std::vector<float> staged_patches_;  // [max_new][kPatchFloats]
