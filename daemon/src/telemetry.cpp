@@ -118,6 +118,8 @@ void to_lcm(const VehicleFeedback& v, MonoTime t, vehicle_state_t& o) {
   o.bms_soc_pct = v.bms_soc_pct;
   o.bus_state = static_cast<std::int8_t>(v.bus_state);
   o.bus_off_count = static_cast<std::int64_t>(v.bus_off_count);
+  o.system_count_faults = static_cast<std::int64_t>(v.system_count.bad_frames);
+  o.rc_count_faults = static_cast<std::int64_t>(v.rc_count.bad_frames);
 }
 
 void to_lcm(const bridge::CanPortCounters& c, vehicle_state_t& o) {

@@ -5,6 +5,7 @@
 #include <cahsor/filtered_command_t.hpp>
 #include <cahsor/gps_fix_t.hpp>
 #include <cahsor/pose_t.hpp>
+#include <cahsor/vehicle_state_t.hpp>
 #include <chrono>
 
 #include "cahsor/daemon/telemetry.hpp"
@@ -36,6 +37,18 @@ TEST_CASE("filtered_command_t: human, the filter stage before the envelope, and 
   CHECK(o.out_speed_mps == 0.0);
   CHECK(o.filter_speed_mps == 1.5);
   CHECK_FALSE(o.frame_sent);
+}
+
+TEST_CASE("vehicle_state_t: the 0x211 and 0x241 rolling-count faults, so a recording shows them") {
+  VehicleFeedback v;
+  v.t = MonoTime{2s};
+  v.system_count.bad_frames = 3;
+  v.rc_count.bad_frames = 250;
+  vehicle_state_t o{};
+  to_lcm(v, MonoTime{3s}, o);
+  CHECK(o.system_count_faults == 3);
+  CHECK(o.rc_count_faults == 250);
+  CHECK(o.t_ns == 2'000'000'000);
 }
 
 TEST_CASE("pose_t carries every field of the pose estimate") {
