@@ -13,7 +13,8 @@
 # CAHSOR_SESSION_PRIO: the command prefix of daemon, simulator and logger (default nice -n -5;
 # tools/experiments uses chrt -f 10 as root, so that a loaded machine changes the timing of
 # nothing that is measured).
-# When the simulator's run ends the daemon gets SIGTERM (controlled stop), then the logger.
+# When the simulator's run ends (it keeps the vehicle answering: hunter-sim --linger) the daemon
+# gets SIGTERM and stops under control against a live vehicle; then the simulator, the logger.
 # The pty links live in RUN_DIR/dev (not config/sim.yaml's /tmp/cahsor-sim) so runs never share
 # them. Writes RUN_DIR/exit_status.json; exit status 0 when the simulator's run completed.
 set -euo pipefail
@@ -31,7 +32,8 @@ done
 root=$(cd "$(dirname "$0")/../.." && pwd)
 lcm_url='udpm://239.255.76.67:7667?ttl=0'
 mkdir -p "$run/dev"
-rm -f "$run/dev/imu" "$run/dev/gps" "$run/telemetry.lcmlog" "$run/sim.lcmlog" "$run/sim.csv"
+rm -f "$run/dev/imu" "$run/dev/gps" "$run/telemetry.lcmlog" "$run/sim.lcmlog" "$run/sim.csv" \
+  "$run/hunter-sim.log"
 
 pids=()
 cleanup() {
@@ -69,12 +71,14 @@ fi
 
 "${prio[@]}" "$build/tools/sim/hunter-sim" hil --can udp:20000:127.0.0.1:20001 \
   --imu-link "$run/dev/imu" --gps-link "$run/dev/gps" --lcm "$lcm_url" --duration "$duration" \
-  --csv "$run/sim.csv" --log "$run/sim.lcmlog" "${sim_args[@]}" >"$run/hunter-sim.log" 2>&1 &
+  --csv "$run/sim.csv" --log "$run/sim.lcmlog" --linger 15 "${sim_args[@]}" \
+  >"$run/hunter-sim.log" 2>&1 &
 sim_pid=$!
 pids+=("$sim_pid")
 
-sim_rc=0
-wait "$sim_pid" || sim_rc=$?
+while kill -0 "$sim_pid" 2>/dev/null && ! grep -qs '^hunter-sim: run over' "$run/hunter-sim.log"; do
+  sleep 0.2
+done
 daemon_rc=0
 if kill -0 "$daemon_pid" 2>/dev/null; then
   kill -TERM "$daemon_pid"
@@ -83,6 +87,9 @@ else
   wait "$daemon_pid" || daemon_rc=$?
   echo "session: cahsord exited before the end of the run (status $daemon_rc)" >&2
 fi
+kill -TERM "$sim_pid" 2>/dev/null || true
+sim_rc=0
+wait "$sim_pid" || sim_rc=$?
 sleep 0.3  # let the logger flush the last telemetry
 kill -INT "$logger_pid"
 wait "$logger_pid" || true

@@ -171,7 +171,8 @@ def main():
     # ---- driving, from the simulator's ground truth
     t = d["t"]
     end_s = float(t[-1])
-    # Control ticks of the run (after it the daemon stops under control, talking to nobody).
+    # Control ticks of the run (after it the daemon is stopped under control while the simulator
+    # keeps the vehicle answering, unrecorded: hunter-sim --linger).
     cmd = [r for r in cmd if r[0] - t0_wall <= end_s]
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.02
     speed = np.abs(d["speed"])
@@ -234,8 +235,8 @@ def main():
     changes_rel = [dict(c, t_s=round(c["wall_s"] - t0_wall, 3)) for c in changes]
     for c in changes_rel:
         del c["wall_s"]
-    # After the simulator's last tick the feedback stops and the daemon is told to stop: those
-    # changes are the session ending, not the drive.
+    # After the run the daemon is told to stop (the simulator keeps the vehicle answering until
+    # it has): those changes are the session ending, not the drive.
     teardown = [c for c in changes_rel if c["t_s"] > end_s]
     changes_rel = [c for c in changes_rel if c["t_s"] <= end_s]
     transitions = {}
@@ -323,7 +324,7 @@ def main():
     for c in changes_rel:
         key = re.sub(r"(?<![\w.])-?\d+(?:\.\d+)?(?![\w.])", "N", c["reason"])  # group "stale: 51.5 ms > 50.0 ms" alike
         reasons[key] = reasons.get(key, 0) + 1
-    L.append("  after the simulator stopped: " +
+    L.append("  after the run (the session stops the daemon): " +
              ("; ".join("%s -> %s (%s)" % (c["from"], c["to"], c["reason"]) for c in teardown)
               or "nothing"))
     L.append("  reasons: " + "; ".join("%s x%d" % kvp for kvp in

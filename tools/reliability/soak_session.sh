@@ -7,7 +7,8 @@
 # gigabytes), cahsord with config/sim.yaml, the camera on and the CAHSOR filter on the shipped
 # weights (shared control as it ships: tools/run-demo's cahsor arm), hunter-sim hil (real time,
 # scripted human on RC 0x241, IMU/GPS on ptys, camera on LCM) and the /proc sampler; when the
-# simulator's run ends the daemon gets SIGTERM (controlled stop), then the logger.
+# simulator's run ends the daemon gets SIGTERM (controlled stop, the vehicle still answering:
+# hunter-sim --linger), then the simulator and the logger.
 set -euo pipefail
 build=$1 run=$2 duration=$3 seed=$4 sample_s=$5 niceness=$6
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -47,7 +48,7 @@ kill -0 "$daemon_pid" 2>/dev/null || { echo "soak: cahsord did not start:" >&2; 
 
 nice -n "$niceness" "$build/tools/sim/hunter-sim" hil --can udp:20000:127.0.0.1:20001 \
   --driver human --laps 100000 --imu-link "$run/dev/imu" --gps-link "$run/dev/gps" --lcm "$url" \
-  --duration "$duration" --seed "$seed" >"$run/hunter-sim.log" 2>&1 &
+  --duration "$duration" --seed "$seed" --linger 15 >"$run/hunter-sim.log" 2>&1 &
 sim_pid=$!
 pids+=("$sim_pid")
 
@@ -56,8 +57,11 @@ pids+=("$sim_pid")
 sampler_pid=$!
 pids+=("$sampler_pid")
 
-sim_rc=0
-wait "$sim_pid" || sim_rc=$?
+# The run is over when the simulator says so; it keeps the vehicle answering (--linger) while
+# the daemon stops under control.
+while kill -0 "$sim_pid" 2>/dev/null && ! grep -q '^hunter-sim: run over' "$run/hunter-sim.log"; do
+  sleep 0.5
+done
 daemon_rc=0
 if kill -0 "$daemon_pid" 2>/dev/null; then
   kill -TERM "$daemon_pid"
@@ -66,6 +70,9 @@ else
   wait "$daemon_pid" || daemon_rc=$?
   echo "soak: cahsord exited before the end of the run (status $daemon_rc)" >&2
 fi
+kill -TERM "$sim_pid" 2>/dev/null || true
+sim_rc=0
+wait "$sim_pid" || sim_rc=$?
 wait "$sampler_pid" || true
 sleep 0.3  # the logger's last health report
 kill -INT "$logger_pid"

@@ -55,7 +55,7 @@ void on_signal(int) {
          "  [--scenario YAML] [--fault KIND:TARGET:START:END[:VALUE]]...\n"
          "  [--can socketcan:IFACE|udp:LOCAL:127.0.0.1:PEER] [--imu-link PATH] [--gps-link PATH]\n"
          "  [--lcm URL] [--rc-direct] [--rc-autonomy S] [--realtime|--fast] [--recover S]\n"
-         "  [--laps N] [--quiet]\n"
+         "  [--laps N] [--linger S] [--quiet]\n"
          "  world: --out DIR [--grid M] [--views N]\n";
   std::exit(2);
 }
@@ -135,6 +135,8 @@ int main(int argc, char** argv) {
         o.laps = std::stoi(val());
       else if (a == "--rc-autonomy")
         o.rc_autonomy_s = std::stod(val());
+      else if (a == "--linger")
+        o.linger_s = std::stod(val());
       else if (a == "--quiet")
         quiet = true;
       else

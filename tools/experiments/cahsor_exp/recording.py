@@ -118,8 +118,8 @@ def load_daemon(path):
 
 
 def stops(sup, t0, t_end):
-    """Every entry into a controlled stop or a fault during the run (the end of the run, after
-    the simulator stopped, is not part of it): time, state and the supervisor's reason. A stop
+    """Every entry into a controlled stop or a fault during the run (the session's stop of the
+    daemon after the run is not part of it): time, state and the supervisor's reason. A stop
     nobody asked for (a late 0x221, a stalled thread) says the run measured the machine too."""
     out = []
     for prev, cur in zip(sup[:-1], sup[1:]):

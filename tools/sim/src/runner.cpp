@@ -172,7 +172,42 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
 
   // Whole ticks, counted: summing tick lengths would drift by one tick over a run.
   const auto total_ticks = static_cast<std::int64_t>(std::llround(o.duration / sim.tick_s()));
-  while (!(stop != nullptr && *stop) && tick < total_ticks && !(driver && driver->done(sim.t()))) {
+  // HIL: after the run the world stays up for --linger seconds (or until a signal), the operator's
+  // sticks centred and the autonomy switch up, recording and CSV off, so that the daemon can be
+  // stopped under control against a vehicle that still answers. -1: the run goes on.
+  std::int64_t linger_end = -1;
+  RunResult res;
+  res.world_set = world_id.set;
+  res.seed = world_id.seed;
+  bool closed = false;
+  // The run's figures, taken when it ends: the linger after it is not part of them.
+  auto close_run = [&] {
+    res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    res.sim_s = sim.t();
+    res.resets = sim.resets();
+    res.can_rx = can_rx;
+    res.can_tx = can_tx;
+    res.imu_packets = imu_seq;
+    res.gps_messages = gps_count;
+    res.camera_frames = cam_seq;
+    res.serial_bytes_dropped =
+        (imu_pty ? imu_pty->dropped_bytes() : 0) + (gps_pty ? gps_pty->dropped_bytes() : 0);
+    closed = true;
+  };
+  while (!(stop != nullptr && *stop)) {
+    if (linger_end < 0 && (tick >= total_ticks || (driver && driver->done(sim.t())))) {
+      close_run();
+      if (!hil || o.linger_s <= 0) break;
+      linger_end = tick + static_cast<std::int64_t>(std::llround(o.linger_s / sim.tick_s()));
+      std::printf(
+          "hunter-sim: run over at %.2f s; the world stays up for %.1f s (a signal "
+          "ends it)\n",
+          res.sim_s, o.linger_s);
+      std::fflush(stdout);
+    }
+    if (linger_end >= 0 && tick >= linger_end) break;
+    const bool lingering = linger_end >= 0;
+    Recorder* const recorder = lingering ? nullptr : rec.get();
     const double t = sim.t();
     // ---- faults starting or ending now, announced on LCM with the host's monotonic time (the
     // daemon's clock) so that a recording times injection -> detection
@@ -183,7 +218,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
       fault_on[i] = on;
       timespec now{};
       clock_gettime(CLOCK_MONOTONIC, &now);
-      if (rec) rec->fault(t, sim_mono_ns(t), to_string(f), on);
+      if (recorder) recorder->fault(t, sim_mono_ns(t), to_string(f), on);
       if (live) live->fault(t, now.tv_sec * 1000000000LL + now.tv_nsec, to_string(f), on);
     }
     // ---- CAN from the host
@@ -200,7 +235,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
         ecu.on_frame(f->frame, t);
         host_rx.push_back(f->frame);
       }
-      if (rec) rec->can(t, true, host_rx);
+      if (recorder) recorder->can(t, true, host_rx);
       // A second commander on the bus: the vehicle and the host both receive its 0x111.
       const auto foreign = faults.active(FaultKind::kCommander, FaultTarget::kCan, t);
       if (foreign && !bus_off && t + 1e-9 >= next_foreign) {
@@ -214,7 +249,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     // ---- driver, every 20 ms
     if (driver && t + 1e-9 >= next_cmd) {
       next_cmd += 0.02;
-      cmd = driver->command(world.state(), t);
+      cmd = lingering ? DriveCommand{} : driver->command(world.state(), t);
       if (via_rc) {
         RcInput rc = ecu.rc();
         rc.swb = rc_direct ? hunter::SwitchPos::kMiddle : hunter::SwitchPos::kUp;
@@ -223,7 +258,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
         // stop or fault) while they still want to drive.
         // Under autonomy (--rc-autonomy) the operator wants the vehicle to move although the
         // sticks are centred.
-        const bool autonomy = o.rc_autonomy_s >= 0 && t >= o.rc_autonomy_s;
+        const bool autonomy = !lingering && o.rc_autonomy_s >= 0 && t >= o.rc_autonomy_s;
         const bool stuck =
             !rc_direct && (cmd.speed > 0.5 || autonomy) && std::abs(world.state().speed) < 0.1;
         stuck_since = stuck ? (stuck_since < 0 ? t : stuck_since) : -1.0;
@@ -242,13 +277,13 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
         ecu.set_rc(rc);
       } else {
         ecu.command(cmd.speed, cmd.steer, t);
-        if (rec)
-          rec->can(
+        if (recorder)
+          recorder->can(
               t, true,
               {hunter::HunterCodec::encode(hunter::MotionCommand{cmd.speed, cmd.steer}).frame});
       }
-      if (rec) {
-        rec->command(
+      if (recorder) {
+        recorder->command(
             t, tick,
             via_rc ? cahsor::human_command_t::SOURCE_RC : cahsor::human_command_t::SOURCE_LCM, cmd,
             !via_rc);
@@ -308,7 +343,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     // ---- IMU
     const ImuReading ir = imu.sample(s);
     auto ib = ImuModel::encode(ir);
-    if (rec) rec->imu(tn, imu_seq, ir, ib);
+    if (recorder) recorder->imu(tn, imu_seq, ir, ib);
     ++imu_seq;
     if (imu_pty) {
       const bool unplug = faults.active(FaultKind::kUnplug, FaultTarget::kImu, tn).has_value();
@@ -322,7 +357,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     for (const auto& g : gps.update(s)) {
       ++gps_count;
       auto gb = GpsModel::encode(g, cfg.sensors.gps.nmea);
-      if (rec) rec->gps(tn, g, gps.frame(), gb);
+      if (recorder) recorder->gps(tn, g, gps.frame(), gb);
       if (gps_pty) gps_ch.push(tn, std::move(gb));
     }
     if (gps_pty) {
@@ -343,7 +378,7 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
       else
         held_rc = f;
     }
-    if (rec) rec->can(tn, false, fb);
+    if (recorder) recorder->can(tn, false, fb);
     if (port) {
       for (auto& f : fb)
         can_ch.push(tn, f);
@@ -354,24 +389,25 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
     }
     can_rx += static_cast<std::int64_t>(host_rx.size());
     // ---- camera
-    const bool cam_due = (rec || live) && tn + 1e-9 >= next_cam;
+    const bool cam_due = (recorder || live) && tn + 1e-9 >= next_cam;
     if (cam_due) next_cam += 1.0 / cfg.sensors.camera.rate_hz;
     // An unplugged camera sends nothing; a frozen one repeats its last frame.
     if (cam_due && !faults.active(FaultKind::kUnplug, FaultTarget::kCamera, tn)) {
       if (!faults.active(FaultKind::kFreeze, FaultTarget::kCamera, tn) || last_jpeg.empty()) {
         last_jpeg = Camera::jpeg(camera.render(s, tn), cfg.sensors.camera.jpeg_quality);
       }
-      if (rec)
-        rec->camera(tn, cam_seq, cfg.sensors.camera.width, cfg.sensors.camera.height, last_jpeg);
+      if (recorder)
+        recorder->camera(tn, cam_seq, cfg.sensors.camera.width, cfg.sensors.camera.height,
+                         last_jpeg);
       if (live)
         live->camera(tn, cam_seq, cfg.sensors.camera.width, cfg.sensors.camera.height, last_jpeg);
       ++cam_seq;
     }
-    if (rec) {
-      if (tick % 4 == 0) rec->vehicle(tn, ecu, s, can_rx, can_tx);
-      rec->truth(tn, s, sim.metrics(), world_id, reset);
+    if (recorder) {
+      if (tick % 4 == 0) recorder->vehicle(tn, ecu, s, can_rx, can_tx);
+      recorder->truth(tn, s, sim.metrics(), world_id, reset);
     }
-    if (csv.is_open() && (tick % o.csv_every == 0 || reset)) {
+    if (csv.is_open() && !lingering && (tick % o.csv_every == 0 || reset)) {
       const Metrics& m = sim.metrics();
       const SurfaceProps& p = s.centre_surface;
       double mu_min = p.friction, load_min = s.wheel_load[0];
@@ -406,23 +442,11 @@ RunResult run(const RunOptions& o, const std::atomic<bool>* stop) {
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
     }
   }
-  RunResult res;
-  res.world_set = world_id.set;
-  res.seed = world_id.seed;
-  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  res.sim_s = sim.t();
-  res.resets = sim.resets();
+  if (!closed) close_run();  // stopped by a signal before the run was over
   if (rec) {
     res.log_events = rec->events();
     res.log_bytes = rec->bytes();
   }
-  res.can_rx = can_rx;
-  res.can_tx = can_tx;
-  res.imu_packets = imu_seq;
-  res.gps_messages = gps_count;
-  res.camera_frames = cam_seq;
-  res.serial_bytes_dropped =
-      (imu_pty ? imu_pty->dropped_bytes() : 0) + (gps_pty ? gps_pty->dropped_bytes() : 0);
   return res;
 }
 

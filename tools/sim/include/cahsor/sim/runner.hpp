@@ -39,6 +39,9 @@ struct RunOptions {
   // edge of the switch while engaged. The driver should keep the sticks centred (a stick beyond
   // the deadband is a human takeover), e.g. maneuver:DUR:0:0.
   double rc_autonomy_s = -1;
+  // HIL: seconds the world stays up after the run (sticks centred, nothing recorded) so that the
+  // daemon is stopped while its vehicle still answers; a signal ends it sooner. 0: exit at once.
+  double linger_s = 0;
 };
 
 struct RunResult {
