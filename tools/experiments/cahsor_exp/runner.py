@@ -38,10 +38,13 @@ def set_priority(rt):
 
 
 class Run:
-    def __init__(self, method, world_set, seed, course_name, laps, quick=False, tuning=False):
+    def __init__(self, method, world_set, seed, course_name, laps, quick=False, tuning=False,
+                 extra_sets=()):
         self.method = methods.BY_NAME[method]
         self.world_set, self.seed, self.course_name = world_set, seed, course_name
         self.laps, self.quick, self.tuning = laps, quick, tuning
+        # A tuning run's settings on top of the method's (cahsord --set KEY=VALUE).
+        self.extra_sets = list(extra_sets)
 
     @property
     def key(self):
@@ -53,18 +56,24 @@ def quick_duration_s():
     return 40.0
 
 
-def plan(method_names, world_set, seeds, laps, quick, heldout_terrain_seed=None, tuning=False):
+def plan(method_names, world_set, seeds, laps, quick, heldout_terrain_seed=None, tuning=False,
+         extra_sets=()):
     """Runs of the methods on the worlds: Table 1's on the loop6 course (and, on one world, on
     the world's own loop, which crosses gravel and mud), the shared-control ones on the world's
-    loop the scripted human drives. tuning: on the validation worlds (worlds.TUNING_SET)."""
+    loop the scripted human drives. tuning: on the validation worlds (worlds.TUNING_SET), with
+    extra_sets (cahsord --set) on top of each method's settings; only a tuning run takes them."""
+    if extra_sets and not tuning:
+        raise ValueError("extra settings are for tuning runs only: the held-out runs use the "
+                         "methods' own configuration")
     runs = []
     for name in method_names:
         m = methods.BY_NAME[name]
         for s in seeds:
             course = "loop6" if m.kind == "autonomous" else "world"
-            runs.append(Run(name, world_set, s, course, laps, quick, tuning))
+            runs.append(Run(name, world_set, s, course, laps, quick, tuning, extra_sets))
         if m.kind == "autonomous" and heldout_terrain_seed is not None and not quick:
-            runs.append(Run(name, world_set, heldout_terrain_seed, "world", laps, quick, tuning))
+            runs.append(Run(name, world_set, heldout_terrain_seed, "world", laps, quick, tuning,
+                            extra_sets))
     return runs
 
 
@@ -94,6 +103,7 @@ def preflight(run, build, course):
                          "envelope only by construction" % (opt, msg.split(": ", 2)[-1]))
         else:
             raise NotRun("cahsord --check refused %s: %s" % (opt, msg))
+    sets += run.extra_sets  # last: a later --set wins
     ok, msg = daemon_check(build, sets)
     if not ok:
         raise NotRun("cahsord --check refused the method's configuration: %s" % msg)

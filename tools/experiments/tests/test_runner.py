@@ -33,6 +33,25 @@ class Plan(unittest.TestCase):
         quick = runner.plan(["mppi-4.8"], "heldout_location", [901], 3, True, 904)
         self.assertEqual([r.key for r in quick], ["mppi-4.8/heldout_location-901-loop6-quick"])
 
+    def test_extra_settings_only_for_tuning_runs_on_top_of_the_methods(self):
+        with self.assertRaisesRegex(ValueError, "tuning runs only"):
+            runner.plan(["mppi-4.8-cahsor"], "heldout_location", [901], 1, False,
+                        extra_sets=["planner.max_sliding_mps=1.0"])
+        runs = runner.plan(["mppi-4.8-cahsor"], "val", [101], 1, False, tuning=True,
+                           extra_sets=["planner.max_sliding_mps=1.0"])
+        self.assertEqual(runs[0].extra_sets, ["planner.max_sliding_mps=1.0"])
+        # preflight checks them with the method's own and puts them last (a later --set wins)
+        checked = []
+        real = runner.daemon_check
+        runner.daemon_check = lambda build, sets: (checked.append(list(sets)), (True, ""))[1]
+        try:
+            sets, _ = runner.preflight(runs[0], "/unused", worlds.course(WORLD, "loop6"))
+        finally:
+            runner.daemon_check = real
+        self.assertEqual(sets[-1], "planner.max_sliding_mps=1.0")
+        self.assertIn("planner.mode=cahsor", sets)
+        self.assertEqual(checked[-1], sets)
+
 
 class Spec(unittest.TestCase):
     def test_autonomous_spec_engages_the_planner_on_the_courses_gps_waypoints(self):
