@@ -4,7 +4,10 @@ the daemon sends (READY=1, STATUS=..., WATCHDOG=1, STOPPING=1) with its arrival 
 
     soak_notify.py --socket PATH --out notify.csv
 
-CSV rows: t_s (wall-clock seconds, as lcm-logger's event times), message. Runs until SIGTERM.
+CSV rows: t_s (wall-clock seconds, as lcm-logger's event times), mono_s (CLOCK_MONOTONIC
+seconds: systemd times WatchdogSec on that clock, while the wall clock steps when the host
+pauses this machine, e.g. a VM snapshot, which no watchdog sees as a gap), message. Runs until
+SIGTERM.
 """
 import argparse
 import os
@@ -25,13 +28,13 @@ def main():
     s.bind(a.socket)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     with open(a.out, "w") as f:
-        f.write("t_s,message\n")
+        f.write("t_s,mono_s,message\n")
         while True:
             data = s.recv(4096)
-            t = time.time()
+            t, mono = time.time(), time.monotonic()
             for msg in data.decode("utf-8", "replace").split("\n"):
                 if msg:
-                    f.write(f"{t:.6f},{msg.replace(',', ';')}\n")
+                    f.write(f"{t:.6f},{mono:.6f},{msg.replace(',', ';')}\n")
             f.flush()
 
 

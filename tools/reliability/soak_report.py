@@ -90,14 +90,19 @@ def read_log(decoder, path):
 
 
 def read_notify(path):
+    """WATCHDOG=1 arrivals as (wall-clock s, monotonic s), and the other messages. A recording
+    without the monotonic column (before it was written) gives the wall clock for both."""
     pings, other = [], []
     if not os.path.exists(path):
         return pings, other
     with open(path) as f:
         for r in csv.DictReader(f):
-            (pings if r["message"] == "WATCHDOG=1" else other).append((float(r["t_s"]),
-                                                                      r["message"]))
-    return [t for t, _ in pings], other
+            t = float(r["t_s"])
+            if r["message"] == "WATCHDOG=1":
+                pings.append((t, float(r.get("mono_s") or t)))
+            else:
+                other.append((t, r["message"]))
+    return pings, other
 
 
 def slope_per_h(t, y):
@@ -196,8 +201,10 @@ def main():
     not_ok = [h["t"] - t0 for h in judged if not h["watchdog_ok"]]
     not_rising = [judged[i]["t"] - t0 for i in range(1, len(judged))
                   if judged[i]["pings"] <= judged[i - 1]["pings"]]
-    ping_t = [t for t in ping_t if t < stopping]
-    gaps = np.diff(np.array(ping_t)) if len(ping_t) > 1 else np.array([0.0])
+    ping_t = [p for p in ping_t if p[0] < stopping]
+    # On CLOCK_MONOTONIC, as systemd's watchdog measures them (soak_notify.py).
+    mono = np.array([m for _, m in ping_t])
+    gaps = np.diff(mono) if len(ping_t) > 1 else np.array([0.0])
     figures["watchdog"] = {"reports": len(health), "reports_judged": len(judged),
                            "reports_not_ok": len(not_ok),
                            "reports_pings_not_rising": len(not_rising),
@@ -301,8 +308,8 @@ def plot(a, proc, health, names, ping_t, t0, steady_from, rss_slope):
     ax1.legend(fontsize=8)
     ax1.set_title("watchdog (health reports and the notify socket)")
     if len(ping_t) > 1:
-        pt = np.array(ping_t)
-        ax2.plot((pt[1:] - t0) / 60.0, np.diff(pt), ".", ms=2)
+        wall = np.array([t for t, _ in ping_t])
+        ax2.plot((wall[1:] - t0) / 60.0, np.diff([m for _, m in ping_t]), ".", ms=2)
     ax2.axhline(WATCHDOG_SEC, color="r", label="WatchdogSec")
     ax2.set(xlabel="minutes", ylabel="gap between pings, s")
     ax2.legend(fontsize=8)
