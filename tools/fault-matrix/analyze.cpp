@@ -16,6 +16,7 @@
 #include <cahsor/vehicle_state_t.hpp>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 
 #include "cahsor/daemon/reasons.hpp"
@@ -49,6 +50,7 @@ struct Recording {
   std::vector<Sup> sups;
   std::int64_t inject = -1, end = -1;
   std::size_t vehicle_msgs = 0;
+  std::vector<std::pair<std::int64_t, std::int64_t>> count_faults;  // (t, 0x211 + 0x241 faults)
   double v = 0;
   std::int64_t motion_t = 0;
   // completeness
@@ -88,6 +90,7 @@ bool read(const std::string& path, Recording& r) {
       cahsor::vehicle_state_t m{};
       if ((ok = decode(*e, m))) {
         ++r.vehicle_msgs;
+        r.count_faults.emplace_back(m.t_ns, m.system_count_faults + m.rc_count_faults);
         if (m.motion_t_ns != 0) {
           r.v = m.linear_velocity_mps;
           r.motion_t = m.motion_t_ns;
@@ -189,6 +192,27 @@ void note(Result& out, const std::string& s) {
   out.notes += (out.notes.empty() ? "" : "; ") + s;
 }
 
+// kIgnoreCount: the 0x211/0x241 rolling-count faults of vehicle_state_t must rise between the
+// injection and the settling time after the fault.
+void count_rise(const Recording& r, std::int64_t settle, Result& out) {
+  std::int64_t before = -1, after = -1;
+  for (const auto& [t, n] : r.count_faults) {
+    if (t <= r.inject) before = n;
+    if (t <= settle) after = n;
+  }
+  if (before < 0 || after < 0) {
+    out.counter = "no vehicle_state_t around the fault";
+    out.pass = false;
+    return;
+  }
+  out.counter =
+      "0x211+0x241 count faults " + std::to_string(before) + " -> " + std::to_string(after);
+  if (after <= before) {
+    note(out, "the rolling-count fault counters did not rise");
+    out.pass = false;
+  }
+}
+
 // CONTROLLED_STOP / FAULT: the transition with the row's reason, a command that never rises,
 // zero at measured standstill.
 void stop_reaction(const Recording& r, const Row& row, std::int64_t det, Result& out) {
@@ -284,6 +308,21 @@ bool unchanged(const Recording& r, std::int64_t from, std::int64_t to, Result& o
   return true;
 }
 
+// A stall through the daemon's test hook: the injection is the time the hook logged (daemon.txt
+// beside the recording, CLOCK_MONOTONIC like every t_ns); it lasts to the end of the run.
+void hook_injection(const Row& row, const std::string& log_path, Recording& r) {
+  const std::string daemon_log = log_path.substr(0, log_path.find_last_of('/') + 1) + "daemon.txt";
+  std::ifstream f(daemon_log);
+  const std::string mark = "thread '" + row.stall_thread + "' stalls now (CAHSOR_TEST_STALL) t_ns=";
+  for (std::string line; std::getline(f, line);) {
+    const auto at = line.find(mark);
+    if (at == std::string::npos) continue;
+    r.inject = std::stoll(line.substr(at + mark.size()));
+    r.end = r.ticks.empty() ? r.inject : r.ticks.back().t;
+    return;
+  }
+}
+
 }  // namespace
 
 Result analyze(const Row& row, const std::string& log_path) {
@@ -294,8 +333,16 @@ Result analyze(const Row& row, const std::string& log_path) {
     out.notes = row.why;
     return out;
   }
+  const std::string dir = log_path.substr(0, log_path.find_last_of('/') + 1);
+  if (std::ifstream skipped(dir + "not_run"); skipped) {
+    out.verdict = "N/A";
+    std::getline(skipped, out.notes);
+    return out;
+  }
   Recording r;
-  if (!read(log_path, r) || r.inject < 0) {
+  const bool have = read(log_path, r);
+  if (have && !row.stall_thread.empty()) hook_injection(row, log_path, r);
+  if (!have || r.inject < 0) {
     out.verdict = "FAIL";
     out.notes = log_path + ": no recording with an injection event";
     return out;
@@ -360,13 +407,7 @@ Result analyze(const Row& row, const std::string& log_path) {
     case Reaction::kIgnoreCount:
       out.pass = new_flags == 0 && unchanged(r, r.inject, settle, out);
       if (new_flags != 0) note(out, "raised " + flag_names(new_flags));
-      if (row.reaction == Reaction::kIgnoreCount) {
-        // The daemon counts a repeated or jumping 0x211/0x241 rolling count (CountHealth.
-        // bad_frames) but no channel carries that count: nothing in a recording can show it.
-        out.counter = "none published";
-        note(out, "the count the daemon keeps (CountHealth.bad_frames) is not in its telemetry");
-        out.pass = false;
-      }
+      if (row.reaction == Reaction::kIgnoreCount) count_rise(r, settle, out);
       break;
     case Reaction::kStopOrIgnore:
       if (det < 0) {

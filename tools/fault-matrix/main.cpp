@@ -1,7 +1,9 @@
 // cahsor-fault-matrix: the rows of the fault matrix and the table a set of HIL recordings gives.
 // tools/fault-matrix/run drives it (it runs hunter-sim, cahsord and this recorder per row):
 //   cahsor-fault-matrix rows [--rows A,B]      one line per row to run: NAME TAB --fault ... TAB
-//                                              --set ... (rows that cannot run are left out)
+//                                              --set ... TAB hunter-sim driver args TAB
+//                                              THREAD:SECONDS to stall after autonomy engaged
+//                                              ("-" for none; rows that cannot run are left out)
 //   cahsor-fault-matrix record --out FILE      records every CAHSOR_* channel in lcm-logger's
 //                                              format until SIGINT/SIGTERM (below: why not
 //                                              lcm-logger itself)
@@ -172,7 +174,9 @@ int report(const std::string& dir, const std::string& list, bool ci) {
   for (std::size_t i = 0; i < sel.size(); ++i) {
     const fm::Row& row = *sel[i];
     const fm::Result& x = res[i];
-    const std::string fault = row.faults.empty() ? "-" : row.faults[0];
+    const std::string fault = !row.faults.empty()         ? row.faults[0]
+                              : !row.stall_thread.empty() ? "stall:" + row.stall_thread
+                                                          : "-";
     const std::string exp_reason = row.reason ? fm::reason_name(row.reason) : "-";
     const std::string pub_reason = x.reason ? fm::reason_name(x.reason) : "-";
     const std::string det = opt_ms(x.detect_ms), rea = opt_ms(x.react_ms, x.detect_ms),
@@ -232,14 +236,25 @@ int main(int argc, char** argv) {
     if (cmd == "rows") {
       for (const fm::Row* r : select(list)) {
         if (r->reaction == fm::Reaction::kNotApplicable) continue;
-        std::string f, d;
+        std::string f, d, sim;
         // Appended piece by piece: `literal + std::string&&` trips GCC 12's -Wrestrict (bug
         // 105651).
         for (const auto& s : r->faults)
           f.append(f.empty() ? "" : " ").append("--fault ").append(s);
         for (const auto& s : r->daemon_sets)
           d.append(d.empty() ? "" : " ").append("--set ").append(s);
-        std::printf("%s\t%s\t%s\n", r->name.c_str(), f.c_str(), d.empty() ? "-" : d.c_str());
+        for (const auto& s : r->sim_args)
+          sim.append(sim.empty() ? "" : " ").append(s);
+        if (sim.empty()) {
+          char line[48];
+          std::snprintf(line, sizeof line, "--driver line:%.1f", fm::kDriveSpeed);
+          sim = line;
+        }
+        std::printf("%s\t%s\t%s\t%s\t%s", r->name.c_str(), f.empty() ? "-" : f.c_str(),
+                    d.empty() ? "-" : d.c_str(), sim.c_str(),
+                    r->stall_thread.empty() ? "-" : r->stall_thread.c_str());
+        if (!r->stall_thread.empty()) std::printf(":%.1f", fm::kStallAfterEngageS);
+        std::printf("\n");
       }
       return 0;
     }

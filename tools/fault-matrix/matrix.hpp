@@ -32,7 +32,14 @@ struct Row {
   std::int8_t state = -1;          // supervisor_state_t.STATE_* of the reaction
   double cap_mps = 0;              // kDegrade: the cap
   std::string why;                 // the configuration behind the expectation
+  // hunter-sim's driver and its options (empty: --driver line:kDriveSpeed, shared control)
+  std::vector<std::string> sim_args = {};
+  // A fault inside the daemon, through its test hook (a build with CAHSOR_TEST_HOOKS=ON): this
+  // thread stops making progress (CAHSOR_TEST_STALL=<thread>:@<file>) kStallAfterEngageS after
+  // the daemon logs that autonomy engaged; the injection time is the hook's own log line.
+  std::string stall_thread = {};
 };
+inline constexpr double kStallAfterEngageS = 3.0;
 
 // Every row, in the order of the list; the times of a row's faults are simulation
 // seconds of a run of kRunSeconds that engages at about 1.5 s and drives at kDriveSpeed.

@@ -91,8 +91,9 @@ const std::vector<Row>& rows() {
        {},
        kActive,
        0,
-       "every frame twice: the copy of 0x211/0x241 repeats its rolling count, is counted and not "
-       "folded in (can_rx.hpp); the original keeps the topics fresh"},
+       "every frame twice: the copy of 0x211/0x241 repeats its rolling count, is counted "
+       "(vehicle_state_t system_count_faults, rc_count_faults) and not folded in (can_rx.hpp); "
+       "the original keeps the topics fresh"},
       {"can-corrupt",
        {"corrupt:can:6:8:0.02"},
        {},
@@ -170,8 +171,9 @@ const std::vector<Row>& rows() {
        {},
        kDegraded,
        1.5,
-       "camera on: the same image again and again is no newer than the first; older than "
-       "camera.timeout_ms 300 -> CAMERA_STALE, degrade to camera_stale_cap_mps 1.5 (VSI -> I)"},
+       "camera on: frames keep coming with one image; older than camera.freeze_timeout_ms 500 "
+       "with camera.freeze_min_distance_m 0.25 driven since it changed -> CAMERA_STALE, degrade "
+       "to camera_stale_cap_mps 1.5 (VSI -> I)"},
       {"camera-loss",
        {"unplug:camera:6:8"},
        {kCamOn},
@@ -185,12 +187,14 @@ const std::vector<Row>& rows() {
        {"unplug:rc:6:8"},
        {},
        Reaction::kStop,
-       R::HUMAN_STALE,
-       {R::RC_OVERRIDE},
-       kStop,
+       R::VEHICLE_FAULT,
+       {R::HUMAN_STALE, R::RC_OVERRIDE},
+       kFault,
        0,
-       "RC link lost: no 0x241 within human.timeout_ms 100 and 0x211 RC-lost -> HUMAN_STALE, "
-       "controlled stop (the vehicle also leaves CAN mode: RC_OVERRIDE)"},
+       "RC link lost: no 0x241 within human.timeout_ms 100 and 0x211 RC-lost -> HUMAN_STALE "
+       "(controlled stop); hunter-sim's vehicle reports state exception with any error bit, and "
+       "an exception state is VEHICLE_FAULT whatever vehicle.fault_mask (which exempts RC-lost "
+       "0x0004 only from a normal state byte) -> fault, the more severe of the two"},
       {"human-frozen",
        {"freeze:rc:6:8"},
        {},
@@ -203,15 +207,19 @@ const std::vector<Row>& rows() {
        "controlled stop"},
       {"planner-stale",
        {},
+       {"autonomy.enabled=true", "planner.enabled=true", "planner.mode=vanilla",
+        "planner.max_speed_mps=2.0", R"(waypoints=[{"x_m":40.0,"y_m":0.0}])"},
+       Reaction::kStop,
+       R::PLANNER_STALE,
        {},
-       Reaction::kNotApplicable,
+       kStop,
        0,
-       {},
-       -1,
-       0,
-       "there is no planner in the daemon yet (daemon/README.md \"Not there yet\": no MPPI "
-       "thread, no planner topic or staleness flag): nothing to make stale and nothing to "
-       "detect it"},
+       "autonomous (sticks centred, deadman held, SWD down: --rc-autonomy), the MPPI planner "
+       "driving at 2 m/s to a waypoint 40 m ahead; its thread stops (test hook "
+       "CAHSOR_TEST_STALL=planner) 3 s after autonomy engaged: the plan older than "
+       "autonomy.planner_timeout_ms 250 -> PLANNER_STALE, controlled stop",
+       {"--driver", "maneuver:11:0:0", "--rc-autonomy", "1.5"},
+       "planner"},
   };
   return r;
 }
