@@ -207,6 +207,7 @@ void count_rise(const Recording& r, std::int64_t settle, Result& out) {
   }
   out.counter =
       "0x211+0x241 count faults " + std::to_string(before) + " -> " + std::to_string(after);
+  note(out, out.counter);
   if (after <= before) {
     note(out, "the rolling-count fault counters did not rise");
     out.pass = false;
