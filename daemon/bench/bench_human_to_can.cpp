@@ -94,8 +94,8 @@ struct Rig {
   void feed(MonoTime now, std::uint64_t seq, double speed, bool engage) {
     ch->imu_t_ns.store(to_ns(now), std::memory_order_release);
     ch->camera_t_ns.store(to_ns(now), std::memory_order_release);
-    if (rep && now - rep_written >= 100ms) {  // perception's stand-in, 10 Hz
-      rep->vs_stamp = rep->i_stamp = now;
+    if (rep && now - rep_written >= 100ms) {           // perception's stand-in, 10 Hz
+      rep->vs_stamp = rep->vs_t = rep->i_stamp = now;  // ψVS ages by vs_t
       ++rep->seq;
       ch->representation.write(*rep);
       rep_written = now;
@@ -204,6 +204,17 @@ RepresentationTopic unit_representation() {
   return rep;
 }
 
+// The filter's last decision; false (the run measured the envelope alone) when it bypassed.
+bool report_filter(const SharedControlFilter& f) {
+  std::printf("    filter: %s, %d candidates evaluated\n", to_string(f.decision().outcome),
+              f.decision().candidates);
+  if (f.decision().outcome != FilterOutcome::kBypass) return true;
+  std::fprintf(stderr,
+               "bench_human_to_can: the filter bypassed (%s): the figures measure nothing\n",
+               f.decision().reason.text.data());
+  return false;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -227,8 +238,7 @@ int main(int argc, char** argv) {
       Rig r;
       r.use_filter(&f, rep);
       event_driven(r, samples, 1ms, "CAHSOR filter + envelope, human's command feasible");
-      std::printf("    filter: %s, %d candidates evaluated\n", to_string(f.decision().outcome),
-                  f.decision().candidates);
+      if (!report_filter(f)) return 1;
     }
     {
       cfg.limits = {1e-7f, 1e-7f, 1e-7f};
@@ -236,8 +246,7 @@ int main(int argc, char** argv) {
       Rig r;
       r.use_filter(&f, rep);
       event_driven(r, samples / 4, 5ms, "CAHSOR filter + envelope, nothing feasible (grid)");
-      std::printf("    filter: %s, %d candidates evaluated\n", to_string(f.decision().outcome),
-                  f.decision().candidates);
+      if (!report_filter(f)) return 1;
     }
   }
 

@@ -184,7 +184,8 @@ int main(int argc, char** argv) {
       PatchSet& back = patches.back();
       std::copy(frame.grid.begin(), frame.grid.end(), back.grid.begin());
       std::copy(frame.grid_visible.begin(), frame.grid_visible.end(), back.grid_visible.begin());
-      back.frame_stamp = clock.now();
+      back.frame_stamp = back.capture = clock.now();  // placed by its capture time
+      ++back.seq;
       patches.publish();
       const double cpu0 = process_cpu_ms();
       const auto a = std::chrono::steady_clock::now();
@@ -202,6 +203,15 @@ int main(int argc, char** argv) {
       ratio.push_back(bound_ms > 0 ? ms / bound_ms : 0.0);
       new_cells.push_back(m.stats().new_cells);
       queries.push_back(m.stats().last.queries);
+    }
+    // A cycle that encoded and queried nothing measured the rollouts alone: say so, and fail.
+    if (*std::max_element(queries.begin(), queries.end()) == 0) {
+      std::fprintf(stderr,
+                   "bench_planner: no cycle queried the heads (%llu frames taken, %llu "
+                   "cells encoded): the figures would measure nothing\n",
+                   static_cast<unsigned long long>(m.stats().frames),
+                   static_cast<unsigned long long>(m.stats().cells_encoded));
+      return 1;
     }
     const auto w = bench::percentiles(wall_ms);
     const auto r = bench::percentiles(ratio);

@@ -121,7 +121,8 @@ int main(int argc, char** argv) {
       p[i] = static_cast<float>(static_cast<double>(p[i]) / std::sqrt(n2));
   }
   const ManualClock clock;
-  rep.vs_stamp = rep.i_stamp = clock.now();
+  // ψVS's age is its prediction time vs_t (representation.hpp), ψI's its IMU window's stamp.
+  rep.vs_stamp = rep.vs_t = rep.i_stamp = clock.now();
   rep.novelty_vsi = 1.0f;
 
   SharedControlConfig cfg;
@@ -201,5 +202,13 @@ int main(int argc, char** argv) {
       "# outcome of the grid tick: %s, %d candidates; allocations in the filter ticks: %llu\n",
       to_string(grid.decision().outcome), grid.decision().candidates,
       static_cast<unsigned long long>(allocs));
+  // A filter that passed the command through measured nothing: the figures above are void.
+  if (grid.decision().candidates < n || easy.decision().outcome == FilterOutcome::kBypass) {
+    std::fprintf(stderr,
+                 "bench_shared_control: the filter did not evaluate its candidates (%s: "
+                 "%s); the figures measure nothing\n",
+                 to_string(grid.decision().outcome), grid.decision().reason.text.data());
+    return 1;
+  }
   return 0;
 }
