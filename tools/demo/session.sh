@@ -30,6 +30,8 @@ while [ $# -gt 0 ]; do
   shift
 done
 root=$(cd "$(dirname "$0")/../.." && pwd)
+# shellcheck source=stop_after_run.sh
+. "$root/tools/demo/stop_after_run.sh"
 lcm_url='udpm://239.255.76.67:7667?ttl=0'
 mkdir -p "$run/dev"
 rm -f "$run/dev/imu" "$run/dev/gps" "$run/telemetry.lcmlog" "$run/sim.lcmlog" "$run/sim.csv" \
@@ -76,20 +78,7 @@ fi
 sim_pid=$!
 pids+=("$sim_pid")
 
-while kill -0 "$sim_pid" 2>/dev/null && ! grep -qs '^hunter-sim: run over' "$run/hunter-sim.log"; do
-  sleep 0.2
-done
-daemon_rc=0
-if kill -0 "$daemon_pid" 2>/dev/null; then
-  kill -TERM "$daemon_pid"
-  wait "$daemon_pid" || daemon_rc=$?
-else
-  wait "$daemon_pid" || daemon_rc=$?
-  echo "session: cahsord exited before the end of the run (status $daemon_rc)" >&2
-fi
-kill -TERM "$sim_pid" 2>/dev/null || true
-sim_rc=0
-wait "$sim_pid" || sim_rc=$?
+stop_after_run "$sim_pid" "$daemon_pid" "$run/hunter-sim.log" session
 sleep 0.3  # let the logger flush the last telemetry
 kill -INT "$logger_pid"
 wait "$logger_pid" || true

@@ -12,6 +12,8 @@
 set -euo pipefail
 build=$1 run=$2 duration=$3 seed=$4 sample_s=$5 niceness=$6
 root=$(cd "$(dirname "$0")/../.." && pwd)
+# shellcheck source=../demo/stop_after_run.sh
+. "$root/tools/demo/stop_after_run.sh"
 url='udpm://239.255.76.67:7667?ttl=0'
 mkdir -p "$run/dev"
 
@@ -57,22 +59,7 @@ pids+=("$sim_pid")
 sampler_pid=$!
 pids+=("$sampler_pid")
 
-# The run is over when the simulator says so; it keeps the vehicle answering (--linger) while
-# the daemon stops under control.
-while kill -0 "$sim_pid" 2>/dev/null && ! grep -q '^hunter-sim: run over' "$run/hunter-sim.log"; do
-  sleep 0.5
-done
-daemon_rc=0
-if kill -0 "$daemon_pid" 2>/dev/null; then
-  kill -TERM "$daemon_pid"
-  wait "$daemon_pid" || daemon_rc=$?
-else
-  wait "$daemon_pid" || daemon_rc=$?
-  echo "soak: cahsord exited before the end of the run (status $daemon_rc)" >&2
-fi
-kill -TERM "$sim_pid" 2>/dev/null || true
-sim_rc=0
-wait "$sim_pid" || sim_rc=$?
+stop_after_run "$sim_pid" "$daemon_pid" "$run/hunter-sim.log" soak
 wait "$sampler_pid" || true
 sleep 0.3  # the logger's last health report
 kill -INT "$logger_pid"
