@@ -203,11 +203,10 @@ void Supervisor::detect_sensors(const SupervisorInputs& in, Detection& d, Reason
 
 // Frames keep coming but their image is older than camera_freeze.timeout and the vehicle has
 // driven camera_freeze.min_distance_m since it changed: a standstill of any length does not
-// count. Never changed ({}): no frame yet, which `watch` reports.
+// count. (Before its first frame the camera is stale by `watch`; that frame resets the distance.)
 bool Supervisor::camera_frozen(const SupervisorInputs& in, Reason& why) const {
   const CameraFreezeWatch& w = cfg_.camera_freeze;
-  if (!cfg_.camera.enabled || w.timeout <= Duration::zero() || never(in.sensors.camera_changed))
-    return false;
+  if (!cfg_.camera.enabled || w.timeout <= Duration::zero()) return false;
   const Duration age = in.now - in.sensors.camera_changed;
   if (age <= w.timeout || in.camera_moved_m < w.min_distance_m) return false;
   why = Reason::make(ReasonCode::kCameraStale,
