@@ -55,11 +55,11 @@ bool ControlCore::transmit(const bridge::CanFrame& f, MonoTime now, const TxCont
 }
 
 // The camera-freeze check's distance (SupervisorInputs::camera_moved_m): the measured speed over
-// the time since the last tick, from the newest frame whose image changed; a speed under
-// standstill_mps (sensor noise at rest) or not fresh adds nothing.
-double ControlCore::camera_moved_m(MonoTime now) {
+// the time since the last tick, from the newest frame whose image changed (`changed`, this
+// tick's SensorTimes::camera_changed); a speed under standstill_mps (sensor noise at rest) or not
+// fresh adds nothing.
+double ControlCore::camera_moved_m(MonoTime now, MonoTime changed) {
   const SupervisorConfig& c = sup_.config();
-  const std::int64_t changed = ch_.camera_changed_t_ns.load(std::memory_order_acquire);
   const double v = std::fabs(vehicle_.linear_velocity_mps);
   const bool fresh =
       !never(vehicle_.motion_t) && now - vehicle_.motion_t <= c.motion_feedback_timeout;
@@ -108,7 +108,7 @@ SupervisorInputs ControlCore::read_inputs(MonoTime now) {
   in.sensors.gps = t_of(ch_.gps_t_ns);
   in.sensors.camera = t_of(ch_.camera_t_ns);
   in.sensors.camera_changed = t_of(ch_.camera_changed_t_ns);
-  in.camera_moved_m = camera_moved_m(now);
+  in.camera_moved_m = camera_moved_m(now, in.sensors.camera_changed);
   in.bus_state = port_.bus_state();
   in.tx = tx_;
   in.stalled_threads = ch_.stalled.load(std::memory_order_acquire);

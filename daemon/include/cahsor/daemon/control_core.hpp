@@ -43,7 +43,7 @@ class ControlCore {
 
  private:
   SupervisorInputs read_inputs(MonoTime now);
-  double camera_moved_m(MonoTime now);
+  double camera_moved_m(MonoTime now, MonoTime changed);
   // The final check, then the port. True when the frame went out.
   bool transmit(const bridge::CanFrame& f, MonoTime now, const TxContext& ctx);
 
@@ -62,7 +62,7 @@ class ControlCore {
   const FilterReport* report_ = nullptr;
   MonoTime novelty_high_t_{};  // the last tick the filter reported novelty above its threshold
   // The camera-freeze distance: metres driven since the image last changed (camera_moved_m).
-  std::int64_t camera_changed_seen_ = 0;
+  MonoTime camera_changed_seen_{};
   double moved_m_ = 0.0;
   MonoTime last_tick_{};
   PlanCommand plan_{};
