@@ -358,4 +358,11 @@ TEST_CASE(
   b.camera_changing = true;
   b.ticks(60);
   CHECK(b.state() == State::kActive);
+  // Parked, the image unchanged again: the distance before the new image does not count.
+  b.v.linear_velocity_mps = 0.0;
+  b.h.speed_mps = 0.0;
+  b.tick();
+  b.camera_changing = false;
+  b.ticks(100);
+  CHECK(b.state() == State::kActive);
 }
