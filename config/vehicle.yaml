@@ -152,6 +152,8 @@ planner:                       # MPPI of autonomous mode (daemon/include/cahsor/
                                # kinematic rollouts know no friction (0 = no bound)
   max_speed_lead_mps: 1.0      # speeds at most the measured one + this: a command far above it
                                # spins the rear wheels (traction; 0 = no bound)
+  creep_speed_mps: 1.0         # no rollout feasible at the sampled speeds: the same steering
+                               # scored again at this speed (0 = stop instead)
   loop: false
   course_channel: ""           # course_request_t (authenticated, needs auth.key_file); "" = off
   cell_m: 0.25                 # world-fixed cache: 64 x 0.25 m cells around the vehicle

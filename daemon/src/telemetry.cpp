@@ -397,6 +397,7 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
     pl.cost = plan.cost;
     pl.samples = plan.samples;
     pl.feasible_samples = plan.feasible_samples;
+    pl.creep = plan.creep;
     pl.queries = plan.queries;
     pl.unknown_steps = plan.unknown_steps;
     pl.infeasible_sliding = plan.infeasible_sliding;

@@ -311,6 +311,9 @@ void planner_section(Section& top, DaemonConfig& c) {
     p.approach_speed_mps = s.number<double>("approach_speed_mps", 3.0, 0.1, 4.8);
     p.max_lateral_accel_mps2 = s.number<double>("max_lateral_accel_mps2", 3.0, 0.0, 20.0);
     p.max_speed_lead_mps = s.number<double>("max_speed_lead_mps", 1.0, 0.0, 4.8);
+    p.creep_speed_mps = s.number<double>("creep_speed_mps", 1.0, 0.0, 4.8);
+    if (p.creep_speed_mps > p.max_speed_mps)
+      s.fail(YAML::Mark::null_mark(), "creep_speed_mps", "must not exceed planner.max_speed_mps");
     p.unknown = s.text("unknown", "penalty", false, {"penalty", "infeasible"}) == "infeasible"
                     ? UnknownTerrain::kInfeasible
                     : UnknownTerrain::kPenalty;

@@ -152,21 +152,15 @@ void Mppi::update_nominal(double s_min) {
   }
 }
 
-PlanResult Mppi::plan(const VehicleState& s, const Goal& goal, const TerrainMap* map,
-                      StepPredictor* predictor) {
-  PlanResult r;
+// Rollouts of every sample, the learned heads on their steps, feasibility. Adds this pass's
+// counts to r; returns the feasible samples and sets s_min to their lowest cost.
+int Mppi::score(const VehicleState& s, const Goal& goal, const TerrainMap* map,
+                StepPredictor* predictor, PlanResult& r, double& s_min) {
   const bool terrain = map != nullptr && predictor != nullptr;
-  double v_cap = cfg_.max_speed_mps;
-  const double d = std::hypot(s.x - goal.x_m, s.y - goal.y_m);
-  if (d < cfg_.approach_radius_m) v_cap = std::min(v_cap, cfg_.approach_speed_mps);
-  if (cfg_.max_speed_lead_mps > 0.0)
-    v_cap = std::min(v_cap, std::max(0.0, s.v) + cfg_.max_speed_lead_mps);
-  if (goal.final) v_cap = std::min(v_cap, std::sqrt(2.0 * cfg_.stop_decel_mps2 * d));
-  sample_controls(v_cap);
   nq_ = 0;
   for (int k = 0; k < k_; ++k)
     cost_[static_cast<std::size_t>(k)] = rollout_sample(k, s, goal, map, terrain, r);
-  r.queries = nq_;
+  r.queries += nq_;
   if (terrain && nq_ > 0) {
     r.status = predictor->predict(q_.data(), nq_, out_.data());
     if (r.status.ok()) {
@@ -175,13 +169,44 @@ PlanResult Mppi::plan(const VehicleState& s, const Goal& goal, const TerrainMap*
       std::fill(feasible_.begin(), feasible_.end(), std::uint8_t{0});
     }
   }
-  double s_min = std::numeric_limits<double>::infinity();
+  int feasible = 0;
+  s_min = std::numeric_limits<double>::infinity();
   for (int k = 0; k < k_; ++k) {
     const auto u = static_cast<std::size_t>(k);
     if (feasible_[u]) {
-      ++r.feasible;
+      ++feasible;
       s_min = std::min(s_min, cost_[u]);
     }
+  }
+  return feasible;
+}
+
+// The same steering samples, every step at speed `creep` (steering within its bound there).
+void Mppi::set_creep_speed(double creep) {
+  const double sl = steer_limit_at(model_.params(), creep, cfg_.max_lateral_accel_mps2);
+  for (std::size_t i = 0; i < u_.size(); i += 2) {
+    u_[i] = creep;
+    u_[i + 1] = std::clamp(u_[i + 1], -sl, sl);
+  }
+}
+
+PlanResult Mppi::plan(const VehicleState& s, const Goal& goal, const TerrainMap* map,
+                      StepPredictor* predictor) {
+  PlanResult r;
+  double v_cap = cfg_.max_speed_mps;
+  const double d = std::hypot(s.x - goal.x_m, s.y - goal.y_m);
+  if (d < cfg_.approach_radius_m) v_cap = std::min(v_cap, cfg_.approach_speed_mps);
+  if (cfg_.max_speed_lead_mps > 0.0)
+    v_cap = std::min(v_cap, std::max(0.0, s.v) + cfg_.max_speed_lead_mps);
+  if (goal.final) v_cap = std::min(v_cap, std::sqrt(2.0 * cfg_.stop_decel_mps2 * d));
+  sample_controls(v_cap);
+  double s_min = 0.0;
+  r.feasible = score(s, goal, map, predictor, r, s_min);
+  const double creep = std::min(cfg_.creep_speed_mps, v_cap);
+  if (r.feasible == 0 && r.status.ok() && creep > 0.0) {
+    set_creep_speed(creep);
+    r.creep = true;
+    r.feasible = score(s, goal, map, predictor, r, s_min);
   }
   r.cost = static_cast<float>(s_min);
   if (r.feasible == 0) {

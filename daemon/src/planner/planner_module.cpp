@@ -291,6 +291,7 @@ void PlannerModule::step() {
     cmd.steer_rad = r.steer_rad;
     cmd.cost = r.cost;
     cmd.feasible_samples = r.feasible;
+    cmd.creep = r.creep;
     cmd.samples = mppi_.samples();
     cmd.queries = r.queries;
     cmd.unknown_steps = r.unknown_steps;

@@ -1,6 +1,7 @@
 // MPPI in closed loop with the kinematic model (the vehicle simulated at 20 ms, a plan every
 // 100 ms): it heads for the waypoint and stops on it, it keeps out of cells the predictor calls
-// infeasible, it is deterministic per seed, it stops when nothing is feasible.
+// infeasible, it is deterministic per seed, it creeps on when only a slow command is feasible and
+// stops when nothing is.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -259,21 +260,73 @@ TEST_CASE("MPPI is deterministic for a seed", "[planner]") {
   CHECK(m.plan(VehicleState{}, Goal{10.0, 3.0, false}, nullptr, nullptr).steer_rad == first);
 }
 
-TEST_CASE("MPPI with nothing feasible stops, steering held", "[planner]") {
-  const PlannerConfig c = config();
+TEST_CASE("MPPI with nothing feasible, at any speed, stops, steering held", "[planner]") {
+  PlannerConfig c = config();
+  for (double creep : {0.0, 0.8}) {
+    c.creep_speed_mps = creep;
+    Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+    TerrainMap map(test_map());
+    encode_rect(map, -4, 12, -6, 6);
+    TablePredictor pred(map, [](double, double) { return true; });
+    VehicleState s;
+    s.v = 2.0;
+    s.steer = 0.1;
+    const PlanResult r = mppi.plan(s, Goal{10.0, 0.0, false}, &map, &pred);
+    CHECK(r.feasible == 0);
+    CHECK(r.speed_mps == 0.0);
+    CHECK(r.steer_rad == 0.1);
+    CHECK(r.infeasible_sliding == r.queries);
+    CHECK(std::isinf(r.cost));
+    // The creep pass ran (the same rollouts again, all at the creep speed) when one is set.
+    CHECK(r.creep == (creep > 0.0));
+    CHECK(pred.calls == (creep > 0.0 ? 2 : 1));
+  }
+}
+
+namespace {
+// Over the bumpiness threshold on every step commanded above `limit` m/s, under it below.
+class FastIsRough final : public StepPredictor {
+ public:
+  explicit FastIsRough(double limit) : limit_(limit) {}
+  cahsor::models::QueryStatus predict(const cahsor::models::Query* q, int n, float* out) override {
+    for (int i = 0; i < n; ++i) {
+      out[3 * i] = out[3 * i + 1] = 0.0f;
+      out[3 * i + 2] = static_cast<double>(q[i].v) > limit_ ? 200.0f : 50.0f;
+    }
+    ++calls;
+    return {};
+  }
+  int calls = 0;
+
+ private:
+  double limit_;
+};
+}  // namespace
+
+TEST_CASE("MPPI with nothing feasible at the sampled speeds creeps on where the creep speed is",
+          "[planner]") {
+  // Every sampled speed is at least 2 m/s (min_speed) and over the limit there; 0.8 m/s is not.
+  PlannerConfig c = config();
+  c.min_speed_mps = 2.0;
+  c.creep_speed_mps = 0.8;
   Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
   TerrainMap map(test_map());
   encode_rect(map, -4, 12, -6, 6);
-  TablePredictor pred(map, [](double, double) { return true; });
+  FastIsRough pred(1.0);
   VehicleState s;
   s.v = 2.0;
-  s.steer = 0.1;
-  const PlanResult r = mppi.plan(s, Goal{10.0, 0.0, false}, &map, &pred);
-  CHECK(r.feasible == 0);
-  CHECK(r.speed_mps == 0.0);
-  CHECK(r.steer_rad == 0.1);
-  CHECK(r.infeasible_sliding == r.queries);
-  CHECK(std::isinf(r.cost));
+  const PlanResult r = mppi.plan(s, Goal{10.0, 3.0, false}, &map, &pred);
+  CHECK(r.creep);
+  CHECK(pred.calls == 2);
+  CHECK(r.feasible == 550);
+  CHECK(r.speed_mps == Approx(0.8));
+  // Toward the goal (left, ahead), within the steering bound at that speed.
+  CHECK(r.steer_rad > 0.0);
+  CHECK(r.steer_rad <= steer_limit_at(hunter(), 0.8, c.max_lateral_accel_mps2) + 1e-12);
+  // Both passes counted: the first one's 550 x 8 queries all over, the creep pass's none.
+  CHECK(r.queries == 2 * 550 * 8);
+  CHECK(r.infeasible_bumpiness == 550 * 8);
+  CHECK(std::isfinite(r.cost));
 }
 
 TEST_CASE("MPPI on unknown ground: a penalty, or infeasible by configuration", "[planner]") {

@@ -402,6 +402,8 @@ TEST_CASE("Config: planner and waypoint mistakes are named") {
              Contains("planner.course_channel: a course over LCM needs auth.key_file"));
   CHECK_THAT(error_of(kMinimal + "planner:\n  cache_cells: 8\n"),
              Contains("planner.cache_cells: the cache"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  max_speed_mps: 3.0\n  creep_speed_mps: 3.5\n"),
+             Contains("planner.creep_speed_mps: must not exceed planner.max_speed_mps"));
 }
 
 TEST_CASE("Config: autonomy is off by default; enabled, its switch is a control of its own") {

@@ -196,6 +196,9 @@ struct PlannerConfig {
   // loop on the rear wheels, and a command far above the speed the vehicle makes spins them (on
   // grass or mud the rear then slides out and the vehicle turns donuts at full command).
   double max_speed_lead_mps = 1.0;
+  // No rollout feasible at the sampled speeds: score the same steering samples again at this
+  // speed (0 = stop instead). See mppi.hpp.
+  double creep_speed_mps = 1.0;
   UnknownTerrain unknown = UnknownTerrain::kPenalty;
   // Thresholds of the learned heads; 0 = the weight file's defaults (its label quantiles).
   double max_sliding_mps = 0.0;

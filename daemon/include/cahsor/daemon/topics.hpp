@@ -84,6 +84,7 @@ struct PlanCommand {
   bool course_done = false;
   float cost = 0.0f;
   std::int32_t feasible_samples = 0;
+  bool creep = false;  // none feasible at the sampled speeds: a creep pass ran (mppi.hpp)
   // How the cycle came about (telemetry plan_t; writer: the planner, issue14-planner).
   std::int32_t samples = 0;
   std::int32_t queries = 0;        // rollout steps the learned heads scored

@@ -21,8 +21,13 @@
 // max_speed_lead (traction), approach_speed within approach_radius of the waypoint, and sqrt(2 ·
 // stop_decel · d) on the way to a final waypoint d metres away (the course ends at a standstill on
 // it). Each query's speed is the step's forward speed and the measured lateral speed
-// (VehicleState::vy), which the kinematic rollout cannot predict. With no feasible sample the
-// output is a stop (speed 0, steering held), feasible = 0.
+// (VehicleState::vy), which the kinematic rollout cannot predict.
+// With no feasible sample, the same steering samples are rolled out and scored again with every
+// step at creep_speed (at most the cap; creep = true): near a standstill the sampled speeds run up
+// to the measured speed + max_speed_lead, and a step at the top of that range can be over a
+// threshold where a slow one is not, so a vehicle that has stopped would otherwise stay stopped.
+// The creep pass's feasible samples are averaged as usual. With none there either (or
+// creep_speed 0, or a failed query) the output is a stop (speed 0, steering held), feasible = 0.
 //
 // Pure: no I/O, no clock, no thread of its own; the terrain comes in through a TerrainMap and a
 // StepPredictor (the learned heads, or a test's table). Deterministic for a given seed and input
@@ -63,6 +68,7 @@ struct PlanResult {
   int queries = 0;    // rollout steps sent to the predictor
   int unknown_steps = 0;
   int infeasible_sliding = 0, infeasible_roll = 0, infeasible_bumpiness = 0;  // queries over
+  bool creep = false;  // nothing feasible at the sampled speeds; the counts are of both passes
   models::QueryStatus status;  // the predictor's (a failed query: no feasible sample)
 };
 
@@ -95,6 +101,9 @@ class Mppi {
   double rollout_sample(int k, const VehicleState& s, const Goal& goal, const TerrainMap* map,
                         bool terrain, PlanResult& r);
   void apply_predictions(const float* out, int n, PlanResult& r);
+  int score(const VehicleState& s, const Goal& goal, const TerrainMap* map,
+            StepPredictor* predictor, PlanResult& r, double& s_min);
+  void set_creep_speed(double creep);
   void update_nominal(double s_min);
 
   PlannerConfig cfg_;
