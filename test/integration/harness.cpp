@@ -77,6 +77,7 @@ void HunterPeer::loop() {
           latched_ = latched_ & error_code;  // what is still present stays
         if (const auto* m = std::get_if<hunter::MotionCommand>(&*d.message)) {
           if (mode_ == 1 && !rc_mode) cmd_ = m->speed_mps;  // standby and RC ignore 0x111
+          sent_speed_ = m->speed_mps;
         }
       }
       std::lock_guard<std::mutex> l(mu_);

@@ -60,6 +60,7 @@ class HunterPeer {
   std::vector<RxFrame> received() const;  // every frame the daemon sent, with reception time
   std::size_t count(std::uint32_t id) const;
   double speed() const { return speed_.load(); }
+  double sent_speed() const { return sent_speed_.load(); }  // the newest 0x111's, obeyed or not
   int control_mode() const { return mode_.load(); }
 
  private:
@@ -69,6 +70,7 @@ class HunterPeer {
   std::atomic<bool> running_{false};
   std::atomic<double> speed_{0.0};
   std::atomic<double> cmd_{0.0};
+  std::atomic<double> sent_speed_{0.0};
   std::atomic<int> mode_{0};
   std::atomic<bool> bus_off_{false};
   std::atomic<int> latched_{0};

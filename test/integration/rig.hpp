@@ -127,11 +127,14 @@ struct Rig {
   // operator would, it presses again when the first press did not engage: on a loaded machine a
   // sensor can go stale for a tick while the deadman is down, the supervisor leaves READY, and the
   // held press is rightly forgotten (Defect 1). Engagement on the first press is asserted by the
-  // tests of engagement, not here.
-  // `moving`: the speed that counts as driving (lower where a cap is below 0.5 m/s).
+  // tests of engagement, not here. Engaged is the daemon commanding a speed, whatever cap holds
+  // it (before perception's first representation the filter's is 0.5 m/s, and a slow perception
+  // under ASan must not read as a press that failed); then the vehicle gets above `moving`
+  // (lower where a cap is below 0.5 m/s) without another press.
   void engage_and_drive(int stick, double moving = 0.5) {
     peer.rc_speed_stick = stick;
-    press_until([&] { return peer.speed() > moving; });
+    press_until([&] { return peer.sent_speed() > 0.0; });
+    REQUIRE(eventually([&] { return peer.speed() > moving; }, 30s));
   }
   // The deadman released and pressed, up to three times, until `engaged()` holds.
   template <typename Pred>
