@@ -51,7 +51,7 @@ constexpr int kCmdRaw = 8;
 // A VS query: speed encoder layer 1, VS fc1's speed half, fc2, the heads' first layers on
 // [y ‖ command row], the LayerNorm term, layers 2 and 3.
 constexpr double kQueryMacs = 2.0 * 128 + 128.0 * 512 + 512.0 * 512 + (512.0 + kCmdRaw) * 768 +
-                              768.0 + 3 * 256.0 * 64 + 192.0 * 3;
+                              768.0 + 3 * 256.0 * 64 + 3 * 64.0;
 // A new cell: the vision encoder and its cache row (W_x·ψV).
 constexpr double kCellMacs = kVisionMacs + 512.0 * 512;
 

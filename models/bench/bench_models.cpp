@@ -126,7 +126,7 @@ double plain_heads_macs(int r) {
 // A VS query: speed encoder layer 1, VS fc1's speed half, fc2, the heads' first layers on
 // [y ‖ command row] (512 + 8 inputs, 768 outputs) plus the LayerNorm term, layer 2, layer 3.
 constexpr double kQueryMacs = 2.0 * 128 + 128.0 * 512 + 512.0 * 512 + (512.0 + kCmdRaw) * 768 +
-                              768.0 + 3 * 256.0 * 64 + 192.0 * 3;
+                              768.0 + 3 * 256.0 * 64 + 3 * 64.0;
 using bench::fixed_rep_macs;
 using bench::kCandidateMacs;
 // Novelty: two products through the k components, the subtraction and the two sums of squares.

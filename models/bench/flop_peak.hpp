@@ -85,8 +85,9 @@ inline double measured_peak(Isa isa) {
 }
 
 // Useful multiply-adds of the shared-control path (models/FORMAT.md §3.6, query.hpp):
-// a candidate: rank-2 first layers (v, δ), layer 2, layer 3;
-inline constexpr double kCandidateMacs = 2.0 * 768 + 3 * 256.0 * 64 + 192.0 * 3;
+// a candidate: rank-2 first layers (v, δ), layer 2, layer 3 (each head's 64 → 1: the stacked
+// 192 → 3 is block-diagonal, and its zeros are not useful work);
+inline constexpr double kCandidateMacs = 2.0 * 768 + 3 * 256.0 * 64 + 3 * 64.0;
 // per fixed representation: the first layers on [ψ ‖ σ·history] and the LayerNorm term.
 inline double fixed_rep_macs(int r) {
   return (r + kCmdRaw) * 768.0 + 768.0;

@@ -85,7 +85,12 @@ void gemm(const GemmArgs& g) {
       if (e.post_scale != nullptr) v *= e.post_scale[j];
       if (e.post_shift != nullptr) v += e.post_shift[j];
       if (e.residual != nullptr) v += e.residual[mi * e.ld_residual + nj];
-      g.c[mi * g.ldc + nj] = v;
+      if (e.dot_w != nullptr) {
+        float& d = e.dot_out[mi * e.ld_dot];
+        d = (j == 0 ? 0.0f : d) + e.dot_w[j] * v;
+      } else {
+        g.c[mi * g.ldc + nj] = v;
+      }
     }
   }
 }

@@ -339,9 +339,13 @@ void Model::load_heads(const WeightFile& f, HeadSet hs) {
     head.fc1 = pack_linear(f, hp + ".fc1", d, 256);
     head.fc2 = pack_linear(f, hp + ".fc2", 256, 64);
     const TensorView& w3 = *f.find(hp + ".fc3.weight");
-    for (int i = 0; i < 64; ++i)
+    hb.fc3_w[h] = AlignedFloats(64);
+    for (int i = 0; i < 64; ++i) {
       fc3[zu(h) * 192 + zu(h * 64 + i)] = w3.data[i];
+      hb.fc3_w[h][zu(i)] = w3.data[i];
+    }
     fc3b[zu(h)] = f.find(hp + ".fc3.bias")->data[0];
+    hb.fc3_b[h] = fc3b[zu(h)];
     // The exact folds of FORMAT.md §3.6, in double.
     const TensorView& w1 = *f.find(hp + ".fc1.weight");
     const TensorView& b1 = *f.find(hp + ".fc1.bias");

@@ -119,11 +119,13 @@ QueryStatus QueryEngine::validate(const PatchCache& cache, const Query* q, int n
   return {};
 }
 
-// Shared by both paths: h_ holds the stacked first-layer activations; layer 2 per head, then
-// the block-diagonal last layer with the label de-normalisation in its epilogue.
+// Shared by both paths: h_ holds the stacked first-layer activations; layer 2 and the last layer
+// per head, then the label de-normalisation.
 void QueryEngine::heads_tail(const Model::HeadBlock& hb, int n, float* out,
                              QueryWorkspace& ws) const {
   const Kernels& k = m_->kernels();
+  // Each head's 256 → 64 layer, and its 64 → 1 last layer as the row dot of that layer's
+  // registers (the stacked 192 → 3 is block-diagonal: two thirds of its product are zeros).
   for (int h = 0; h < kHeadCount; ++h) {
     GemmArgs g;
     g.m = n;
@@ -132,26 +134,21 @@ void QueryEngine::heads_tail(const Model::HeadBlock& hb, int n, float* out,
     g.a = ws.h_.data() + h * kHeadHidden1;
     g.lda = kH;
     g.b = hb.head[h].fc2.w.data();
-    g.c = ws.h2_.data() + h * kHeadHidden2;
+    g.c = ws.h2_.data() + h * kHeadHidden2;  // scratch
     g.ldc = kH2;
     g.ep.bias = hb.head[h].fc2.b.data();
     g.ep.act = Act::kLeakyRelu;
     g.ep.slope = 0.01f;
+    g.ep.dot_w = hb.fc3_w[h].data();
+    g.ep.dot_out = out + h;
+    g.ep.ld_dot = kHeadCount;
     k.gemm(g);
   }
-  GemmArgs g;
-  g.m = n;
-  g.n = kHeadCount;
-  g.k = kH2;
-  g.a = ws.h2_.data();
-  g.lda = kH2;
-  g.b = hb.fc3.w.data();
-  g.c = out;
-  g.ldc = kHeadCount;
-  g.ep.bias = hb.fc3.b.data();
-  g.ep.post_scale = hb.label_std.data();
-  g.ep.post_shift = hb.label_mean.data();
-  k.gemm(g);
+  for (int i = 0; i < n; ++i) {
+    float* o = out + zu(i) * kHeadCount;
+    for (int h = 0; h < kHeadCount; ++h)
+      o[h] = (o[h] + hb.fc3_b[h]) * hb.label_std[zu(h)] + hb.label_mean[zu(h)];
+  }
 }
 
 void QueryEngine::vs_chunk(const PatchCache& cache, const Query* q, int n, float* out,

@@ -178,6 +178,46 @@ __attribute__((noinline)) void epilogue_span(const GemmArgs& g, int m, int n0, i
   }
 }
 
+// Only a bias and LeakyReLU (or no activation), the heads' hidden layers: applied in the tile's
+// registers. The general row epilogue is out of line and goes through memory; per 6 x 64 tile
+// of K = 256 that cost about a tenth of the product's time.
+inline bool bias_act_only(const Epilogue& e) {
+  return e.rank == 0 && e.add == nullptr && e.row_scale == nullptr && e.prelu == nullptr &&
+         e.post_scale == nullptr && e.post_shift == nullptr && e.residual == nullptr &&
+         (e.act == Act::kNone || (e.act == Act::kLeakyRelu && e.slope >= 0.0f && e.slope <= 1.0f));
+}
+
+template <int NR>
+inline void bias_act_regs(const GemmArgs& g, int n0, R* acc, R slope) {
+  const bool leaky = g.ep.act == Act::kLeakyRelu;
+#pragma GCC unroll 16
+  for (int j = 0; j < NR; ++j) {
+    const int nv = g.n - (n0 + j * W);
+    if (nv <= 0) break;
+    R v = acc[j];
+    if (g.ep.bias != nullptr) v = V::add(v, load_n(g.ep.bias + n0 + j * W, nv));
+    // max(v, s·v) is LeakyReLU for 0 ≤ s ≤ 1 (bias_act_only checked it).
+    if (leaky) v = V::max(v, V::mul(v, slope));
+    acc[j] = v;
+  }
+}
+
+// Epilogue.dot_w: this tile's part of row m's dot; the row's first tile writes, the others add
+// (a row's tiles run in column order). Lanes past N are zero in acc and in the masked load.
+template <int NR>
+inline void row_dot(const GemmArgs& g, int m, int n0, const R* acc) {
+  R s = V::zero();
+#pragma GCC unroll 16
+  for (int j = 0; j < NR; ++j) {
+    const int nv = g.n - (n0 + j * W);
+    if (nv <= 0) break;
+    s = V::fma(acc[j], load_n(g.ep.dot_w + n0 + j * W, nv), s);
+  }
+  const float d = V::hsum(s);
+  float& out = g.ep.dot_out[zu(m) * g.ep.ld_dot];
+  out = n0 == 0 ? d : out + d;
+}
+
 template <int MR, int NP>
 void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bool last) {
   constexpr int NR = NP * kRP;
@@ -209,6 +249,9 @@ void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bo
         acc[i][j] = V::fma(av, b[j], acc[i][j]);
     }
   }
+  const bool in_regs = last && bias_act_only(g.ep);
+  const bool dot = last && g.ep.dot_w != nullptr;
+  const R slope = V::set1(g.ep.slope);
   for (int i = 0; i < MR; ++i) {
     float* c = g.c + zu(m0 + i) * g.ldc;
     if (!first) {
@@ -218,7 +261,15 @@ void gemm_tile(const GemmArgs& g, int m0, int n0, int k0, int kc, bool first, bo
         if (nv > 0) acc[i][j] = V::add(acc[i][j], load_n(c + zu(n0 + j * W), nv));
       }
     }
-    if (last) epilogue_span(g, m0 + i, n0, NR, acc[i]);
+    if (in_regs) {
+      bias_act_regs<NR>(g, n0, acc[i], slope);
+    } else if (last) {
+      epilogue_span(g, m0 + i, n0, NR, acc[i]);
+    }
+    if (dot) {
+      row_dot<NR>(g, m0 + i, n0, acc[i]);
+      continue;
+    }
 #pragma GCC unroll 16
     for (int j = 0; j < NR; ++j) {
       const int nv = g.n - (n0 + j * W);

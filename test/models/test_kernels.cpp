@@ -162,6 +162,67 @@ TEST_CASE("gemm: every backend matches scalar (shapes, tails, every epilogue)", 
   }
 }
 
+TEST_CASE("gemm: bias-and-LeakyReLU rows and the row dot match the stored rows on every backend",
+          "[kernels]") {
+  std::mt19937 rng(5);
+  // N past one register tile and one N block (768), K past one K block (513), tails everywhere.
+  const GemmCase cases[] = {{1, 1, 1},     {3, 17, 5},   {7, 64, 256},  {100, 64, 256},
+                            {13, 50, 300}, {6, 768, 40}, {65, 259, 513}};
+  for (Isa isa : supported_isas()) {
+    const Kernels& kv = kernels_for(isa);
+    for (const auto& c : cases) {
+      GemmData d = make_gemm(c, rng);
+      const auto w = random_vec(static_cast<std::size_t>(c.n), rng);
+      for (int variant : {0, 1, 6}) {
+        INFO(isa_name(isa) << " m=" << c.m << " n=" << c.n << " k=" << c.k << " variant "
+                           << variant);
+        // The rows as stored (scalar backend, no dot), and their dot with w in double.
+        std::vector<float> rows(static_cast<std::size_t>(c.m) * c.n);
+        GemmArgs gr = gemm_args(c, d, variant == 6 ? 0 : variant, rows.data());
+        if (variant == 6) {
+          gr.ep.bias = d.bias.data();
+          gr.ep.act = Act::kLeakyRelu;
+          gr.ep.slope = 0.01f;
+        }
+        kernels_for(Isa::kScalar).gemm(gr);
+        std::vector<double> want(static_cast<std::size_t>(c.m), 0.0);
+        double scale = 0.0;
+        for (int i = 0; i < c.m; ++i) {
+          for (int j = 0; j < c.n; ++j) {
+            const double v = static_cast<double>(rows[static_cast<std::size_t>(i) * c.n + j]);
+            want[static_cast<std::size_t>(i)] +=
+                v * static_cast<double>(w[static_cast<std::size_t>(j)]);
+            scale = std::max(scale, std::abs(v));
+          }
+        }
+        // The same rows stored by this backend.
+        std::vector<float> stored(rows.size(), -7.0f);
+        GemmArgs gs = gr;
+        gs.c = stored.data();
+        kv.gemm(gs);
+        const double floor = std::max(1.0, std::sqrt(static_cast<double>(c.k)));
+        REQUIRE(max_rel_err(stored.data(), rows.data(), rows.size(), floor) < 2e-5);
+        // And as a row dot, two apart in the output (the heads' stride), the gap untouched.
+        std::vector<float> scratch(rows.size(), -7.0f),
+            dots(static_cast<std::size_t>(c.m) * 2, 9.0f);
+        GemmArgs gd = gr;
+        gd.c = scratch.data();
+        gd.ep.dot_w = w.data();
+        gd.ep.dot_out = dots.data();
+        gd.ep.ld_dot = 2;
+        kv.gemm(gd);
+        for (int i = 0; i < c.m; ++i) {
+          const double tol =
+              2e-5 * std::max(1.0, scale * std::sqrt(static_cast<double>(c.n)) * floor);
+          REQUIRE(dots[static_cast<std::size_t>(i) * 2] ==
+                  Approx(want[static_cast<std::size_t>(i)]).margin(tol));
+          REQUIRE(dots[static_cast<std::size_t>(i) * 2 + 1] == 9.0f);
+        }
+      }
+    }
+  }
+}
+
 TEST_CASE("gemm: leading dimensions larger than the row", "[kernels]") {
   std::mt19937 rng(3);
   const int m = 10, n = 40, k = 30;

@@ -71,6 +71,13 @@ struct Epilogue {
   const float* post_shift = nullptr;
   const float* residual = nullptr;  // [M][ld_residual]
   std::size_t ld_residual = 0;
+  // Row dot (K > 0 only): dot_out[m · ld_dot] = Σ_j dot_w[j] · (the epilogued row m)[j] over all
+  // N columns, and C is only scratch for partial K-blocks (its contents after are unspecified).
+  // A layer whose single output follows a wide one (the heads' 64 → 1) is then done in the
+  // registers that hold the wide row, instead of as a GEMM one column wide.
+  const float* dot_w = nullptr;  // [N]
+  float* dot_out = nullptr;
+  std::size_t ld_dot = 0;
 };
 
 struct GemmArgs {

@@ -111,7 +111,9 @@ class Model {
     float cmd_mean[kCmdFeatures] = {}, cmd_inv_std[kCmdFeatures] = {};
     AlignedFloats label_mean, label_std;  // [3]
     Head head[kHeadCount];
-    PackedLinear fc3;  // stacked last layers: block-diagonal 192 → 3
+    PackedLinear fc3;  // stacked last layers: block-diagonal 192 → 3 (the reference path)
+    AlignedFloats fc3_w[kHeadCount];  // [64] each: head h's last layer (the query path's row dot)
+    float fc3_b[kHeadCount] = {};
     // Factorised first layers of the three heads, stacked (768 columns), FORMAT.md §3.6:
     // h = (A·ψ − μ_ψ·U)/σ_ψ + W_raw·r + E', A = W_ψ·diag(γ), U = A·1, W_raw the command columns
     // with the standardisation and the differences folded in, E' = W_ψ·β + b − W_c·(m/s).

@@ -13,7 +13,8 @@
 //    K = 512 + 8 gives the first layers of all three heads (768 columns);
 //  - for one fixed representation (the shared-control tick) the ψ part and the shared command
 //    history are one vector per tick, and each candidate (v, δ) is a rank-2 update of it;
-//  - the three heads' last layers are one block-diagonal GEMM whose epilogue de-normalises.
+//  - each head's last layer (64 → 1) is the row dot of its layer 2's registers (Epilogue::dot_w),
+//    then the labels' de-normalisation.
 // Queries run in chunks of at most QueryWorkspace::chunk() rows so every intermediate stays in
 // L2; nothing allocates after construction.
 //
