@@ -155,6 +155,9 @@ planner:                       # MPPI of autonomous mode (daemon/include/cahsor/
   step_s: 0.15                 # 8 x 0.15 s = 1.2 s horizon (the original planner's step)
   max_speed_mps: 4.8           # the paper's runs: 4.8 and 3.0
   unknown: penalty             # ground the cache has not encoded: penalty | infeasible
+  unknown_weight: 0.5          # its penalty per step at full speed (default 1.0): chosen in
+                               # hunter-sim on the validation worlds 101-102 with the creep pass
+                               # (tools/experiments/RESULTS.discussion.md), never on held-out ones
   max_sliding_mps: 0           # 0 = the weight file's thresholds (its label quantiles)
   max_roll_radps2: 0
   max_bumpiness_mps3: 0
