@@ -50,6 +50,17 @@ foreach(_c IN LISTS _cases)
   set_tests_properties("${_c}" PROPERTIES LABELS "integration" TIMEOUT 120
     FAIL_REGULAR_EXPRESSION "No test cases matched")
 endforeach()
+# The cases whose daemon runs camera perception on the shipped weights never run beside each
+# other: two ASan daemons encoding patches on a 2-core machine starved each other's perception
+# past the representation's 500 ms limit (CI at ec2a422 and 9600e71: no representation for 30 s,
+# the filter's no-representation cap held the vehicle at 0.5 m/s), which is the machine, not
+# the behaviour under test.
+foreach(_c
+    "cahsord camera and perception follow LCM JPEG frames and degrade on camera loss"
+    "cahsord filter degrades with its inputs: camera loss to I then IMU loss to VS then both to the cap"
+    "cahsord caps the speed on terrain novel to the model (unknown-terrain cap)")
+  set_tests_properties("${_c}" PROPERTIES RESOURCE_LOCK camera_perception)
+endforeach()
 
 # tools/lcm-spy (Debian's launcher is broken on Java 17) loads every project type headless.
 find_program(CAHSOR_XVFB_RUN xvfb-run)
