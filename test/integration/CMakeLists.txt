@@ -51,10 +51,10 @@ foreach(_c IN LISTS _cases)
     FAIL_REGULAR_EXPRESSION "No test cases matched")
 endforeach()
 # The cases whose daemon runs camera perception on the shipped weights never run beside each
-# other: two ASan daemons encoding patches on a 2-core machine starved each other's perception
-# past the representation's 500 ms limit (CI at ec2a422 and 9600e71: no representation for 30 s,
-# the filter's no-representation cap held the vehicle at 0.5 m/s), which is the machine, not
-# the behaviour under test.
+# other. In the fresh-clone CI at 9600e71 the two learned cases ran at once and in both daemons
+# the imu and gps threads stalled together (> 400 ms, 7-9 times each) until the cases' 30 s
+# limits; the same pair at once on an idle machine passes, and the cause is not known yet
+# (the daemons' work directories keep their logs). Kept apart, a stall would point at the case.
 foreach(_c
     "cahsord camera and perception follow LCM JPEG frames and degrade on camera loss"
     "cahsord filter degrades with its inputs: camera loss to I then IMU loss to VS then both to the cap"
