@@ -178,13 +178,19 @@ __attribute__((noinline)) void epilogue_span(const GemmArgs& g, int m, int n0, i
   }
 }
 
+// Besides a low-rank term and a bias, nothing but LeakyReLU (0 ≤ slope ≤ 1, so max(v, s·v))
+// or no activation: the epilogues the register fast paths below and rank_rows handle.
+inline bool rank_bias_leaky_only(const Epilogue& e) {
+  return e.add == nullptr && e.row_scale == nullptr && e.prelu == nullptr &&
+         e.post_scale == nullptr && e.post_shift == nullptr && e.residual == nullptr &&
+         (e.act == Act::kNone || (e.act == Act::kLeakyRelu && e.slope >= 0.0f && e.slope <= 1.0f));
+}
+
 // Only a bias and LeakyReLU (or no activation), the heads' hidden layers: applied in the tile's
 // registers. The general row epilogue is out of line and goes through memory; per 6 x 64 tile
 // of K = 256 that cost about a tenth of the product's time.
 inline bool bias_act_only(const Epilogue& e) {
-  return e.rank == 0 && e.add == nullptr && e.row_scale == nullptr && e.prelu == nullptr &&
-         e.post_scale == nullptr && e.post_shift == nullptr && e.residual == nullptr &&
-         (e.act == Act::kNone || (e.act == Act::kLeakyRelu && e.slope >= 0.0f && e.slope <= 1.0f));
+  return e.rank == 0 && rank_bias_leaky_only(e);
 }
 
 template <int NR>
@@ -363,19 +369,13 @@ bool rank_rows_dispatch(const GemmArgs& g) {
     if constexpr (RANK > 0) return rank_rows_dispatch<RANK - 1>(g);
     return false;
   }
-  if (e.add != nullptr || e.row_scale != nullptr || e.prelu != nullptr || e.post_scale != nullptr ||
-      e.post_shift != nullptr || e.residual != nullptr) {
-    return false;
-  }
+  if (!rank_bias_leaky_only(e)) return false;
   if (e.act == Act::kNone) {
     rank_rows<RANK, false>(g);
-    return true;
-  }
-  if (e.act == Act::kLeakyRelu && e.slope >= 0.0f && e.slope <= 1.0f) {
+  } else {
     rank_rows<RANK, true>(g);
-    return true;
   }
-  return false;
+  return true;
 }
 
 void gemm(const GemmArgs& g) {
