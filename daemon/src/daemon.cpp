@@ -141,7 +141,8 @@ struct Daemon::Impl {
       model = load_model(cfg);  // ConfigError naming the profile, model.weights and the file
     if (cfg.filter.enabled) start_filter();
     if (cfg.camera.enabled) {
-      extractor = std::make_unique<PatchExtractor>(cfg.camera.calibration, cfg.perception);
+      extractor = std::make_unique<PatchExtractor>(cfg.camera.calibration, cfg.perception,
+                                                   cfg.planner.enabled);
       vision = std::make_unique<VisionBuffers>(*extractor);
     }
     // With a camera for telemetry and the filter; without one, ψI alone for the filter.

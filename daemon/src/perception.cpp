@@ -37,8 +37,9 @@ bridge::camera::CameraCalibration to_calibration(const CameraCalibrationConfig& 
 }
 
 PatchExtractor::PatchExtractor(const CameraCalibrationConfig& calibration,
-                               const PerceptionConfig& perception)
+                               const PerceptionConfig& perception, bool grid)
     : cfg_(perception), size_(calibration.width, calibration.height) {
+  if (!grid) cfg_.grid_rows = cfg_.grid_cols = 0;
   const features::GroundCamera camera(to_calibration(calibration));
   const int n = patches();
   maps_.resize(static_cast<std::size_t>(n));
@@ -110,7 +111,8 @@ PerceptionRecord summary(const PatchSet& out) {
   float vis = 0.0f;
   for (float v : out.grid_visible)
     vis += v;
-  r.grid_visible_mean = vis / static_cast<float>(out.grid_visible.size());
+  r.grid_visible_mean =
+      out.grid_visible.empty() ? 0.0f : vis / static_cast<float>(out.grid_visible.size());
   r.vehicle_visible = out.vehicle_visible;
   constexpr int kPlane = kPatchSide * kPatchSide;
   for (int c = 0; c < 3; ++c) {

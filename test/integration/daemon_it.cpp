@@ -686,8 +686,8 @@ TEST_CASE("cahsord camera and perception follow LCM JPEG frames and degrade on c
     CHECK(p.sender_t_ns > prev_sender);
     CHECK(p.seq == prev_seq + 1);
     CHECK(p.frame_t_ns >= p.sender_t_ns);  // received after it was captured (same clock)
-    CHECK(p.rows == 15);
-    CHECK(p.cols == 51);
+    CHECK(p.rows == 0);                    // no planner: no grid is cut (its one reader)
+    CHECK(p.cols == 0);
     CHECK(p.vehicle_visible == 1.0f);
     const cv::Vec3d& c = colour[p.sender_t_ns];
     for (int i = 0; i < 3; ++i)

@@ -91,6 +91,35 @@ TEST_CASE("Perception: each new frame is one patch set and one summary, without 
   CHECK(b.p.produced() == 2);
 }
 
+TEST_CASE("Perception without the grid (no planner): the shared-control patch alone") {
+  ManualClock clock;
+  cahsor::test::ManualPacer pacer{clock};
+  Channels ch;
+  const PatchExtractor ex(sim_camera(), Bench::small(), false);
+  CHECK(ex.rows() == 0);
+  CHECK(ex.cols() == 0);
+  CHECK(ex.patches() == 1);
+  VisionBuffers vision{ex};
+  Perception p{ex, vision, ch, clock, pacer};
+  CameraImage& img = vision.frames.back();
+  img.bgr.setTo(cv::Scalar(255, 0, 0));  // blue
+  img.seq = 3;
+  vision.frames.publish();
+  CHECK(p.step());
+  REQUIRE(vision.patches.take());
+  const PatchSet& ps = vision.patches.front();
+  CHECK(ps.grid.empty());
+  CHECK(ps.grid_visible.empty());
+  PerceptionRecord r;
+  REQUIRE(ch.perception_ring.try_pop(r));
+  CHECK(r.rows == 0);
+  CHECK(r.cols == 0);
+  CHECK(r.grid_visible_mean == 0.0f);
+  CHECK(r.vehicle_visible == 1.0f);
+  CHECK(r.vehicle_mean_rgb[2] == Approx(1.0f));  // B
+  CHECK(r.vehicle_mean_rgb[0] == Approx(0.0f));
+}
+
 TEST_CASE("InertialPerception: psi_I from the IMU window every 100 ms and none once it is stale") {
   const models::Model model = models::Model::load(CAHSOR_SHIPPED_WEIGHTS);
   ManualClock clock;

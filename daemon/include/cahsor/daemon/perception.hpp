@@ -2,7 +2,8 @@
 // Perception, the deterministic part (daemon/README.md: camera -> frame cell -> perception ->
 // patch cell). Every camera frame becomes the ground patches the learned model
 // consumes (models/networks.hpp: [3][64][64] CHW, RGB in [0,1]):
-//   - the grid for MPPI: perception.grid_rows x grid_cols footprints on the ground ahead,
+//   - the grid for MPPI: perception.grid_rows x grid_cols footprints on the ground ahead (cut only
+//     when the planner runs: it is the grid's one reader),
 //   - the shared-control patch: the footprint on the centre line vehicle_patch_ahead_m ahead.
 // Each patch is a bird's-eye view of its footprint through the camera calibration (pinhole +
 // distortion + mounting), cut by the shared patch code (models/features: features::PatchMap, the
@@ -77,8 +78,12 @@ bridge::camera::CameraCalibration to_calibration(const CameraCalibrationConfig& 
 
 class PatchExtractor {
  public:
-  // Computes every patch's pixel map (start-up; allocates).
-  PatchExtractor(const CameraCalibrationConfig& calibration, const PerceptionConfig& perception);
+  // Computes every patch's pixel map (start-up; allocates). `grid` false: the shared-control
+  // patch alone, no grid (rows() = cols() = 0). The grid's one reader is the planner; without it
+  // the 765 patches of the default grid would be cut for nobody, about 40 ms of every 100 ms
+  // frame period on the development host (and 190 ms, more than the period, under ASan).
+  PatchExtractor(const CameraCalibrationConfig& calibration, const PerceptionConfig& perception,
+                 bool grid = true);
 
   int rows() const { return cfg_.grid_rows; }
   int cols() const { return cfg_.grid_cols; }
