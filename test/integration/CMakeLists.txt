@@ -50,18 +50,6 @@ foreach(_c IN LISTS _cases)
   set_tests_properties("${_c}" PROPERTIES LABELS "integration" TIMEOUT 120
     FAIL_REGULAR_EXPRESSION "No test cases matched")
 endforeach()
-# The cases whose daemon runs camera perception on the shipped weights never run beside each
-# other. In the fresh-clone CI at 9600e71 the two learned cases ran at once and in both daemons
-# the imu and gps threads stalled together (> 400 ms, 7-9 times each) until the cases' 30 s
-# limits; the same pair at once on an idle machine passes, and the cause is not known yet
-# (the daemons' work directories keep their logs). Kept apart, a stall would point at the case.
-foreach(_c
-    "cahsord camera and perception follow LCM JPEG frames and degrade on camera loss"
-    "cahsord filter degrades with its inputs: camera loss to I then IMU loss to VS then both to the cap"
-    "cahsord caps the speed on terrain novel to the model (unknown-terrain cap)")
-  set_tests_properties("${_c}" PROPERTIES RESOURCE_LOCK camera_perception)
-endforeach()
-
 # tools/lcm-spy (Debian's launcher is broken on Java 17) loads every project type headless.
 find_program(CAHSOR_XVFB_RUN xvfb-run)
 if(TARGET cahsor_lcm_jar AND CAHSOR_XVFB_RUN)

@@ -11,6 +11,9 @@
 #include <termios.h>
 #include <unistd.h>
 
+// The listener interface of Catch v2 (TestEventListenerBase) is declared only with this.
+#define CATCH_CONFIG_EXTERNAL_INTERFACES
+#include <catch2/catch.hpp>
 #include <lcm/lcm-cpp.hpp>
 
 #include <cmath>
@@ -306,6 +309,40 @@ std::string Process::log() const {
 }
 
 // ------------------------------------------------------------------ helpers
+namespace {
+
+std::atomic<bool> g_test_failed{false};
+
+struct FailureListener : Catch::TestEventListenerBase {
+  using TestEventListenerBase::TestEventListenerBase;
+  void testCaseStarting(Catch::TestCaseInfo const& info) override {
+    g_test_failed = false;
+    TestEventListenerBase::testCaseStarting(info);
+  }
+  // Called before a failed REQUIRE unwinds, so a Rig's destructor already sees the failure.
+  bool assertionEnded(Catch::AssertionStats const& stats) override {
+    if (!stats.assertionResult.isOk()) g_test_failed = true;
+    return TestEventListenerBase::assertionEnded(stats);
+  }
+};
+
+}  // namespace
+
+CATCH_REGISTER_LISTENER(FailureListener)
+
+bool current_test_failed() {
+  return g_test_failed.load();
+}
+
+std::string tail_lines(const std::string& text, std::size_t max_lines) {
+  std::size_t end = text.size();
+  if (end > 0 && text[end - 1] == '\n') --end;
+  std::size_t lines = 0;
+  for (std::size_t i = end; i > 0; --i)
+    if (text[i - 1] == '\n' && ++lines == max_lines) return text.substr(i);
+  return text;
+}
+
 // mkdtemp, not name + pid: a later run gets an earlier run's pid again, and the directory that
 // run left behind still held its operator.key, which the key writer (O_EXCL, rightly) refuses to
 // overwrite (a CI run failed so: "operator.key: cannot create: File exists").
@@ -332,7 +369,10 @@ std::string write_config(const std::string& dir, const std::string& imu, const s
     << "  max_steer_rate_radps: 1.0\n  stop_decel_mps2: 3.0\n"
     << "vehicle:\n  motion_feedback_timeout_ms: 300\n  system_feedback_timeout_ms: 800\n"
     << "degradation:\n  fault_clear_hold_ms: 500\n"
-    << "watchdog:\n  stall_timeout_ms: 400\n"
+    // A serial reader can block in the kernel (poll() on a tty waits for the tty layer's
+    // flush work, a kworker) for 380-750 ms when the 2 cores are busy: seen in D state in
+    // __flush_work, the imu and gps threads together. A hang is what this detects, not that.
+    << "watchdog:\n  stall_timeout_ms: 1000\n"
     << extra;
   return path;
 }

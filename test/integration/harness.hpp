@@ -138,6 +138,14 @@ class Process {
   bool reaped_ = false;
 };
 
+// True once an assertion of the running test case has failed (a Catch listener in harness.cpp
+// keeps it): a Rig that goes out of scope then prints what the daemon logged, so a CI run that
+// fails says why (its work directory is gone with the CI machine).
+bool current_test_failed();
+
+// The last `max_lines` lines of `text`.
+std::string tail_lines(const std::string& text, std::size_t max_lines);
+
 // A fresh working directory under /tmp for one test, never one an earlier run left behind.
 std::string make_workdir(const std::string& name);
 std::string write_config(const std::string& dir, const std::string& imu, const std::string& gps,

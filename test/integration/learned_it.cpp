@@ -64,7 +64,10 @@ TEST_CASE(
   TelemetryWatch watch(
       {"CAHSOR_FILTER", "CAHSOR_SUPERVISOR", "CAHSOR_CMD", "CAHSOR_REPRESENTATION"});
   Rig r("degrade", {}, true, kCameraConfig + filter_config());
-  r.engage_and_drive(60);
+  // Moving is above 0.3 m/s, not 0.5: the camera peer's solid colours are terrain novel to the
+  // model for most frames (novelty 25-77 against the weight file's threshold 49), so the
+  // unknown-terrain cap of 0.5 m/s can hold from the first representation on.
+  r.engage_and_drive(60, 0.3);
   // Camera and IMU fresh: VSI, once the vehicle has driven far enough for a ψVS.
   REQUIRE(eventually(
       [&] { return decided(watch, 0, [](const D& d) { return ran_on(d, S::REPR_VSI); }); }, 30s));

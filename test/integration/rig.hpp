@@ -12,6 +12,7 @@
 #include <cahsor/can_frame_batch_t.hpp>
 #include <cahsor/supervisor_state_t.hpp>
 #include <cahsor/thread_health_t.hpp>
+#include <cstdio>
 #include <mutex>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -70,6 +71,9 @@ struct Rig {
                                        dir + "/cahsord.log");
   }
   ~Rig() {
+    if (daemon && current_test_failed())
+      std::fprintf(stderr, "---- the daemon's log (%s), last 120 lines:\n%s\n---- end of log\n",
+                   dir.c_str(), tail_lines(daemon->log(), 120).c_str());
     if (daemon) daemon->stop(SIGKILL);
     if (logger) logger->stop(SIGINT);
   }
