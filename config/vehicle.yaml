@@ -154,6 +154,10 @@ planner:                       # MPPI of autonomous mode (daemon/include/cahsor/
                                # spins the rear wheels (traction; 0 = no bound)
   creep_speed_mps: 1.0         # no rollout feasible at the sampled speeds: the same steering
                                # scored again at this speed (0 = stop instead)
+  novel_speed_mps: 0           # ground novel to the model (a cell whose psi_VS novelty is over
+  novelty_threshold: 0         # novelty_threshold; 0 = the weight file's VS default): no head
+                               # judges it and a command there is at most this (0 = off: the
+                               # heads judge novel ground like any other)
   loop: false
   course_channel: ""           # course_request_t (authenticated, needs auth.key_file); "" = off
   cell_m: 0.25                 # world-fixed cache: 64 x 0.25 m cells around the vehicle

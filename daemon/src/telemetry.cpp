@@ -400,6 +400,7 @@ void Telemetry::step(MonoTime now, bool watchdog_ok, std::uint64_t watchdog_ping
     pl.creep = plan.creep;
     pl.queries = plan.queries;
     pl.unknown_steps = plan.unknown_steps;
+    pl.novel_steps = plan.novel_steps;
     pl.infeasible_sliding = plan.infeasible_sliding;
     pl.infeasible_roll = plan.infeasible_roll;
     pl.infeasible_bumpiness = plan.infeasible_bumpiness;

@@ -191,16 +191,16 @@ std::map<std::string, std::pair<const char*, Printer>> printers() {
         char b[400];
         cahsor::plan_t m{};
         if (!decode(d, n, m)) return false;
-        std::snprintf(
-            b, sizeof b,
-            "seq=%lld pose_t_ns=%lld speed=%.3f steer=%.4f waypoint=%d done=%d cost=%.3f "
-            "feasible=%d/%d creep=%d queries=%d unknown=%d over(sliding,roll,bump)=%d,%d,%d "
-            "new_cells=%d cycle_us=%d",
-            static_cast<long long>(m.seq), static_cast<long long>(m.pose_t_ns), m.speed_mps,
-            m.steer_rad, m.waypoint, m.course_done ? 1 : 0, static_cast<double>(m.cost),
-            m.feasible_samples, m.samples, m.creep ? 1 : 0, m.queries, m.unknown_steps,
-            m.infeasible_sliding, m.infeasible_roll, m.infeasible_bumpiness, m.new_cells,
-            m.cycle_us);
+        std::snprintf(b, sizeof b,
+                      "seq=%lld pose_t_ns=%lld speed=%.3f steer=%.4f waypoint=%d done=%d cost=%.3f "
+                      "feasible=%d/%d creep=%d queries=%d unknown=%d novel=%d "
+                      "over(sliding,roll,bump)=%d,%d,%d "
+                      "new_cells=%d cycle_us=%d",
+                      static_cast<long long>(m.seq), static_cast<long long>(m.pose_t_ns),
+                      m.speed_mps, m.steer_rad, m.waypoint, m.course_done ? 1 : 0,
+                      static_cast<double>(m.cost), m.feasible_samples, m.samples, m.creep ? 1 : 0,
+                      m.queries, m.unknown_steps, m.novel_steps, m.infeasible_sliding,
+                      m.infeasible_roll, m.infeasible_bumpiness, m.new_cells, m.cycle_us);
         o = b;
         return true;
       }};

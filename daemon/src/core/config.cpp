@@ -317,6 +317,10 @@ void planner_section(Section& top, DaemonConfig& c) {
     p.unknown = s.text("unknown", "penalty", false, {"penalty", "infeasible"}) == "infeasible"
                     ? UnknownTerrain::kInfeasible
                     : UnknownTerrain::kPenalty;
+    p.novel_speed_mps = s.number<double>("novel_speed_mps", 0.0, 0.0, 4.8);
+    if (p.novel_speed_mps > p.max_speed_mps)
+      s.fail(YAML::Mark::null_mark(), "novel_speed_mps", "must not exceed planner.max_speed_mps");
+    p.novelty_threshold = s.number<double>("novelty_threshold", 0.0, 0.0, 1e9);
     p.max_sliding_mps = s.number<double>("max_sliding_mps", 0.0, 0.0, 100.0);
     p.max_roll_radps2 = s.number<double>("max_roll_radps2", 0.0, 0.0, 1e4);
     p.max_bumpiness_mps3 = s.number<double>("max_bumpiness_mps3", 0.0, 0.0, 1e5);

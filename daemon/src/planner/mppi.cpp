@@ -82,6 +82,9 @@ double Mppi::rollout_sample(int k, const VehicleState& s0, const Goal& goal, con
   VehicleState s = s0;
   double cost = 0.0, pv = prev_v_, ps = prev_steer_;
   bool ok = true;
+  // A step starts where the last one ended: it is on novel ground when either end is.
+  int start_row = -1;
+  bool from_novel = terrain && map->lookup(s.x, s.y, start_row) == CellState::kNovel;
   for (int t = 0; t < t_; ++t) {
     const double v = u[2 * t], d = u[2 * t + 1];
     s = model_.step(s, v, d);
@@ -94,7 +97,11 @@ double Mppi::rollout_sample(int k, const VehicleState& s0, const Goal& goal, con
             std::max(0.0, heading_error(s.x, s.y, s.yaw, goal) - cfg_.heading_free_rad);
     if (terrain) {
       int row = -1;
-      if (map->lookup(s.x, s.y, row) == CellState::kEncoded) {
+      const CellState cell = map->lookup(s.x, s.y, row);
+      const bool novel = cell == CellState::kNovel || from_novel;
+      from_novel = cell == CellState::kNovel;
+      if (novel && v > cfg_.novel_speed_mps + 1e-9) ok = false;
+      if (cell == CellState::kEncoded) {
         models::Query& q = q_[static_cast<std::size_t>(nq_)];
         q.patch = row;
         q.v = static_cast<float>(v);
@@ -112,7 +119,11 @@ double Mppi::rollout_sample(int k, const VehicleState& s0, const Goal& goal, con
         ++nq_;
       } else {
         ++r.unknown_steps;
-        if (cfg_.unknown == UnknownTerrain::kInfeasible) ok = false;
+        if (cell == CellState::kNovel) {
+          ++r.novel_steps;
+        } else if (cfg_.unknown == UnknownTerrain::kInfeasible) {
+          ok = false;
+        }
         cost += cfg_.unknown_weight * s.v / vmax;
       }
     }
@@ -202,7 +213,8 @@ PlanResult Mppi::plan(const VehicleState& s, const Goal& goal, const TerrainMap*
   sample_controls(v_cap);
   double s_min = 0.0;
   r.feasible = score(s, goal, map, predictor, r, s_min);
-  const double creep = std::min(cfg_.creep_speed_mps, v_cap);
+  double creep = std::min(cfg_.creep_speed_mps, v_cap);
+  if (r.novel_steps > 0) creep = std::min(creep, cfg_.novel_speed_mps);
   if (r.feasible == 0 && r.status.ok() && creep > 0.0) {
     set_creep_speed(creep);
     r.creep = true;

@@ -198,6 +198,12 @@ PlannerModule::PlannerModule(const DaemonConfig& cfg, const models::Model* model
   pool_ =
       std::make_unique<models::QueryPool>(*engine_, cfg_.threads, 128, cpus_, pool_health_.get());
   predictor_ = std::make_unique<PoolPredictor>(*pool_, *cache_);
+  if (cfg_.novel_speed_mps > 0.0) {
+    novelty_threshold_ =
+        cfg_.novelty_threshold > 0.0
+            ? static_cast<float>(cfg_.novelty_threshold)
+            : m->metadata().novelty_model(models::HeadSet::kVs).default_threshold();
+  }
 }
 
 PlannerModule::~PlannerModule() = default;
@@ -236,6 +242,13 @@ void PlannerModule::ingest(const PatchSet& ps) {
     engine_->encode_patches(staged_patches_.data(), k, 0, *staging_, *ws_);
     for (int j = 0; j < k; ++j) {
       std::memcpy(cache_->row(sel[j].slot), staging_->row(j), sizeof(float) * models::kRep);
+      float novelty = 0.0f;
+      if (novelty_threshold_ > 0.0f &&
+          engine_->novelty(models::HeadSet::kVs, staging_->row(j), novelty).ok() &&
+          novelty > novelty_threshold_) {
+        map_.mark_novel(j);
+        ++stats_.cells_novel;
+      }
     }
   }
   map_.commit();
@@ -295,6 +308,7 @@ void PlannerModule::step() {
     cmd.samples = mppi_.samples();
     cmd.queries = r.queries;
     cmd.unknown_steps = r.unknown_steps;
+    cmd.novel_steps = r.novel_steps;
     cmd.infeasible_sliding = r.infeasible_sliding;
     cmd.infeasible_roll = r.infeasible_roll;
     cmd.infeasible_bumpiness = r.infeasible_bumpiness;

@@ -35,7 +35,7 @@ CellState TerrainMap::lookup(double x_m, double y_m, int& row) const {
   const int slot = slot_of(ix, iy);
   const auto u = static_cast<std::size_t>(slot);
   if (key_ix_[u] != ix || key_iy_[u] != iy) return CellState::kNever;
-  if (state_[u] == CellState::kEncoded) row = slot;
+  if (state_[u] == CellState::kEncoded || state_[u] == CellState::kNovel) row = slot;
   return state_[u];
 }
 
@@ -65,7 +65,7 @@ int TerrainMap::select(const FootprintView* views, int n) {
     const auto u = static_cast<std::size_t>(slot);
     const bool mine = key_ix_[u] == ix && key_iy_[u] == iy;
     const CellState st = mine ? state_[u] : CellState::kNever;
-    if (st == CellState::kEncoded) continue;  // encoded once
+    if (st == CellState::kEncoded || st == CellState::kNovel) continue;  // encoded once
     const bool good = static_cast<double>(v.visible) >= p_.min_visible &&
                       static_cast<double>(v.pixels) >= p_.min_patch_pixels;
     if (!good) {
@@ -100,13 +100,17 @@ int TerrainMap::select(const FootprintView* views, int n) {
   return count;
 }
 
+void TerrainMap::mark_novel(int k) {
+  if (k >= 0 && k < selected_n_) selected_[static_cast<std::size_t>(k)].novel = true;
+}
+
 void TerrainMap::commit() {
   for (int k = 0; k < selected_n_; ++k) {
     const NewCell& c = selected_[static_cast<std::size_t>(k)];
     const auto u = static_cast<std::size_t>(c.slot);
     key_ix_[u] = c.ix;
     key_iy_[u] = c.iy;
-    state_[u] = CellState::kEncoded;
+    state_[u] = c.novel ? CellState::kNovel : CellState::kEncoded;
   }
   encoded_total_ += static_cast<std::uint64_t>(selected_n_);
   selected_n_ = 0;

@@ -353,6 +353,71 @@ TEST_CASE("MPPI on unknown ground: a penalty, or infeasible by configuration", "
   }
 }
 
+TEST_CASE("MPPI on novel ground: no head is asked, and no command there above novel_speed_mps",
+          "[planner]") {
+  PlannerConfig c = config();
+  c.novel_speed_mps = 0.8;
+  TerrainMap map(test_map());
+  encode_rect(map, -4, 12, -6, 6, [](double, double) { return true; });
+  TablePredictor pred(map, [](double, double) { return false; });  // would allow anything
+  VehicleState s;
+  s.v = 1.5;  // sampled speeds up to 2.5 m/s (the lead)
+  {
+    Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+    const PlanResult r = mppi.plan(s, Goal{10.0, 0.0, false}, &map, &pred);
+    CHECK(pred.calls == 0);
+    CHECK(r.queries == 0);
+    CHECK(r.novel_steps == 550 * 8);
+    CHECK(r.unknown_steps == 550 * 8);
+    CHECK_FALSE(r.creep);
+    CHECK(r.feasible > 0);
+    CHECK(r.feasible < 550);  // the samples with a step above 0.8 m/s are out
+    CHECK(r.speed_mps > 0.0);
+    CHECK(r.speed_mps <= 0.8 + 1e-9);
+  }
+  {
+    // Every sampled speed at least 2 m/s: the creep pass runs at 0.8, not at creep_speed 1.0.
+    c.min_speed_mps = 2.0;
+    c.creep_speed_mps = 1.0;
+    Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+    const PlanResult r = mppi.plan(s, Goal{10.0, 0.0, false}, &map, &pred);
+    CHECK(r.creep);
+    CHECK(r.feasible == 550);
+    CHECK(r.speed_mps == Approx(0.8));
+    CHECK(pred.calls == 0);
+  }
+}
+
+TEST_CASE("MPPI across a novel strip: full speed before it, novel_speed_mps on it", "[planner]") {
+  PlannerConfig c = config();
+  c.novel_speed_mps = 0.8;
+  Mppi mppi(c, hunter(), Thresholds{1.0f, 10.0f, 100.0f});
+  TerrainMap map(test_map());
+  auto strip = [](double x, double) { return x > 8.0 && x < 11.0; };
+  encode_rect(map, -4, 24, -8, 8, strip);
+  TablePredictor pred(map, [](double, double) { return false; });
+  Course course({Waypoint{false, 18.0, 0.0}}, 1.0, false);
+  AckermannParams p = hunter();
+  const AckermannModel sim(p, 0.02);
+  VehicleState s;
+  double v_cmd = 0.0, steer_cmd = 0.0, top_before = 0.0, top_on = 0.0;
+  for (int tick = 0; tick * 0.02 < 40.0 && !course.done(); ++tick) {
+    if (tick % 5 == 0) {
+      course.update(s.x, s.y);
+      const PlanResult r = mppi.plan(s, course.goal(), &map, &pred);
+      v_cmd = r.speed_mps;
+      steer_cmd = r.steer_rad;
+      if (s.x < 4.0) top_before = std::max(top_before, v_cmd);
+      if (strip(s.x, s.y)) top_on = std::max(top_on, v_cmd);
+    }
+    s = sim.step(s, v_cmd, steer_cmd);
+  }
+  CHECK(course.done());  // it crosses the strip, slowly, rather than stopping before it
+  CHECK(top_before > 2.0);
+  CHECK(top_on > 0.0);
+  CHECK(top_on <= 0.8 + 1e-9);
+}
+
 TEST_CASE("MPPI respects the speed and steering limits", "[planner]") {
   PlannerConfig c = config();
   c.max_speed_mps = 1.2;

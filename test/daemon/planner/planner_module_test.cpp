@@ -202,6 +202,45 @@ TEST_CASE(
   CHECK(health[0].allocations.load() == 0);
 }
 
+TEST_CASE("PlannerModule: cells whose psi_VS novelty is over the threshold are novel",
+          "[planner]") {
+  const models::Model model = models::Model::load(CAHSOR_SHIPPED_MODEL);
+  // One frame of mid-grey ground; returns (cells encoded, of them novel), checked against the map.
+  auto first_frame = [&](double novel_speed, double threshold) {
+    Rig rig;
+    DaemonConfig c = base_config();
+    c.planner.mode = PlannerMode::kCahsor;
+    c.planner.samples = 64;
+    c.planner.min_patch_pixels = 40.0;
+    c.planner.max_new_cells = 765;
+    c.planner.threads = 1;
+    c.planner.novel_speed_mps = novel_speed;
+    c.planner.novelty_threshold = threshold;
+    PatchExtractor ex(test::sim_camera(), c.perception);
+    rig.patches.init([&](PatchSet& p) { ex.init(p); });
+    PlannerModule m(c, &model, sim_grid(c), rig.ports(true), rig.clock);
+    PatchSet& ps = rig.patches.back();
+    std::fill(ps.grid.begin(), ps.grid.end(), 0.5f);
+    std::fill(ps.grid_visible.begin(), ps.grid_visible.end(), 1.0f);
+    ps.capture = ps.frame_stamp = rig.clock.now();
+    rig.patches.publish();
+    rig.pose.write(pose_at(rig.clock.now(), 0, 0, 0, 2.0));
+    m.step();
+    CHECK(m.map().count(CellState::kNovel) == static_cast<int>(m.stats().cells_novel));
+    return std::pair{m.stats().cells_encoded, m.stats().cells_novel};
+  };
+  const auto all = first_frame(0.8, 1.0e-6);
+  CHECK(all.first > 20);
+  CHECK(all.second == all.first);
+  const auto none = first_frame(0.8, 1.0e9);
+  CHECK(none.first == all.first);
+  CHECK(none.second == 0U);
+  // Off (novel_speed_mps 0): never judged, whatever the threshold.
+  const auto off = first_frame(0.0, 1.0e-6);
+  CHECK(off.first == all.first);
+  CHECK(off.second == 0U);
+}
+
 TEST_CASE("PlannerModule: the pose at a frame's time comes from the pose history", "[planner]") {
   PoseHistory h;
   const MonoTime t0{std::chrono::seconds{10}};

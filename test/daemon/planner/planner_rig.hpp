@@ -29,8 +29,10 @@ inline AckermannParams hunter() {
   return p;
 }
 
-// Every cell of [x0, x1] x [y0, y1] encoded (views at each cell centre, well resolved).
-inline void encode_rect(TerrainMap& map, double x0, double x1, double y0, double y1) {
+// Every cell of [x0, x1] x [y0, y1] encoded (views at each cell centre, well resolved); those
+// where `novel` holds marked novel to the model.
+inline void encode_rect(TerrainMap& map, double x0, double x1, double y0, double y1,
+                        const std::function<bool(double, double)>& novel = {}) {
   const double c = map.params().cell_m;
   std::vector<FootprintView> v;
   for (double x = x0 + c / 2; x < x1; x += c) {
@@ -40,7 +42,11 @@ inline void encode_rect(TerrainMap& map, double x0, double x1, double y0, double
   std::size_t done = 0;
   while (done < v.size()) {
     const int n = static_cast<int>(std::min<std::size_t>(v.size() - done, 4096));
-    map.select(v.data() + done, n);
+    const int k = map.select(v.data() + done, n);
+    for (int j = 0; novel && j < k; ++j) {
+      const FootprintView& f = v[done + static_cast<std::size_t>(map.selected()[j].view)];
+      if (novel(f.x_m, f.y_m)) map.mark_novel(j);
+    }
     map.commit();
     done += static_cast<std::size_t>(n);
   }

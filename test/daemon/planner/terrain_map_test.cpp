@@ -58,6 +58,27 @@ TEST_CASE("TerrainMap encodes each cell once while the vehicle drives on", "[pla
   CHECK(map.lookup(11.0, 1.0, row) == CellState::kEncoded);
 }
 
+TEST_CASE("TerrainMap: a cell marked novel is kNovel with its row, and encoded once", "[planner]") {
+  TerrainMap map(params());
+  const auto v = frame(0.0);
+  const int n = map.select(v.data(), static_cast<int>(v.size()));
+  REQUIRE(n > 2);
+  const NewCell a = map.selected()[0], b = map.selected()[1];
+  map.mark_novel(0);
+  map.mark_novel(n);  // out of range: ignored
+  map.commit();
+  CHECK(map.count(CellState::kNovel) == 1);
+  CHECK(map.count(CellState::kEncoded) == n - 1);
+  int row = -1;
+  CHECK(map.lookup(v[static_cast<std::size_t>(a.view)].x_m, v[static_cast<std::size_t>(a.view)].y_m,
+                   row) == CellState::kNovel);
+  CHECK(row == a.slot);
+  CHECK(map.lookup(v[static_cast<std::size_t>(b.view)].x_m, v[static_cast<std::size_t>(b.view)].y_m,
+                   row) == CellState::kEncoded);
+  // The same view again: neither is selected again.
+  CHECK(map.select(v.data(), static_cast<int>(v.size())) == 0);
+}
+
 TEST_CASE("TerrainMap: far footprints resolved too coarsely are unknown, not encoded",
           "[planner]") {
   TerrainMap map(params());

@@ -347,6 +347,8 @@ TEST_CASE("Config: planner defaults are the paper's MPPI; waypoints ENU or geode
   CHECK(c.planner.steps == 8);
   CHECK(c.planner.max_speed_mps == 4.8);
   CHECK(c.planner.unknown == UnknownTerrain::kPenalty);
+  CHECK(c.planner.novel_speed_mps == 0.0);  // off: the heads judge novel ground too
+  CHECK(c.planner.novelty_threshold == 0.0);
   CHECK(c.planner.pose_timeout == std::chrono::milliseconds{200});
   CHECK(c.waypoints.empty());
   const DaemonConfig w = parse_config(kMinimal + R"(planner:
@@ -354,6 +356,8 @@ TEST_CASE("Config: planner defaults are the paper's MPPI; waypoints ENU or geode
   mode: vanilla
   max_speed_mps: 3.0
   unknown: infeasible
+  novel_speed_mps: 0.8
+  novelty_threshold: 40
   threads: 2
   cpus: [1, 1]
 waypoints:
@@ -365,6 +369,8 @@ waypoints:
   CHECK(w.planner.mode == PlannerMode::kVanilla);
   CHECK(w.planner.max_speed_mps == 3.0);
   CHECK(w.planner.unknown == UnknownTerrain::kInfeasible);
+  CHECK(w.planner.novel_speed_mps == 0.8);
+  CHECK(w.planner.novelty_threshold == 40.0);
   CHECK(w.planner.cpus == std::vector<int>{1, 1});
   REQUIRE(w.waypoints.size() == 2);
   CHECK_FALSE(w.waypoints[0].geodetic);
@@ -404,6 +410,8 @@ TEST_CASE("Config: planner and waypoint mistakes are named") {
              Contains("planner.cache_cells: the cache"));
   CHECK_THAT(error_of(kMinimal + "planner:\n  max_speed_mps: 3.0\n  creep_speed_mps: 3.5\n"),
              Contains("planner.creep_speed_mps: must not exceed planner.max_speed_mps"));
+  CHECK_THAT(error_of(kMinimal + "planner:\n  max_speed_mps: 3.0\n  novel_speed_mps: 3.5\n"),
+             Contains("planner.novel_speed_mps: must not exceed planner.max_speed_mps"));
 }
 
 TEST_CASE("Config: autonomy is off by default; enabled, its switch is a control of its own") {

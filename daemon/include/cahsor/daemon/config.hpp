@@ -200,6 +200,12 @@ struct PlannerConfig {
   // speed (0 = stop instead). See mppi.hpp.
   double creep_speed_mps = 1.0;
   UnknownTerrain unknown = UnknownTerrain::kPenalty;
+  // Ground novel to the model (a cell whose ψVS novelty is above novelty_threshold; 0 = the
+  // weight file's VS default): the heads are not judged there, a step commanding more than this
+  // is infeasible, and the step costs as on unknown ground (mode cahsor; 0 = off, the heads judge
+  // novel ground like any other). The creep pass then runs at most this fast.
+  double novel_speed_mps = 0.0;
+  double novelty_threshold = 0.0;
   // Thresholds of the learned heads; 0 = the weight file's defaults (its label quantiles).
   double max_sliding_mps = 0.0;
   double max_roll_radps2 = 0.0;

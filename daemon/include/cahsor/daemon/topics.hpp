@@ -88,7 +88,8 @@ struct PlanCommand {
   // How the cycle came about (telemetry plan_t; writer: the planner, issue14-planner).
   std::int32_t samples = 0;
   std::int32_t queries = 0;        // rollout steps the learned heads scored
-  std::int32_t unknown_steps = 0;  // rollout steps on ground the cache had not encoded
+  std::int32_t unknown_steps = 0;  // rollout steps on ground the cache had not encoded, or novel
+  std::int32_t novel_steps = 0;    // ... of them on ground novel to the model
   std::int32_t infeasible_sliding = 0, infeasible_roll = 0, infeasible_bumpiness = 0;  // queries
   std::int32_t new_cells = 0;  // cells encoded this cycle (the newest frame's new ground)
   std::int32_t cycle_us = 0;

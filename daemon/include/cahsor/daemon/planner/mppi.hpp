@@ -15,6 +15,10 @@
 // + heading_weight · max(0, |bearing_t − yaw_t| − heading_free)   facing the waypoint
 // + unknown_weight · v_t / max_speed                 per step on an unknown cell (kPenalty), or
 //                                                    the sample is infeasible (kInfeasible)
+// A step ending on a novel cell (TerrainMap kNovel: ground the model has not learnt) is not sent
+// to the heads and costs as on an unknown cell; a step that starts or ends on one and commands
+// more than novel_speed_mps makes the sample infeasible (the filter's unknown-terrain cap, for
+// the planner: the vehicle slows before novel ground and stays slow until it is off it).
 // Steering is sampled within the limit and within the lateral-acceleration bound at the step's
 // commanded speed (steer_limit_at: v²·κ ≤ max_lateral_accel).
 // Speeds are sampled in [min_speed, cap], cap = max_speed, at most the measured speed plus
@@ -23,7 +27,8 @@
 // it). Each query's speed is the step's forward speed and the measured lateral speed
 // (VehicleState::vy), which the kinematic rollout cannot predict.
 // With no feasible sample, the same steering samples are rolled out and scored again with every
-// step at creep_speed (at most the cap; creep = true): near a standstill the sampled speeds run up
+// step at creep_speed (at most the cap, and at most novel_speed_mps when the first pass met novel
+// ground; creep = true): near a standstill the sampled speeds run up
 // to the measured speed + max_speed_lead, and a step at the top of that range can be over a
 // threshold where a slow one is not, so a vehicle that has stopped would otherwise stay stopped.
 // The creep pass's feasible samples are averaged as usual. With none there either (or
@@ -63,10 +68,11 @@ struct Goal {
 
 struct PlanResult {
   double speed_mps = 0.0, steer_rad = 0.0;
-  float cost = 0.0f;  // the lowest feasible sample cost (+inf: none)
-  int feasible = 0;   // feasible samples
-  int queries = 0;    // rollout steps sent to the predictor
-  int unknown_steps = 0;
+  float cost = 0.0f;      // the lowest feasible sample cost (+inf: none)
+  int feasible = 0;       // feasible samples
+  int queries = 0;        // rollout steps sent to the predictor
+  int unknown_steps = 0;  // rollout steps on ground not encoded, or novel (below)
+  int novel_steps = 0;    // ... of them on novel ground
   int infeasible_sliding = 0, infeasible_roll = 0, infeasible_bumpiness = 0;  // queries over
   bool creep = false;  // nothing feasible at the sampled speeds; the counts are of both passes
   models::QueryStatus status;  // the predictor's (a failed query: no feasible sample)

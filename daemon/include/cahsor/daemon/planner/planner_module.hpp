@@ -112,6 +112,7 @@ struct PlannerStats {
   std::uint64_t cycles = 0, plans = 0, frames = 0;
   std::uint64_t no_pose = 0;  // steps without a fresh valid pose (nothing written)
   std::uint64_t cells_encoded = 0;
+  std::uint64_t cells_novel = 0;  // of them novel to the model (TerrainMap kNovel)
   std::uint64_t courses_accepted = 0, courses_refused = 0;  // course requests
   int new_cells = 0;                                        // of the last frame
   PlanResult last;
@@ -164,6 +165,8 @@ class PlannerModule {
   std::unique_ptr<PoolPredictor> predictor_;
   std::vector<float> staged_patches_;  // [max_new][kPatchFloats]
   std::vector<FootprintView> views_;   // [rows * cols]
+  // ψVS novelty above which an encoded cell is kNovel; 0: not judged (planner.novel_speed_mps 0).
+  float novelty_threshold_ = 0.0f;
   double last_steer_ = 0.0;
   std::uint64_t seq_ = 0;
   PlannerStats stats_;

@@ -15,8 +15,11 @@
 // view with less than min_visible of its footprint in the frame, or whose footprint covers fewer
 // than min_patch_pixels image pixels (a far footprint: its 64 x 64 patch would be interpolated
 // from a few pixels) is not encoded; a cell seen only that way is marked kUnknown, and the planner
-// treats it like a cell never seen (PlannerConfig::unknown). The patch of a cell keeps the
-// orientation of the view it was cut in.
+// treats it like a cell never seen (PlannerConfig::unknown). A cell whose encoded patch the
+// caller finds novel to the model (its ψVS novelty above the threshold: the heads have not learnt
+// such ground) is marked kNovel before commit(), and the planner holds its speed on it at
+// PlannerConfig::novel_speed_mps instead of trusting the heads there. The patch of a cell keeps
+// the orientation of the view it was cut in.
 
 #include <cstdint>
 #include <vector>
@@ -42,6 +45,7 @@ enum class CellState : std::uint8_t {
   kNever,    // no view of it yet (or its slot went to a far cell)
   kUnknown,  // seen, but only too coarsely or too little inside the frame
   kEncoded,  // its PatchCache row holds the encoded patch
+  kNovel,    // encoded too, but novel to the model (see above)
 };
 
 // A cell selected for encoding: which view of the frame, into which slot (PatchCache row).
@@ -49,6 +53,7 @@ struct NewCell {
   int view = 0;
   int slot = 0;
   std::int32_t ix = 0, iy = 0;
+  bool novel = false;  // mark_novel(): kNovel at commit
 };
 
 class TerrainMap {
@@ -58,7 +63,7 @@ class TerrainMap {
   const TerrainMapParams& params() const { return p_; }
   int slots() const { return p_.side * p_.side; }
 
-  // The state of the cell under a ground point; row = its slot when kEncoded, else -1.
+  // The state of the cell under a ground point; row = its slot when kEncoded or kNovel, else -1.
   CellState lookup(double x_m, double y_m, int& row) const;
   // The centre of the cell a slot holds now (tests, telemetry).
   void slot_centre(int slot, double& x_m, double& y_m) const;
@@ -69,6 +74,8 @@ class TerrainMap {
   int select(const FootprintView* views, int n);
   const NewCell* selected() const { return selected_.data(); }
   int selected_count() const { return selected_n_; }
+  // The k-th selected cell's patch is novel to the model: kNovel at commit, not kEncoded.
+  void mark_novel(int k);
   // The selected cells' rows hold their patches now.
   void commit();
 
