@@ -29,6 +29,18 @@ PlannerLoop::PlannerLoop(planner::PlannerModule& planner, double rate_hz, const 
   log_info("planner: threads on CPUs %s", list.c_str());
 }
 
+PlannerLoop::~PlannerLoop() {
+  const planner::NoveltyHistogram& h = planner_.stats().novelty;
+  if (h.count() == 0) return;
+  log_info(
+      "planner: psi_VS novelty of %llu encoded cells: q50 %.3g, q90 %.3g, q95 %.3g, q99 %.3g "
+      "(threshold %.3g: %llu novel)",
+      static_cast<unsigned long long>(h.count()), static_cast<double>(h.quantile(0.5)),
+      static_cast<double>(h.quantile(0.9)), static_cast<double>(h.quantile(0.95)),
+      static_cast<double>(h.quantile(0.99)), static_cast<double>(planner_.novelty_threshold()),
+      static_cast<unsigned long long>(planner_.stats().cells_novel));
+}
+
 LoopStep PlannerLoop::step() {
   pacer_.sleep_until(sched_.next());
   const MonoTime wake = clock_.now();

@@ -208,6 +208,23 @@ PlannerModule::PlannerModule(const DaemonConfig& cfg, const models::Model* model
 
 PlannerModule::~PlannerModule() = default;
 
+void NoveltyHistogram::add(float novelty) {
+  const double lg = std::log10(std::max(static_cast<double>(novelty), 1e-2)) + 2.0;
+  bins_[static_cast<std::size_t>(std::clamp(static_cast<int>(lg * 24.0), 0, kBins))]++;
+  ++n_;
+}
+
+float NoveltyHistogram::quantile(double q) const {
+  if (n_ == 0) return 0.0f;
+  std::uint64_t acc = 0;
+  for (int b = 0; b <= kBins; ++b) {
+    acc += bins_[static_cast<std::size_t>(b)];
+    if (static_cast<double>(acc) >= q * static_cast<double>(n_))
+      return static_cast<float>(std::pow(10.0, (b + 1) / 24.0 - 2.0));
+  }
+  return static_cast<float>(std::pow(10.0, kBins / 24.0 - 2.0));
+}
+
 bool PlannerModule::fresh_pose(MonoTime now, PoseEstimate& pose) {
   const std::uint64_t v = ports_.pose->read(pose_);
   if (v != 0 && v != Mailbox<PoseEstimate>::kContended && v != pose_version_) {
@@ -244,10 +261,12 @@ void PlannerModule::ingest(const PatchSet& ps) {
       std::memcpy(cache_->row(sel[j].slot), staging_->row(j), sizeof(float) * models::kRep);
       float novelty = 0.0f;
       if (novelty_threshold_ > 0.0f &&
-          engine_->novelty(models::HeadSet::kVs, staging_->row(j), novelty).ok() &&
-          novelty > novelty_threshold_) {
-        map_.mark_novel(j);
-        ++stats_.cells_novel;
+          engine_->novelty(models::HeadSet::kVs, staging_->row(j), novelty).ok()) {
+        stats_.novelty.add(novelty);
+        if (novelty > novelty_threshold_) {
+          map_.mark_novel(j);
+          ++stats_.cells_novel;
+        }
       }
     }
   }

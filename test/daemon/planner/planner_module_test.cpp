@@ -227,6 +227,7 @@ TEST_CASE("PlannerModule: cells whose psi_VS novelty is over the threshold are n
     rig.pose.write(pose_at(rig.clock.now(), 0, 0, 0, 2.0));
     m.step();
     CHECK(m.map().count(CellState::kNovel) == static_cast<int>(m.stats().cells_novel));
+    CHECK(m.stats().novelty.count() == (novel_speed > 0.0 ? m.stats().cells_encoded : 0U));
     return std::pair{m.stats().cells_encoded, m.stats().cells_novel};
   };
   const auto all = first_frame(0.8, 1.0e-6);
@@ -239,6 +240,22 @@ TEST_CASE("PlannerModule: cells whose psi_VS novelty is over the threshold are n
   const auto off = first_frame(0.0, 1.0e-6);
   CHECK(off.first == all.first);
   CHECK(off.second == 0U);
+}
+
+TEST_CASE("NoveltyHistogram: quantiles within a bin (10^(1/24)) of the values'", "[planner]") {
+  NoveltyHistogram h;
+  CHECK(h.quantile(0.5) == 0.0f);
+  for (int i = 1; i <= 100; ++i)
+    h.add(static_cast<float>(i));  // 1 .. 100
+  CHECK(h.count() == 100);
+  const double step = std::pow(10.0, 1.0 / 24.0);
+  CHECK(h.quantile(0.5) >= 50.0f);
+  CHECK(h.quantile(0.5) <= 50.0 * step);
+  CHECK(h.quantile(0.9) >= 90.0f);
+  CHECK(h.quantile(0.9) <= 90.0 * step);
+  CHECK(h.quantile(1.0) >= 100.0f);
+  h.add(1e9f);  // above the range: counted in the last bin
+  CHECK(h.quantile(1.0) == Approx(1e4));
 }
 
 TEST_CASE("PlannerModule: the pose at a frame's time comes from the pose history", "[planner]") {

@@ -5,7 +5,8 @@
 // its QueryPool workers on theirs. step() waits for the next deadline on the pacer and reports
 // how late it woke. A model error thrown inside a cycle ends planning (logged once): the plan
 // then goes stale and the safety core stops an autonomous vehicle; the control thread never
-// waits for any of this.
+// waits for any of this. At the end (destructor) it logs the ψVS novelty quantiles of the cells
+// the planner judged, when it judged any (planner.novel_speed_mps).
 
 #include <cstdint>
 
@@ -19,6 +20,9 @@ class PlannerLoop {
  public:
   // Pins the calling thread (the planner thread) to planner.cpus()[0]; a refusal is logged.
   PlannerLoop(planner::PlannerModule& planner, double rate_hz, const Clock& clock, Pacer& pacer);
+  ~PlannerLoop();
+  PlannerLoop(const PlannerLoop&) = delete;
+  PlannerLoop& operator=(const PlannerLoop&) = delete;
   LoopStep step();
   bool failed() const { return failed_; }
 

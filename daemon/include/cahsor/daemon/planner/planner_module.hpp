@@ -108,11 +108,29 @@ class PoolHealth final : public models::PoolObserver {
   const Clock& clock_;
 };
 
+// The ψVS novelty of the encoded cells, in log-spaced bins (10^-2 .. 10^4, 24 a decade): its
+// quantiles say where a planner.novelty_threshold would fall on the cells a drive saw (the
+// weight file's threshold is calibrated on the filter's patches, which the planner's grid
+// patches, cut level 1.5-4 m ahead and beside the centre line, are not).
+class NoveltyHistogram {
+ public:
+  void add(float novelty);
+  std::uint64_t count() const { return n_; }
+  // The smallest bin edge with at least q of the cells at or below it (0 when empty).
+  float quantile(double q) const;
+
+ private:
+  static constexpr int kBins = 6 * 24;
+  std::array<std::uint64_t, kBins + 1> bins_{};  // the last: above 10^4
+  std::uint64_t n_ = 0;
+};
+
 struct PlannerStats {
   std::uint64_t cycles = 0, plans = 0, frames = 0;
   std::uint64_t no_pose = 0;  // steps without a fresh valid pose (nothing written)
   std::uint64_t cells_encoded = 0;
   std::uint64_t cells_novel = 0;  // of them novel to the model (TerrainMap kNovel)
+  NoveltyHistogram novelty;       // of the cells judged (planner.novel_speed_mps > 0)
   std::uint64_t courses_accepted = 0, courses_refused = 0;  // course requests
   int new_cells = 0;                                        // of the last frame
   PlanResult last;
@@ -135,6 +153,7 @@ class PlannerModule {
   const Mppi& mppi() const { return mppi_; }
   const std::vector<int>& cpus() const { return cpus_; }
   Thresholds thresholds() const { return thr_; }
+  float novelty_threshold() const { return novelty_threshold_; }  // 0: novelty not judged
 
  private:
   void ingest(const PatchSet& ps);
