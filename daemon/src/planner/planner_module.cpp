@@ -198,7 +198,11 @@ PlannerModule::PlannerModule(const DaemonConfig& cfg, const models::Model* model
   pool_ =
       std::make_unique<models::QueryPool>(*engine_, cfg_.threads, 128, cpus_, pool_health_.get());
   predictor_ = std::make_unique<PoolPredictor>(*pool_, *cache_);
+  model_ = m;
+  vision_.assign(static_cast<std::size_t>(cfg_.max_new_cells) * models::kRep, 0.0f);
   if (cfg_.novel_speed_mps > 0.0) {
+    psi_vs_.assign(vision_.size(), 0.0f);
+    speeds_.assign(static_cast<std::size_t>(cfg_.max_new_cells) * 2, 0.0f);
     novelty_threshold_ =
         cfg_.novelty_threshold > 0.0
             ? static_cast<float>(cfg_.novelty_threshold)
@@ -220,7 +224,7 @@ float NoveltyHistogram::quantile(double q) const {
   for (int b = 0; b <= kBins; ++b) {
     acc += bins_[static_cast<std::size_t>(b)];
     if (static_cast<double>(acc) >= q * static_cast<double>(n_))
-      return static_cast<float>(std::pow(10.0, (b + 1) / 24.0 - 2.0));
+      return static_cast<float>(std::pow(10.0, std::min(b + 1, kBins) / 24.0 - 2.0));
   }
   return static_cast<float>(std::pow(10.0, kBins / 24.0 - 2.0));
 }
@@ -256,24 +260,36 @@ void PlannerModule::ingest(const PatchSet& ps) {
                 sizeof(float) * kPatchFloats);
   }
   if (k > 0) {
-    engine_->encode_patches(staged_patches_.data(), k, 0, *staging_, *ws_);
-    for (int j = 0; j < k; ++j) {
+    model_->vision(staged_patches_.data(), k, vision_.data(), *ws_);
+    engine_->cache_from_vision(vision_.data(), k, 0, *staging_);
+    for (int j = 0; j < k; ++j)
       std::memcpy(cache_->row(sel[j].slot), staging_->row(j), sizeof(float) * models::kRep);
-      float novelty = 0.0f;
-      if (novelty_threshold_ > 0.0f &&
-          engine_->novelty(models::HeadSet::kVs, staging_->row(j), novelty).ok()) {
-        stats_.novelty.add(novelty);
-        if (novelty > novelty_threshold_) {
-          map_.mark_novel(j);
-          ++stats_.cells_novel;
-        }
-      }
-    }
+    if (novelty_threshold_ > 0.0f) judge_novelty(k, at);
   }
   map_.commit();
   ++stats_.frames;
   stats_.new_cells = k;
   stats_.cells_encoded += static_cast<std::uint64_t>(k);
+}
+
+// ψVS of each new cell at the speed the vehicle had when the frame was taken (the representation
+// a drive over it at that speed has, what the novelty statistics were fitted on), and its novelty.
+void PlannerModule::judge_novelty(int k, const PoseEstimate& at) {
+  for (int j = 0; j < k; ++j) {
+    speeds_[2 * static_cast<std::size_t>(j)] = static_cast<float>(at.vx_mps);
+    speeds_[2 * static_cast<std::size_t>(j) + 1] = static_cast<float>(at.vy_mps);
+  }
+  model_->vs_from_vision(vision_.data(), speeds_.data(), k, psi_vs_.data(), *ws_);
+  for (int j = 0; j < k; ++j) {
+    float novelty = 0.0f;
+    const float* psi = psi_vs_.data() + static_cast<std::size_t>(j) * models::kRep;
+    if (!engine_->novelty(models::HeadSet::kVs, psi, novelty).ok()) continue;
+    stats_.novelty.add(novelty);
+    if (novelty > novelty_threshold_) {
+      map_.mark_novel(j);
+      ++stats_.cells_novel;
+    }
+  }
 }
 
 void PlannerModule::take_course_request() {

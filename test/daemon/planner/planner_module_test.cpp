@@ -250,9 +250,9 @@ TEST_CASE("NoveltyHistogram: quantiles within a bin (10^(1/24)) of the values'",
   CHECK(h.count() == 100);
   const double step = std::pow(10.0, 1.0 / 24.0);
   CHECK(h.quantile(0.5) >= 50.0f);
-  CHECK(h.quantile(0.5) <= 50.0 * step);
+  CHECK(static_cast<double>(h.quantile(0.5)) <= 50.0 * step);
   CHECK(h.quantile(0.9) >= 90.0f);
-  CHECK(h.quantile(0.9) <= 90.0 * step);
+  CHECK(static_cast<double>(h.quantile(0.9)) <= 90.0 * step);
   CHECK(h.quantile(1.0) >= 100.0f);
   h.add(1e9f);  // above the range: counted in the last bin
   CHECK(h.quantile(1.0) == Approx(1e4));

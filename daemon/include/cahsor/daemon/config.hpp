@@ -200,7 +200,8 @@ struct PlannerConfig {
   // speed (0 = stop instead). See mppi.hpp.
   double creep_speed_mps = 1.0;
   UnknownTerrain unknown = UnknownTerrain::kPenalty;
-  // Ground novel to the model (a cell whose ψVS novelty is above novelty_threshold; 0 = the
+  // Ground novel to the model (a cell whose ψVS, at the speed the vehicle had when the frame
+  // was taken, has a novelty above novelty_threshold; 0 = the
   // weight file's VS default): the heads are not judged there, a step commanding more than this
   // is infeasible, and the step costs as on unknown ground (mode cahsor; 0 = off, the heads judge
   // novel ground like any other). The creep pass then runs at most this fast.

@@ -109,14 +109,13 @@ class PoolHealth final : public models::PoolObserver {
 };
 
 // The ψVS novelty of the encoded cells, in log-spaced bins (10^-2 .. 10^4, 24 a decade): its
-// quantiles say where a planner.novelty_threshold would fall on the cells a drive saw (the
-// weight file's threshold is calibrated on the filter's patches, which the planner's grid
-// patches, cut level 1.5-4 m ahead and beside the centre line, are not).
+// quantiles say where a planner.novelty_threshold would fall on the cells a drive saw.
 class NoveltyHistogram {
  public:
   void add(float novelty);
   std::uint64_t count() const { return n_; }
-  // The smallest bin edge with at least q of the cells at or below it (0 when empty).
+  // The smallest bin edge with at least q of the cells at or below it (0 when empty; 10^4, the
+  // top of the range, when q falls among the cells above it).
   float quantile(double q) const;
 
  private:
@@ -157,6 +156,7 @@ class PlannerModule {
 
  private:
   void ingest(const PatchSet& ps);
+  void judge_novelty(int k, const PoseEstimate& at);
   void take_course_request();
   bool fresh_pose(MonoTime now, PoseEstimate& pose);
 
@@ -182,7 +182,11 @@ class PlannerModule {
   std::unique_ptr<PoolHealth> pool_health_;  // before pool_: its workers report to it
   std::unique_ptr<models::QueryPool> pool_;
   std::unique_ptr<PoolPredictor> predictor_;
+  const models::Model* model_ = nullptr;
   std::vector<float> staged_patches_;  // [max_new][kPatchFloats]
+  std::vector<float> vision_;          // [max_new][kRep] ψV of the staged patches
+  std::vector<float> psi_vs_;          // [max_new][kRep] their ψVS (novelty judged only)
+  std::vector<float> speeds_;          // [max_new][2] the speed ψVS is taken at
   std::vector<FootprintView> views_;   // [rows * cols]
   // ψVS novelty above which an encoded cell is kNovel; 0: not judged (planner.novel_speed_mps 0).
   float novelty_threshold_ = 0.0f;
