@@ -201,10 +201,11 @@ struct PlannerConfig {
   double creep_speed_mps = 1.0;
   UnknownTerrain unknown = UnknownTerrain::kPenalty;
   // Ground novel to the model (a cell whose ψVS, at the speed the vehicle had when the frame
-  // was taken, has a novelty above novelty_threshold; 0 = the
-  // weight file's VS default): the heads are not judged there, a step commanding more than this
-  // is infeasible, and the step costs as on unknown ground (mode cahsor; 0 = off, the heads judge
-  // novel ground like any other). The creep pass then runs at most this fast.
+  // was taken, has a novelty above novelty_threshold; 0 = the weight file's VS default): no
+  // head judges a step there, a step starting or ending there that commands more than
+  // novel_speed_mps is infeasible, and the step costs as on unknown ground (mode cahsor; 0 =
+  // off, the heads judge novel ground like any other). The creep pass then runs at most this
+  // fast (planner/mppi.hpp).
   double novel_speed_mps = 0.0;
   double novelty_threshold = 0.0;
   // Thresholds of the learned heads; 0 = the weight file's defaults (its label quantiles).
