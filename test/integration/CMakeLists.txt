@@ -50,6 +50,7 @@ foreach(_c IN LISTS _cases)
   set_tests_properties("${_c}" PROPERTIES LABELS "integration" TIMEOUT 120
     FAIL_REGULAR_EXPRESSION "No test cases matched")
 endforeach()
+
 # tools/lcm-spy (Debian's launcher is broken on Java 17) loads every project type headless.
 find_program(CAHSOR_XVFB_RUN xvfb-run)
 if(TARGET cahsor_lcm_jar AND CAHSOR_XVFB_RUN)
