@@ -49,6 +49,8 @@ camera:
   freeze_timeout_ms: 500       # frames keep coming with one image: stale once it is older than
   freeze_min_distance_m: 0.25  # this and the vehicle drove this far since (0 ms: not checked)
   record_hz: 10                # frames republished on CAHSOR_CAMERA for the recording (dataset)
+  jpeg_quality: 90             # live frames pass through JPEG at this quality, the recorded ones
+                               # are these bytes: perception cuts the pixels training cut
 
 vehicle:
   motion_feedback_timeout_ms: 100   # 0x221 every 20 ms

@@ -259,7 +259,7 @@ struct Daemon::Impl {
         std::optional<LcmFrameRecorder> rec;
         if (cfg.camera.record_hz > 0) rec.emplace(cfg.telemetry.lcm_url, cfg.camera.channel);
         CameraReader reader(*src, vision->frames, *ch, clock, pacer, rec ? &*rec : nullptr,
-                            cfg.camera.record_hz);
+                            cfg.camera.record_hz, cfg.camera.jpeg_quality);
         r.loop(*s.camera, {"camera"}, [&] {
           reader.step(100);
           return LoopStep{};

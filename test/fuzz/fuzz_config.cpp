@@ -4,7 +4,8 @@
 // ConfigError whose message names where: the file ("fuzz.yaml: ..." or "fuzz.yaml:LINE:COL: ...")
 // or the command line; any other exception, a crash or a sanitizer report is a finding. An
 // accepted configuration holds the invariants the rest of the daemon relies on (ranges, the
-// gamepad republishing faster than the human timeout, authenticated LCM inputs having a key).
+// gamepad republishing faster than the human timeout, authenticated LCM inputs having a key, JPEG
+// quality only for a video camera).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -50,6 +51,8 @@ void check_config(const dm::DaemonConfig& c) {
                    l.max_decel_mps2, l.max_jerk_mps3, l.max_steer_rate_radps, l.stop_decel_mps2})
     check(std::isfinite(v) && v >= 0.0);
   check(c.rolling_count_max_step >= 1 && c.rolling_count_max_step <= 16);
+  check(c.camera.source == "video" ? c.camera.jpeg_quality >= 1 && c.camera.jpeg_quality <= 100
+                                   : c.camera.jpeg_quality == 0);
 }
 }  // namespace
 

@@ -501,6 +501,12 @@ DaemonConfig build(YAML::Node root, const std::string& file,
       cam.fail(YAML::Mark::null_mark(), "record_hz",
                "only for camera.source video (an LCM camera's frames are on the bus already)");
     }
+    if (c.camera.source == "video") {
+      c.camera.jpeg_quality = cam.number<int>("jpeg_quality", 90, 1, 100);
+    } else if (cam.has("jpeg_quality")) {
+      cam.fail(YAML::Mark::null_mark(), "jpeg_quality",
+               "only for camera.source video (an LCM camera's frames are used as they come)");
+    }
     s.camera.enabled = c.camera.enabled;
     s.camera.required = cam.boolean("required", false);
     s.camera.timeout = cam.millis("timeout_ms", milliseconds{300}, 5, 10000);

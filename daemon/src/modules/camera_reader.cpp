@@ -3,6 +3,7 @@
 #include <functional>
 #include <string_view>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace cahsor::daemon {
@@ -13,8 +14,9 @@ using namespace std::chrono_literals;
 LcmFrameRecorder::LcmFrameRecorder(const std::string& lcm_url, const std::string& channel)
     : pub_(lcm_url, channel) {}
 
-void LcmFrameRecorder::record(const cv::Mat& bgr, MonoTime stamp) {
-  pub_.publish(bgr, stamp);
+void LcmFrameRecorder::record(const std::vector<std::uint8_t>& jpeg, cv::Size size,
+                              MonoTime stamp) {
+  pub_.publish_jpeg(jpeg, size, stamp);
 }
 
 std::unique_ptr<camera::FrameSource> open_camera(const DaemonConfig& cfg, const Clock& clock) {
@@ -33,13 +35,14 @@ std::unique_ptr<camera::FrameSource> open_camera(const DaemonConfig& cfg, const 
 
 CameraReader::CameraReader(camera::FrameSource& source, TripleBuffer<CameraImage>& frames,
                            Channels& ch, const Clock& clock, Pacer& pacer, FrameRecorder* recorder,
-                           double record_hz)
+                           double record_hz, int jpeg_quality)
     : src_(source),
       cell_(frames),
       ch_(ch),
       clock_(clock),
       pacer_(pacer),
-      recorder_(record_hz > 0 ? recorder : nullptr),
+      recorder_(record_hz > 0 && jpeg_quality > 0 ? recorder : nullptr),
+      jpeg_quality_(jpeg_quality),
       color_(frames.back().bgr.size(), CV_8UC3) {
   if (recorder_)
     record_period_ =
@@ -61,6 +64,19 @@ void CameraReader::convert(const camera::CameraFrame& frame, CameraImage& img) {
   img.seq = frame.seq;
 }
 
+// Encodes the frame into jpeg_ and decodes it back in place: the frame cell's image keeps its
+// buffer (imdecode's Mat::create is a no-op at the same size and type).
+bool CameraReader::through_jpeg(cv::Mat& bgr) {
+  if (!camera::encode_jpeg(bgr, jpeg_quality_, jpeg_)) return false;
+  const uchar* before = bgr.data;
+  try {
+    cv::imdecode(jpeg_, cv::IMREAD_COLOR, &bgr);
+  } catch (const cv::Exception&) {
+    return false;
+  }
+  return bgr.data == before && bgr.type() == CV_8UC3;
+}
+
 namespace {
 
 // The converted image's bytes (what perception cuts from), hashed: equal hashes of consecutive
@@ -80,8 +96,12 @@ bool CameraReader::step(int timeout_ms) {
   if (got != camera::GrabStatus::kFrame || frame_.image.empty()) return false;
   CameraImage& img = cell_.back();
   convert(frame_, img);
+  if (jpeg_quality_ > 0 && !through_jpeg(img.bgr)) {
+    ++jpeg_failures_;
+    return false;
+  }
   const bool record = recorder_ && frame_.stamp >= next_record_;
-  if (record) img.bgr.copyTo(recorded_img_);  // encoded after perception has the frame
+  const cv::Size size = img.bgr.size();
   const std::size_t print = fingerprint(img.bgr);
   const bool changed = frames_ == 0 || print != last_print_;
   last_print_ = print;
@@ -92,8 +112,8 @@ bool CameraReader::step(int timeout_ms) {
     ++repeats_;
   ch_.camera_t_ns.store(to_ns(frame_.stamp), std::memory_order_release);
   ++frames_;
-  if (record) {
-    recorder_->record(recorded_img_, frame_.stamp);
+  if (record) {  // after perception has the frame
+    recorder_->record(jpeg_, size, frame_.stamp);
     next_record_ = frame_.stamp + record_period_;
     ++recorded_;
   }

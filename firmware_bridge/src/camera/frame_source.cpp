@@ -258,13 +258,20 @@ bool LcmImagePublisher::good() const {
 }
 
 bool LcmImagePublisher::publish(const cv::Mat& image, MonoTime capture_time) {
+  std::vector<std::uint8_t> jpeg;
+  if (!encode_jpeg(image, impl_->quality, jpeg)) return false;
+  return publish_jpeg(jpeg, image.size(), capture_time);
+}
+
+bool LcmImagePublisher::publish_jpeg(const std::vector<std::uint8_t>& jpeg, cv::Size size,
+                                     MonoTime capture_time) {
   cahsor::image_t m;
-  if (!encode_jpeg(image, impl_->quality, m.data)) return false;
+  m.data = jpeg;
   m.t_ns = to_ns(capture_time);
   m.seq = ++impl_->seq;
   m.frame_id = impl_->frame_id;
-  m.width = image.cols;
-  m.height = image.rows;
+  m.width = size.width;
+  m.height = size.height;
   m.encoding = cahsor::image_t::ENCODING_JPEG;
   m.size = static_cast<std::int32_t>(m.data.size());
   return impl_->lcm.publish(impl_->channel, &m) == 0;

@@ -255,6 +255,15 @@ TEST_CASE("Defect 11 / 5: bounds that keep the daemon inside the vehicle's own t
   CHECK(
       parse_config(kMinimal, "t", {"camera.source=video", "camera.record_hz=5"}).camera.record_hz ==
       5.0);
+  // A video camera's frames pass through JPEG (default quality 90); an LCM camera's do not.
+  CHECK(parse_config(kMinimal, "t", {"camera.source=video"}).camera.jpeg_quality == 90);
+  CHECK(parse_config(kMinimal, "t", {"camera.source=video", "camera.jpeg_quality=75"})
+            .camera.jpeg_quality == 75);
+  CHECK(parse_config(kMinimal, "t").camera.jpeg_quality == 0);
+  CHECK_THAT(error_of(kMinimal, {"camera.jpeg_quality=80"}),
+             Contains("camera.jpeg_quality: only for camera.source video"));
+  CHECK_THAT(error_of(kMinimal, {"camera.source=video", "camera.jpeg_quality=0"}),
+             Contains("camera.jpeg_quality: 0 is out of range [1, 100]"));
   // The camera-freeze check: on by default, 0 ms turns it off, never under a frame's timeout.
   const DaemonConfig fz = parse_config(
       kMinimal, "t", {"camera.freeze_timeout_ms=800", "camera.freeze_min_distance_m=1.2"});

@@ -88,6 +88,10 @@ struct CameraConfig {
   // video: frames republished as JPEG image_t on `channel` at most this often (0 = never), at the
   // calibration's size, so that a drive's recording carries the views the dataset builder cuts.
   double record_hz = 0.0;
+  // video: every frame passes through JPEG at this quality before perception (and these bytes are
+  // what record_hz republishes), so that live pixels are the recorded ones the heads were trained
+  // on; 0 for an LCM camera, whose frames are the recording's own.
+  int jpeg_quality = 0;
   CameraCalibrationConfig calibration;
 };
 

@@ -97,7 +97,9 @@ class LcmImagePublisher {
                              std::string frame_id = "front", int jpeg_quality = 90);
   ~LcmImagePublisher();
   bool good() const;
-  bool publish(const cv::Mat& image, MonoTime capture_time);
+  bool publish(const cv::Mat& image, MonoTime capture_time);  // encoded at the quality above
+  // An image encoded already (encode_jpeg), published as it is.
+  bool publish_jpeg(const std::vector<std::uint8_t>& jpeg, cv::Size size, MonoTime capture_time);
 
  private:
   struct Impl;
