@@ -11,6 +11,7 @@
 #                          vehicle records)
 #   collect_a, collect_b   the collect log built twice (determinism)
 #   maneuver, straight     those logs, with the grass cell declared held out (maneuver.yaml)
+#   maneuver_level         the maneuver log with every view cut at the body level (views.level)
 # usage: make_logs.sh HUNTER_SIM CAHSOR_DATASET SOURCE_DIR OUT_DIR
 set -euo pipefail
 sim=$1 ds=$2 root=$3 out=$4
@@ -32,3 +33,6 @@ for l in maneuver straight; do
   "$ds" build --vehicle "$root/config/sim.yaml" --config "$root/test/dataset/maneuver.yaml" \
     --out "$out/$l" --no-progress "$out/$l.lcmlog"
 done
+{ cat "$root/test/dataset/maneuver.yaml"; printf 'views:\n  level: true\n'; } >"$out/maneuver_level.yaml"
+"$ds" build --vehicle "$root/config/sim.yaml" --config "$out/maneuver_level.yaml" \
+  --out "$out/maneuver_level" --no-progress "$out/maneuver.lcmlog"

@@ -369,6 +369,57 @@ TEST_CASE("dataset: rollover and wheels off the ground are flagged, nothing drop
   CHECK(lifted >= 5);
 }
 
+// views.level (what cahsord cuts with its IMU lost, for tools/train/compare_level_cut.py): the same
+// samples, only the views differ (which frames qualify, hence few_views, and the pixels), and a
+// view of the same frame differs wherever the vehicle was tilted.
+TEST_CASE("dataset: views.level cuts the same samples' views at the body level", "[dataset]") {
+  const std::string imu = kLogs + "/maneuver", level = kLogs + "/maneuver_level";
+  auto level_of = [](const std::string& dir) {
+    const JsonValue m = manifest(dir);
+    return m.find("config")->find("views")->find("level")->boolean();
+  };
+  CHECK(level_of(level));
+  CHECK_FALSE(level_of(imu));
+  CHECK(concat<double>(imu, "time_s") == concat<double>(level, "time_s"));
+  for (const char* a : {"labels", "command", "velocity", "accel"})
+    CHECK(concat<float>(imu, a) == concat<float>(level, a));
+  auto flags = [](const std::string& dir) {
+    auto f = concat<std::uint32_t>(dir, "flags");
+    for (auto& x : f)
+      x &= ~flag::kFewViews;
+    return f;
+  };
+  CHECK(flags(imu) == flags(level));
+  const auto pose = concat<double>(imu, "pose");  // [N][2][5]: x, y, yaw, roll, pitch at t, t + Δ
+  const auto count = concat<std::uint8_t>(imu, "view_count");
+  const auto count_l = concat<std::uint8_t>(level, "view_count");
+  const auto seq = concat<std::int64_t>(imu, "view_frame_seq");
+  const auto seq_l = concat<std::int64_t>(level, "view_frame_seq");
+  const auto p = concat<std::uint8_t>(imu, "patches");
+  const auto pl = concat<std::uint8_t>(level, "patches");
+  const std::size_t view = cahsor::features::kPatchFloats;  // one view, 3 planes
+  std::size_t pairs = 0, differ = 0;
+  for (std::size_t i = 0; i < count.size(); ++i) {
+    // Tilted by 2 degrees or more at t (the views are at most a second or two older, while the
+    // full-lock turn leans the vehicle over before it lifts its wheels).
+    const double tilt = std::max(std::fabs(pose[i * 10 + 3]), std::fabs(pose[i * 10 + 4]));
+    if (tilt < 0.035) continue;
+    for (std::size_t v = 0; v < 3; ++v) {
+      const std::size_t j = i * 3 + v;
+      if (v >= count[i] || seq[j] < 0) continue;
+      for (std::size_t u = 0; u < count_l[i]; ++u) {
+        if (seq_l[i * 3 + u] != seq[j]) continue;
+        ++pairs;
+        const auto a = p.begin() + static_cast<std::ptrdiff_t>(j * view);
+        differ += !std::equal(a, a + static_cast<std::ptrdiff_t>(view),
+                              pl.begin() + static_cast<std::ptrdiff_t>((i * 3 + u) * view));
+      }
+    }
+  }
+  CHECK(pairs >= 4);
+  CHECK(differ == pairs);
+}
+
 TEST_CASE("dataset: footprints on held-out ground are flagged, nothing dropped", "[dataset]") {
   const std::string dir = kLogs + "/straight";
   const DatasetConfig c = sim_config();

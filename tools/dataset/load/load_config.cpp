@@ -159,6 +159,7 @@ void read_dataset_file(const std::string& path, DatasetConfig& c) {
   c.min_visible = v.number("min_visible", c.min_visible, 0.05, 1.0);
   c.view_history_s = v.number("history_s", c.view_history_s, 0.1, 30.0);
   c.max_view_distance_m = v.number("max_distance_m", c.max_view_distance_m, 0.5, 50.0);
+  c.level_views = v.boolean("level", c.level_views);
   if (c.min_views > c.max_views) v.fail(YAML::Mark(), "min", "exceeds views.max");
   v.finish();
   Section f = top.sub("flags");

@@ -298,6 +298,7 @@ void config_json(Json& j, const DatasetConfig& c) {
   j.key("views").open('{');
   j.kv("max", c.max_views).kv("min", c.min_views).kv("min_visible", c.min_visible);
   j.kv("history_s", c.view_history_s).kv("max_distance_m", c.max_view_distance_m);
+  j.kv("level", c.level_views);
   j.close('}');
   j.key("flags").open('{');
   j.kv("rollover_tilt_deg", c.rollover_tilt_deg).kv("upright_settle_s", c.upright_settle_s);

@@ -285,7 +285,8 @@ void SampleBuilder::views(double t, double tau, Sample& out) {
     if (!pf.valid || pf.segment != pl.segment) continue;
     const features::Footprint fp = features::footprint_in_frame({pf.x, pf.y, pf.yaw}, at, spec);
     if (!features::within_view_range(fp, cfg_.calibration, cfg_.max_view_distance_m)) continue;
-    const features::Attitude att{pf.roll, pf.pitch};
+    const features::Attitude att =
+        cfg_.level_views ? features::Attitude{} : features::Attitude{pf.roll, pf.pitch};
     if (!features::estimate_visible_enough(camera_, att, fp, cfg_.min_visible)) continue;
     cand.push_back({static_cast<std::size_t>(it - fr.begin()), fp, att});
   }

@@ -71,6 +71,9 @@ def load_split(name: str, directory: str, logs: str, cache_dir: str, d: Dist, tr
     dataset first, so that N ranks together train on exactly the samples one process does (a
     persistence source in another rank's shard counts)."""
     m, _ = dsmod.read_manifest(directory)
+    if m["config"].get("views", {}).get("level"):
+        raise dsmod.DatasetError(f"{directory}/manifest.json: views cut at the body level "
+                                 "(views.level: true) are for compare_level_cut.py, not training")
     cache = os.path.join(cache_dir, f"truth_{name}.npz")
     light = dsmod.load(directory, arrays=tuple(a for a in dsmod.ARRAYS if a != "patches"))
     if d.main or not d.enabled:

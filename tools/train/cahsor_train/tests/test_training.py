@@ -217,6 +217,42 @@ class StudyTest(unittest.TestCase):
         finally:
             shutil.rmtree(tmp)
 
+    def test_level_views_are_compared_never_trained_on(self):
+        import compare_level_cut as clc
+        tmp = tempfile.mkdtemp()
+        try:
+            synthetic.make(tmp, seed=11, n_train=48, n_val=16, n_eval=40)
+            logs, ev, lvl = (os.path.join(tmp, d) for d in ("logs", "eval", "level"))
+            shutil.copytree(ev, lvl)
+            man = os.path.join(lvl, "manifest.json")
+            with open(man) as f:
+                m = json.load(f)
+            m["config"]["views"]["level"] = True
+            with open(man, "w") as f:
+                json.dump(m, f)
+            with self.assertRaisesRegex(dataset.DatasetError, "views.level"):
+                study.load_split("level", lvl, logs, tmp, Dist(), training=True, shard=False)
+            w = os.path.join(tmp, "w.cahw")
+            export.export_random(3, w)
+            # The same patches: the same predictions, verdicts and novelty.
+            r, _ = clc.compare(clc.load(ev, logs, False), clc.load(lvl, logs, True), w)
+            self.assertGreater(len(r["index"]), 0)
+            np.testing.assert_array_equal(r["z_imu"], r["z_level"])
+            np.testing.assert_array_equal(r["novelty_imu"], r["novelty_level"])
+            # Other patches for the first shard of the level copy: those samples differ, only they.
+            sh = m["shards"][0]
+            path = os.path.join(lvl, sh["dir"], "patches.npy")
+            np.save(path, 255 - np.load(path))
+            r, _ = clc.compare(clc.load(ev, logs, False), clc.load(lvl, logs, True), w)
+            first = r["index"] < sh["first_sample"] + sh["samples"]
+            self.assertTrue(first.any() and (~first).any())
+            self.assertTrue((np.abs(r["z_imu"] - r["z_level"])[first].max(axis=1) > 0).all())
+            np.testing.assert_array_equal(r["z_imu"][~first], r["z_level"][~first])
+            with self.assertRaises(SystemExit):  # a dataset that is not what the flag says
+                clc.load(ev, logs, True)
+        finally:
+            shutil.rmtree(tmp)
+
     def test_auc(self):
         self.assertEqual(results.auc([3, 4], [1, 2]), 1.0)
         self.assertEqual(results.auc([1, 2], [3, 4]), 0.0)

@@ -50,6 +50,10 @@ struct DatasetConfig {
   double max_view_distance_m =
       features::training::kMaxViewDistanceM;  // camera to footprint centre (resolution falls with
                                               // range)
+  // Every view cut at the body level (roll = pitch = 0) instead of the IMU's attitude, as cahsord
+  // cuts its frames while the IMU is lost: to measure what that costs the heads
+  // (tools/train/compare_level_cut.py), never for training.
+  bool level_views = false;
 
   // ---- flags
   double rollover_tilt_deg = 45.0;  // tilt beyond this: rolled over
