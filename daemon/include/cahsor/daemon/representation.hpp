@@ -16,8 +16,10 @@
 //   - with the IMU lost (no sample within the IMU timeout before the frame's capture, or none at
 //     all), the frame is cut at the body level (roll = pitch = 0: the ground taken to be the plane
 //     the wheels stand on) and the record says so (vs_attitude_level), so that the filter keeps
-//     ψVS for as long as the IMU is gone (IMU stale -> VS). A frame in a gap of a live IMU is not
-//     cut (the dataset builder drops such samples: tools/dataset README, imu_gap);
+//     ψVS for as long as the IMU is gone (IMU stale -> VS). What that costs the heads, against
+//     the IMU-attitude cut of the same drives: tools/train/compare_level_cut.py. A frame in a gap
+//     of a live IMU is not cut (the dataset builder drops such samples: tools/dataset README,
+//     imu_gap);
 //   - ψVS = Model::vs(patch, (vx, vy)): (vx, vy) the body-frame ground velocity from the pose
 //     estimate (ch.pose) when it is valid and fresh, else (wheel speed, 0) (the dataset's is the
 //     rear-axle ground velocity at t);
