@@ -56,7 +56,8 @@ function(cahsor_catch_test name dir)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_labels_file})
 endfunction()
 
-set(_areas can sensors models features dataset train daemon sim integration systemd vm demo experiments)
+set(_areas can sensors models features dataset train daemon sim integration systemd vm demo experiments
+  reliability)
 if(CAHSOR_MODELS_ONLY)
   set(_areas models)
 endif()
