@@ -264,6 +264,13 @@ struct Daemon::Impl {
           reader.step(100);
           return LoopStep{};
         });
+        log_info(
+            "camera: %llu frames (%llu the previous image again), %llu recorded, %llu dropped "
+            "by a failed JPEG pass",
+            static_cast<unsigned long long>(reader.frames()),
+            static_cast<unsigned long long>(reader.repeats()),
+            static_cast<unsigned long long>(reader.recorded()),
+            static_cast<unsigned long long>(reader.jpeg_failures()));
       });
     }
     if (s.fault_clear) {
