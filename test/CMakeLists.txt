@@ -7,6 +7,9 @@
 #   listed and run inside tools/netns-run (it opens sockets). DEFINES: extra compile definitions;
 #   PROPERTIES: extra test properties (e.g. FIXTURES_REQUIRED <fixture>). Labels: unit (fast),
 #   contract, integration (spawns processes), tsan, netns.
+#   cahsor_python_unittest(<name> <dir> [TOP <dir>] [ENV VAR=value ...] [TIMEOUT s] [COST c]):
+#   one CTest test (label unit) that runs `python3 -m unittest discover` over <dir> (TOP: the
+#   top-level directory of its imports) with CAHSOR_PYTHON.
 # tools/test builds the product in unity batches (CMAKE_UNITY_BUILD); tests stay one translation
 # unit per file: their file-local helpers share names (Bench, kWait, kShipped, ...) on purpose.
 set(CMAKE_UNITY_BUILD OFF)
@@ -17,6 +20,12 @@ set(CAHSOR_TEST_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support)
 if(CAHSOR_TESTS)  # a fuzz-only tree (CAHSOR_TESTS=OFF) has no Catch2
   add_library(cahsor_catch_main STATIC ${CAHSOR_TEST_SUPPORT}/catch_main.cpp)
   target_link_libraries(cahsor_catch_main PUBLIC Catch2::Catch2)
+endif()
+# Debian's interpreter has torch/scipy/numpy; the first python3 on PATH may be a pyenv build
+# without them.
+find_program(CAHSOR_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT CAHSOR_PYTHON)
+  find_program(CAHSOR_PYTHON NAMES python3 REQUIRED)
 endif()
 # Every binary with a "tsan" test is built by the ThreadSanitizer stage of tools/test.
 add_custom_target(cahsor_tsan_tests)
@@ -54,6 +63,23 @@ function(cahsor_catch_test name dir)
     "  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${ARG_LABELS}\")\n"
     "endif()\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_labels_file})
+endfunction()
+
+function(cahsor_python_unittest name dir)
+  cmake_parse_arguments(ARG "" "TOP;TIMEOUT;COST" "ENV" ${ARGN})
+  set(_discover -m unittest discover -s ${dir})
+  if(ARG_TOP)
+    list(APPEND _discover -t ${ARG_TOP})
+  endif()
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
+  add_test(NAME ${name}
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONDONTWRITEBYTECODE=1 ${ARG_ENV} ${CAHSOR_PYTHON} ${_discover})
+  set_tests_properties(${name} PROPERTIES LABELS unit TIMEOUT ${ARG_TIMEOUT})
+  if(ARG_COST)
+    set_tests_properties(${name} PROPERTIES COST ${ARG_COST})
+  endif()
 endfunction()
 
 set(_areas can sensors models features dataset train daemon sim integration systemd vm demo experiments

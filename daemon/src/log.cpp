@@ -5,7 +5,9 @@
 
 namespace cahsor::daemon {
 namespace {
-void vlog(const char* level, const char* fmt, va_list ap) {
+// format(printf, 2, 0): fmt is checked at the callers (log.hpp), as clang's -Wformat-nonliteral
+// wants for a va_list forwarder.
+__attribute__((format(printf, 2, 0))) void vlog(const char* level, const char* fmt, va_list ap) {
   char buf[512];
   std::vsnprintf(buf, sizeof buf, fmt, ap);
   // sd-daemon(3) priority prefixes: journald files the line at that level.

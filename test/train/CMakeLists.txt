@@ -7,7 +7,6 @@
 if(NOT TARGET hunter-sim OR NOT TARGET cahsor-dataset OR NOT TARGET test_models_golden)
   return()
 endif()
-find_program(CAHSOR_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 add_test(NAME train_all_quick
   COMMAND ${CMAKE_SOURCE_DIR}/tools/train-all --quick --no-build --jobs 2
     --build ${CMAKE_BINARY_DIR} --work ${CMAKE_BINARY_DIR}/train_quick

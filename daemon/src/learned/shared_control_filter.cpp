@@ -145,6 +145,12 @@ int SharedControlFilter::slowest_safe() const noexcept {
   return best;
 }
 
+// The grid holds floats (the networks' input); a Command is in doubles.
+Command SharedControlFilter::candidate(int i) const noexcept {
+  const std::size_t k = 2 * static_cast<std::size_t>(i);
+  return {static_cast<double>(cand_[k]), static_cast<double>(cand_[k + 1])};
+}
+
 Command SharedControlFilter::finish(const Command& out) noexcept {
   decision_.chosen = out;
   decision_.compute_ns = std::chrono::duration_cast<Duration>(clock_.now() - started_).count();
@@ -305,8 +311,7 @@ Command SharedControlFilter::filter(const Command& desired, const FilterContext&
   const int h = b == Binding::kNone ? 0 : static_cast<int>(b) - 1;
   const float* yh = pred_.data() + 3 * human;
   if (c.index >= 0) {
-    const Command out{cand_[2 * static_cast<std::size_t>(c.index)],
-                      cand_[2 * static_cast<std::size_t>(c.index) + 1]};
+    const Command out = candidate(c.index);
     std::copy_n(pred_.data() + 3 * static_cast<std::size_t>(c.index), 3,
                 decision_.predicted_chosen.begin());
     decision_.outcome = FilterOutcome::kAdjusted;
@@ -319,7 +324,7 @@ Command SharedControlFilter::filter(const Command& desired, const FilterContext&
     return finish(out);
   }
   const int j = slowest_safe();
-  const Command out{0.0, cand_[2 * static_cast<std::size_t>(j) + 1]};
+  const Command out{0.0, candidate(j).steer_rad};
   std::copy_n(pred_.data() + 3 * static_cast<std::size_t>(j), 3,
               decision_.predicted_chosen.begin());
   decision_.outcome = FilterOutcome::kNoFeasible;

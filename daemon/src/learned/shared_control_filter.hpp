@@ -116,6 +116,7 @@ class SharedControlFilter final : public CommandFilter, public FilterReport {
   float violation(int i) const noexcept;  // max over heads of |pred| / limit
   Binding binding_of(int i) const noexcept;
   int slowest_safe() const noexcept;
+  Command candidate(int i) const noexcept;
   Command pass(const Command& desired, FilterOutcome o, const Reason& why, bool fault,
                ClampReasons* reasons) noexcept;
   Command finish(const Command& out) noexcept;

@@ -80,9 +80,9 @@ void PoseEstimator::step(MonoTime now) {
   const ImuWindow& w = imu_;
   if (ch_.imu_window.read(imu_) != 0 && w.count > 0 && fresh(w.stamp, now, cfg_.imu_timeout)) {
     // The newest sample (the window holds count samples, oldest first).
-    yaw_rate = w.gyro_rads[w.count - 1][2];
-    p_.roll_rad = w.roll_rad;
-    p_.pitch_rad = w.pitch_rad;
+    yaw_rate = static_cast<double>(w.gyro_rads[w.count - 1][2]);
+    p_.roll_rad = static_cast<double>(w.roll_rad);
+    p_.pitch_rad = static_cast<double>(w.pitch_rad);
   }
   p_.yaw_rate_rads = yaw_rate;
   p_.yaw_rad = gps::wrap_pi(p_.yaw_rad + yaw_rate * dt);

@@ -8,11 +8,7 @@
 # - models_python_unittest: the Python package's own tests (PSD vs scipy, export round trip,
 #   BN folding, FORMAT.md reading vs the modules, damaged files, committed kernel vectors current,
 #   metadata fitting and validation).
-# Debian's interpreter has torch/scipy; the first python3 on PATH may be a pyenv build without them.
-find_program(CAHSOR_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
-if(NOT CAHSOR_PYTHON)
-  find_program(CAHSOR_PYTHON NAMES python3 REQUIRED)
-endif()
+# CAHSOR_PYTHON (Debian's interpreter, for torch/scipy) comes from test/CMakeLists.txt.
 set(CAHSOR_MODELS_GOLDEN_DIR ${CMAKE_BINARY_DIR}/models_golden)
 set(CAHSOR_MODELS_GOLDEN_DIR ${CAHSOR_MODELS_GOLDEN_DIR} PARENT_SCOPE)
 set(CAHSOR_MODELS_GOLDEN_SEED 7 PARENT_SCOPE)
@@ -38,8 +34,6 @@ foreach(_w IN LISTS _shipped)
     FIXTURES_SETUP cahsor_models_golden_${_name} LABELS "unit;shipped" TIMEOUT 300)
 endforeach()
 
-add_test(NAME models_python_unittest
-  COMMAND ${CMAKE_COMMAND} -E env ${_py_env}
-    ${CAHSOR_PYTHON} -m unittest discover -s ${CMAKE_SOURCE_DIR}/tools/train
-    -t ${CMAKE_SOURCE_DIR}/tools/train)
-set_tests_properties(models_python_unittest PROPERTIES LABELS unit TIMEOUT 600 COST 50)
+cahsor_python_unittest(models_python_unittest ${CMAKE_SOURCE_DIR}/tools/train
+  TOP ${CMAKE_SOURCE_DIR}/tools/train ENV PYTHONPATH=${CMAKE_SOURCE_DIR}/tools/train
+  TIMEOUT 600 COST 50)
