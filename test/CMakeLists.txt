@@ -17,15 +17,16 @@ set(CAHSOR_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(CAHSOR_TEST_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
 # Our own Catch2 main (not libCatch2WithMain.a), so cross builds link too.
-if(CAHSOR_TESTS)  # a fuzz-only tree (CAHSOR_TESTS=OFF) has no Catch2
+# A fuzz-only tree (CAHSOR_TESTS=OFF) has no Catch2 and no Python tests.
+if(CAHSOR_TESTS)
   add_library(cahsor_catch_main STATIC ${CAHSOR_TEST_SUPPORT}/catch_main.cpp)
   target_link_libraries(cahsor_catch_main PUBLIC Catch2::Catch2)
-endif()
-# Debian's interpreter has torch/scipy/numpy; the first python3 on PATH may be a pyenv build
-# without them.
-find_program(CAHSOR_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
-if(NOT CAHSOR_PYTHON)
-  find_program(CAHSOR_PYTHON NAMES python3 REQUIRED)
+  # Debian's interpreter has torch/scipy/numpy; the first python3 on PATH may be a pyenv build
+  # without them.
+  find_program(CAHSOR_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(NOT CAHSOR_PYTHON)
+    find_program(CAHSOR_PYTHON NAMES python3 REQUIRED)
+  endif()
 endif()
 # Every binary with a "tsan" test is built by the ThreadSanitizer stage of tools/test.
 add_custom_target(cahsor_tsan_tests)
